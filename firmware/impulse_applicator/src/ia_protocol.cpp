@@ -1,0 +1,269 @@
+/**
+ * @file ia_protocol.cpp
+ * Parser, dispatcher and line formatting of the serial protocol.
+ */
+#include "ia_protocol.h"
+
+namespace ia {
+
+uint16_t crc16(const char* data, uint16_t len) {
+  uint16_t crc = 0xFFFF;
+  for (uint16_t i = 0; i < len; ++i) {
+    crc ^= (uint16_t)((uint8_t)data[i]) << 8;
+    for (uint8_t b = 0; b < 8; ++b) crc = (crc & 0x8000) ? (uint16_t)((crc << 1) ^ 0x1021) : (uint16_t)(crc << 1);
+  }
+  return crc;
+}
+
+LineWriter& LineWriter::str(const char* s) {
+  for (char c; (c = IA_STR_BYTE(s)) != 0; ++s) put(c);
+  return *this;
+}
+
+LineWriter& LineWriter::u32(uint32_t v) {
+  char tmp[11];
+  uint8_t i = 0;
+  do { tmp[i++] = (char)('0' + v % 10); v /= 10; } while (v);
+  while (i) put(tmp[--i]);
+  return *this;
+}
+
+LineWriter& LineWriter::i32(int32_t v) {
+  if (v < 0) { put('-'); return u32((uint32_t)(-(v + 1)) + 1u); }
+  return u32((uint32_t)v);
+}
+
+LineWriter& LineWriter::kv(const char* key, const char* value) {
+  put(' ');
+  return str(key).str(IA_PSTR("=")).str(value);
+}
+
+LineWriter& LineWriter::kv(const char* key, uint32_t value) {
+  put(' ');
+  return str(key).str(IA_PSTR("=")).u32(value);
+}
+
+LineWriter& LineWriter::kvi(const char* key, int32_t value) {
+  put(' ');
+  return str(key).str(IA_PSTR("=")).i32(value);
+}
+
+void LineWriter::send(Platform& p) {
+  static const char hex[] = "0123456789ABCDEF";
+  uint16_t crc = crc16(buf_, n_);
+  buf_[n_++] = '*';
+  for (int8_t shift = 12; shift >= 0; shift -= 4) buf_[n_++] = hex[(crc >> shift) & 0xF];
+  buf_[n_++] = '\r';
+  buf_[n_++] = '\n';
+  p.write(buf_, n_);
+  n_ -= 7;  // allow reuse of the payload in tests
+}
+
+bool parse_i32(const char* s, int32_t& out) {
+  bool neg = false;
+  if (*s == '-') { neg = true; ++s; }
+  if (!*s) return false;
+  int32_t v = 0;
+  uint8_t digits = 0;
+  for (; *s; ++s) {
+    if (*s < '0' || *s > '9' || ++digits > 9) return false;
+    v = v * 10 + (*s - '0');
+  }
+  out = neg ? -v : v;
+  return true;
+}
+
+static int8_t hexval(char c) {
+  if (c >= '0' && c <= '9') return (int8_t)(c - '0');
+  if (c >= 'A' && c <= 'F') return (int8_t)(c - 'A' + 10);
+  if (c >= 'a' && c <= 'f') return (int8_t)(c - 'a' + 10);
+  return -1;
+}
+
+/** RAM token a equals constant string b (IA_PSTR). */
+static bool same(const char* a, const char* b) {
+  while (*a && *a == IA_STR_BYTE(b)) { ++a; ++b; }
+  return *a == IA_STR_BYTE(b);
+}
+
+void Protocol::banner() {
+  LineWriter w;
+  w.str(IA_PSTR("!BOOT")).kv(IA_PSTR("proto"), (uint32_t)IA_PROTO_VERSION).kv(IA_PSTR("fw"), IA_PSTR(IA_FW_VERSION)).kv(IA_PSTR("reset"), boot_name(core_.boot()));
+  w.send(p_);
+}
+
+void Protocol::feed(char c) {
+  if (c == '\r') return;
+  if (c == '\n') {
+    if (overflow_) {
+      overflow_ = false;
+      len_ = 0;
+      reply_code(E_LINE_TOO_LONG);
+      return;
+    }
+    line_[len_] = 0;
+    uint8_t n = len_;
+    len_ = 0;
+    handle(line_, n);
+    return;
+  }
+  if (len_ >= kLineMax) { overflow_ = true; return; }
+  line_[len_++] = c;
+}
+
+void Protocol::reply_code(uint16_t code) {
+  p_.lock();
+  State s = core_.state();
+  p_.unlock();
+  LineWriter w;
+  w.u32(code).str(IA_PSTR(" ")).str(code_name(code)).kv(IA_PSTR("state"), state_name(s));
+  if (code == E_OUT_OF_RANGE) {
+    w.kv(IA_PSTR("min_ms"), (uint32_t)core_.config().min_duration_ms).kv(IA_PSTR("max_ms"), (uint32_t)core_.config().max_duration_ms);
+  }
+  w.send(p_);
+}
+
+void Protocol::reply_hello() {
+  p_.lock();
+  Boot b = core_.boot();
+  bool lc = core_.lc_present();
+  p_.unlock();
+  LineWriter w;
+  w.str(IA_PSTR("200 OK")).kv(IA_PSTR("proto"), (uint32_t)IA_PROTO_VERSION).kv(IA_PSTR("fw"), IA_PSTR(IA_FW_VERSION)).kv(IA_PSTR("dev"), IA_PSTR("impulse-applicator"));
+  w.kv(IA_PSTR("min_ms"), (uint32_t)core_.config().min_duration_ms).kv(IA_PSTR("max_ms"), (uint32_t)core_.config().max_duration_ms);
+  w.kv(IA_PSTR("tick_us"), (uint32_t)1000).kv(IA_PSTR("reset"), boot_name(b)).kv(IA_PSTR("lc"), (uint32_t)lc);
+  w.send(p_);
+}
+
+void Protocol::reply_status() {
+  p_.lock();
+  State s = core_.state();
+  Fault f = core_.fault();
+  uint32_t up = core_.uptime_ms();
+  uint16_t dur = core_.duration_ms(), fires = core_.fires();
+  bool key = core_.key_on(), estop = core_.estop_input(), hold = core_.hold(), couple = core_.couple();
+  bool lc = core_.lc_present();
+  int32_t force = core_.force_cn();
+  Boot b = core_.boot();
+  p_.unlock();
+  LineWriter w;
+  w.str(IA_PSTR("200 OK")).kv(IA_PSTR("state"), state_name(s)).kv(IA_PSTR("dur_ms"), (uint32_t)dur).kv(IA_PSTR("key"), (uint32_t)key);
+  w.kv(IA_PSTR("estop"), (uint32_t)estop).kv(IA_PSTR("hold"), (uint32_t)hold).kv(IA_PSTR("couple"), (uint32_t)couple);
+  w.kv(IA_PSTR("fault"), fault_name(f)).kv(IA_PSTR("fires"), (uint32_t)fires).kv(IA_PSTR("uptime_ms"), up).kv(IA_PSTR("reset"), boot_name(b));
+  w.kv(IA_PSTR("lc"), (uint32_t)lc).kvi(IA_PSTR("force_cn"), lc ? force : -1);
+  w.send(p_);
+}
+
+void Protocol::handle_set(char* key, char* value) {
+  int32_t v;
+  if (!value || !parse_i32(value, v)) { reply_code(E_BAD_ARGUMENT); return; }
+  uint16_t code;
+  const char* name;
+  p_.lock();
+  if (same(key, IA_PSTR("DURATION_MS"))) { code = v < 0 ? (uint16_t)E_OUT_OF_RANGE : core_.cmd_set_duration((uint32_t)v); name = IA_PSTR("dur_ms"); }
+  else if (same(key, IA_PSTR("LC_CAL"))) { code = core_.cmd_set_lc_cal(v); name = IA_PSTR("lc_cal"); }
+  else if (same(key, IA_PSTR("LC_THRESH_CN"))) { code = core_.cmd_set_lc_thresh(v); name = IA_PSTR("lc_thresh_cn"); }
+  else { code = E_BAD_ARGUMENT; name = 0; }
+  p_.unlock();
+  if (code != OK) { reply_code(code); return; }
+  LineWriter w;
+  w.str(IA_PSTR("200 OK")).kvi(name, v);
+  w.send(p_);
+}
+
+void Protocol::handle(char* line, uint8_t n) {
+  while (n && line[n - 1] == ' ') line[--n] = 0;
+  if (!n) return;
+  // Optional "*XXXX" checksum suffix.
+  for (int16_t i = (int16_t)n - 1; i >= 0; --i) {
+    if (line[i] != '*') continue;
+    if (n - i != 5) { reply_code(E_BAD_CHECKSUM); return; }
+    uint16_t want = 0;
+    for (uint8_t k = 1; k <= 4; ++k) {
+      int8_t h = hexval(line[i + k]);
+      if (h < 0) { reply_code(E_BAD_CHECKSUM); return; }
+      want = (uint16_t)((want << 4) | (uint8_t)h);
+    }
+    if (crc16(line, (uint16_t)i) != want) { reply_code(E_BAD_CHECKSUM); return; }
+    n = (uint8_t)i;
+    line[n] = 0;
+    break;
+  }
+  // Upper-case and split into at most 4 tokens.
+  char* tok[4] = {0, 0, 0, 0};
+  uint8_t nt = 0;
+  bool in_tok = false;
+  for (uint8_t i = 0; i < n; ++i) {
+    char c = line[i];
+    if (c >= 'a' && c <= 'z') line[i] = c = (char)(c - 'a' + 'A');
+    if (c == ' ' || c == '\t') { line[i] = 0; in_tok = false; continue; }
+    if (c < 0x20 || c > 0x7E) { reply_code(E_BAD_ARGUMENT); return; }
+    if (!in_tok) {
+      if (nt == 4) { reply_code(E_BAD_ARGUMENT); return; }
+      tok[nt++] = &line[i];
+      in_tok = true;
+    }
+  }
+  if (!nt) return;
+  const char* cmd = tok[0];
+  uint16_t code;
+  if (same(cmd, IA_PSTR("HELLO"))) { reply_hello(); return; }
+  if (same(cmd, IA_PSTR("STATUS"))) { reply_status(); return; }
+  if (same(cmd, IA_PSTR("SET"))) {
+    if (nt != 3) { reply_code(E_BAD_ARGUMENT); return; }
+    handle_set(tok[1], tok[2]);
+    return;
+  }
+  if (nt != 1 && !same(cmd, IA_PSTR("SELFTEST"))) { reply_code(E_BAD_ARGUMENT); return; }
+  p_.lock();
+  if (same(cmd, IA_PSTR("ARM"))) code = core_.cmd_arm();
+  else if (same(cmd, IA_PSTR("DISARM"))) code = core_.cmd_disarm();
+  else if (same(cmd, IA_PSTR("FIRE"))) code = core_.cmd_fire();
+  else if (same(cmd, IA_PSTR("TARE"))) code = core_.cmd_tare();
+  else if (same(cmd, IA_PSTR("SELFTEST"))) code = (nt == 2 && same(tok[1], IA_PSTR("WDT"))) ? (core_.selftest_allowed() ? (uint16_t)OK : (uint16_t)E_WRONG_STATE) : (uint16_t)E_BAD_ARGUMENT;
+  else code = E_UNKNOWN_COMMAND;
+  uint16_t dur = core_.duration_ms();
+  uint16_t seq = core_.fires();
+  p_.unlock();
+  if (code != OK) { reply_code(code); return; }
+  if (same(cmd, IA_PSTR("FIRE"))) {
+    LineWriter w;
+    w.str(IA_PSTR("200 OK")).kv(IA_PSTR("state"), IA_PSTR("FIRING")).kv(IA_PSTR("dur_ms"), (uint32_t)dur).kv(IA_PSTR("seq"), (uint32_t)seq);
+    w.send(p_);
+    return;
+  }
+  if (same(cmd, IA_PSTR("SELFTEST"))) {
+    LineWriter w;
+    w.str(IA_PSTR("200 OK")).kv(IA_PSTR("selftest"), IA_PSTR("WDT"));
+    w.send(p_);
+    p_.selftest_watchdog();
+    return;
+  }
+  reply_code(OK);
+}
+
+void Protocol::poll_events() {
+  for (;;) {
+    StateEvent ev;
+    p_.lock();
+    bool got = core_.take_state_event(ev);
+    p_.unlock();
+    if (!got) break;
+    LineWriter w;
+    w.str(IA_PSTR("!STATE")).kv(IA_PSTR("state"), state_name(ev.state)).kv(IA_PSTR("cause"), cause_name(ev.cause));
+    w.send(p_);
+  }
+  FireRecord r;
+  p_.lock();
+  bool got = core_.take_fire_record(r);
+  p_.unlock();
+  if (!got) return;
+  LineWriter w;
+  w.str(IA_PSTR("!FIRED")).kv(IA_PSTR("seq"), (uint32_t)r.seq).kv(IA_PSTR("dur_ms"), (uint32_t)r.requested_ms).kv(IA_PSTR("ticks"), r.ticks);
+  w.kv(IA_PSTR("applied_us"), r.applied_us).kv(IA_PSTR("release_ms"), r.release_ms).kv(IA_PSTR("decouple_ms"), r.decouple_ms);
+  w.kv(IA_PSTR("abort"), cause_name(r.abort_cause)).kv(IA_PSTR("lc"), (uint32_t)r.lc).kvi(IA_PSTR("peak_cn"), r.peak_cn);
+  w.kvi(IA_PSTR("onset_ms"), r.onset_ms).kvi(IA_PSTR("end_ms"), r.end_ms).kvi(IA_PSTR("impulse_mns"), r.impulse_mns).kv(IA_PSTR("n"), (uint32_t)r.samples);
+  w.send(p_);
+}
+
+}  // namespace ia

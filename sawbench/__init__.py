@@ -1,0 +1,2 @@
+"""sawbench: repeatable evaluation of humanoid standing-and-walking controllers."""
+__version__ = "0.1.0"

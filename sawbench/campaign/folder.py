@@ -1,0 +1,193 @@
+"""The campaign folder: the unit users copy, archive and share.
+
+Layout (all written by :func:`plan_campaign`)::
+
+    campaign.yaml    resolved protocols + hashes, controllers, seed, robot, versions
+    schedule.csv     one row per planned trial, in run order (see schedule.SCHEDULE_COLUMNS)
+    results.csv      blank template with the measurement columns, for `record --import`
+    sheets/          printable HTML trial sheets, one per test and controller
+    store.sqlite     the record store, created empty
+"""
+from __future__ import annotations
+
+import csv
+import io
+import os
+import shutil
+import tempfile
+import uuid
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .. import __version__
+from ..errors import CampaignError, ValidationError
+from ..protocols import Protocol, load_protocol, protocol_from_data, protocol_hash
+from ..protocols.models import PROTOCOL_SCHEMA_VERSION
+from . import ids
+from .schedule import SCHEDULE_COLUMNS, build_schedule
+
+CAMPAIGN_SCHEMA_VERSION = 1
+RESULT_COLUMNS = [
+    "trial_id", "test", "controller", "condition_id", "repeat", "status",
+    "fell", "steps_taken", "measured_force_n", "measured_duration_ms",
+    "angle_error_deg", "actual_rotation_deg", "drift_m",
+    "distance_m", "lateral_offset_m", "positive_work_j", "operator", "notes",
+]
+
+
+@dataclass
+class Campaign:
+    """A planned campaign, as read from its folder."""
+
+    path: Path
+    campaign_id: str
+    protocols: dict[str, Protocol]
+    protocol_hashes: dict[str, str]
+    controllers: list[str]
+    seed: int
+    robot: str | None
+    operator: str | None
+    created_at: str
+    sawbench_version: str
+    schedule: list[dict] = field(default_factory=list)
+
+    def trial(self, trial_id: str) -> dict:
+        """The schedule row of a trial; unknown ids list close matches."""
+        for row in self.schedule:
+            if row["trial_id"] == trial_id:
+                return row
+        import difflib
+        close = difflib.get_close_matches(trial_id, [r["trial_id"] for r in self.schedule], n=5)
+        hint = f"; did you mean {', '.join(close)}?" if close else f"; see {self.path / 'schedule.csv'}"
+        raise CampaignError(f"unknown trial {trial_id!r} in campaign {self.path}{hint}")
+
+    def protocol_of(self, row: dict) -> Protocol:
+        """The protocol a schedule row was planned from."""
+        return self.protocols[row["protocol"]]
+
+    def schedule_frame(self):
+        """The schedule as a pandas DataFrame (typed columns)."""
+        import pandas as pd
+        return pd.read_csv(self.path / "schedule.csv")
+
+
+def _schedule_csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=SCHEDULE_COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("true" if v is True else "false" if v is False else v) for k, v in r.items()})
+    return buf.getvalue()
+
+
+def _results_csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=RESULT_COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({"trial_id": r["trial_id"], "test": r["test"], "controller": r["controller"],
+                    "condition_id": r["condition_id"], "repeat": r["repeat"]})
+    return buf.getvalue()
+
+
+def _validate_controllers(controllers: list[str]) -> None:
+    if not controllers:
+        raise ValidationError("at least one --controller is needed")
+    for c in controllers:
+        if not ids.CONTROLLER_NAME.match(c):
+            raise ValidationError(f"controller name {c!r}: use letters, digits, '_' and '.', starting with a "
+                                  "letter or digit (it becomes part of the trial ids)")
+    if len(set(controllers)) != len(controllers):
+        raise ValidationError(f"controller names repeat: {controllers}")
+
+
+def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_dir: str | Path, *,
+                  seed: int = 0, robot: str | None = None, operator: str | None = None,
+                  force: bool = False, protocols: list[Protocol] | None = None) -> Campaign:
+    """Validate the protocols and write a campaign folder; returns the :class:`Campaign`.
+
+    Everything is validated before anything is written; the folder is written to a
+    temporary sibling and moved into place, so a failure leaves nothing half-written.
+    Refuses an existing campaign folder unless ``force``.
+    """
+    out = Path(out_dir)
+    loaded = list(protocols or []) + [load_protocol(p) for p in protocol_paths]
+    if not loaded:
+        raise ValidationError("no protocol given")
+    names = [p.name for p in loaded]
+    if len(set(names)) != len(names):
+        raise ValidationError(f"protocol names repeat: {names}; give each protocol file a distinct `name:`")
+    _validate_controllers(controllers)
+    if out.exists() and any(out.iterdir()):
+        if not force:
+            raise CampaignError(f"{out} already exists and is not empty; use --force to replace it")
+        if not (out / "campaign.yaml").exists():
+            raise CampaignError(f"{out} is not a campaign folder; refusing to replace it even with --force")
+
+    rows = build_schedule(loaded, controllers, seed)
+    meta = {
+        "schema_version": CAMPAIGN_SCHEMA_VERSION,
+        "campaign_id": uuid.uuid4().hex[:12],
+        "created_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "sawbench_version": __version__,
+        "seed": seed,
+        "robot": robot,
+        "operator": operator,
+        "controllers": list(controllers),
+        "protocols": [{"name": p.name, "hash": protocol_hash(p), "resolved": p.model_dump(mode="json")}
+                      for p in loaded],
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        (tmp / "campaign.yaml").write_text(yaml.safe_dump(meta, sort_keys=False, allow_unicode=True), encoding="utf-8")
+        (tmp / "schedule.csv").write_text(_schedule_csv(rows), encoding="utf-8")
+        (tmp / "results.csv").write_text(_results_csv(rows), encoding="utf-8")
+        from ..records.store import Store
+        Store.create(tmp).close()
+        campaign = load_campaign(tmp)
+        from .sheets import write_sheets
+        write_sheets(campaign, tmp / "sheets")
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return load_campaign(out)
+
+
+def load_campaign(path: str | Path) -> Campaign:
+    """Read a campaign folder written by :func:`plan_campaign`."""
+    path = Path(path)
+    meta_file = path / "campaign.yaml"
+    if not meta_file.exists():
+        raise CampaignError(f"{path}: not a campaign folder (no campaign.yaml); make one with `sawbench plan`")
+    try:
+        meta: dict[str, Any] = yaml.safe_load(meta_file.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        raise CampaignError(f"{meta_file}: unreadable: {exc}") from None
+    version = meta.get("schema_version", 0)
+    if version > CAMPAIGN_SCHEMA_VERSION:
+        raise CampaignError(f"{meta_file}: campaign schema version {version} is newer than this sawbench "
+                            f"supports ({CAMPAIGN_SCHEMA_VERSION}); upgrade sawbench")
+    protocols, hashes = {}, {}
+    for entry in meta["protocols"]:
+        p = protocol_from_data(entry["resolved"], f"{meta_file} (protocol {entry['name']})")
+        if entry.get("resolved", {}).get("schema_version", PROTOCOL_SCHEMA_VERSION) > PROTOCOL_SCHEMA_VERSION:
+            raise CampaignError(f"{meta_file}: protocol {entry['name']} is newer than this sawbench")
+        protocols[entry["name"]] = p
+        hashes[entry["name"]] = entry["hash"]
+    with open(path / "schedule.csv", newline="", encoding="utf-8") as fh:
+        schedule = list(csv.DictReader(fh))
+    for r in schedule:
+        r["order"] = int(r["order"])
+        r["repeat"] = int(r["repeat"])
+    return Campaign(path=path, campaign_id=meta["campaign_id"], protocols=protocols, protocol_hashes=hashes,
+                    controllers=list(meta["controllers"]), seed=int(meta.get("seed", 0)), robot=meta.get("robot"),
+                    operator=meta.get("operator"), created_at=meta["created_at"],
+                    sawbench_version=meta.get("sawbench_version", ""), schedule=schedule)

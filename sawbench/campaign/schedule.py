@@ -1,0 +1,119 @@
+"""Expanding protocols x controllers into an ordered schedule of trials.
+
+Order (the ``order`` column, 1-based, the order to run the trials in):
+
+- Tests run in the order the protocols were given.
+- Push, ``ascending_impulse`` (the paper's escalation): per direction (protocol order),
+  conditions from the weakest impulse to the strongest (ties: smaller force first).
+  ``random``: conditions shuffled with the seed.
+- All repeats of a condition are consecutive (the stop rule acts within a condition).
+- Several controllers are counterbalanced in ABBA blocks: the k-th condition is run by
+  the controllers in the given order when k is even and in reverse order when k is odd,
+  so slow drifts (battery, temperature, wear) do not fall on one controller.
+"""
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+
+from ..protocols import EnergyProtocol, Protocol, PushProtocol, RotationProtocol, VelocityProtocol
+from . import ids
+
+#: Columns of schedule.csv, in order. Parameters not used by a test are left empty.
+SCHEDULE_COLUMNS = [
+    "order", "trial_id", "test", "protocol", "controller", "repeat", "condition_id",
+    "direction", "force_n", "mass_kg", "duration_ms", "impulse_ns",
+    "omega_rad_s", "duration_s", "commanded_rotation_deg",
+    "velocity_x_m_s", "velocity_y_m_s", "commanded_distance_m", "measures_energy",
+    "stop_rule",
+]
+
+
+@dataclass
+class Condition:
+    """One setting of one test, repeated ``repeats`` times."""
+
+    test: str
+    protocol: str
+    condition_id: str
+    params: dict
+    repeats: int
+    stop_rule: str = "none"
+    sort_key: tuple = field(default=())
+
+
+def _push_conditions(p: PushProtocol, seed: int) -> list[Condition]:
+    out = []
+    for d_i, direction in enumerate(p.directions):
+        conds = []
+        for f in p.forces:
+            for dur in p.durations_ms:
+                force = f.newtons
+                conds.append(Condition(
+                    "push", p.name, ids.push_condition(direction, force, dur),
+                    {"direction": direction, "force_n": round(force, 4),
+                     "mass_kg": f.mass_kg if f.mass_kg is not None else "",
+                     "duration_ms": dur, "impulse_ns": round(force * dur / 1000.0, 4)},
+                    p.trials_per_condition, p.stop_rule, (d_i, force * dur, force, dur)))
+        conds.sort(key=lambda c: c.sort_key)
+        out.extend(conds)
+    if p.order == "random":
+        random.Random(f"{seed}:{p.name}").shuffle(out)
+    return out
+
+
+def _rotation_conditions(p: RotationProtocol) -> list[Condition]:
+    return [Condition("rotation", p.name, ids.rotation_condition(p.omega_rad_s, d),
+                      {"omega_rad_s": p.omega_rad_s, "duration_s": d,
+                       "commanded_rotation_deg": round(p.omega_rad_s * d * 180.0 / 3.141592653589793, 4)},
+                      p.trials) for d in p.durations_s]
+
+
+def _walk_condition(p: VelocityProtocol | EnergyProtocol, test: str, measures_energy: bool) -> Condition:
+    return Condition(test, p.name, ids.walk_condition(p.velocity_x_m_s, p.velocity_y_m_s, p.duration_s),
+                     {"velocity_x_m_s": p.velocity_x_m_s, "velocity_y_m_s": p.velocity_y_m_s,
+                      "duration_s": p.duration_s, "commanded_distance_m": round(p.speed_m_s * p.duration_s, 4),
+                      "measures_energy": measures_energy}, p.trials)
+
+
+def conditions_for(protocols: list[Protocol], seed: int) -> list[Condition]:
+    """All conditions of the campaign in run order (before controller interleaving).
+
+    An energy protocol whose walk equals a velocity protocol's (and that allows sharing)
+    adds no trials: the velocity trials are flagged ``measures_energy``.
+    """
+    velocity = [p for p in protocols if isinstance(p, VelocityProtocol)]
+    shared = {p.name for p in protocols if isinstance(p, EnergyProtocol)
+              and p.share_velocity_walk and any(v.same_walk(p) for v in velocity)}
+    shared_walks = [p for p in protocols if isinstance(p, EnergyProtocol) and p.name in shared]
+    out: list[Condition] = []
+    for p in protocols:
+        if isinstance(p, PushProtocol):
+            out.extend(_push_conditions(p, seed))
+        elif isinstance(p, RotationProtocol):
+            out.extend(_rotation_conditions(p))
+        elif isinstance(p, VelocityProtocol):
+            out.append(_walk_condition(p, "velocity", any(e.same_walk(p) for e in shared_walks)))
+        elif isinstance(p, EnergyProtocol) and p.name not in shared:
+            out.append(_walk_condition(p, "energy", True))
+    return out
+
+
+def build_schedule(protocols: list[Protocol], controllers: list[str], seed: int = 0) -> list[dict]:
+    """The schedule rows (dicts keyed by :data:`SCHEDULE_COLUMNS`) in run order."""
+    rows: list[dict] = []
+    for k, cond in enumerate(conditions_for(protocols, seed)):
+        block = controllers if k % 2 == 0 else list(reversed(controllers))
+        for controller in block:
+            for rep in range(1, cond.repeats + 1):
+                row = {c: "" for c in SCHEDULE_COLUMNS}
+                row.update(cond.params)
+                row.update({
+                    "trial_id": ids.trial_id(cond.test, controller, cond.condition_id, rep),
+                    "test": cond.test, "protocol": cond.protocol, "controller": controller,
+                    "repeat": rep, "condition_id": cond.condition_id, "stop_rule": cond.stop_rule,
+                })
+                rows.append(row)
+    for i, row in enumerate(rows, start=1):
+        row["order"] = i
+    return rows

@@ -1,0 +1,52 @@
+"""The stop rules: which planned trials are not run because of earlier failures.
+
+- ``first_failure`` (the paper: "For each impulse, we attempt 5 trials ... and stop
+  testing at the first failure"): once a trial of a condition fell, the remaining
+  repeats of that condition are not run.
+- ``escalation``: as ``first_failure``, and every stronger impulse in the same
+  direction and duration (same controller) is not run either.
+- ``none``: every planned trial is run.
+"""
+from __future__ import annotations
+
+from typing import Iterable, Mapping
+
+
+def _float(x) -> float:
+    return float(x) if x not in ("", None) else float("nan")
+
+
+def trials_to_skip(schedule: Iterable[Mapping], fell_by_trial: Mapping[str, bool],
+                   recorded: set[str] | frozenset[str] = frozenset()) -> dict[str, str]:
+    """Trials that the stop rule removes, mapped to the reason (naming the failed trial).
+
+    ``schedule``: rows with ``trial_id, test, controller, condition_id, direction,
+    force_n, duration_ms, impulse_ns, stop_rule``. ``fell_by_trial``: outcome of the
+    trials done so far (True = fell). ``recorded``: trials that already have a record
+    (never skipped: what was recorded stays).
+    """
+    rows = [r for r in schedule if r["test"] == "push"]
+    failed = {}  # (controller, condition) -> first failed trial id (schedule order)
+    for r in sorted(rows, key=lambda r: int(r["order"])):
+        if fell_by_trial.get(r["trial_id"]) is True:
+            failed.setdefault((r["controller"], r["condition_id"]), r)
+    skip: dict[str, str] = {}
+    for r in rows:
+        tid = r["trial_id"]
+        if tid in recorded or tid in fell_by_trial:
+            continue
+        rule = r["stop_rule"]
+        if rule == "none":
+            continue
+        hit = failed.get((r["controller"], r["condition_id"]))
+        if hit is not None:
+            skip[tid] = f"stop rule {rule}: {hit['trial_id']} fell"
+            continue
+        if rule == "escalation":
+            for f in failed.values():
+                if (f["controller"] == r["controller"] and f["direction"] == r["direction"]
+                        and _float(f["duration_ms"]) == _float(r["duration_ms"])
+                        and _float(r["impulse_ns"]) > _float(f["impulse_ns"])):
+                    skip[tid] = f"stop rule escalation: weaker impulse {f['trial_id']} fell"
+                    break
+    return skip

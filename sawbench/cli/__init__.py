@@ -1,0 +1,1 @@
+"""The ``sawbench`` command line: a thin layer over the library."""

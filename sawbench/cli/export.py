@@ -1,0 +1,25 @@
+"""``sawbench export``: records as CSV, Parquet or JSON Lines."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ..records.progress import export_records
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``export`` command."""
+
+    @app.command()
+    def export(campaign_dir: Path = typer.Argument(..., help="Campaign folder."),
+               format: str = typer.Option("csv", "--format", "-f", help="csv, parquet or jsonl."),
+               out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output file (default: in the campaign)."),
+               all_versions: bool = typer.Option(False, "--all-versions", help="Every version, not only current.")):
+        """Export the records: the schedule joined with each trial's current record (or every version).
+
+        Example: `sawbench export out/c --format parquet`
+        """
+        path = export_records(campaign_dir, format, out, all_versions)
+        typer.echo(f"wrote {path}")

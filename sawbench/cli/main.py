@@ -1,0 +1,95 @@
+"""Entry point of the ``sawbench`` command: builds the typer app, translates errors once.
+
+Each command (group) lives in its own module of this package and adds itself with
+``register(app)``. Library errors (:class:`sawbench.errors.SawbenchError`) become a
+message on stderr and exit code 2; anything else is a bug and keeps its traceback.
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+
+import typer
+from rich.console import Console
+
+from .. import __version__
+from ..errors import SawbenchError
+
+app = typer.Typer(
+    name="sawbench", no_args_is_help=True, add_completion=False, rich_markup_mode="markdown",
+    help="Repeatable, quantitative evaluation of humanoid standing-and-walking controllers, on the robot "
+         "and in MuJoCo.\n\nExample: `sawbench plan protocols/push.yaml --controller a --out out/c`",
+)
+err_console = Console(stderr=True)
+
+#: Modules adding commands, in help order: (module, typer-group name or None).
+COMMAND_MODULES = [
+    ("plan", None), ("validate", None), ("schema", None), ("record", None), ("status", None),
+    ("history", None), ("export", None), ("report", None), ("simulate", None), ("serve", None),
+    ("device", "device"), ("demo", None),
+]
+
+
+def _version(value: bool):
+    if value:
+        typer.echo(f"sawbench {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="Print the version and exit.")):
+    """sawbench."""
+
+
+def _not_available(name: str, why: str):
+    def command():
+        err_console.print(f"sawbench {name}: not available in this installation ({why})")
+        raise typer.Exit(2)
+    command.__doc__ = f"(not available: {why})"
+    return command
+
+
+def _register_all() -> None:
+    for module, group in COMMAND_MODULES:
+        try:
+            mod = importlib.import_module(f"{__package__}.{module}")
+        except ModuleNotFoundError as exc:
+            if exc.name and exc.name.startswith("sawbench"):
+                app.command(name=module)(_not_available(module, "not available yet"))
+                continue
+            raise
+        if group:
+            app.add_typer(mod.app, name=group)
+        else:
+            mod.register(app)
+
+
+_register_all()
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the command line; library errors become a message and exit code 2."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except SawbenchError as exc:
+        err_console.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
+        sys.exit(exc.exit_code)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except KeyboardInterrupt:
+        err_console.print("interrupted; everything accepted so far is stored")
+        sys.exit(130)
+    except Exception as exc:  # click usage errors
+        import click
+        if isinstance(exc, click.exceptions.ClickException):
+            exc.show()
+            sys.exit(exc.exit_code)
+        if isinstance(exc, click.exceptions.Abort):
+            err_console.print("aborted")
+            sys.exit(130)
+        raise
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,106 @@
+"""``sawbench record``: put measurements into a campaign's store."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich.console import Console
+from rich.prompt import Prompt
+
+from ..campaign import load_campaign
+from ..errors import ValidationError
+from ..records import import_results, record_trial
+
+
+def _parse_sets(sets: list[str]) -> dict[str, str]:
+    values = {}
+    for s in sets:
+        if "=" not in s:
+            raise ValidationError(f"--set {s!r}: expected FIELD=VALUE, e.g. --set fell=false")
+        k, v = s.split("=", 1)
+        values[k.strip()] = v.strip()
+    return values
+
+
+def _parse_window(window: str | None) -> tuple[float, float] | None:
+    if window is None:
+        return None
+    try:
+        a, b = (float(x) for x in window.split(":"))
+    except ValueError:
+        raise ValidationError(f"--window {window!r}: expected START_S:END_S, e.g. --window 2.0:12.0") from None
+    if b <= a:
+        raise ValidationError(f"--window {window!r}: the end must come after the start")
+    return a, b
+
+
+def _print_stored(stored) -> None:
+    first, rest = stored[0], stored[1:]
+    typer.echo(f"recorded {first.trial_id} (version {first.version}, {first.status})")
+    for r in rest:
+        typer.echo(f"  not run: {r.trial_id} ({r.notes})")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``record`` command."""
+
+    @app.command()
+    def record(
+        campaign_dir: Path = typer.Argument(..., help="Campaign folder made by `sawbench plan`."),
+        trial: Optional[str] = typer.Option(None, "--trial", "-t", help="Trial id (see schedule.csv)."),
+        set_: List[str] = typer.Option([], "--set", help="FIELD=VALUE of the outcome; repeat for several."),
+        import_: Optional[Path] = typer.Option(None, "--import", help="Import a filled results.csv (all or nothing)."),
+        log: Optional[Path] = typer.Option(None, "--log", help="Motor log (CSV/Parquet/roadrunner pickle) for energy."),
+        log_format: Optional[Path] = typer.Option(None, "--log-format", help="YAML description of a log layout."),
+        window: Optional[str] = typer.Option(None, "--window", help="Walking window START_S:END_S of the log."),
+        device: Optional[str] = typer.Option(None, "--device", help="Serial port of the impulse applicator."),
+        reason: Optional[str] = typer.Option(None, "--reason", help="Why a recorded trial is corrected."),
+        operator: Optional[str] = typer.Option(None, "--operator", help="Who measured."),
+        allow_suspicious: bool = typer.Option(False, "--allow-suspicious",
+                                              help="Keep values that look like unit slips, flagged in notes."),
+    ):
+        """Record trial outcomes: one trial with --set, a filled CSV with --import, energy from a --log,
+        or (with no option) an interactive walk through the pending trials.
+
+        Examples:
+
+        `sawbench record out/c --trial push-a-+x-79N-200ms-r1 --set fell=false`
+
+        `sawbench record out/c --import out/c/results.csv`
+
+        `sawbench record out/c --trial velocity-a-1mps-0mps-10s-r1 --set distance_m=10.4 --log walk.csv`
+
+        `sawbench record out/c` (interactive; Ctrl-C to leave, run again to resume)
+        """
+        campaign = load_campaign(campaign_dir)
+        if import_ is not None:
+            stored = import_results(campaign, import_, operator=operator, allow_suspicious=allow_suspicious,
+                                    reason=reason)
+            n_run = sum(1 for r in stored if r.status != "not_run" or r.reason)
+            typer.echo(f"imported {len(stored)} record(s) from {import_} "
+                       f"({len(stored) - n_run} not run by the stop rule)")
+            return
+        if trial is None:
+            if set_ or log:
+                raise ValidationError("--set and --log need --trial ID")
+            from ..records.session import run_session
+            hook = None
+            console = Console()
+            if device:
+                from ..device.record_hook import device_hook
+                hook = device_hook(device, console=console)
+            n = run_session(campaign, lambda q: Prompt.ask(q, console=console), console,
+                            operator=operator, device_hook=hook)
+            typer.echo(f"recorded {n} trial(s)")
+            return
+        values = _parse_sets(set_)
+        extra = None
+        if log is not None:
+            from ..records.energy import energy_fields
+            extra = energy_fields(campaign, trial, log, _parse_window(window), log_format)
+            typer.echo(f"energy: {extra['positive_work_j']:.1f} J ({extra['work_definition']}) over "
+                       f"{extra['window_s'][0]:.2f}-{extra['window_s'][1]:.2f} s")
+        stored = record_trial(campaign, trial, values, operator=operator, reason=reason,
+                              allow_suspicious=allow_suspicious, extra=extra)
+        _print_stored(stored)

@@ -1,0 +1,46 @@
+"""``sawbench report``: metrics, figures, report.html and summary.json for campaigns."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+STEPS = ["loading records", "computing metrics", "writing tables", "drawing figures", "rendering HTML", "done"]
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``report`` command."""
+
+    @app.command()
+    def report(
+        campaign_dirs: list[Path] = typer.Argument(..., help="One or more campaign folders, reported together."),
+        out: Path = typer.Option(..., "--out", "-o", help="Output folder (created; files in it are replaced)."),
+        test: str = typer.Option("welch", "--continuous-test",
+                                 help="Test for continuous metrics: welch (Welch's t-test) or mannwhitney."),
+        pool_campaigns: bool = typer.Option(False, "--pool-campaigns",
+                                            help="Merge one controller's results across campaigns instead of "
+                                                 "reporting each campaign separately."),
+        robot_mass_kg: float = typer.Option(None, "--robot-mass-kg", min=0.0,
+                                            help="Robot mass, for the cost of transport."),
+    ):
+        """Report on campaigns: report.html, figures/, summary.json and tables/*.csv in OUT.
+
+        Example: `sawbench report out/c --out out/c-report`
+        """
+        from sawbench.report.build import build_report
+
+        console = Console()
+        with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
+                      console=console, transient=True) as bar:
+            task = bar.add_task("report", total=len(STEPS))
+
+            def step(name: str) -> None:
+                bar.update(task, description=name, completed=STEPS.index(name) if name in STEPS else 0)
+
+            result = build_report(campaign_dirs, out, continuous_test=test, pool_campaigns=pool_campaigns,
+                                  robot_mass_kg=robot_mass_kg, progress=step)
+        console.print(f"report: {result.html}")
+        console.print(f"summary: {result.summary} ({len(result.figures)} figure files, "
+                      f"{len(result.warnings)} warnings)")

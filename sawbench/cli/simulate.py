@@ -1,0 +1,55 @@
+"""``sawbench simulate``: run protocols or a campaign in MuJoCo and store ``source: sim`` records."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``simulate`` command."""
+
+    @app.command()
+    def simulate(
+        targets: List[Path] = typer.Argument(..., help="A campaign folder, or protocol YAML files to plan first."),
+        robot: Optional[str] = typer.Option(None, "--robot", "-r",
+                                            help="Robot profile name or YAML (default: the campaign's, else default-biped)."),
+        controller: Optional[str] = typer.Option(
+            None, "--controller", "-c",
+            help="Controller spec: a name, module:attr or spec YAML; NAME=SPEC[,NAME=SPEC] for a campaign of "
+                 "several controllers (default: the profile's default controller)."),
+        out: Optional[Path] = typer.Option(None, "--out", "-o", help="Campaign folder to plan into (protocols only)."),
+        workers: int = typer.Option(1, "--workers", "-j", min=1, help="Local worker processes."),
+        scheduler: Optional[str] = typer.Option(None, "--scheduler",
+                                                help="Dask scheduler address tcp://HOST:PORT (needs sawbench[dask])."),
+        seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the per-trial variation (default: the campaign's)."),
+        video: Optional[str] = typer.Option(None, "--video", metavar="TRIAL_ID",
+                                            help="Only render this trial to a video instead of running the schedule."),
+        video_out: Optional[Path] = typer.Option(None, "--video-out", help="Video file (.mp4 or .gif)."),
+        progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar."),
+    ):
+        """Run a campaign (or protocols) in simulation; records go to the campaign's store.
+
+        Recorded trials are skipped, so running the same command again resumes an
+        interrupted run. The stop rule applies as on hardware.
+
+        Example: `sawbench simulate protocols/velocity.yaml --robot digit --controller single-contact --out out/sim --workers 2`
+        """
+        from ..sim.runner import campaign_for, simulate_campaign
+
+        campaign_dir = campaign_for(list(targets), out, robot, controller, seed if seed is not None else 0)
+        if video is not None:
+            from ..sim.video import render_trial_video
+            info = render_trial_video(campaign_dir, video, video_out, robot=robot, controller=controller, seed=seed)
+            typer.echo(f"wrote {info['path']} ({info['frames']} frames, {info['backend']}); trial {info['status']}"
+                       + (f": {info['notes']}" if info["notes"] else ""))
+            return
+        s = simulate_campaign(campaign_dir, robot=robot, controller=controller, workers=workers,
+                              scheduler=scheduler, progress=progress, seed=seed)
+        typer.echo(f"simulated {s.trials_run} trial(s) of {s.trials_planned} in {s.wall_time_s:.1f} s "
+                   f"({s.trials_already_recorded} already recorded): {s.done} done ({s.fell} fell), "
+                   f"{s.not_run} not run by the stop rule, {s.aborted} aborted")
+        for line in s.errors[:10]:
+            typer.echo(f"  aborted: {line}")
+        typer.echo(f"  records: {Path(s.campaign_dir) / 'store.sqlite'}  (next: sawbench report {s.campaign_dir})")

@@ -1,0 +1,54 @@
+"""Errors of the impulse-applicator client; all are :class:`DeviceError`."""
+from __future__ import annotations
+
+from typing import Any
+
+from sawbench.errors import SawbenchError
+
+
+class DeviceError(SawbenchError):
+    """Any failure talking to the impulse applicator. Never leaves a call hanging."""
+
+
+class DeviceTimeout(DeviceError):
+    """The device did not answer within the timeout."""
+
+
+class DeviceDisconnected(DeviceError):
+    """The serial port is missing, vanished (unplugged) or failed with an OS error."""
+
+
+class ProtocolError(DeviceError):
+    """A line from the device was garbled, had a bad checksum or an unsupported version."""
+
+
+_HINTS = {
+    424: "turn the arm key switch ON",
+    423: "release the emergency stop, then DISARM to acknowledge",
+    425: "arm first (ARM, with the key switch ON)",
+    422: "choose a duration inside the device's limits",
+    409: "wait for the current fire to finish, or DISARM",
+    426: "no HX711 load cell is connected",
+}
+
+
+class CommandRefused(DeviceError):
+    """The device answered with a non-200 status code."""
+
+    def __init__(self, command: str, code: int, reason: str, fields: dict[str, str]):
+        self.command, self.code, self.reason, self.fields = command, code, reason, dict(fields)
+        extra = " ".join(f"{k}={v}" for k, v in fields.items())
+        hint = _HINTS.get(code)
+        msg = f"device refused {command!r}: {code} {reason}" + (f" ({extra})" if extra else "")
+        super().__init__(msg + (f"; {hint}" if hint else ""))
+
+
+class FireAborted(DeviceError):
+    """A fire started but was cut short (e-stop, key off, DISARM, guard); ``result`` has the timing."""
+
+    def __init__(self, result: Any):
+        self.result = result
+        super().__init__(
+            f"fire #{result.seq} aborted by {result.abort} after {result.duration_ms_measured:.3f} ms "
+            f"of {result.requested_ms} ms"
+        )

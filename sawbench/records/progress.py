@@ -1,0 +1,59 @@
+"""Campaign progress (``sawbench status``) and exports (``sawbench export``)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from ..errors import ValidationError
+from .frame import load_records
+from .store import Store
+
+STATUS_ORDER = ["done", "pending", "not_run", "aborted", "invalid"]
+EXPORT_FORMATS = ("csv", "parquet", "jsonl")
+
+
+def progress_table(campaign_dir: str | Path) -> pd.DataFrame:
+    """Counts of trials per test and controller by status (done, pending, not_run, ...)."""
+    df = load_records(campaign_dir)
+    table = (df.groupby(["test", "controller", "status"]).size().unstack("status", fill_value=0)
+             .reindex(columns=STATUS_ORDER, fill_value=0))
+    table["total"] = table.sum(axis=1)
+    if "push" in set(df["test"]):
+        push = df[(df.test == "push") & (df.status == "done")]
+        fell = push.groupby("controller")["fell"].apply(lambda s: int(s.astype(bool).sum()))
+        table["falls"] = [int(fell.get(c, 0)) if t == "push" else 0 for t, c in table.index]
+    return table.reset_index()
+
+
+def export_records(campaign_dir: str | Path, fmt: str, out: str | Path | None = None,
+                   all_versions: bool = False) -> Path:
+    """Write the records (current, or every version) as CSV, Parquet or JSON Lines.
+
+    Current records are joined with the schedule (the columns of
+    :func:`sawbench.records.load_records`); ``all_versions`` writes every stored
+    version as it was recorded (one JSON object per line for jsonl).
+    """
+    if fmt not in EXPORT_FORMATS:
+        raise ValidationError(f"--format: expected one of {', '.join(EXPORT_FORMATS)}, got {fmt!r}")
+    campaign_dir = Path(campaign_dir)
+    suffix = "_history" if all_versions else ""
+    out = Path(out) if out else campaign_dir / f"records{suffix}.{fmt}"
+    if all_versions:
+        with Store.open(campaign_dir) as store:
+            rows = [json.loads(p) for (p,) in store._conn.execute("SELECT payload FROM records ORDER BY seq")]
+        df = pd.DataFrame(rows)
+        if "sim" in df:
+            df["sim"] = df["sim"].map(lambda v: json.dumps(v) if v is not None else None)
+    else:
+        df = load_records(campaign_dir)
+    tmp = out.with_name(out.name + ".part")
+    if fmt == "csv":
+        df.to_csv(tmp, index=False)
+    elif fmt == "parquet":
+        df.astype({c: "string" for c in df.columns if df[c].dtype == object}).to_parquet(tmp, index=False)
+    else:
+        df.to_json(tmp, orient="records", lines=True, date_format="iso")
+    tmp.replace(out)
+    return out

@@ -1,0 +1,214 @@
+"""The record store: an append-only SQLite file inside the campaign folder.
+
+- WAL mode; every accepted entry (a record, or a record plus the trials its stop rule
+  skips) is one transaction, so a crash loses nothing accepted and leaves nothing half
+  written.
+- Append-only: a correction is a new version of the trial's record; the latest version
+  is current; the history stays readable.
+- ``meta.schema_version`` guards against an older sawbench opening a newer store.
+- Logs (energy) are copied into ``logs/`` under their sha256, so a report can be rebuilt
+  from the folder alone.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import sqlite3
+from pathlib import Path
+from typing import Iterable, Iterator
+
+import pydantic
+
+from ..errors import StoreBusy, StoreError
+from .models import Record
+
+STORE_FILE = "store.sqlite"
+STORE_SCHEMA_VERSION = 1
+_ADAPTER = pydantic.TypeAdapter(Record)
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS records (
+    seq INTEGER PRIMARY KEY AUTOINCREMENT,
+    trial_id TEXT NOT NULL,
+    version INTEGER NOT NULL,
+    status TEXT NOT NULL,
+    recorded_at TEXT NOT NULL,
+    payload TEXT NOT NULL,
+    UNIQUE (trial_id, version)
+);
+CREATE INDEX IF NOT EXISTS records_trial ON records (trial_id, version);
+"""
+
+
+class RecordConflict(StoreError):
+    """The trial was recorded by someone else since the caller last looked."""
+
+    def __init__(self, trial_id: str, expected: int, current: Record | None):
+        self.trial_id, self.expected, self.current = trial_id, expected, current
+        got = current.version if current else 0
+        super().__init__(
+            f"trial {trial_id} was recorded meanwhile (now at version {got}, expected {expected}); "
+            "review the current record and correct it with a reason if needed")
+
+
+def sha256_file(path: Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+class Store:
+    """Append-only store of trial records (use :meth:`create` / :meth:`open`)."""
+
+    #: How long a writer waits for another writer's transaction before "store busy".
+    busy_timeout_s: float = 10.0
+
+    def __init__(self, conn: sqlite3.Connection, folder: Path):
+        self._conn = conn
+        self.folder = folder
+
+    # -- opening -------------------------------------------------------------------
+    @classmethod
+    def create(cls, campaign_dir: str | Path) -> "Store":
+        """Create an empty store in ``campaign_dir`` (the folder must exist)."""
+        folder = Path(campaign_dir)
+        conn = cls._connect(folder / STORE_FILE)
+        with conn:
+            conn.executescript(_SCHEMA)
+            conn.execute("INSERT OR REPLACE INTO meta VALUES ('schema_version', ?)", (str(STORE_SCHEMA_VERSION),))
+        return cls(conn, folder)
+
+    @classmethod
+    def open(cls, campaign_dir: str | Path) -> "Store":
+        """Open the store of an existing campaign; refuses a newer schema."""
+        folder = Path(campaign_dir)
+        path = folder / STORE_FILE
+        if not path.exists():
+            raise StoreError(f"{path}: no record store here; is {folder} a campaign folder made by `sawbench plan`?")
+        conn = cls._connect(path)
+        try:
+            row = conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"{path}: not a sawbench store ({exc})") from None
+        version = int(row[0]) if row else 0
+        if version > STORE_SCHEMA_VERSION:
+            raise StoreError(f"{path}: store schema version {version} is newer than this sawbench supports "
+                             f"({STORE_SCHEMA_VERSION}); upgrade sawbench to read it")
+        if version < 1:
+            raise StoreError(f"{path}: store has no schema version; it was not made by sawbench")
+        return cls(conn, folder)
+
+    @classmethod
+    def _connect(cls, path: Path) -> sqlite3.Connection:
+        try:
+            conn = sqlite3.connect(path, timeout=cls.busy_timeout_s, isolation_level=None)
+            conn.execute(f"PRAGMA busy_timeout={int(cls.busy_timeout_s * 1000)}")
+            conn.execute("PRAGMA journal_mode=WAL")
+            conn.execute("PRAGMA synchronous=FULL")
+        except sqlite3.OperationalError as exc:
+            if "locked" in str(exc) or "busy" in str(exc):
+                raise StoreBusy(f"{path}: store busy, retry ({exc})") from None
+            raise StoreError(f"{path}: cannot open store: {exc}") from None
+        return conn
+
+    def close(self) -> None:
+        """Close the connection."""
+        self._conn.close()
+
+    def __enter__(self) -> "Store":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- writing -------------------------------------------------------------------
+    def append(self, record: Record, expected_version: int | None = None) -> Record:
+        """Append one record in its own transaction (see :meth:`append_many`)."""
+        return self.append_many([record], expected_version={record.trial_id: expected_version}
+                                if expected_version is not None else None)[0]
+
+    def append_many(self, records: Iterable[Record], expected_version: dict[str, int] | None = None) -> list[Record]:
+        """Append records atomically: all are stored, or none.
+
+        Each record's ``version`` must be one more than the trial's current version
+        (1 for a first record). ``expected_version`` maps trial ids to the version the
+        caller saw; a mismatch raises :class:`RecordConflict` and stores nothing.
+        """
+        records = list(records)
+        try:
+            self._conn.execute("BEGIN IMMEDIATE")
+        except sqlite3.OperationalError as exc:
+            raise StoreBusy(f"{self.folder / STORE_FILE}: store busy, retry ({exc})") from None
+        try:
+            for rec in records:
+                cur = self._latest_version(rec.trial_id)
+                if expected_version and rec.trial_id in expected_version and expected_version[rec.trial_id] != cur:
+                    raise RecordConflict(rec.trial_id, expected_version[rec.trial_id], self.latest(rec.trial_id))
+                if rec.version != cur + 1:
+                    raise StoreError(f"trial {rec.trial_id}: record version {rec.version} does not follow "
+                                     f"the current version {cur}")
+                self._conn.execute(
+                    "INSERT INTO records (trial_id, version, status, recorded_at, payload) VALUES (?,?,?,?,?)",
+                    (rec.trial_id, rec.version, rec.status, rec.recorded_at.isoformat(), rec.model_dump_json()))
+            self._conn.execute("COMMIT")
+        except BaseException:
+            self._conn.execute("ROLLBACK")
+            raise
+        return records
+
+    def store_log(self, path: str | Path) -> tuple[str, str]:
+        """Copy a log file into ``logs/`` under its sha256; return (sha256, relative path)."""
+        src = Path(path)
+        digest = sha256_file(src)
+        rel = Path("logs") / f"{digest}{''.join(src.suffixes[-2:]) or ''}"
+        dest = self.folder / rel
+        if not dest.exists():
+            dest.parent.mkdir(exist_ok=True)
+            tmp = dest.with_suffix(dest.suffix + ".part")
+            shutil.copyfile(src, tmp)
+            tmp.replace(dest)
+        return digest, rel.as_posix()
+
+    # -- reading -------------------------------------------------------------------
+    def _latest_version(self, trial_id: str) -> int:
+        row = self._conn.execute("SELECT MAX(version) FROM records WHERE trial_id=?", (trial_id,)).fetchone()
+        return int(row[0] or 0)
+
+    def latest(self, trial_id: str) -> Record | None:
+        """The current record of a trial, or None."""
+        row = self._conn.execute("SELECT payload FROM records WHERE trial_id=? ORDER BY version DESC LIMIT 1",
+                                 (trial_id,)).fetchone()
+        return _ADAPTER.validate_json(row[0]) if row else None
+
+    def history(self, trial_id: str) -> list[Record]:
+        """Every version of a trial's record, oldest first."""
+        rows = self._conn.execute("SELECT payload FROM records WHERE trial_id=? ORDER BY version", (trial_id,))
+        return [_ADAPTER.validate_json(r[0]) for r in rows]
+
+    def current(self) -> dict[str, Record]:
+        """The current record of every recorded trial, keyed by trial id."""
+        return {r.trial_id: r for r in self.iter_current()}
+
+    def iter_current(self) -> Iterator[Record]:
+        """Iterate over current records (latest version per trial)."""
+        rows = self._conn.execute(
+            "SELECT payload FROM records r WHERE version = (SELECT MAX(version) FROM records WHERE trial_id=r.trial_id)"
+            " ORDER BY seq")
+        for (payload,) in rows:
+            yield _ADAPTER.validate_json(payload)
+
+    def current_payloads(self) -> list[dict]:
+        """Current records as plain dicts (fast path for reports)."""
+        rows = self._conn.execute(
+            "SELECT r.payload FROM records r JOIN (SELECT trial_id, MAX(version) v FROM records GROUP BY trial_id) m"
+            " ON r.trial_id = m.trial_id AND r.version = m.v ORDER BY r.seq")
+        return [json.loads(p) for (p,) in rows]
+
+    def count(self) -> int:
+        """Number of stored record versions (all versions)."""
+        return int(self._conn.execute("SELECT COUNT(*) FROM records").fetchone()[0])

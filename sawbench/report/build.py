@@ -1,0 +1,297 @@
+"""Orchestrates a report: records -> metric tables -> figures, HTML, summary.json, CSVs.
+
+``compute_metrics`` is the pure part (DataFrames in, DataFrames out);
+``build_report`` loads campaign folders and writes everything to the output folder.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+import pandas as pd
+
+import sawbench
+from sawbench.errors import CampaignError
+from sawbench.report import (
+    checks,
+    compare,
+    continuous,
+    figures,
+    html,
+    push,
+    summary,
+    tolerance,
+)
+from sawbench.report.frame import EXCLUDED, NOT_RUN, PENDING, RUN
+from sawbench.report.stats import CONTINUOUS_TESTS
+
+TABLES = ("push", "impulse_tolerance", "rotation", "velocity", "energy", "comparisons", "sim_vs_hardware")
+MAX_WARNINGS_SHOWN = 50
+MAX_TABLE_ROWS = 400
+
+
+@dataclass
+class ReportResult:
+    """What ``build_report`` wrote, and the summary it wrote into ``summary.json``."""
+
+    out_dir: Path
+    html: Path
+    summary: Path
+    figures: list[Path] = field(default_factory=list)
+    tables: dict[str, Path] = field(default_factory=dict)
+    warnings: pd.DataFrame = field(default_factory=pd.DataFrame)
+    summary_doc: dict = field(default_factory=dict)
+
+
+def compute_metrics(records: pd.DataFrame, continuous_test: str = "welch") -> dict[str, pd.DataFrame]:
+    """All metric and comparison tables for a records DataFrame (see each module)."""
+    if continuous_test not in CONTINUOUS_TESTS:
+        raise ValueError(f"unknown continuous test {continuous_test!r}; available: {', '.join(CONTINUOUS_TESTS)}")
+    values = compare.trial_values(records)
+    source_rows = compare.compare_sources(records, continuous_test, values)
+    tables = {
+        "push": push.push_success(records),
+        "impulse_tolerance": tolerance.impulse_tolerance(records),
+        "rotation": continuous.rotation_accuracy(records),
+        "velocity": continuous.velocity_accuracy(records),
+        "energy": continuous.energy_efficiency(records),
+    }
+    tables["comparisons"] = pd.concat(
+        [t for t in (compare.compare_controllers(records, continuous_test, values), source_rows) if not t.empty]
+        or [pd.DataFrame(columns=compare.COMPARISON_COLUMNS)], ignore_index=True)
+    tables["sim_vs_hardware"] = compare.sim_vs_hardware(source_rows)
+    return tables
+
+
+def label_campaigns(records: pd.DataFrame, pool: bool = False) -> pd.DataFrame:
+    """Keep results of one controller from different campaigns apart unless ``pool``.
+
+    When the same controller and source appear in several campaigns (this month against
+    last), the controller is reported as ``"name [campaign_id]"`` so the two runs are
+    compared rather than silently merged.
+    """
+    if pool or records.empty:
+        return records
+    n = records.groupby(["controller", "source"])["campaign_id"].transform("nunique")
+    out = records.copy()
+    split = n > 1
+    out.loc[split, "controller"] = out.loc[split, "controller"].astype(str) + " [" + \
+        out.loc[split, "campaign_id"].astype(str) + "]"
+    return out
+
+
+def _counts(df: pd.DataFrame) -> dict:
+    s = df["status"].astype(str)
+    return {"planned": len(df), "done": int((s == RUN).sum()), "not_run": int((s == NOT_RUN).sum()),
+            "pending": int((s == PENDING).sum()), "excluded": int(s.isin(EXCLUDED).sum()),
+            "aborted": int((s == "aborted").sum()), "invalid": int((s == "invalid").sum())}
+
+
+def _date(v) -> str | None:
+    if v is None or pd.isna(v):
+        return None
+    return pd.Timestamp(v).isoformat()
+
+
+def campaign_headers(records: pd.DataFrame, campaigns: dict | None = None) -> list[dict]:
+    """One header per campaign: protocols and hashes, controllers, sources, dates, counts."""
+    campaigns = campaigns or {}
+    heads = []
+    for cid, df in records.groupby("campaign_id", sort=True):
+        meta = campaigns.get(cid)
+        protos = {}
+        if "protocol" in df:
+            for name, h in df[["protocol", "protocol_hash"]].drop_duplicates().itertuples(index=False):
+                if not pd.isna(name):
+                    protos.setdefault(str(name), set()).add(None if pd.isna(h) else str(h))
+        if meta is not None and getattr(meta, "protocol_hashes", None):
+            for name, h in dict(meta.protocol_hashes).items():
+                protos.setdefault(str(name), set()).add(str(h))
+        recorded = pd.to_datetime(df["recorded_at"], utc=True, errors="coerce") if "recorded_at" in df else pd.Series([], dtype="datetime64[ns, UTC]")
+        heads.append({
+            "campaign_id": str(cid),
+            "robot": (str(meta.robot) if meta is not None and getattr(meta, "robot", None)
+                      else (str(df["robot"].dropna().iloc[0]) if "robot" in df and df["robot"].notna().any() else None)),
+            "created_at": _date(getattr(meta, "created_at", None)) if meta is not None else None,
+            "protocols": [{"name": n, "hash": ", ".join(sorted(h for h in hs if h)) or None}
+                          for n, hs in sorted(protos.items())],
+            "controllers": sorted(df["controller"].astype(str).unique()),
+            "sources": sorted(df.loc[df["status"] != PENDING, "source"].dropna().astype(str).unique()),
+            "first_recorded_at": _date(recorded.min()) if recorded.notna().any() else None,
+            "last_recorded_at": _date(recorded.max()) if recorded.notna().any() else None,
+            "counts": _counts(df),
+        })
+    return heads
+
+
+def load_campaign_records(campaign_dirs: list[Path], robot_mass_kg: float | None = None
+                          ) -> tuple[pd.DataFrame, dict]:
+    """Load and concatenate the records of several campaign folders."""
+    from sawbench.campaign import load_campaign
+    from sawbench.records import load_records
+
+    frames, metas = [], {}
+    for d in campaign_dirs:
+        d = Path(d)
+        if not d.is_dir():
+            raise CampaignError(f"campaign folder {str(d)!r} does not exist")
+        meta = load_campaign(d)
+        df = load_records(d, robot_mass_kg=robot_mass_kg)
+        metas[str(meta.campaign_id)] = meta
+        frames.append(df)
+    ids = [str(m) for m in metas]
+    if len(set(ids)) < len(campaign_dirs):
+        raise CampaignError("the same campaign was given twice: " + ", ".join(str(d) for d in campaign_dirs))
+    return pd.concat(frames, ignore_index=True), metas
+
+
+def build_report(campaign_dirs, out_dir: Path, *, continuous_test: str = "welch", pool_campaigns: bool = False,
+                 robot_mass_kg: float | None = None, template_dir: Path | None = None, formats=("png", "svg"),
+                 progress: Callable[[str], None] | None = None) -> ReportResult:
+    """Report on one or more campaign folders into ``out_dir``.
+
+    Writes ``report.html``, ``summary.json``, ``figures/`` and ``tables/<table>.csv``.
+    ``robot_mass_kg`` (when known) enables the cost of transport.
+    """
+    dirs = [Path(d) for d in ([campaign_dirs] if isinstance(campaign_dirs, (str, Path)) else campaign_dirs)]
+    if not dirs:
+        raise CampaignError("no campaign folder given")
+    if progress:
+        progress("loading records")
+    records, metas = load_campaign_records(dirs, robot_mass_kg)
+    return build_report_from_records(records, out_dir, campaigns=metas, continuous_test=continuous_test,
+                                     pool_campaigns=pool_campaigns, template_dir=template_dir, formats=formats,
+                                     progress=progress)
+
+
+def _warning_groups(warn: pd.DataFrame) -> list[dict]:
+    groups = []
+    for cat, g in warn.groupby("category", sort=False):
+        items = []
+        for r in g.head(MAX_WARNINGS_SHOWN).itertuples(index=False):
+            who = f"{r.controller} ({r.source})" if r.controller else ""
+            where = " ".join(p for p in (who, r.test, r.condition) if p)
+            items.append(f"{where}: {r.message}" if where else r.message)
+        groups.append({"category": cat, "count": len(g), "entries": items, "truncated": len(g) > MAX_WARNINGS_SHOWN})
+    return groups
+
+
+def _figure_entry(paths: dict[str, Path], name: str, caption: str) -> dict:
+    src = html.embed_png(paths["png"]) if "png" in paths else ""
+    return {"name": name, "src": src, "alt": caption, "caption": caption}
+
+
+def _render_figures(tables: dict[str, pd.DataFrame], fig_dir: Path, colours: dict, formats) -> tuple[dict, list[Path]]:
+    fmts = tuple(dict.fromkeys(("png",) + tuple(formats)))  # PNG is always made: it is what the HTML embeds
+    out = {"push": [], "tolerance": [], "rotation": [], "walk": []}
+    written: list[Path] = []
+
+    def save(fig, key, name, caption):
+        paths = figures.save_figure(fig, fig_dir, name, fmts)
+        written.extend(p for f, p in paths.items() if f in formats)
+        out[key].append(_figure_entry(paths, name, caption))
+        for f, p in paths.items():
+            if f not in formats:
+                p.unlink()
+
+    p = tables["push"]
+    if not p.empty:
+        for ctrl, src in figures._series(p):
+            save(figures.push_grid_figure(p, ctrl, src, colours), "push", figures.safe_name("push-grid", ctrl, src),
+                 f"Push success grid, {ctrl} ({src}): successes/trials per force and duration")
+        if (p["trials"] > 0).any():
+            save(figures.success_impulse_figure(p, tables["impulse_tolerance"], colours), "tolerance",
+                 "push-success-impulse", "Success rate against impulse with the pooled logistic fit")
+    if (tables["rotation"]["trials"] > 0).any() if not tables["rotation"].empty else False:
+        save(figures.rotation_figure(tables["rotation"], colours), "rotation", "rotation",
+             "Lateral drift and |angular error| per rotation duration (error bars: sample std)")
+    if (not tables["velocity"].empty and (tables["velocity"]["trials"] > 0).any()) or not tables["energy"].empty:
+        save(figures.walk_figure(tables["velocity"], tables["energy"], colours), "walk", "walk",
+             "Distance walked, mean velocity and positive work per metre (error bars: sample std)")
+    return out, written
+
+
+def _columns(names: list[str]) -> list[tuple[str, str]]:
+    return [(n, n.replace("_", " ")) for n in names]
+
+
+def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns: dict | None = None,
+                              continuous_test: str = "welch", pool_campaigns: bool = False,
+                              template_dir: Path | None = None, formats=("png", "svg"),
+                              progress: Callable[[str], None] | None = None,
+                              generated_at: datetime | None = None) -> ReportResult:
+    """Report on an already loaded records DataFrame (see :func:`build_report`)."""
+    step = progress or (lambda _msg: None)
+    out_dir = Path(out_dir)
+    (out_dir / "tables").mkdir(parents=True, exist_ok=True)
+    records = label_campaigns(records, pool_campaigns)
+    step("computing metrics")
+    tables = compute_metrics(records, continuous_test)
+    warn = checks.report_warnings(records)
+    generated_at = generated_at or datetime.now(timezone.utc)
+    heads = campaign_headers(records, campaigns)
+
+    step("writing tables")
+    table_paths = {}
+    for name in TABLES:
+        path = out_dir / "tables" / f"{name}.csv"
+        tables[name].to_csv(path, index=False)
+        table_paths[name] = path
+    warn_path = out_dir / "tables" / "warnings.csv"
+    warn.to_csv(warn_path, index=False)
+    table_paths["warnings"] = warn_path
+    doc = summary.build_summary(tables, heads, warn, sawbench.__version__, generated_at)
+    summary_path = summary.write_summary(doc, out_dir / "summary.json")
+
+    step("drawing figures")
+    colours = figures.controller_colours(records["controller"].astype(str).unique()) if len(records) else {}
+    figs, fig_paths = _render_figures(tables, out_dir / "figures", colours, formats)
+
+    step("rendering HTML")
+    t = tables
+    context = {
+        "title": "sawbench report: " + ", ".join(h["campaign_id"] for h in heads),
+        "generated_at": generated_at.strftime("%Y-%m-%d %H:%M UTC"),
+        "sawbench_version": sawbench.__version__,
+        "campaigns": heads,
+        "totals": _counts(records) if len(records) else _counts(pd.DataFrame({"status": []})),
+        "controllers": [{"name": c, "colour": col} for c, col in colours.items()],
+        "sources": sorted(records["source"].dropna().astype(str).unique()) if len(records) else [],
+        "warnings": _warning_groups(warn),
+        "push": {
+            "figures": figs["push"], "tolerance_figures": figs["tolerance"],
+            "table": html.html_table(t["push"], _columns(push.PUSH_COLUMNS), max_rows=MAX_TABLE_ROWS),
+            "tolerance_table": html.html_table(t["impulse_tolerance"], _columns(
+                ["controller", "source", "direction", "duration_ms", "status", "trials", "levels",
+                 "impulse_ns_50", "ci_low", "ci_high", "impulse_ns_90", "ci90_low", "ci90_high",
+                 "bracket_low_ns", "bracket_high_ns", "extrapolated_50", "extrapolated_90"]), max_rows=MAX_TABLE_ROWS),
+        },
+        "rotation": {"figures": figs["rotation"], "table": html.html_table(
+            t["rotation"], _columns(continuous.ROTATION_COLUMNS), max_rows=MAX_TABLE_ROWS)},
+        "velocity": {"figures": figs["walk"], "table": html.html_table(
+            t["velocity"], _columns(continuous.VELOCITY_COLUMNS[:10]), max_rows=MAX_TABLE_ROWS)},
+        "energy": {"table": html.html_table(t["energy"], _columns(
+            ["controller", "source", "commanded_m_s", "duration_s", "work_definition", "trials",
+             "positive_work_j_mean", "positive_work_j_std", "energy_j_per_m_mean", "energy_j_per_m_std",
+             "robot_mass_kg", "cost_of_transport_mean", "cost_of_transport_std"]), max_rows=MAX_TABLE_ROWS)},
+        "comparisons": {
+            "note": f"{summary.METHODS['comparisons']}. Pairs of controllers are compared within one source.",
+            "table": html.html_table(t["comparisons"][t["comparisons"]["kind"] == "controllers"], _columns(
+                ["metric", "condition", "controller_a", "controller_b", "source_a", "n_a", "n_b", "value_a",
+                 "value_b", "difference", "statistic_name", "statistic", "p_value", "p_value_holm", "test", "note"]),
+                max_rows=MAX_TABLE_ROWS),
+        },
+        "sim_hw": {
+            "note": summary.METHODS["sim_vs_hardware"] + ".",
+            "straddle": compare.velocity_command_straddle(t["velocity"]),
+            "table": html.html_table(t["sim_vs_hardware"], _columns(compare.SIM_HW_COLUMNS), max_rows=MAX_TABLE_ROWS),
+        },
+        "methods": [(k.replace("_", " "), v) for k, v in summary.METHODS.items()],
+    }
+    html_path = out_dir / "report.html"
+    html_path.write_text(html.render_report(context, template_dir), encoding="utf-8")
+    step("done")
+    return ReportResult(out_dir=out_dir, html=html_path, summary=summary_path, figures=fig_paths,
+                        tables=table_paths, warnings=warn, summary_doc=doc)

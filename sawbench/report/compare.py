@@ -1,0 +1,228 @@
+"""Comparisons: controller against controller, and simulation against hardware.
+
+Success (push) is compared with Fisher's exact test per condition and pooled over the
+conditions both groups ran; continuous metrics (|angular error|, drift, velocity, J/m)
+with Welch's t-test or the Mann-Whitney U test, named in every row. Holm-adjusted
+p-values are given over all rows of one comparison table, for readers who want a
+family-wise error rate; the raw p-value is the test's own.
+
+Simulation against hardware puts the two sources of one controller side by side; a gap
+is *flagged* when the test finds it significant (p < ``ALPHA``) or when the relative
+difference |hw - sim| / |hw| reaches ``GAP_THRESHOLD`` (10 %), e.g. 1.13 m/s on hardware
+against 0.97 m/s in simulation.
+"""
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+import pandas as pd
+
+from sawbench.report.continuous import energy_trials
+from sawbench.report.frame import RUN, prepare
+from sawbench.report.stats import FISHER, continuous_test, fisher_exact, holm_adjust
+
+ALPHA = 0.05
+GAP_THRESHOLD = 0.10
+COMPARISON_COLUMNS = [
+    "kind", "metric", "condition", "controller_a", "source_a", "controller_b", "source_b",
+    "n_a", "n_b", "value_a", "value_b", "difference", "statistic_name", "statistic", "p_value",
+    "p_value_holm", "test", "note",
+]
+SIM_HW_COLUMNS = ["controller", "metric", "condition", "hardware", "sim", "difference",
+                  "relative_difference", "n_hardware", "n_sim", "p_value", "test", "significant",
+                  "exceeds_threshold", "flagged", "note"]
+CONTINUOUS_METRICS = {
+    "rotation_abs_angle_error_deg": "|angular error| (deg)",
+    "rotation_drift_m": "drift (m)",
+    "velocity_m_s": "velocity (m/s)",
+    "energy_j_per_m": "energy (J/m)",
+}
+
+
+def _num(v: float) -> str:
+    return f"{v:g}"
+
+
+def trial_values(records: pd.DataFrame) -> pd.DataFrame:
+    """Long table of per-trial values: controller, source, metric, condition, value.
+
+    Push trials give value 1 (did not fall) or 0; the other metrics their measurement.
+    Only run trials appear.
+    """
+    parts = []
+    push = prepare(records, "push")
+    push = push[(push["status"] == RUN) & push["fell"].notna()]
+    if not push.empty:
+        parts.append(pd.DataFrame({
+            "controller": push["controller"], "source": push["source"], "metric": "push_success",
+            "direction": push["direction"],
+            "condition": push["direction"].astype(str) + ", " + push["force_n"].map(_num) + " N, "
+            + push["duration_ms"].map(_num) + " ms",
+            "value": (~push["fell"].astype(bool)).astype(float)}))
+    rot = prepare(records, "rotation")
+    rot = rot[(rot["status"] == RUN) & rot["angle_error_deg"].notna()]
+    if not rot.empty:
+        cond = rot["omega_rad_s"].map(_num) + " rad/s x " + rot["duration_s"].map(_num) + " s"
+        for metric, vals in (("rotation_abs_angle_error_deg", rot["angle_error_deg"].abs()),
+                             ("rotation_drift_m", rot["drift_m"])):
+            parts.append(pd.DataFrame({"controller": rot["controller"], "source": rot["source"],
+                                       "metric": metric, "condition": cond, "value": vals}))
+    vel = prepare(records, "velocity")
+    vel = vel[(vel["status"] == RUN) & vel["distance_m"].notna()]
+    if not vel.empty:
+        parts.append(pd.DataFrame({
+            "controller": vel["controller"], "source": vel["source"], "metric": "velocity_m_s",
+            "condition": _walk_condition(vel), "value": vel["distance_m"] / vel["duration_s"]}))
+    en = energy_trials(records)
+    if not en.empty:
+        parts.append(pd.DataFrame({
+            "controller": en["controller"], "source": en["source"], "metric": "energy_j_per_m",
+            "condition": _walk_condition(en) + ", " + en["work_definition"].astype(str),
+            "value": en["energy_j_per_m"]}))
+    if not parts:
+        return pd.DataFrame(columns=["controller", "source", "metric", "condition", "value", "direction"])
+    out = pd.concat(parts, ignore_index=True)
+    return out[out["value"].notna()]
+
+
+def _walk_condition(df: pd.DataFrame) -> pd.Series:
+    return ("vx " + df["velocity_x_m_s"].fillna(0).map(_num) + ", vy " + df["velocity_y_m_s"].fillna(0).map(_num)
+            + " m/s x " + df["duration_s"].map(_num) + " s")
+
+
+def _compare(a: np.ndarray, b: np.ndarray, metric: str, kind: str) -> dict:
+    if metric == "push_success":
+        ka, kb = int(a.sum()), int(b.sum())
+        r = fisher_exact(ka, a.size, kb, b.size)
+        stat_name = "odds ratio"
+    else:
+        r = continuous_test(a, b, kind)
+        stat_name = "t" if kind == "welch" else "U"
+    va, vb = float(np.mean(a)), float(np.mean(b))
+    return dict(n_a=int(a.size), n_b=int(b.size), value_a=va, value_b=vb, difference=va - vb,
+                statistic_name=stat_name, statistic=r.statistic, p_value=r.p_value, test=r.test,
+                note=r.note)
+
+
+def _pairs_in(values: pd.DataFrame, pair_key: str, fixed_key: str, kind: str, pairs=None) -> list[dict]:
+    """Compare every pair of ``pair_key`` groups within each (metric, condition, fixed_key)."""
+    rows = []
+    arrays = {k: g["value"].to_numpy(float) for k, g in
+              values.groupby(["metric", "condition", fixed_key, pair_key], sort=True)}
+    by_cond: dict[tuple, list] = {}
+    for (metric, cond, fixed, member) in arrays:
+        by_cond.setdefault((metric, cond, fixed), []).append(member)
+    for (metric, cond, fixed), members in by_cond.items():
+        candidate = pairs if pairs is not None else combinations(sorted(members), 2)
+        for a, b in candidate:
+            if a not in members or b not in members:
+                continue
+            res = _compare(arrays[(metric, cond, fixed, a)], arrays[(metric, cond, fixed, b)], metric, kind)
+            rows.append(dict(metric=metric, condition=cond, a=a, b=b, fixed=fixed, **res))
+    return rows
+
+
+def _pooled_push(values: pd.DataFrame, pair_key: str, fixed_key: str, pairs=None) -> list[dict]:
+    """Fisher's test on push success pooled over the conditions both groups ran."""
+    push = values[values["metric"] == "push_success"]
+    rows = []
+    for fixed, grp in push.groupby(fixed_key, sort=True):
+        members = sorted(grp[pair_key].unique())
+        candidate = pairs if pairs is not None else combinations(members, 2)
+        for a, b in candidate:
+            if a not in members or b not in members:
+                continue
+            ga, gb = grp[grp[pair_key] == a], grp[grp[pair_key] == b]
+            shared = set(ga["condition"]) & set(gb["condition"])
+            ga, gb = ga[ga["condition"].isin(shared)], gb[gb["condition"].isin(shared)]
+            scopes = [("all shared conditions", ga, gb)]
+            for d in sorted(set(ga["direction"])):
+                scopes.append((f"{d}, all shared conditions", ga[ga["direction"] == d], gb[gb["direction"] == d]))
+            for label, sa, sb in scopes:
+                if sa.empty or sb.empty:
+                    continue
+                res = _compare(sa["value"].to_numpy(float), sb["value"].to_numpy(float), "push_success", "welch")
+                rows.append(dict(metric="push_success_pooled", condition=label, a=a, b=b, fixed=fixed, **res))
+    return rows
+
+
+def compare_controllers(records: pd.DataFrame, continuous: str = "welch",
+                        values: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Every pair of controllers within each source, per condition and pooled (push).
+
+    ``values`` (from :func:`trial_values`) may be passed to avoid recomputing them.
+    """
+    values = trial_values(records) if values is None else values
+    rows = _pairs_in(values, "controller", "source", continuous) + _pooled_push(values, "controller", "source")
+    out = pd.DataFrame([{**r, "kind": "controllers", "controller_a": r["a"], "controller_b": r["b"],
+                         "source_a": r["fixed"], "source_b": r["fixed"]} for r in rows],
+                       columns=COMPARISON_COLUMNS)
+    out["p_value_holm"] = holm_adjust(out["p_value"]) if len(out) else []
+    return out[COMPARISON_COLUMNS]
+
+
+def compare_sources(records: pd.DataFrame, continuous: str = "welch",
+                    values: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Hardware against simulation for each controller that has both, as comparison rows."""
+    values = trial_values(records) if values is None else values
+    pairs = [("hardware", "sim")]
+    rows = _pairs_in(values, "source", "controller", continuous, pairs) + \
+        _pooled_push(values, "source", "controller", pairs)
+    out = pd.DataFrame([{**r, "kind": "sim_vs_hardware", "source_a": r["a"], "source_b": r["b"],
+                         "controller_a": r["fixed"], "controller_b": r["fixed"]} for r in rows],
+                       columns=COMPARISON_COLUMNS)
+    out["p_value_holm"] = holm_adjust(out["p_value"]) if len(out) else []
+    return out[COMPARISON_COLUMNS]
+
+
+def sim_vs_hardware(source_rows: pd.DataFrame, alpha: float = ALPHA,
+                    threshold: float = GAP_THRESHOLD) -> pd.DataFrame:
+    """Side-by-side table from :func:`compare_sources` rows, with the gap flags.
+
+    ``difference`` = hardware - sim; ``relative_difference`` = difference / |hardware|.
+    ``note`` carries the test's note (e.g. too few trials for a test).
+    """
+    if source_rows.empty:
+        return pd.DataFrame(columns=SIM_HW_COLUMNS)
+    r = source_rows
+    hw, sim = r["value_a"].astype(float), r["value_b"].astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rel = (hw - sim) / hw.abs()
+    significant = r["p_value"].astype(float) < alpha
+    exceeds = rel.abs() >= threshold
+    out = pd.DataFrame({
+        "controller": r["controller_a"], "metric": r["metric"], "condition": r["condition"],
+        "hardware": hw, "sim": sim, "difference": hw - sim, "relative_difference": rel,
+        "n_hardware": r["n_a"], "n_sim": r["n_b"], "p_value": r["p_value"], "test": r["test"],
+        "significant": significant, "exceeds_threshold": exceeds, "flagged": significant | exceeds,
+        "note": r["note"],
+    })
+    return out[SIM_HW_COLUMNS].reset_index(drop=True)
+
+
+def velocity_command_straddle(velocity: pd.DataFrame) -> list[str]:
+    """Messages for controllers whose hardware and sim velocities lie on both sides of the command."""
+    msgs = []
+    if velocity.empty:
+        return msgs
+    for (ctrl, cmd, dur), g in velocity.groupby(["controller", "commanded_m_s", "duration_s"]):
+        vals = dict(zip(g["source"], g["velocity_m_s_mean"]))
+        if "hardware" in vals and "sim" in vals and cmd > 0:
+            hw, sim = vals["hardware"], vals["sim"]
+            if (hw - cmd) * (sim - cmd) < 0:
+                msgs.append(f"{ctrl}: {hw:.2f} m/s on hardware vs {sim:.2f} m/s in simulation for a "
+                            f"{cmd:g} m/s x {dur:g} s command (one overshoots, the other undershoots)")
+    return msgs
+
+
+__all__ = [
+    "ALPHA",
+    "FISHER",
+    "GAP_THRESHOLD",
+    "compare_controllers",
+    "compare_sources",
+    "sim_vs_hardware",
+    "trial_values",
+    "velocity_command_straddle",
+]

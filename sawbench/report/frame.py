@@ -1,0 +1,133 @@
+"""Checks and normalises the records DataFrame the metric functions work on.
+
+The input is what :func:`sawbench.records.load_records` returns (one row per planned
+trial), possibly concatenated over several campaigns. Metric functions call
+:func:`prepare` so they also accept frames built by hand (tests, notebooks) as long as
+the columns they need are present.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from sawbench.errors import ValidationError
+
+#: Trial statuses and what the report does with them.
+RUN = "done"  # run; counts in every metric
+NOT_RUN = "not_run"  # skipped by the stop rule; shown, never counted as a failure
+PENDING = "pending"  # planned, no record yet: the condition is incomplete
+EXCLUDED = ("aborted", "invalid")  # recorded but unusable; shown and excluded
+
+BASE_COLUMNS = ("campaign_id", "trial_id", "test", "controller", "source", "status")
+TEST_COLUMNS = {
+    "push": ("direction", "force_n", "duration_ms", "fell"),
+    "rotation": ("omega_rad_s", "duration_s", "angle_error_deg", "drift_m"),
+    "velocity": ("velocity_x_m_s", "velocity_y_m_s", "duration_s", "distance_m"),
+    "energy": ("velocity_x_m_s", "velocity_y_m_s", "duration_s", "distance_m", "positive_work_j"),
+}
+OPTIONAL_COLUMNS = (
+    "impulse_ns", "measures_energy", "robot_mass_kg", "work_definition", "protocol",
+    "protocol_hash", "recorded_at", "measured_force_n", "measured_duration_ms", "robot",
+    "steps_taken",
+)
+
+
+def _as_bool(series: pd.Series) -> pd.Series:
+    """Map True/False/1/0/"true"/"false" to a nullable boolean; anything else is NA."""
+    # 1/0 and 1.0/0.0 hash like True/False, so the bool keys cover them too.
+    mapping = {True: True, False: False, "true": True, "false": False, "True": True, "False": False}
+    return series.map(lambda v: mapping.get(v, pd.NA) if not _isna(v) else pd.NA).astype("boolean")
+
+
+def _isna(v) -> bool:
+    try:
+        return bool(pd.isna(v))
+    except (TypeError, ValueError):
+        return False
+
+
+def prepare(records: pd.DataFrame, test: str | None = None) -> pd.DataFrame:
+    """Return a copy of ``records`` with the columns the report needs, typed.
+
+    Raises :class:`ValidationError` naming every missing column. Optional columns
+    absent from the frame are added as NaN. When ``test`` is given only that test's rows
+    are kept (velocity rows are also kept for ``test="energy"`` when they measure energy).
+    """
+    needed = list(BASE_COLUMNS)
+    if test is not None:
+        needed += list(TEST_COLUMNS[test])
+    missing = [c for c in needed if c not in records.columns]
+    if missing:
+        raise ValidationError(
+            "the records table lacks columns the report needs",
+            [f"column {c!r} is missing (expected as in sawbench.records.load_records)" for c in missing],
+        )
+    df = records.copy()
+    for col in OPTIONAL_COLUMNS + tuple(c for cols in TEST_COLUMNS.values() for c in cols):
+        if col not in df.columns:
+            df[col] = np.nan
+    if test is not None:
+        if test == "energy":
+            walk = df["test"].isin(["energy", "velocity"])
+            df = df[walk & (df["test"].eq("energy") | df["positive_work_j"].notna())]
+        else:
+            df = df[df["test"] == test]
+    df["status"] = df["status"].fillna(PENDING).astype(str)
+    df["controller"] = df["controller"].astype(str)
+    df["source"] = fill_source(df)
+    for col in ("force_n", "duration_ms", "impulse_ns", "omega_rad_s", "duration_s",
+                "angle_error_deg", "drift_m", "velocity_x_m_s", "velocity_y_m_s",
+                "distance_m", "positive_work_j", "robot_mass_kg", "measured_force_n",
+                "measured_duration_ms"):
+        df[col] = pd.to_numeric(df[col], errors="coerce")
+    df["fell"] = _as_bool(df["fell"])
+    # The impulse is F * dt; recompute where the schedule did not carry it.
+    computed = df["force_n"] * df["duration_ms"] / 1000.0
+    df["impulse_ns"] = df["impulse_ns"].where(df["impulse_ns"].notna(), computed)
+    return df
+
+
+UNRECORDED = "unrecorded"
+
+
+def fill_source(df: pd.DataFrame) -> pd.Series:
+    """The source of each row; pending trials (no record yet) take their campaign's.
+
+    A trial without a record has no source. It belongs with the recorded trials of the
+    same campaign, controller and test, so it takes their source when that is unambiguous
+    (else that of the campaign and controller, else the campaign's only source, else
+    ``"unrecorded"``): that keeps an incomplete condition in the same table row as its
+    recorded trials.
+    """
+    src = df["source"].astype(object).where(df["source"].notna(), None)
+    if src.notna().all():
+        return src.astype(str)
+    known = df[src.notna()]
+    levels = [["campaign_id", "controller", "test"], ["campaign_id", "controller"], ["campaign_id"]]
+    lookups = [known.groupby(keys)["source"].unique() for keys in levels]
+    out = src.copy()
+    missing = src.isna()
+    for idx, cid, ctrl, test in zip(df.index[missing], df["campaign_id"][missing], df["controller"][missing],
+                                    df["test"][missing]):
+        out[idx] = UNRECORDED
+        for key, lookup in zip(((cid, ctrl, test), (cid, ctrl), cid), lookups):
+            cands = lookup.get(key)
+            if cands is not None and len(cands) == 1:
+                out[idx] = str(cands[0])
+                break
+    return out.astype(str)
+
+
+def status_counts(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    """Per group of ``keys``: planned, run (done), not_run, pending and excluded counts."""
+    s = df["status"]
+    flags = pd.DataFrame({
+        "planned": np.ones(len(df), dtype=int),
+        "run": (s == RUN).astype(int).to_numpy(),
+        "not_run": (s == NOT_RUN).astype(int).to_numpy(),
+        "pending": (s == PENDING).astype(int).to_numpy(),
+        "excluded": s.isin(EXCLUDED).astype(int).to_numpy(),
+    }, index=df.index)
+    for k in keys:
+        flags[k] = df[k]
+    return flags.groupby(keys, dropna=False, sort=True).sum().reset_index()

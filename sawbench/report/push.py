@@ -1,0 +1,58 @@
+"""Metric 1: standing fall percentage, as success rate per push condition.
+
+A trial succeeds when the robot did not fall. Only trials that were run (status
+``done``) count; trials the stop rule skipped (``not_run``) are excluded from the rate
+and reported in their own column, as are pending and aborted/invalid trials.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from sawbench.report.frame import RUN, prepare, status_counts
+from sawbench.report.stats import CONFIDENCE, wilson_interval
+
+PUSH_KEYS = ["controller", "source", "direction", "force_n", "duration_ms"]
+PUSH_COLUMNS = PUSH_KEYS + [
+    "impulse_ns", "trials", "successes", "success_rate", "ci_low", "ci_high",
+    "planned", "not_run", "pending", "excluded",
+]
+
+
+def push_success(records: pd.DataFrame, confidence: float = CONFIDENCE) -> pd.DataFrame:
+    """Success rate with a Wilson interval per controller x source x direction x force x duration.
+
+    Columns: the keys, ``impulse_ns`` (F*dt), ``trials`` (run), ``successes``,
+    ``success_rate`` (NaN when nothing was run), ``ci_low``/``ci_high``, and the
+    ``planned``, ``not_run`` (stop rule), ``pending`` and ``excluded`` counts.
+    A done trial without a ``fell`` value cannot be scored and counts as excluded.
+    """
+    df = prepare(records, "push")
+    if df.empty:
+        return pd.DataFrame(columns=PUSH_COLUMNS)
+    unscored = (df["status"] == RUN) & df["fell"].isna()
+    df.loc[unscored, "status"] = "invalid"
+    counts = status_counts(df, PUSH_KEYS)
+    run = df[df["status"] == RUN]
+    succ = (~run["fell"].astype(bool)).astype(int).groupby(
+        [run[k] for k in PUSH_KEYS], dropna=False).sum().rename("successes").reset_index()
+    out = counts.merge(succ, on=PUSH_KEYS, how="left")
+    out["successes"] = out["successes"].fillna(0).astype(int)
+    out["trials"] = out.pop("run").astype(int)
+    out["impulse_ns"] = out["force_n"] * out["duration_ms"] / 1000.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out["success_rate"] = np.where(out["trials"] > 0, out["successes"] / out["trials"], np.nan)
+    out["ci_low"], out["ci_high"] = wilson_interval(out["successes"], out["trials"], confidence)
+    return out[PUSH_COLUMNS].sort_values(PUSH_KEYS, ignore_index=True)
+
+
+def pooled_push(push: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    """Sum ``push_success`` rows over everything but ``keys`` (e.g. per direction)."""
+    if push.empty:
+        return pd.DataFrame(columns=keys + ["trials", "successes", "success_rate", "ci_low", "ci_high"])
+    g = push.groupby(keys, sort=True)[["trials", "successes", "not_run", "pending", "excluded"]].sum()
+    g = g.reset_index()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g["success_rate"] = np.where(g["trials"] > 0, g["successes"] / g["trials"], np.nan)
+    g["ci_low"], g["ci_high"] = wilson_interval(g["successes"], g["trials"])
+    return g

@@ -1,0 +1,120 @@
+"""Small statistical building blocks of the report: intervals, spreads and tests.
+
+Everything here is a pure function of numbers; no DataFrames, no plotting. The report
+states which method produced each number, so every function here has one name that the
+report and ``summary.json`` use for it (``WILSON``, ``WELCH``, ...).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats as _st
+
+CONFIDENCE = 0.95
+WILSON = "wilson score interval"
+FISHER = "Fisher's exact test (two-sided)"
+WELCH = "Welch's t-test (two-sided)"
+MANN_WHITNEY = "Mann-Whitney U test (two-sided)"
+CONTINUOUS_TESTS = {"welch": WELCH, "mannwhitney": MANN_WHITNEY}
+
+
+def z_value(confidence: float = CONFIDENCE) -> float:
+    """Two-sided standard-normal quantile for ``confidence`` (1.959964 for 95 %)."""
+    return float(_st.norm.ppf(0.5 + confidence / 2.0))
+
+
+def wilson_interval(successes, trials, confidence: float = CONFIDENCE):
+    """Wilson score interval for a binomial proportion, vectorised.
+
+    Returns ``(low, high)`` arrays (or floats for scalar input). Where ``trials`` is 0
+    the proportion is undefined and both bounds are NaN. Unlike the Wald interval it
+    stays inside [0, 1] and does not collapse to a point at 0/n or n/n, which matters
+    here: 5/5 is the most common push result.
+    """
+    k = np.asarray(successes, dtype=float)
+    n = np.asarray(trials, dtype=float)
+    z = z_value(confidence)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = k / n
+        denom = 1.0 + z * z / n
+        centre = (p + z * z / (2.0 * n)) / denom
+        half = z / denom * np.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n))
+        low = np.where(n > 0, np.clip(centre - half, 0.0, 1.0), np.nan)
+        high = np.where(n > 0, np.clip(centre + half, 0.0, 1.0), np.nan)
+    if low.ndim == 0:
+        return float(low), float(high)
+    return low, high
+
+
+def sample_std(values) -> float:
+    """Sample standard deviation (ddof=1); NaN with fewer than two values (never 0)."""
+    v = np.asarray(values, dtype=float)
+    v = v[~np.isnan(v)]
+    return float(np.std(v, ddof=1)) if v.size >= 2 else math.nan
+
+
+@dataclass(frozen=True)
+class TestResult:
+    """The outcome of one two-group test, as the report shows it."""
+
+    test: str
+    statistic: float
+    p_value: float
+    note: str = ""
+
+
+def fisher_exact(successes_a: int, trials_a: int, successes_b: int, trials_b: int) -> TestResult:
+    """Fisher's exact test on the 2x2 table (success, failure) x (group a, group b).
+
+    The statistic is the sample odds ratio (may be 0 or inf). With an empty group the
+    test is undefined and the p-value is NaN.
+    """
+    if trials_a <= 0 or trials_b <= 0:
+        return TestResult(FISHER, math.nan, math.nan, "a group has no trials run")
+    table = [[successes_a, trials_a - successes_a], [successes_b, trials_b - successes_b]]
+    res = _st.fisher_exact(table, alternative="two-sided")
+    return TestResult(FISHER, float(res.statistic), float(res.pvalue))
+
+
+def continuous_test(a, b, kind: str = "welch") -> TestResult:
+    """Compare two samples with Welch's t-test (``kind="welch"``) or Mann-Whitney U.
+
+    Needs at least two values per group; otherwise the p-value is NaN and ``note``
+    says why. Two constant, identical samples give p = 1 (no evidence of a difference)
+    rather than the NaN scipy would return.
+    """
+    if kind not in CONTINUOUS_TESTS:
+        raise ValueError(f"unknown test {kind!r}; available: {', '.join(CONTINUOUS_TESTS)}")
+    name = CONTINUOUS_TESTS[kind]
+    x = np.asarray(a, dtype=float)
+    y = np.asarray(b, dtype=float)
+    x, y = x[~np.isnan(x)], y[~np.isnan(y)]
+    if x.size < 2 or y.size < 2:
+        return TestResult(name, math.nan, math.nan, "fewer than 2 trials in a group")
+    if kind == "welch":
+        if np.ptp(x) == 0 and np.ptp(y) == 0:
+            if x[0] == y[0]:
+                return TestResult(name, 0.0, 1.0, "both groups constant and equal")
+            return TestResult(name, math.inf, 0.0, "both groups constant, different values")
+        res = _st.ttest_ind(x, y, equal_var=False)
+    else:
+        res = _st.mannwhitneyu(x, y, alternative="two-sided")
+    return TestResult(name, float(res.statistic), float(res.pvalue))
+
+
+def holm_adjust(p_values) -> np.ndarray:
+    """Holm-Bonferroni adjusted p-values (NaN entries are ignored and stay NaN)."""
+    p = np.asarray(p_values, dtype=float)
+    out = np.full_like(p, np.nan)
+    ok = np.flatnonzero(~np.isnan(p))
+    m = ok.size
+    if m == 0:
+        return out
+    order = ok[np.argsort(p[ok], kind="stable")]
+    running = 0.0
+    for rank, idx in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * p[idx]))
+        out[idx] = running
+    return out

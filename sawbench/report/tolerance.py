@@ -1,0 +1,185 @@
+"""Impulse tolerance: the impulse (N*s) a controller withstands with 50 % and 90 % success.
+
+Method (named ``METHOD`` in ``summary.json``): a binomial logistic regression of success
+on impulse, logit P(success) = b0 + b1 * J, fitted by maximum likelihood (Newton-Raphson
+on the grouped binomial likelihood). The impulse at success probability p is
+J_p = (logit(p) - b0) / b1, and its 95 % confidence interval is Fieller's interval for
+that ratio, computed from the inverse observed information. Fieller's interval can be
+unbounded when the slope is not clearly away from zero; then no interval is given.
+
+Where the data cannot support a fit the row says so in ``status`` instead of
+extrapolating: ``no_trials``, ``no_failures`` / ``no_successes`` (with the tested range),
+``too_few_levels`` (fewer than three distinct impulses), ``separated`` (some impulse
+splits all successes from all failures, so no finite maximum-likelihood estimate exists;
+the bracketing impulses are given), ``slope_not_negative`` (success does not fall with
+impulse). An estimate outside the tested impulse range is kept but flagged
+(``extrapolated_50`` / ``extrapolated_90``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from sawbench.report.frame import RUN, prepare
+from sawbench.report.stats import CONFIDENCE, z_value
+
+METHOD = "logistic regression (maximum likelihood, Newton-Raphson); Fieller 95% interval"
+MIN_LEVELS = 3
+TOLERANCE_COLUMNS = [
+    "controller", "source", "direction", "duration_ms", "impulse_ns_50", "ci_low", "ci_high",
+    "impulse_ns_90", "ci90_low", "ci90_high", "status", "levels", "trials", "successes",
+    "impulse_min_ns", "impulse_max_ns", "bracket_low_ns", "bracket_high_ns",
+    "extrapolated_50", "extrapolated_90", "intercept", "slope_per_ns", "method",
+]
+
+
+def fit_logistic(impulse, trials, successes, max_iter: int = 100, tol: float = 1e-10):
+    """Maximum-likelihood fit of logit p = b0 + b1 * x on grouped binomial data.
+
+    Returns ``(b0, b1, cov)`` where ``cov`` is the 2x2 inverse observed information.
+    The impulse is standardised internally for conditioning. Raises ``ArithmeticError``
+    when Newton-Raphson does not converge (separation should be excluded beforehand).
+    """
+    x = np.asarray(impulse, float)
+    n = np.asarray(trials, float)
+    k = np.asarray(successes, float)
+    mu, sd = np.average(x, weights=n), np.sqrt(np.cov(x, aweights=n)) if len(x) > 1 else 1.0
+    sd = float(sd) if sd > 0 else 1.0
+    X = np.column_stack([np.ones_like(x), (x - mu) / sd])
+    beta = np.zeros(2)
+
+    def loglik(b):
+        eta = X @ b
+        return float(np.sum(k * eta - n * np.logaddexp(0.0, eta)))
+
+    ll = loglik(beta)
+    for _ in range(max_iter):
+        p = 1.0 / (1.0 + np.exp(-(X @ beta)))
+        grad = X.T @ (k - n * p)
+        info = (X * (n * p * (1 - p))[:, None]).T @ X
+        step = np.linalg.solve(info, grad)
+        t = 1.0
+        while True:  # step halving keeps every iteration an ascent step
+            cand = beta + t * step
+            ll_c = loglik(cand)
+            if ll_c >= ll - 1e-12 or t < 1e-8:
+                break
+            t /= 2
+        beta, ll_prev, ll = cand, ll, ll_c
+        if np.max(np.abs(t * step)) < tol or abs(ll - ll_prev) < tol * 1e-3:
+            break
+    else:
+        raise ArithmeticError("logistic fit did not converge")
+    p = 1.0 / (1.0 + np.exp(-(X @ beta)))
+    info = (X * (n * p * (1 - p))[:, None]).T @ X
+    cov_s = np.linalg.inv(info)
+    # Back to the original impulse scale: b1 = a1/sd, b0 = a0 - a1*mu/sd.
+    J = np.array([[1.0, -mu / sd], [0.0, 1.0 / sd]])
+    b = J @ beta
+    cov = J @ cov_s @ J.T
+    return float(b[0]), float(b[1]), cov
+
+
+def impulse_at(p: float, b0: float, b1: float) -> float:
+    """The impulse where the fitted success probability equals ``p``."""
+    return (math.log(p / (1 - p)) - b0) / b1
+
+
+def fieller_interval(p: float, b0: float, b1: float, cov, confidence: float = CONFIDENCE):
+    """Fieller's interval for J_p = (logit(p) - b0) / b1; ``(nan, nan)`` when unbounded.
+
+    The interval is the set of J with (b0 + b1 J - L)^2 <= z^2 Var(b0 + b1 J), a
+    quadratic inequality in J; it is a finite interval only when b1^2 > z^2 Var(b1).
+    """
+    z2 = z_value(confidence) ** 2
+    c = b0 - math.log(p / (1 - p))
+    v00, v01, v11 = cov[0][0], cov[0][1], cov[1][1]
+    a = b1 * b1 - z2 * v11
+    bq = 2.0 * (c * b1 - z2 * v01)
+    cq = c * c - z2 * v00
+    disc = bq * bq - 4 * a * cq
+    if a <= 0 or disc < 0:
+        return math.nan, math.nan
+    r = math.sqrt(disc)
+    lo, hi = sorted(((-bq - r) / (2 * a), (-bq + r) / (2 * a)))
+    return lo, hi
+
+
+def _levels(run: pd.DataFrame) -> pd.DataFrame:
+    ok = (~run["fell"].astype(bool)).astype(int)
+    g = ok.groupby(run["impulse_ns"].round(9)).agg(["size", "sum"])
+    return pd.DataFrame({"impulse_ns": g.index.to_numpy(float), "trials": g["size"].to_numpy(),
+                         "successes": g["sum"].to_numpy()})
+
+
+def tolerance_from_levels(levels: pd.DataFrame, confidence: float = CONFIDENCE) -> dict:
+    """Impulse tolerance from grouped data (columns impulse_ns, trials, successes)."""
+    nan = math.nan
+    row = dict(impulse_ns_50=nan, ci_low=nan, ci_high=nan, impulse_ns_90=nan, ci90_low=nan,
+               ci90_high=nan, levels=len(levels), trials=int(levels["trials"].sum()),
+               successes=int(levels["successes"].sum()), impulse_min_ns=nan, impulse_max_ns=nan,
+               bracket_low_ns=nan, bracket_high_ns=nan, extrapolated_50=False,
+               extrapolated_90=False, intercept=nan, slope_per_ns=nan, method=METHOD)
+    if row["trials"] == 0:
+        return {**row, "status": "no_trials"}
+    x = levels["impulse_ns"].to_numpy(float)
+    n = levels["trials"].to_numpy(float)
+    k = levels["successes"].to_numpy(float)
+    row["impulse_min_ns"], row["impulse_max_ns"] = float(x.min()), float(x.max())
+    if row["successes"] == row["trials"]:
+        # Withstood everything tested: the tolerance is at least the largest impulse.
+        return {**row, "status": "no_failures", "bracket_low_ns": float(x.max())}
+    if row["successes"] == 0:
+        return {**row, "status": "no_successes", "bracket_high_ns": float(x.min())}
+    if len(levels) < MIN_LEVELS:
+        return {**row, "status": "too_few_levels"}
+    succ_x, fail_x = x[k > 0], x[k < n]
+    if succ_x.max() <= fail_x.min():
+        return {**row, "status": "separated", "bracket_low_ns": float(succ_x.max()),
+                "bracket_high_ns": float(fail_x.min())}
+    if fail_x.max() <= succ_x.min():
+        return {**row, "status": "slope_not_negative"}
+    try:
+        b0, b1, cov = fit_logistic(x, n, k)
+    except (ArithmeticError, np.linalg.LinAlgError):
+        return {**row, "status": "fit_failed"}
+    row["intercept"], row["slope_per_ns"] = b0, b1
+    if b1 >= 0:
+        return {**row, "status": "slope_not_negative"}
+    for p, key, lo_key, hi_key, ex_key in ((0.5, "impulse_ns_50", "ci_low", "ci_high", "extrapolated_50"),
+                                           (0.9, "impulse_ns_90", "ci90_low", "ci90_high", "extrapolated_90")):
+        jp = impulse_at(p, b0, b1)
+        row[key] = jp
+        row[lo_key], row[hi_key] = fieller_interval(p, b0, b1, cov, confidence)
+        row[ex_key] = bool(jp < x.min() or jp > x.max())
+    return {**row, "status": "ok"}
+
+
+def impulse_tolerance(records: pd.DataFrame, confidence: float = CONFIDENCE) -> pd.DataFrame:
+    """Impulse tolerance per controller x source x direction, pooled and per duration.
+
+    Pooled rows (over all durations) have ``duration_ms`` NaN (null in JSON). Only run
+    trials enter the fit. See the module docstring for the method and status values.
+    """
+    df = prepare(records, "push")
+    run = df[(df["status"] == RUN) & df["fell"].notna() & df["impulse_ns"].notna()]
+    rows = []
+    for (ctrl, src, direction), grp in run.groupby(["controller", "source", "direction"], sort=True):
+        rows.append({"controller": ctrl, "source": src, "direction": direction, "duration_ms": math.nan,
+                     **tolerance_from_levels(_levels(grp), confidence)})
+        for dur, sub in grp.groupby("duration_ms", sort=True):
+            rows.append({"controller": ctrl, "source": src, "direction": direction,
+                         "duration_ms": float(dur), **tolerance_from_levels(_levels(sub), confidence)})
+    if not rows:
+        return pd.DataFrame(columns=TOLERANCE_COLUMNS)
+    return pd.DataFrame(rows)[TOLERANCE_COLUMNS]
+
+
+def fitted_curve(row: pd.Series | dict, num: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """Points of the fitted success curve over the tested impulse range (empty if no fit)."""
+    if row.get("status") != "ok":
+        return np.array([]), np.array([])
+    xs = np.linspace(row["impulse_min_ns"], row["impulse_max_ns"], num)
+    return xs, 1.0 / (1.0 + np.exp(-(row["intercept"] + row["slope_per_ns"] * xs)))

@@ -1,0 +1,1 @@
+"""Robot profiles and models shipped with sawbench."""

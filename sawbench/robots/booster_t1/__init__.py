@@ -1,0 +1,1 @@
+"""Booster T1 robot profile and walking-policy spec (data files)."""

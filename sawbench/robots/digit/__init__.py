@@ -1,0 +1,1 @@
+"""Digit V3 robot profile and roadrunner controller specs (data files)."""

@@ -1,0 +1,299 @@
+"""The web app of ``sawbench serve``: campaign overview, next trial, outcome forms.
+
+Every page is plain HTML from the jinja2 templates in ``reports/templates/serve/``; a
+small script (``serve.js``) only adds conveniences (a warning when someone else records
+the open trial, no double submission), so everything works without JavaScript.
+
+Writes go through :func:`sawbench.records.record_trial` with the version the form was
+rendered with, so a ``sawbench record`` process (or a second browser) writing the same
+campaign never has its entry silently overwritten: the form reports the conflict and
+shows what was recorded.
+"""
+from __future__ import annotations
+
+import secrets
+import threading
+from collections import OrderedDict
+from pathlib import Path
+from urllib.parse import quote, unquote, urlencode
+
+from fastapi import FastAPI, Request
+from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
+from starlette.concurrency import run_in_threadpool
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from ..campaign import Campaign, load_campaign
+from ..errors import CampaignError, SawbenchError, StoreBusy, ValidationError
+from ..records import RecordConflict, Store, record_trial
+from ..templating import environment
+from . import forms, views
+from .security import (
+    CSRF_COOKIE, CSRF_FIELD, MAX_BODY_BYTES, MAX_FORM_FIELDS, SECURITY_HEADERS, SHEET_CSP, TOKEN_COOKIE, BodyLimit,
+    Csrf, new_token, same_secret,
+)
+
+OPERATOR_COOKIE = "sawbench_operator"
+#: Static files, by the name in the URL -> (template file, media type). Nothing else is served.
+STATIC = {"serve.css": ("serve/serve.css", "text/css"), "serve.js": ("serve/serve.js", "text/javascript")}
+_FLASH_KEEP = 256
+#: The one path served without the token: the stylesheet of the token page (it holds no campaign data).
+PUBLIC_PATH = "/static/serve.css"
+
+
+def _static_source(name: str) -> str:
+    env = environment()
+    source, _, _ = env.loader.get_source(env, STATIC[name][0])
+    return source
+
+
+def create_app(campaign_dir: str | Path, *, require_token: bool, token: str | None = None,
+               allowed_hosts: list[str] | None = None, max_body_bytes: int = MAX_BODY_BYTES) -> FastAPI:
+    """The web app for the campaign in ``campaign_dir``.
+
+    ``require_token``: refuse every request without the access ``token`` (one is made
+    when None; read it back as ``app.state.token``). Pass True whenever the app is bound
+    to a non-loopback address (see :func:`sawbench.serve.security.is_loopback`).
+    ``allowed_hosts``: if given, requests whose Host header names another host are
+    refused (guards a loopback-only app against DNS rebinding).
+    """
+    campaign = load_campaign(campaign_dir)
+    if require_token and not token:
+        token = new_token()
+    app = FastAPI(title="sawbench", docs_url=None, redoc_url=None, openapi_url=None)
+    app.state.campaign = campaign
+    app.state.token = token if require_token else None
+    csrf = Csrf()
+    flashes: OrderedDict[str, dict] = OrderedDict()  # confirmation shown after the redirect, by a random key
+    flash_lock = threading.Lock()  # submissions run in worker threads
+    hosts = {h.lower() for h in allowed_hosts} if allowed_hosts else None
+
+    # ---------------------------------------------------------------- rendering helpers
+    def page(request: Request, template: str, status: int = 200, **context) -> HTMLResponse:
+        cookie = request.state.csrf_cookie
+        context.setdefault("flash", None)
+        html = environment().get_template(f"serve/{template}").render(
+            campaign=campaign, csrf_field=CSRF_FIELD, csrf_token=csrf.form_token(cookie), **context)
+        return HTMLResponse(html, status_code=status)
+
+    def message(request: Request, status: int, title: str, text: str) -> HTMLResponse:
+        return page(request, "message.html.j2", status=status, title=title, text=text)
+
+    # ---------------------------------------------------------------- middleware
+    @app.middleware("http")
+    async def guard(request: Request, call_next):
+        if hosts is not None:
+            host = (request.headers.get("host") or "").rsplit(":", 1)[0].strip("[]").lower()
+            if host not in hosts:
+                return _bare(400, "unknown host")
+        if require_token:
+            given = request.query_params.get("token")
+            if given is not None and same_secret(given, token):
+                if request.method in ("GET", "HEAD"):
+                    rest = [(k, v) for k, v in request.query_params.multi_items() if k != "token"]
+                    target = request.url.path + ("?" + urlencode(rest) if rest else "")
+                    resp = RedirectResponse(target, status_code=303)
+                    resp.set_cookie(TOKEN_COOKIE, token, httponly=True, samesite="lax", path="/")
+                    _headers(resp)
+                    return resp
+            elif not same_secret(request.cookies.get(TOKEN_COOKIE), token) and request.url.path != PUBLIC_PATH:
+                return _token_page()
+        cookie = request.cookies.get(CSRF_COOKIE) or ""
+        fresh = not (16 <= len(cookie) <= 64 and cookie.isascii())
+        request.state.csrf_cookie = Csrf.new_cookie() if fresh else cookie
+        response = await call_next(request)
+        if fresh:
+            response.set_cookie(CSRF_COOKIE, request.state.csrf_cookie, httponly=True, samesite="strict", path="/")
+        _headers(response)
+        return response
+
+    @app.exception_handler(StarletteHTTPException)
+    async def http_error(request: Request, exc: StarletteHTTPException):
+        if not hasattr(request.state, "csrf_cookie"):
+            return _bare(exc.status_code, str(exc.detail))
+        return message(request, exc.status_code, "Not found" if exc.status_code == 404 else "Refused",
+                       str(exc.detail))
+
+    @app.exception_handler(StoreBusy)
+    async def busy(request: Request, exc: StoreBusy):
+        return message(request, 503, "Store busy", f"{exc} (another program is writing; submit again)")
+
+    @app.exception_handler(SawbenchError)
+    async def sawbench_error(request: Request, exc: SawbenchError):
+        return message(request, 400, "Refused", str(exc))
+
+    # ---------------------------------------------------------------- pages
+    @app.get("/", response_class=HTMLResponse)
+    def overview(request: Request):
+        data = views.overview(campaign.path)
+        nxt, n_pending = views.next_pending(campaign)
+        return page(request, "overview.html.j2", data=data, next_trial=nxt, n_pending=n_pending,
+                    sheets=list(views.sheet_files(campaign)))
+
+    @app.get("/next")
+    def next_trial(request: Request, done: str = ""):
+        nxt, _ = views.next_pending(campaign)
+        if nxt is None:
+            return page(request, "message.html.j2", title="All trials recorded",
+                        text="Every planned trial of the campaign has a record.", flash=flashes.get(done))
+        query = "?" + urlencode({"done": done}) if done in flashes else ""
+        return RedirectResponse(f"/trial/{quote(nxt['trial_id'], safe='')}{query}", status_code=303)
+
+    @app.get("/trials", response_class=HTMLResponse)
+    def trials(request: Request):
+        return page(request, "trials.html.j2", rows=views.trial_rows(campaign.path))
+
+    @app.get("/trial/{trial_id}", response_class=HTMLResponse)
+    def trial(request: Request, trial_id: str, done: str = ""):
+        row = _row(campaign, trial_id)
+        with Store.open(campaign.path) as store:
+            current = store.latest(trial_id)
+        values = forms.record_values(current) if current else {}
+        return trial_form(request, row, current, values, flash=flashes.get(done),
+                          operator=unquote(request.cookies.get(OPERATOR_COOKIE, "")))
+
+    def trial_form(request: Request, row: dict, current, values: dict, *, status: int = 200,
+                   errors: forms.FormErrors | None = None, conflict=None, flash=None, reason: str = "",
+                   operator: str = "", submitted: dict | None = None) -> HTMLResponse:
+        errors = errors or forms.FormErrors()
+        outcome = forms.outcome_fields(row["test"], values)
+        extra = forms.text_fields(values, default_operator=operator)
+        for f in outcome + extra:
+            f.errors = errors.fields.get(f.name, [])
+        _, n_pending = views.next_pending(campaign)
+        return page(request, "trial.html.j2", status=status, row=row, settings=views.trial_settings(campaign, row),
+                    procedure=views.procedure_text(campaign, row), stop_rule=views.stop_rule_of(campaign, row),
+                    current=current, current_view=views.record_view(current) if current else [],
+                    version=current.version if current else 0, primary=[f for f in outcome if f.primary],
+                    secondary=[f for f in outcome if not f.primary], extra=extra, errors=errors,
+                    reason_errors=errors.fields.get("reason", []), reason=reason, conflict=conflict,
+                    submitted=submitted or {}, flash=flash, total=len(campaign.schedule), n_pending=n_pending)
+
+    @app.post("/trial/{trial_id}", response_class=HTMLResponse)
+    async def submit(request: Request, trial_id: str):
+        row = _row(campaign, trial_id)
+        form = await request.form(max_files=0, max_fields=MAX_FORM_FIELDS, max_part_size=max_body_bytes)
+        fields: dict[str, str] = {}
+        for k, v in form.multi_items():
+            if isinstance(v, str):
+                fields[k] = v  # a repeated field: the last one wins, as with a repeated --set
+        if not csrf.valid(request.state.csrf_cookie, fields.get(CSRF_FIELD)):
+            return message(request, 403, "Form expired",
+                           "This form could not be verified (it is old, or came from another site). "
+                           "Open the trial again and re-enter the values.")
+        return await run_in_threadpool(_record, request, row, fields)
+
+    def _record(request: Request, row: dict, fields: dict[str, str]) -> Response:
+        trial_id = row["trial_id"]
+        try:
+            expected = int(fields.get("version", ""))
+            if expected < 0:
+                raise ValueError
+        except ValueError:
+            return message(request, 400, "Form incomplete", "The form lacks the version it was opened with; "
+                           "open the trial again.")
+        reason = fields.get("reason", "")
+        allow = fields.get("allow_suspicious", "") in ("1", "on", "yes", "true")
+        values = {k: v for k, v in fields.items() if k not in forms.META_FIELDS}
+        operator = values.get("operator", "")
+
+        def conflict(current) -> HTMLResponse:
+            return trial_form(request, row, current, values, status=409, conflict=current,
+                              submitted={k: v for k, v in values.items() if v.strip()}, reason=reason,
+                              operator=operator)
+
+        with Store.open(campaign.path) as store:
+            current = store.latest(trial_id)
+        if (current.version if current else 0) != expected:
+            return conflict(current)
+        try:
+            stored = record_trial(campaign, trial_id, values, reason=reason or None, allow_suspicious=allow,
+                                  expected_version=expected)
+        except RecordConflict as exc:
+            return conflict(exc.current)
+        except ValidationError as exc:
+            with Store.open(campaign.path) as store:
+                now = store.latest(trial_id)
+            if (now.version if now else 0) != expected:  # recorded between our check and the write
+                return conflict(now)
+            errors = forms.explain(row, values, exc,
+                                   circle_diameter_m=getattr(campaign.protocol_of(row), "circle_diameter_m", None),
+                                   correction=current is not None, reason=reason)
+            return trial_form(request, row, current, values, status=422, errors=errors, reason=reason,
+                              operator=operator)
+        first = stored[0]
+        key = secrets.token_urlsafe(8)
+        with flash_lock:
+            flashes[key] = {"trial_id": first.trial_id, "version": first.version, "status": first.status,
+                            "skipped": [(r.trial_id, r.notes) for r in stored[1:]]}
+            while len(flashes) > _FLASH_KEEP:
+                flashes.popitem(last=False)
+        resp = RedirectResponse("/next?" + urlencode({"done": key}), status_code=303)
+        if operator.strip():
+            resp.set_cookie(OPERATOR_COOKIE, quote(operator.strip()[:100]), httponly=True, samesite="strict",
+                            path="/")
+        return resp
+
+    @app.get("/trial/{trial_id}/history", response_class=HTMLResponse)
+    def history(request: Request, trial_id: str):
+        row = _row(campaign, trial_id)
+        with Store.open(campaign.path) as store:
+            versions = store.history(trial_id)
+        return page(request, "history.html.j2", row=row, versions=[views.record_view(r) for r in versions])
+
+    @app.get("/trial/{trial_id}/state")
+    def state(trial_id: str):
+        """The trial's current version and status (polled by serve.js to warn of a conflict)."""
+        _row(campaign, trial_id)
+        with Store.open(campaign.path) as store:
+            current = store.latest(trial_id)
+        return JSONResponse({"trial_id": trial_id, "version": current.version if current else 0,
+                             "status": current.status if current else "pending"})
+
+    @app.get("/sheets", response_class=HTMLResponse)
+    def sheets(request: Request):
+        return page(request, "sheets.html.j2", sheets=list(views.sheet_files(campaign)))
+
+    @app.get("/sheets/{name}")
+    def sheet(name: str):
+        files = views.sheet_files(campaign)  # the name only selects among the files listed here
+        if name not in files:
+            raise StarletteHTTPException(404, f"no trial sheet {name!r}; see /sheets")
+        resp = HTMLResponse(files[name].read_text(encoding="utf-8"))
+        resp.headers["Content-Security-Policy"] = SHEET_CSP
+        return resp
+
+    @app.get("/static/{name}")
+    def static(name: str):
+        if name not in STATIC:
+            raise StarletteHTTPException(404, "no such file")
+        return Response(_static_source(name), media_type=STATIC[name][1])
+
+    # added last, so it runs first: oversized bodies are refused before anything parses them
+    app.add_middleware(BodyLimit, max_bytes=max_body_bytes)
+    return app
+
+
+def _row(campaign: Campaign, trial_id: str) -> dict:
+    try:
+        return campaign.trial(trial_id)
+    except CampaignError:
+        raise StarletteHTTPException(404, f"no trial {trial_id!r} in this campaign") from None
+
+
+def _headers(response: Response) -> None:
+    for k, v in SECURITY_HEADERS.items():
+        response.headers.setdefault(k, v)
+
+
+def _bare(status: int, text: str) -> Response:
+    resp = Response(text, status_code=status, media_type="text/plain")
+    _headers(resp)
+    return resp
+
+
+def _token_page() -> HTMLResponse:
+    """The only page shown without the token: it says a token is needed and shows nothing else."""
+    html = environment().get_template("serve/token.html.j2").render()
+    resp = HTMLResponse(html, status_code=401)
+    _headers(resp)
+    return resp

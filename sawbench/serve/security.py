@@ -1,0 +1,154 @@
+"""Access control for the browser forms: access token, CSRF, request-size limit, headers.
+
+- The access token is required whenever the app is bound to an address other than
+  loopback (decided from the bind configuration, never from the client's address, which
+  a proxy or NAT would hide). It arrives once as ``?token=`` and is then kept in an
+  HttpOnly cookie; the URL is redirected without it so it does not linger in the
+  address bar or the history. Comparison is constant-time.
+- CSRF: a random per-browser cookie (SameSite=Strict, HttpOnly) and, in every form, an
+  HMAC of it under a per-process secret; a POST without a matching pair is refused.
+- Bodies larger than :data:`MAX_BODY_BYTES` are refused with 413 before they are parsed,
+  whether or not the client announced a Content-Length.
+"""
+from __future__ import annotations
+
+import hashlib
+import hmac
+import ipaddress
+import secrets
+from typing import Awaitable, Callable
+
+TOKEN_COOKIE = "sawbench_token"
+CSRF_COOKIE = "sawbench_csrf"
+CSRF_FIELD = "csrf"
+#: Largest request body accepted (a trial form is well under 2 KiB).
+MAX_BODY_BYTES = 64 * 1024
+#: Most form fields accepted in one POST (a form has about a dozen).
+MAX_FORM_FIELDS = 64
+
+_LOOPBACK_NAMES = {"localhost", "localhost.localdomain", "ip6-localhost"}
+
+
+def is_loopback(host: str) -> bool:
+    """Whether binding to ``host`` only exposes the app to this machine.
+
+    ``0.0.0.0`` and ``::`` (every interface) and any name that is not a well-known
+    loopback name count as non-loopback: when in doubt, require the token.
+    """
+    h = host.strip().strip("[]").lower()
+    if h in _LOOPBACK_NAMES:
+        return True
+    try:
+        return ipaddress.ip_address(h).is_loopback
+    except ValueError:
+        return False
+
+
+def new_token() -> str:
+    """A fresh random access token (URL-safe, 128 bits)."""
+    return secrets.token_urlsafe(16)
+
+
+def same_secret(given: str | None, expected: str) -> bool:
+    """Constant-time comparison of a presented secret with the expected one."""
+    if not given:
+        return False
+    return hmac.compare_digest(_bytes(given), _bytes(expected))
+
+
+def _bytes(text: str) -> bytes:
+    # Request text may hold anything (lone surrogates included); never fail on it.
+    return text.encode("utf-8", "replace")
+
+
+class Csrf:
+    """CSRF tokens bound to a per-browser cookie under a per-process secret."""
+
+    def __init__(self, secret: bytes | None = None):
+        self._secret = secret or secrets.token_bytes(32)
+
+    @staticmethod
+    def new_cookie() -> str:
+        """A fresh random value for the CSRF cookie."""
+        return secrets.token_urlsafe(24)
+
+    def form_token(self, cookie: str) -> str:
+        """The value a form must carry for a browser holding ``cookie``."""
+        return hmac.new(self._secret, _bytes(cookie), hashlib.sha256).hexdigest()
+
+    def valid(self, cookie: str | None, form_value: str | None) -> bool:
+        """Whether a POST's form value matches its cookie (constant-time)."""
+        if not cookie or not form_value:
+            return False
+        return hmac.compare_digest(_bytes(self.form_token(cookie)), _bytes(str(form_value)))
+
+
+#: Headers on every response. The CSP allows no inline script and no third-party origin;
+#: ``no-referrer`` keeps a token that was in a URL from leaking through links.
+SECURITY_HEADERS = {
+    "Content-Security-Policy": ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
+                                "form-action 'self'; frame-ancestors 'none'; base-uri 'none'"),
+    "X-Content-Type-Options": "nosniff",
+    "X-Frame-Options": "DENY",
+    "Referrer-Policy": "no-referrer",
+    "Cache-Control": "no-store",
+}
+#: The printable trial sheets carry their own inline stylesheet.
+SHEET_CSP = "default-src 'none'; style-src 'unsafe-inline'; frame-ancestors 'none'; base-uri 'none'"
+
+
+class BodyLimit:
+    """ASGI middleware refusing request bodies over ``max_bytes`` with 413.
+
+    Checks the announced Content-Length first, then reads the body (a chunked upload
+    announces none) and stops as soon as it passes the limit, so a large body is never
+    buffered whole. A body within the limit is handed on unchanged.
+    """
+
+    def __init__(self, app: ASGIApp, max_bytes: int = MAX_BODY_BYTES):
+        self.app, self.max_bytes = app, max_bytes
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        for name, value in scope.get("headers", []):
+            if name == b"content-length":
+                try:
+                    too_big = int(value) > self.max_bytes
+                except ValueError:
+                    await _plain(send, 400, b"bad Content-Length")
+                    return
+                if too_big:
+                    await _plain(send, 413, b"request too large")
+                    return
+        chunks, size = [], 0
+        while True:
+            message = await receive()
+            if message["type"] != "http.request":  # the client went away
+                return
+            chunks.append(message.get("body", b""))
+            size += len(chunks[-1])
+            if size > self.max_bytes:
+                await _plain(send, 413, b"request too large")
+                return
+            if not message.get("more_body", False):
+                break
+        body = b"".join(chunks)
+        replayed = False
+
+        async def replay():
+            nonlocal replayed
+            if not replayed:
+                replayed = True
+                return {"type": "http.request", "body": body, "more_body": False}
+            return await receive()  # after the body: wait for the disconnect, as the server would
+
+        await self.app(scope, replay, send)
+
+
+async def _plain(send, status: int, body: bytes) -> None:
+    headers = [(b"content-type", b"text/plain; charset=utf-8"), (b"content-length", str(len(body)).encode())]
+    headers += [(k.lower().encode(), v.encode()) for k, v in SECURITY_HEADERS.items()]
+    await send({"type": "http.response.start", "status": status, "headers": headers})
+    await send({"type": "http.response.body", "body": body})

@@ -1,0 +1,113 @@
+"""What the pages show, computed from the campaign and its store (no web framework here)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from ..campaign import Campaign
+from ..campaign.sheets import _layout, _settings
+from ..records import OUTCOME_FIELDS, Store, load_records, pending_trials
+from ..records.progress import progress_table
+
+
+def trial_settings(campaign: Campaign, row: dict) -> list[tuple[str, str]]:
+    """(heading, value) pairs of a trial's settings, worded as on the printed sheet."""
+    protocol = campaign.protocol_of(row)
+    energy = row.get("measures_energy") == "true" or row["test"] == "energy"
+    headers = _layout(row["test"], protocol, energy)["setting_headers"]
+    return list(zip(headers, _settings(row)))
+
+
+def procedure_text(campaign: Campaign, row: dict) -> str:
+    """The procedure paragraph of the trial's printed sheet."""
+    energy = row.get("measures_energy") == "true" or row["test"] == "energy"
+    return _layout(row["test"], campaign.protocol_of(row), energy)["procedure"]
+
+
+def next_pending(campaign: Campaign) -> tuple[dict | None, int]:
+    """The first pending trial in schedule order (None when all are recorded), and how many are pending."""
+    with Store.open(campaign.path) as store:
+        pending = pending_trials(campaign, store)
+    return (pending[0] if pending else None), len(pending)
+
+
+def _num(v) -> float | None:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None
+
+
+def overview(campaign_dir: Path) -> dict[str, Any]:
+    """Progress per test and controller, push success rates and running means of the other tests."""
+    progress = progress_table(campaign_dir)
+    columns = [c for c in progress.columns]
+    progress_rows = [[row[c] for c in columns] for _, row in progress.iterrows()]
+    df = load_records(campaign_dir)
+    done = df[df["status"] == "done"]
+    push_rates = []
+    push = done[done["test"] == "push"]
+    for (controller, direction), g in push.groupby(["controller", "direction"], sort=True):
+        n = len(g)
+        stood = int((~g["fell"].astype(bool)).sum())
+        push_rates.append({"controller": controller, "direction": direction, "n": n, "stood": stood,
+                           "rate_pct": 100.0 * stood / n})
+    means = []
+    for test, measure in (("rotation", "angle_error_deg"), ("rotation", "drift_m"),
+                          ("velocity", "distance_m"), ("energy", "positive_work_j")):
+        sub = done[done["test"] == test]
+        for controller, g in sub.groupby("controller", sort=True):
+            vals = [x for x in (_num(v) for v in g[measure]) if x is not None]
+            if vals:
+                means.append({"test": test, "controller": controller, "measure": measure, "n": len(vals),
+                              "mean": sum(vals) / len(vals)})
+    return {"progress_columns": [str(c).replace("_", " ") for c in columns], "progress_rows": progress_rows,
+            "push_rates": push_rates, "means": means, "total": len(df),
+            "pending": int((df["status"] == "pending").sum())}
+
+
+def trial_rows(campaign_dir: Path) -> list[dict]:
+    """Every planned trial with its current status and version, in schedule order."""
+    df = load_records(campaign_dir).sort_values("order")
+    out = []
+    for r in df.itertuples(index=False):
+        version = _num(r.version)
+        out.append({"order": int(r.order), "trial_id": r.trial_id, "test": r.test, "controller": r.controller,
+                    "status": r.status, "version": int(version) if version else 0,
+                    "notes": r.notes if isinstance(r.notes, str) else ""})
+    return out
+
+
+def record_view(record) -> list[tuple[str, str]]:
+    """The fields of a stored record worth showing to a person, as (name, text) pairs."""
+    shown = ["version", "status", "recorded_at", "operator"] + OUTCOME_FIELDS[record.test] + [
+        "notes", "reason", "source"]
+    out = []
+    for name in shown:
+        v = getattr(record, name, None)
+        if v is None or v == "":
+            continue
+        if isinstance(v, bool):
+            v = "yes" if v else "no"
+        elif hasattr(v, "isoformat"):
+            v = v.isoformat(timespec="seconds")
+        out.append((name, str(v)))
+    return out
+
+
+def sheet_files(campaign: Campaign) -> dict[str, Path]:
+    """The printable sheets of the campaign, by file name (the only files the app serves)."""
+    folder = campaign.path / "sheets"
+    if not folder.is_dir():
+        return {}
+    return {p.name: p for p in sorted(folder.glob("*.html")) if p.is_file()}
+
+
+def stop_rule_of(campaign: Campaign, row: dict) -> str:
+    """The stop rule text of a push trial's protocol ('' for other tests)."""
+    from ..campaign.sheets import STOP_RULE_TEXT
+    rule = row.get("stop_rule") or ""
+    return STOP_RULE_TEXT.get(rule, "") if row["test"] == "push" else ""
+

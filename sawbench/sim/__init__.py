@@ -1,0 +1,1 @@
+"""Simulation of sawbench protocols in MuJoCo (``sawbench simulate``)."""

@@ -1,0 +1,328 @@
+"""A generic adapter for exported TorchScript or ONNX locomotion policies.
+
+Most legged_gym / IsaacLab-style policies are an MLP from a flat observation vector to
+joint position offsets around a default pose. A declarative YAML spec says how the
+observation is assembled and how the action becomes joint setpoints, so such a policy
+needs no Python code. Example (Booster T1)::
+
+    kind: policy
+    policy: ${SAWBENCH_T1_DIR}/policy/T1.pt      # .pt/.jit = TorchScript, .onnx = ONNX
+    decimation: 10                               # physics steps per policy step
+    joints: [Left_Hip_Pitch, ...]                # policy order, by actuator name
+    default_pose_rad: [-0.2, 0, 0, 0.4, -0.25, 0, ...]
+    gains: {kp: [...], kd: [...]}                # replaces the profile's PD gains
+    action: {scale: 1.0, clip: 1.0}              # setpoint = default + scale·clip(action)
+    gait: {frequency_hz: 1.5, stop_when_standing: true}
+    observation:
+      - {term: projected_gravity, source: "sensor:orientation"}
+      - {term: base_ang_vel, source: "sensor:angular-velocity"}
+      - {term: command, scale: [1.0, 1.0, 1.0]}
+      - {term: gait_phase, functions: [cos, sin]}
+      - {term: joint_pos}                         # relative to default_pose_rad
+      - {term: joint_vel, scale: 0.1}
+      - {term: last_action}
+
+Observation terms (each with an optional ``scale``, one number or one per element):
+``projected_gravity`` (3), ``base_ang_vel`` (3, body frame), ``base_lin_vel`` (3, body
+frame), ``base_quat`` (4, w x y z), ``command`` (3: vx, vy, yaw rate), ``gait_phase``
+(one per function of 2π·phase), ``joint_pos`` (q − default), ``joint_vel``,
+``last_action`` (the clipped raw action of the previous step) and ``constant``.
+``source`` for base terms is ``base`` (the base body's free joint) or ``sensor:<name>``.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Literal, Optional, Union
+
+import mujoco
+import numpy as np
+import pydantic
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from ...errors import NotAvailable, ValidationError
+from ...yamlio import format_pydantic_errors
+from ..controller import Command, Observation
+from ..profile import PathCandidates, resolve_path
+
+FloatOrList = Union[float, list[float]]
+TERM_SIZES = {"projected_gravity": 3, "base_ang_vel": 3, "base_lin_vel": 3, "base_quat": 4, "command": 3}
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class ObsTerm(Strict):
+    """One block of the observation vector, in order."""
+
+    term: Literal["projected_gravity", "base_ang_vel", "base_lin_vel", "base_quat", "command", "gait_phase",
+                  "joint_pos", "joint_vel", "last_action", "constant"]
+    scale: FloatOrList = 1.0
+    source: str = Field("base", description="'base' (free joint of the base body) or 'sensor:<name>'.")
+    functions: list[Literal["sin", "cos"]] = Field(default_factory=lambda: ["sin", "cos"])
+    values: list[float] = Field(default_factory=list, description="For term constant.")
+
+    @model_validator(mode="after")
+    def _source(self):
+        if self.source != "base" and not self.source.startswith("sensor:"):
+            raise ValueError(f"source must be 'base' or 'sensor:<name>', got {self.source!r}")
+        if self.term == "constant" and not self.values:
+            raise ValueError("term constant needs values")
+        return self
+
+
+class ActionSpec(Strict):
+    scale: FloatOrList = 1.0
+    clip: Optional[float] = Field(None, gt=0)
+
+
+class GainsSpec(Strict):
+    kp: FloatOrList
+    kd: FloatOrList
+
+
+class GaitSpec(Strict):
+    frequency_hz: float = Field(gt=0)
+    stop_when_standing: bool = Field(True, description="On the stand command the phase stops and gait inputs are zero.")
+    zero_command_when_stopped: bool = True
+
+
+class PolicySpec(Strict):
+    """A TorchScript/ONNX policy and its observation/action conventions."""
+
+    kind: Literal["policy"]
+    description: str = ""
+    policy: PathCandidates
+    format: Literal["auto", "torchscript", "onnx"] = "auto"
+    decimation: Optional[int] = Field(None, ge=1, description="Physics steps per policy step.")
+    rate_hz: Optional[float] = Field(None, gt=0)
+    joints: Optional[list[str]] = Field(None, description="Actuator names in policy order (default: the robot's order).")
+    default_pose_rad: list[float]
+    gains: Optional[GainsSpec] = None
+    action: ActionSpec = Field(default_factory=ActionSpec)
+    gait: Optional[GaitSpec] = None
+    observation: list[ObsTerm] = Field(min_length=1)
+    observation_clip: Optional[float] = Field(None, gt=0)
+    version: str = ""
+
+    @model_validator(mode="after")
+    def _rate(self):
+        if (self.decimation is None) == (self.rate_hz is None):
+            raise ValueError("give exactly one of decimation or rate_hz")
+        if any(t.term == "gait_phase" for t in self.observation) and self.gait is None:
+            raise ValueError("a gait_phase observation term needs a gait section")
+        return self
+
+
+class _Runner:
+    """Calls an exported network on one observation vector."""
+
+    def __init__(self, path: Path, fmt: str):
+        if fmt == "auto":
+            fmt = "onnx" if path.suffix == ".onnx" else "torchscript"
+        self.format = fmt
+        if fmt == "torchscript":
+            try:
+                import torch
+            except ImportError:
+                raise NotAvailable("running TorchScript policies", "torch") from None
+            self.torch = torch
+            from .roadrunner import _single_thread
+
+            _single_thread(torch)
+            try:
+                self.module = torch.jit.load(str(path), map_location="cpu")
+            except Exception as exc:
+                raise ValidationError(f"{path}: not a TorchScript module: {exc}") from None
+            self.module.eval()
+        else:
+            try:
+                import onnxruntime
+            except ImportError:
+                raise NotAvailable("running ONNX policies", "onnx") from None
+            opts = onnxruntime.SessionOptions()
+            opts.intra_op_num_threads = 1
+            self.session = onnxruntime.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+            self.input_name = self.session.get_inputs()[0].name
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        x = obs.astype(np.float32)[None, :]
+        if self.format == "torchscript":
+            with self.torch.no_grad():
+                y = self.module(self.torch.from_numpy(x))
+            if isinstance(y, (tuple, list)):
+                y = y[0]
+            return y.numpy().reshape(-1).astype(np.float64)
+        return np.asarray(self.session.run(None, {self.input_name: x})[0]).reshape(-1).astype(np.float64)
+
+
+def _rotate_inverse(q, v) -> np.ndarray:
+    """v expressed in the frame of the (w, x, y, z) rotation q."""
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(q, dtype=float))
+    return mat.reshape(3, 3).T @ v
+
+
+class PolicyController:
+    """An exported policy run as the spec says (see the module docstring)."""
+
+    def __init__(self, spec: PolicySpec, runner, robot):
+        self.spec = spec
+        self.runner = runner
+        names = robot.actuator_names()
+        joints = spec.joints or names
+        unknown = [j for j in joints if j not in names]
+        if unknown or sorted(joints) != sorted(names):
+            raise ValidationError(f"policy spec joints must name each actuator of robot {robot.profile.name!r} "
+                                  f"once; unknown {unknown}, robot has {names}")
+        # policy index i drives robot actuator order[i]
+        self.order = np.array([names.index(j) for j in joints])
+        self.n = len(joints)
+        self.default = np.asarray(spec.default_pose_rad, dtype=float)
+        if len(self.default) != self.n:
+            raise ValidationError(f"default_pose_rad has {len(self.default)} values for {self.n} joints")
+        self.action_scale = np.broadcast_to(np.asarray(spec.action.scale, float), (self.n,))
+        self.rate_hz = spec.rate_hz or 1.0 / (spec.decimation * robot.physics_dt_s)
+        if spec.gains is not None:
+            kp = np.empty(self.n)
+            kd = np.empty(self.n)
+            kp[self.order] = np.broadcast_to(np.asarray(spec.gains.kp, float), (self.n,))
+            kd[self.order] = np.broadcast_to(np.asarray(spec.gains.kd, float), (self.n,))
+            robot.set_pd_gains(kp, kd)
+        self.base_body = robot.profile.base_body
+        self.last_action = np.zeros(self.n)
+        self.phase = 0.0
+
+    def _base_adr(self, model):
+        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, self.base_body)
+        for k in range(model.body_jntnum[body]):
+            j = model.body_jntadr[body] + k
+            if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
+                return int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j])
+        return None
+
+    def reset(self, model: mujoco.MjModel, seed: int) -> None:
+        """Resolve sensors and joints on ``model``; zero the previous action and the phase."""
+        acts = [int(a) for a in range(model.nu)]
+        names = [model.actuator(a).name for a in acts]
+        joint_ids = [int(model.actuator_trnid[names.index(n), 0]) for n in self._policy_joint_names(model)]
+        self.qpos_idx = model.jnt_qposadr[joint_ids].copy()
+        self.qvel_idx = model.jnt_dofadr[joint_ids].copy()
+        self.free = self._base_adr(model)
+        self.sensors: dict[str, tuple[int, int]] = {}
+        total = 0
+        for t in self.spec.observation:
+            if t.source.startswith("sensor:"):
+                name = t.source.split(":", 1)[1]
+                sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+                if sid < 0:
+                    raise ValidationError(f"policy spec: sensor {name!r} ({t.term}) is not in the model")
+                self.sensors[name] = (int(model.sensor_adr[sid]), int(model.sensor_dim[sid]))
+            elif t.term in TERM_SIZES and t.term != "command" and self.free is None:
+                raise ValidationError(f"policy spec: {t.term} from 'base' needs a free joint on the base body")
+            total += self._size(t)
+        self.obs_dim = total
+        self.last_action = np.zeros(self.n)
+        self.phase = 0.0
+
+    def _policy_joint_names(self, model) -> list[str]:
+        return self.spec.joints or [model.actuator(int(a)).name for a in range(model.nu)]
+
+    def _size(self, t: ObsTerm) -> int:
+        if t.term in TERM_SIZES:
+            return TERM_SIZES[t.term]
+        if t.term == "gait_phase":
+            return len(t.functions)
+        if t.term == "constant":
+            return len(t.values)
+        return self.n
+
+    def _quat(self, obs, t) -> np.ndarray:
+        if t.source.startswith("sensor:"):
+            adr, _ = self.sensors[t.source[7:]]
+            return obs.sensordata[adr:adr + 4]
+        qa, _ = self.free
+        return obs.qpos[qa + 3:qa + 7]
+
+    def _vector(self, obs, t) -> np.ndarray:
+        if t.source.startswith("sensor:"):
+            adr, dim = self.sensors[t.source[7:]]
+            return obs.sensordata[adr:adr + dim]
+        qa, va = self.free
+        if t.term == "base_ang_vel":
+            return obs.qvel[va + 3:va + 6]  # MuJoCo's free-joint angular velocity is in the body frame
+        return _rotate_inverse(obs.qpos[qa + 3:qa + 7], obs.qvel[va:va + 3])
+
+    def _gait_on(self, command: Command) -> bool:
+        g = self.spec.gait
+        return g is not None and not (g.stop_when_standing and command.is_stand)
+
+    def observation_vector(self, obs: Observation, command: Command) -> np.ndarray:
+        """The policy input for ``obs`` and ``command`` (updates nothing)."""
+        parts = []
+        gait_on = self._gait_on(command)
+        for t in self.spec.observation:
+            if t.term == "projected_gravity":
+                v = _rotate_inverse(self._quat(obs, t), np.array([0.0, 0.0, -1.0]))
+            elif t.term == "base_quat":
+                v = np.asarray(self._quat(obs, t), float)
+            elif t.term in ("base_ang_vel", "base_lin_vel"):
+                v = np.asarray(self._vector(obs, t), float)
+            elif t.term == "command":
+                v = np.array([command.vx_m_s, command.vy_m_s, command.yaw_rate_rad_s])
+                if self.spec.gait is not None and self.spec.gait.zero_command_when_stopped and not gait_on:
+                    v = np.zeros(3)
+            elif t.term == "gait_phase":
+                angle = 2 * math.pi * self.phase
+                v = np.array([math.sin(angle) if f == "sin" else math.cos(angle) for f in t.functions])
+                if not gait_on:
+                    v = np.zeros(len(t.functions))
+            elif t.term == "joint_pos":
+                v = obs.qpos[self.qpos_idx] - self.default
+            elif t.term == "joint_vel":
+                v = obs.qvel[self.qvel_idx]
+            elif t.term == "last_action":
+                v = self.last_action
+            else:
+                v = np.asarray(t.values, float)
+            parts.append(np.asarray(v, float) * np.asarray(t.scale, float))
+        x = np.concatenate(parts)
+        if self.spec.observation_clip is not None:
+            x = np.clip(x, -self.spec.observation_clip, self.spec.observation_clip)
+        return x
+
+    def act(self, obs: Observation, command: Command) -> np.ndarray:
+        """Joint position setpoints in the robot's actuator order."""
+        x = self.observation_vector(obs, command)
+        action = self.runner(x)
+        if action.shape != (self.n,):
+            raise ValidationError(f"policy returned {action.shape[0]} actions for {self.n} joints")
+        if self.spec.action.clip is not None:
+            action = np.clip(action, -self.spec.action.clip, self.spec.action.clip)
+        self.last_action = action
+        if self._gait_on(command):
+            self.phase = math.fmod(self.phase + self.spec.gait.frequency_hz / self.rate_hz, 1.0)
+        setpoints = np.empty(self.n)
+        setpoints[self.order] = self.default + self.action_scale * action
+        return setpoints
+
+
+def controller_from_spec(data: dict, path: Path, lines, robot) -> PolicyController:
+    """Build a :class:`PolicyController` from a parsed spec file for ``robot``."""
+    try:
+        spec = PolicySpec.model_validate(data)
+    except pydantic.ValidationError as exc:
+        problems = format_pydantic_errors(exc, str(path), lines)
+        raise ValidationError(f"{path}: invalid policy spec ({len(problems)} problem(s))", problems) from None
+    if robot.profile.actuation.mode != "pd":
+        raise ValidationError(f"{path}: policy specs produce joint setpoints; robot {robot.profile.name!r} "
+                              f"is {robot.profile.actuation.mode}-driven")
+    policy_path = resolve_path(spec.policy, path.parent, f"{path}: policy")
+    controller = PolicyController(spec, _Runner(policy_path, spec.format), robot)
+    controller.reset(robot.model, 0)
+    probe = controller.runner(np.zeros(controller.obs_dim))
+    if probe.shape != (controller.n,):
+        raise ValidationError(f"{path}: the policy maps {controller.obs_dim} inputs to {probe.shape[0]} outputs; "
+                              f"the spec has {controller.n} joints")
+    return controller

@@ -1,0 +1,299 @@
+"""Robot profiles: what sawbench needs to know about a simulated robot, as YAML.
+
+A profile names the MuJoCo model, the base body, the feet, the rope attachment point,
+the actuators and how controller outputs reach them, the standing pose and the fall
+criteria. It is validated like a protocol (pydantic, unknown fields rejected, errors
+name the file and line); :func:`sawbench.sim.checker.check_profile` then checks it
+against the model itself (unknown body, wrong actuator count, ...).
+
+Example (a torque-driven biped whose rope is tied to a site)::
+
+    schema_version: 1
+    name: default_biped
+    model:
+      mjcf: biped.xml              # relative to this file; ${ENV_VAR} is expanded
+    base_body: pelvis
+    feet:
+      - {name: left, bodies: [left_foot]}
+      - {name: right, bodies: [right_foot]}
+    rope: {site: rope}             # or {body: torso, height_m: 1.22}
+    actuation:
+      mode: torque                 # controller outputs are joint torques in N·m
+    standing_pose:
+      base_position_m: [0, 0, 0.9]
+      joint_positions_rad: {left_knee: 0.3, right_knee: 0.3}
+    fall:
+      base_height_min_m: 0.5
+      tilt_max_deg: 60
+      non_foot_contact: true
+    controllers: {default: "sawbench.robots.default_biped.controller:make_controller"}
+    default_controller: default
+
+Paths (``model.mjcf`` and controller spec files) may be a single string or a list of
+candidates; the first one that exists is used, so one profile serves several layouts
+(e.g. an extracted model folder and a full roadrunner checkout).
+"""
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+from typing import Literal, Optional, Union
+
+import pydantic
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, field_validator, model_validator
+
+from ..errors import LookupFailed, ValidationError
+from ..yamlio import format_pydantic_errors, load_yaml
+
+PROFILE_SCHEMA_VERSION = 1
+ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
+
+PathCandidates = Union[str, list[str]]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=False)
+
+
+class ModelSpec(Strict):
+    """Where the MJCF file is and which model options sawbench changes after loading."""
+
+    mjcf: PathCandidates = Field(description="MJCF path, or candidates (first existing wins); "
+                                 "relative to the profile file, ${ENV_VAR} expanded.")
+    timestep_s: Optional[float] = Field(None, gt=0, le=0.02, description="Override of opt.timestep.")
+    clear_disable_flags: bool = Field(False, description="Set opt.disableflags to 0 (roadrunner turns midphase back on).")
+    floor_geom: str = Field("floor", description="Name of the ground geom (for contact-based fall detection).")
+
+
+class FootSpec(Strict):
+    """One foot, given by bodies and/or geoms; its sole outline is used for drift."""
+
+    name: str
+    bodies: list[str] = Field(default_factory=list)
+    geoms: list[str] = Field(default_factory=list)
+    sole_points_m: Optional[list[tuple[float, float, float]]] = Field(
+        None, description="Sole outline in the frame of the first body (default: corners of its geoms' bounding boxes).")
+
+    @model_validator(mode="after")
+    def _something(self):
+        if not self.bodies and not self.geoms:
+            raise ValueError(f"foot {self.name!r}: give bodies or geoms")
+        if self.sole_points_m is not None and not self.bodies:
+            raise ValueError(f"foot {self.name!r}: sole_points_m need a body to be expressed in")
+        return self
+
+
+class RopeSpec(Strict):
+    """The rope attachment point: a site, or a body and a height above the ground when standing."""
+
+    site: Optional[str] = None
+    body: Optional[str] = None
+    height_m: Optional[float] = Field(None, gt=0, le=3)
+
+    @model_validator(mode="after")
+    def _one_of(self):
+        if self.site is not None and (self.body is not None or self.height_m is not None):
+            raise ValueError("give either site, or body and height_m, not both")
+        if self.site is None and (self.body is None or self.height_m is None):
+            raise ValueError("give site, or both body and height_m")
+        return self
+
+
+FloatOrList = Union[float, list[float]]
+
+
+class ActuationSpec(Strict):
+    """How controller outputs reach the actuators.
+
+    ``torque``: targets are joint-side torques in N·m (ctrl = target / gear).
+    ``pd``: targets are joint position setpoints in rad; the drive applies
+    τ = kp·(setpoint − q) − kd·q̇ every physics step, limited and delayed as given.
+    """
+
+    mode: Literal["torque", "pd"]
+    actuators: Optional[list[str]] = Field(None, description="MuJoCo actuator names in controller order (default: all, model order).")
+    kp: Optional[FloatOrList] = Field(None, description="N·m/rad, one per actuator or one for all (pd only).")
+    kd: Optional[FloatOrList] = Field(None, description="N·m·s/rad (pd only).")
+    torque_limit_nm: Optional[FloatOrList] = Field(None, description="Joint-side limit (default: ctrlrange × gear).")
+    delay_steps: int = Field(0, ge=0, le=100, description="Physics steps between command and application.")
+    kd_as_joint_damping: bool = Field(False, description="Apply kd as MuJoCo joint damping (implicit) instead of in τ.")
+    speed_torque_limit: bool = Field(False, description="Roadrunner's positive-side motor speed-torque limit, from actuator `user` RPM.")
+
+    @model_validator(mode="after")
+    def _gains(self):
+        if self.mode == "pd" and (self.kp is None or self.kd is None):
+            raise ValueError("mode pd needs kp and kd")
+        if self.mode == "torque" and (self.kp is not None or self.kd is not None or self.kd_as_joint_damping):
+            raise ValueError("mode torque takes no kp/kd/kd_as_joint_damping")
+        return self
+
+
+class StandingPose(Strict):
+    """The standing pose at reset: a full qpos vector, or base position/yaw plus joint angles."""
+
+    qpos: Optional[list[float]] = Field(None, description="Full qpos vector (nq values); base and joints below are then ignored.")
+    base_position_m: Optional[tuple[float, float, float]] = None
+    base_yaw_rad: float = 0.0
+    joint_positions_rad: dict[str, float] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _either(self):
+        if self.qpos is not None and (self.base_position_m is not None or self.joint_positions_rad):
+            raise ValueError("give qpos, or base_position_m/joint_positions_rad, not both")
+        return self
+
+
+class FallCriteria(Strict):
+    """When the robot counts as fallen. Any criterion met = fall."""
+
+    base_height_min_m: Optional[float] = Field(None, description="Base body height (world z) below this = fall.")
+    tilt_max_deg: Optional[float] = Field(None, gt=0, le=180, description="Angle between base z axis and vertical above this = fall.")
+    non_foot_contact: bool = Field(True, description="Any body other than the feet touching the floor = fall.")
+    allowed_contact_bodies: list[str] = Field(default_factory=list, description="Bodies besides the feet that may touch the floor.")
+
+
+class RobotProfile(Strict):
+    """A robot for ``sawbench simulate``; see the module docstring for an example."""
+
+    schema_version: Literal[1] = PROFILE_SCHEMA_VERSION
+    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
+    description: str = ""
+    model: ModelSpec
+    base_body: str
+    feet: list[FootSpec] = Field(min_length=1)
+    rope: RopeSpec
+    actuation: ActuationSpec
+    standing_pose: StandingPose = Field(default_factory=StandingPose)
+    fall: FallCriteria
+    controllers: dict[str, PathCandidates] = Field(
+        default_factory=dict, description="Name -> controller spec YAML (relative to this file) or 'module:attr'.")
+    default_controller: Optional[str] = None
+
+    _source: Optional[Path] = PrivateAttr(None)
+
+    @field_validator("feet")
+    @classmethod
+    def _unique_feet(cls, v):
+        names = [f.name for f in v]
+        if len(set(names)) != len(names):
+            raise ValueError(f"foot names must be unique, got {names}")
+        return v
+
+    @model_validator(mode="after")
+    def _default_known(self):
+        if self.default_controller is not None and self.default_controller not in self.controllers:
+            raise ValueError(f"default_controller {self.default_controller!r} is not in controllers "
+                             f"({', '.join(self.controllers) or 'none'})")
+        return self
+
+    @property
+    def source(self) -> Optional[Path]:
+        """The YAML file this profile was read from (None if built in code)."""
+        return self._source
+
+    @property
+    def base_dir(self) -> Path:
+        """Folder that relative paths in the profile are resolved against."""
+        return self._source.parent if self._source is not None else Path.cwd()
+
+    def mjcf_path(self) -> Path:
+        """The MJCF file, with ${ENV_VAR} expanded; raises ValidationError if none exists."""
+        return resolve_path(self.model.mjcf, self.base_dir, what=f"robot {self.name!r} model.mjcf")
+
+
+_VAR = re.compile(r"\$\{([A-Za-z_][A-Za-z0-9_]*)\}")
+
+
+def expand_vars(text: str) -> tuple[str, list[str]]:
+    """Expand ``${VAR}``; return the text and the names of variables that are not set."""
+    missing: list[str] = []
+
+    def sub(m: re.Match) -> str:
+        value = os.environ.get(m.group(1))
+        if value is None:
+            missing.append(m.group(1))
+            return m.group(0)
+        return value
+
+    return _VAR.sub(sub, text), missing
+
+
+def resolve_path(candidates: PathCandidates, base_dir: Path, what: str) -> Path:
+    """First existing path among ``candidates`` (env vars expanded, relative to ``base_dir``).
+
+    Raises :class:`ValidationError` listing every candidate tried and any unset variable.
+    """
+    items = [candidates] if isinstance(candidates, str) else list(candidates)
+    tried, unset = [], []
+    for item in items:
+        text, missing = expand_vars(item)
+        if missing:
+            unset.extend(missing)
+            tried.append(f"{item} (unset: {', '.join(missing)})")
+            continue
+        path = Path(text).expanduser()
+        if not path.is_absolute():
+            path = base_dir / path
+        if path.exists():
+            return path.resolve()
+        tried.append(f"{path} (not found)")
+    hint = ""
+    if unset:
+        names = sorted(set(unset))
+        hint = f"; set {' / '.join(names)} (see docs/robots.md)"
+    raise ValidationError(f"{what}: no such file{hint}", tried)
+
+
+def profile_from_data(data, name: str, line_map=None, source: Optional[Path] = None) -> RobotProfile:
+    """Validate parsed profile data; errors name ``name`` and the line."""
+    if not isinstance(data, dict):
+        raise ValidationError(f"{name}: expected a mapping of robot profile fields, got {type(data).__name__}")
+    version = data.get("schema_version", PROFILE_SCHEMA_VERSION)
+    if isinstance(version, int) and version > PROFILE_SCHEMA_VERSION:
+        raise ValidationError(f"{name}: schema_version {version} is newer than this sawbench understands "
+                              f"({PROFILE_SCHEMA_VERSION}); upgrade sawbench")
+    try:
+        profile = RobotProfile.model_validate(data)
+    except pydantic.ValidationError as exc:
+        problems = format_pydantic_errors(exc, name, line_map)
+        raise ValidationError(f"{name}: invalid robot profile ({len(problems)} problem(s))", problems) from None
+    profile._source = source
+    return profile
+
+
+def load_profile(path: str | Path) -> RobotProfile:
+    """Read and validate a robot profile YAML file (not yet checked against its model)."""
+    path = Path(path).resolve()
+    data, lines = load_yaml(path)
+    return profile_from_data(data, str(path), lines, source=path)
+
+
+def shipped_profiles() -> dict[str, Path]:
+    """Profiles shipped with sawbench: ``sawbench/robots/<name>/profile.yaml``."""
+    return {p.parent.name: p for p in sorted(ROBOTS_DIR.glob("*/profile.yaml"))}
+
+
+def resolve_profile(name_or_path: "RobotProfile | str | Path") -> RobotProfile:
+    """A profile from a shipped or entry-point name, or a YAML path.
+
+    Names are looked up among the shipped profiles and the ``sawbench.robots`` entry
+    points (whose value is a path to a profile YAML or a callable returning one).
+    """
+    if isinstance(name_or_path, RobotProfile):
+        return name_or_path
+    text = str(name_or_path)
+    path = Path(text)
+    if path.suffix in (".yaml", ".yml") or path.is_file():
+        return load_profile(path)
+    from .registry import robot_names, robot_entry_point  # avoids an import cycle
+
+    shipped = shipped_profiles()
+    if text in shipped:
+        return load_profile(shipped[text])
+    if text.replace("-", "_") in shipped:
+        return load_profile(shipped[text.replace("-", "_")])
+    found = robot_entry_point(text)
+    if found is not None:
+        return found
+    raise LookupFailed("robot", text, robot_names())

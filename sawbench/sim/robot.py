@@ -1,0 +1,394 @@
+"""The simulated robot: a MuJoCo model driven through its profile's drive law.
+
+:class:`SimRobot` is what the simulated procedures (push, rotation, velocity) work
+with: reset to the standing pose, step with controller targets, read where the base,
+the feet and the rope point are, pull on the rope, and ask whether the robot fell.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Optional
+
+import mujoco
+import numpy as np
+
+from ..errors import SimulationError, ValidationError
+from .controller import Observation
+from .drives import Drive, PDDrive, TorqueDrive, rpm_to_rad_s
+from .profile import RobotProfile, resolve_profile
+from .variation import Variation
+
+_OBJ = mujoco.mjtObj
+_BLOWUP_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                    mujoco.mjtWarning.mjWARN_BADQVEL)
+
+
+def _id(model: mujoco.MjModel, kind, name: str, what: str, profile: RobotProfile) -> int:
+    idx = mujoco.mj_name2id(model, kind, name)
+    if idx < 0:
+        raise ValidationError(f"robot {profile.name!r}: {what} {name!r} is not in the model "
+                              f"{profile.mjcf_path().name}")
+    return idx
+
+
+def yaw_quat(yaw: float) -> np.ndarray:
+    """Quaternion (w, x, y, z) of a rotation by ``yaw`` about world z."""
+    return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+
+
+def quat_yaw(q) -> float:
+    """Heading (rad, wrapped to (-π, π]) of a (w, x, y, z) quaternion: the yaw of its x axis."""
+    w, x, y, z = q
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+class SimRobot:
+    """A robot profile instantiated in MuJoCo (see the shared contract in the docs)."""
+
+    def __init__(self, profile: RobotProfile, variation: Optional[Variation] = None):
+        self.profile = profile
+        self.variation = variation or Variation()
+        path = profile.mjcf_path()
+        try:
+            self.model = mujoco.MjModel.from_xml_path(str(path))
+        except Exception as exc:  # mujoco raises ValueError with the parser's message
+            raise SimulationError(f"robot {profile.name!r}: cannot load {path}: {exc}") from None
+        m = self.model
+        if profile.model.timestep_s is not None:
+            m.opt.timestep = profile.model.timestep_s
+        if profile.model.clear_disable_flags:
+            m.opt.disableflags = 0
+        self.data = mujoco.MjData(m)
+        self.physics_dt_s = float(m.opt.timestep)
+        self._resolve_indices()
+        self.drive = self._make_drive()
+        self._apply_variation()
+        self.mass_kg = float(m.body_mass.sum())
+        self._force = None
+        self._rng = np.random.default_rng(0)
+        self.positive_work_j = np.zeros(self.n_actuators)
+        self.net_work_j = np.zeros(self.n_actuators)
+        self._rope_local = None
+        self.reset(0, noise=False)
+        self._rope_local = self._rope_offset()
+        self.reset(0)
+
+    @classmethod
+    def from_profile(cls, profile: "RobotProfile | str | Path", variation: Optional[Variation] = None) -> "SimRobot":
+        """A robot from a profile object, a shipped profile name, or a YAML path."""
+        return cls(resolve_profile(profile), variation)
+
+    # -- construction ------------------------------------------------------------------
+
+    def _resolve_indices(self) -> None:
+        m, p = self.model, self.profile
+        names = p.actuation.actuators
+        if names is None:
+            self.actuator_ids = np.arange(m.nu)
+        else:
+            self.actuator_ids = np.array([_id(m, _OBJ.mjOBJ_ACTUATOR, n, "actuator", p) for n in names], dtype=int)
+        self.n_actuators = len(self.actuator_ids)
+        if self.n_actuators == 0:
+            raise ValidationError(f"robot {p.name!r}: the model has no actuators")
+        joints = []
+        for a in self.actuator_ids:
+            if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
+                raise ValidationError(f"robot {p.name!r}: actuator {m.actuator(a).name!r} does not drive a joint")
+            joints.append(int(m.actuator_trnid[a, 0]))
+        self.joint_ids = np.array(joints, dtype=int)
+        self.qpos_idx = m.jnt_qposadr[self.joint_ids].copy()
+        self.qvel_idx = m.jnt_dofadr[self.joint_ids].copy()
+        self._all_actuators = bool(len(self.actuator_ids) == m.nu and np.all(self.actuator_ids == np.arange(m.nu)))
+        self.base_id = _id(m, _OBJ.mjOBJ_BODY, p.base_body, "base_body", p)
+        # The base's orientation lives in its free or ball joint, if it has one.
+        self._base_quat_adr = None
+        for j in range(m.body_jntnum[self.base_id]):
+            jid = m.body_jntadr[self.base_id] + j
+            if m.jnt_type[jid] == mujoco.mjtJoint.mjJNT_FREE:
+                self._base_quat_adr = int(m.jnt_qposadr[jid]) + 3
+                self._base_pos_adr = int(m.jnt_qposadr[jid])
+            elif m.jnt_type[jid] == mujoco.mjtJoint.mjJNT_BALL:
+                self._base_quat_adr = int(m.jnt_qposadr[jid])
+        self.foot_body_ids: dict[str, list[int]] = {}
+        self.foot_geom_ids: set[int] = set()
+        self._sole: dict[str, tuple[int, np.ndarray]] = {}
+        for foot in p.feet:
+            bodies = [_id(m, _OBJ.mjOBJ_BODY, b, f"feet[{foot.name}] body", p) for b in foot.bodies]
+            geoms = [_id(m, _OBJ.mjOBJ_GEOM, g, f"feet[{foot.name}] geom", p) for g in foot.geoms]
+            self.foot_body_ids[foot.name] = bodies
+            self.foot_geom_ids.update(geoms)
+            for b in bodies:
+                self.foot_geom_ids.update(np.flatnonzero(m.geom_bodyid == b).tolist())
+            self._sole[foot.name] = self._sole_points(foot, bodies, geoms)
+        self.floor_id = mujoco.mj_name2id(m, _OBJ.mjOBJ_GEOM, p.model.floor_geom)
+        if self.floor_id < 0 and p.fall.non_foot_contact:
+            raise ValidationError(f"robot {p.name!r}: model.floor_geom {p.model.floor_geom!r} is not in the model")
+        self.allowed_contact_bodies = {self.foot_body_ids[f][i] for f in self.foot_body_ids
+                                       for i in range(len(self.foot_body_ids[f]))}
+        for b in p.fall.allowed_contact_bodies:
+            self.allowed_contact_bodies.add(_id(m, _OBJ.mjOBJ_BODY, b, "fall.allowed_contact_bodies", p))
+        rope = p.rope
+        if rope.site is not None:
+            self._rope_site = _id(m, _OBJ.mjOBJ_SITE, rope.site, "rope site", p)
+            self.rope_body_id = int(m.site_bodyid[self._rope_site])
+        else:
+            self._rope_site = None
+            self.rope_body_id = _id(m, _OBJ.mjOBJ_BODY, rope.body, "rope body", p)
+
+    def _sole_points(self, foot, bodies, geoms) -> tuple[int, np.ndarray]:
+        """(body id, points in that body's frame) outlining the foot."""
+        m = self.model
+        if foot.sole_points_m is not None:
+            return bodies[0], np.asarray(foot.sole_points_m, dtype=float)
+        ids = list(geoms) + [g for b in bodies for g in np.flatnonzero(m.geom_bodyid == b)]
+        colliding = [g for g in ids if m.geom_contype[g] or m.geom_conaffinity[g]]
+        ids = colliding or ids
+        if not ids:
+            raise ValidationError(f"robot {self.profile.name!r}: foot {foot.name!r} has no geoms; give sole_points_m")
+        body = int(m.geom_bodyid[ids[0]])
+        pts = []
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+        for g in ids:
+            if m.geom_bodyid[g] != body:
+                continue
+            centre, half = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
+            rot = np.zeros(9)
+            mujoco.mju_quat2Mat(rot, m.geom_quat[g])
+            corners = centre + signs * half
+            pts.append(m.geom_pos[g] + corners @ rot.reshape(3, 3).T)
+        return body, np.vstack(pts)
+
+    def _make_drive(self) -> Drive:
+        m, act = self.model, self.profile.actuation
+        ids = self.actuator_ids
+        gear = m.actuator_gear[ids, 0].copy()
+        low = np.where(m.actuator_ctrllimited[ids] == 1, m.actuator_ctrlrange[ids, 0], -np.inf)
+        high = np.where(m.actuator_ctrllimited[ids] == 1, m.actuator_ctrlrange[ids, 1], np.inf)
+        if act.torque_limit_nm is not None:
+            lim = np.broadcast_to(np.asarray(act.torque_limit_nm, float), (len(ids),)) / np.abs(gear)
+            low, high = np.maximum(low, -lim), np.minimum(high, lim)
+        delay = act.delay_steps + self.variation.delay_steps
+        if act.mode == "torque":
+            return TorqueDrive(self.qpos_idx, self.qvel_idx, gear, low, high, delay)
+        speed = None
+        if act.speed_torque_limit:
+            speed = rpm_to_rad_s(m.actuator_user[ids, 0]) if m.nuser_actuator > 0 else None
+            if speed is None or np.any(speed <= 0):
+                raise ValidationError(f"robot {self.profile.name!r}: actuation.speed_torque_limit needs the "
+                                      "motor's no-load speed in RPM as each actuator's `user` value")
+        drive = PDDrive(self.qpos_idx, self.qvel_idx, gear, low, high, act.kp, act.kd, delay,
+                        kd_as_joint_damping=act.kd_as_joint_damping, max_motor_speed_rad_s=speed)
+        self._sync_damping(drive)
+        return drive
+
+    def _sync_damping(self, drive: Drive) -> None:
+        if isinstance(drive, PDDrive) and drive.kd_as_joint_damping:
+            self.model.dof_damping[self.qvel_idx] = drive.kd
+
+    def set_pd_gains(self, kp, kd) -> None:
+        """Replace the PD gains (a policy spec may state the gains it was trained with)."""
+        if not isinstance(self.drive, PDDrive):
+            raise ValidationError(f"robot {self.profile.name!r} is torque-driven; a controller cannot set PD gains")
+        self.drive.set_gains(kp, kd)
+        self._sync_damping(self.drive)
+
+    def _apply_variation(self) -> None:
+        v, m = self.variation, self.model
+        if v.friction_scale != 1.0:
+            m.geom_friction[:, 0] *= v.friction_scale
+        if v.mass_scale != 1.0:
+            m.body_mass[1:] *= v.mass_scale
+            m.body_inertia[1:] *= v.mass_scale
+
+    def _rope_offset(self) -> Optional[np.ndarray]:
+        """Rope point in the rope body's frame, fixed from the standing pose."""
+        if self._rope_site is not None:
+            return None
+        d, b = self.data, self.rope_body_id
+        point = np.array([d.xpos[b, 0], d.xpos[b, 1], self.profile.rope.height_m])
+        return d.xmat[b].reshape(3, 3).T @ (point - d.xpos[b])
+
+    # -- episode -------------------------------------------------------------------------
+
+    def standing_qpos(self) -> np.ndarray:
+        """The standing pose as a full qpos vector (before noise)."""
+        m, pose = self.model, self.profile.standing_pose
+        if pose.qpos is not None:
+            if len(pose.qpos) != m.nq:
+                raise ValidationError(f"robot {self.profile.name!r}: standing_pose.qpos has {len(pose.qpos)} "
+                                      f"values, the model has nq={m.nq}")
+            q = np.array(pose.qpos, dtype=float)
+        else:
+            q = m.qpos0.copy()
+            if pose.base_position_m is not None:
+                if getattr(self, "_base_pos_adr", None) is None:
+                    raise ValidationError(f"robot {self.profile.name!r}: standing_pose.base_position_m needs "
+                                          "a free joint on the base body; give standing_pose.qpos instead")
+                q[self._base_pos_adr:self._base_pos_adr + 3] = pose.base_position_m
+            for name, value in pose.joint_positions_rad.items():
+                jid = _id(m, _OBJ.mjOBJ_JOINT, name, "standing_pose joint", self.profile)
+                q[m.jnt_qposadr[jid]] = value
+        if pose.base_yaw_rad and self._base_quat_adr is not None:
+            q[self._base_quat_adr:self._base_quat_adr + 4] = yaw_quat(pose.base_yaw_rad)
+        return q
+
+    def reset(self, seed: int, noise: bool = True) -> None:
+        """Standing pose (+ seeded joint-position noise from the variation), zero velocity."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        q = self.standing_qpos()
+        if noise and self.variation.init_qpos_noise > 0:
+            rng = np.random.default_rng(seed)
+            q[self.qpos_idx] += rng.normal(0.0, self.variation.init_qpos_noise, self.n_actuators)
+        d.qpos[:] = q
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
+        self.drive.reset()
+        self._force = None
+        self.positive_work_j[:] = 0.0
+        self.net_work_j[:] = 0.0
+
+    def observation(self) -> Observation:
+        """A copy of the current state for the controller."""
+        d = self.data
+        return Observation(time_s=float(d.time), qpos=d.qpos.copy(), qvel=d.qvel.copy(),
+                           sensordata=d.sensordata.copy())
+
+    def step(self, targets: np.ndarray, n_substeps: int) -> None:
+        """Hold ``targets`` for ``n_substeps`` physics steps through the drive law.
+
+        Raises :class:`SimulationError` when the simulation blows up (non-finite state
+        or a MuJoCo instability warning): that is an error of the trial, never a fall.
+        """
+        targets = np.asarray(targets, dtype=float)
+        if targets.shape != (self.n_actuators,):
+            raise SimulationError(f"controller returned targets of shape {targets.shape}; robot "
+                                  f"{self.profile.name!r} expects ({self.n_actuators},)")
+        if not np.all(np.isfinite(targets)):
+            raise SimulationError(f"controller returned non-finite targets at t={self.data.time:.3f} s")
+        m, d, drive = self.model, self.data, self.drive
+        dt = self.physics_dt_s
+        qvel_idx = self.qvel_idx
+        t0 = d.time
+        for _ in range(n_substeps):
+            u = drive.ctrl(targets, d.qpos, d.qvel, d.actuator_velocity[self.actuator_ids])
+            if self._all_actuators:
+                d.ctrl[:] = u
+            else:
+                d.ctrl[self.actuator_ids] = u
+            if self._force is not None:
+                self._apply_force()
+            mujoco.mj_step(m, d)
+            power = drive.torque_nm * d.qvel[qvel_idx]
+            self.positive_work_j += np.maximum(power, 0.0) * dt
+            self.net_work_j += power * dt
+        self._check_blowup(t0, n_substeps)
+
+    def _check_blowup(self, t0: float, n: int) -> None:
+        d = self.data
+        bad = [w.name for w in _BLOWUP_WARNINGS if d.warning[w].number > 0]
+        if bad or not np.isfinite(d.qpos).all() or not np.isfinite(d.qvel).all() or d.time < t0:
+            raise SimulationError(f"robot {self.profile.name!r}: simulation became unstable near "
+                                  f"t={t0 + n * self.physics_dt_s:.3f} s ({', '.join(bad) or 'non-finite state'})")
+
+    # -- measurements -------------------------------------------------------------------
+
+    def base_position(self) -> np.ndarray:
+        """World xyz of the base body (m)."""
+        return self.data.xpos[self.base_id].copy()
+
+    def base_yaw(self) -> float:
+        """Heading of the base body (rad, wrapped to (-π, π]); callers unwrap."""
+        return quat_yaw(self.data.xquat[self.base_id])
+
+    def base_tilt_deg(self) -> float:
+        """Angle between the base body's z axis and the vertical (deg)."""
+        zz = float(np.clip(self.data.xmat[self.base_id, 8], -1.0, 1.0))
+        return math.degrees(math.acos(zz))
+
+    def foot_points(self) -> dict[str, np.ndarray]:
+        """Per foot, (k, 3) world points outlining its sole."""
+        d, out = self.data, {}
+        for name, (body, pts) in self._sole.items():
+            out[name] = d.xpos[body] + pts @ d.xmat[body].reshape(3, 3).T
+        return out
+
+    def rope_point(self) -> np.ndarray:
+        """World xyz of the rope attachment."""
+        d = self.data
+        if self._rope_site is not None:
+            return d.site_xpos[self._rope_site].copy()
+        b = self.rope_body_id
+        return d.xpos[b] + d.xmat[b].reshape(3, 3) @ self._rope_local
+
+    def set_external_force(self, force_world_n: Optional[np.ndarray]) -> None:
+        """Pull at the rope point with a world-frame force (N); None releases the rope."""
+        d = self.data
+        if force_world_n is None:
+            self._force = None
+            d.xfrc_applied[self.rope_body_id] = 0.0
+            return
+        f = np.asarray(force_world_n, dtype=float)
+        if f.shape != (3,) or not np.all(np.isfinite(f)):
+            raise SimulationError(f"external force must be 3 finite numbers, got {force_world_n!r}")
+        self._force = f
+        self._apply_force()
+
+    def _apply_force(self) -> None:
+        # xfrc_applied acts at the body's centre of mass; add the moment of the offset.
+        d, b = self.data, self.rope_body_id
+        arm = self.rope_point() - d.xipos[b]
+        d.xfrc_applied[b, :3] = self._force
+        d.xfrc_applied[b, 3:] = np.cross(arm, self._force)
+
+    def non_foot_contacts(self) -> list[str]:
+        """Names of bodies other than the feet (and allowed bodies) touching the floor."""
+        m, d = self.model, self.data
+        if d.ncon == 0 or self.floor_id < 0:
+            return []
+        geoms = d.contact.geom[: d.ncon]
+        touching = d.contact.dist[: d.ncon] <= 0
+        names = []
+        for (g1, g2), hit in zip(geoms, touching):
+            if not hit or (g1 != self.floor_id and g2 != self.floor_id):
+                continue
+            other = g2 if g1 == self.floor_id else g1
+            body = int(m.geom_bodyid[other])
+            if other in self.foot_geom_ids or body in self.allowed_contact_bodies:
+                continue
+            names.append(m.body(body).name)
+        return sorted(set(names))
+
+    def fall_reason(self) -> Optional[str]:
+        """Why the robot counts as fallen by the profile's criteria, or None if upright."""
+        fall = self.profile.fall
+        z = float(self.data.xpos[self.base_id, 2])
+        if fall.base_height_min_m is not None and z < fall.base_height_min_m:
+            return f"base height {z:.3f} m below {fall.base_height_min_m} m"
+        if fall.tilt_max_deg is not None:
+            tilt = self.base_tilt_deg()
+            if tilt > fall.tilt_max_deg:
+                return f"base tilt {tilt:.1f} deg above {fall.tilt_max_deg} deg"
+        if fall.non_foot_contact:
+            bodies = self.non_foot_contacts()
+            if bodies:
+                return f"non-foot body touching the floor: {', '.join(bodies)}"
+        return None
+
+    def drive_torque_nm(self) -> np.ndarray:
+        """Per actuator, the full joint-side torque the drive applied in the last physics step."""
+        return self.drive.torque_nm.copy()
+
+    def joint_velocity_rad_s(self) -> np.ndarray:
+        """Per actuator, the joint-side velocity (rad/s)."""
+        return self.data.qvel[self.qvel_idx].copy()
+
+    def reset_work(self) -> None:
+        """Zero the per-actuator work accumulators (e.g. at the start of the walking window)."""
+        self.positive_work_j[:] = 0.0
+        self.net_work_j[:] = 0.0
+
+    def actuator_names(self) -> list[str]:
+        """Profile actuator names, in controller order."""
+        return [self.model.actuator(int(a)).name for a in self.actuator_ids]

@@ -1,0 +1,49 @@
+"""Fixtures shared by every test folder."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from paths import PROTOCOLS, REPO, SHARED  # noqa: F401
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+SMALL_PUSH = """\
+test: push
+name: push
+directions: ["+x", "-y"]
+forces: [{force_n: 79}, {mass_kg: 12}]
+durations_ms: [200, 400]
+trials_per_condition: 3
+"""
+
+
+@pytest.fixture
+def repo() -> Path:
+    """The repository root."""
+    return REPO
+
+
+@pytest.fixture
+def shared() -> Path:
+    """The read-only folder of third-party models and the paper (skip when absent)."""
+    if not SHARED.is_dir():
+        pytest.skip("../shared (third-party models) is not available")
+    return SHARED
+
+
+@pytest.fixture
+def small_push(tmp_path) -> Path:
+    """A small push protocol: 2 directions x 2 forces x 2 durations x 3 trials."""
+    p = tmp_path / "small_push.yaml"
+    p.write_text(SMALL_PUSH)
+    return p
+
+
+@pytest.fixture
+def small_campaign(tmp_path, small_push):
+    """A planned campaign of the small push protocol for controllers a and b."""
+    from sawbench.campaign import plan_campaign
+    return plan_campaign([small_push], ["a", "b"], tmp_path / "camp", seed=1)

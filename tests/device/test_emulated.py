@@ -1,0 +1,224 @@
+"""The Python client against the REAL AVR firmware running under simavr (pty)."""
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from sawbench.device import (
+    CommandRefused,
+    DeviceDisconnected,
+    DeviceTimeout,
+    FireAborted,
+    ImpulseApplicator,
+    ProtocolError,
+)
+
+
+def test_hello_and_status(emulated_device):
+    with ImpulseApplicator.open(emulated_device) as dev:
+        assert dev.info.protocol == 1
+        assert (dev.info.min_duration_ms, dev.info.max_duration_ms) == (50, 1000)
+        st = dev.status()
+        assert st.state == "SAFE" and st.key_on and not st.estop
+        assert not st.hold and not st.couple
+
+
+def test_fire_300ms_is_exact_in_ticks_and_wall_time(emulator):
+    with ImpulseApplicator.open(emulator.port) as dev:
+        dev.arm()
+        t0 = time.monotonic()
+        result = dev.fire(300)
+        wall = time.monotonic() - t0
+    assert result.abort is None and result.requested_ms == 300
+    assert abs(result.ticks - 300) <= 1
+    assert abs(result.duration_ms_measured - 300) <= 1.0
+    assert result.decouple_ms - result.release_ms == result.ticks
+    assert result.peak_force_n is None and result.record_fields() == {"measured_duration_ms": 300.0}
+    edges = emulator.wait_edges(4)
+    hold_on = next(e for e in edges if e.channel == "HOLD" and e.value == 1)
+    couple_off = next(e for e in edges if e.channel == "COUPLE" and e.value == 0)
+    assert abs((couple_off.sim_us - hold_on.sim_us) - 300_000) <= 1000  # simulated pins
+    # Throttled to real time: never faster; slower only when the host is overloaded.
+    wall_pull_us = couple_off.wall_us - hold_on.wall_us
+    assert 0.95 * 300_000 <= wall_pull_us <= 4 * 300_000, wall_pull_us
+    assert 0.3 <= wall < 8.0  # FIRE .. FIRED took the pull plus the RELEASED dwell
+
+
+def test_fire_without_arm_is_refused_and_nothing_moves(emulator):
+    with ImpulseApplicator.open(emulator.port) as dev:
+        with pytest.raises(CommandRefused) as info:
+            dev.fire(300)
+        assert info.value.code == 425
+        assert dev.status().state == "SAFE"
+    assert emulator.edges() == []
+
+
+def test_duration_outside_limits_is_refused(emulated_device):
+    with ImpulseApplicator.open(emulated_device) as dev:
+        for bad in (10, 49, 1001, 5000):
+            with pytest.raises(CommandRefused) as info:
+                dev.set_duration(bad)
+            assert info.value.code == 422 and info.value.fields["max_ms"] == "1000"
+        assert dev.status().duration_ms == 300
+
+
+def test_arm_needs_key(emulator):
+    emulator.key(False)
+    emulator.wait_sim(50)
+    with ImpulseApplicator.open(emulator.port) as dev:
+        with pytest.raises(CommandRefused) as info:
+            dev.arm()
+        assert info.value.code == 424
+
+
+def test_estop_during_fire_aborts_and_latches(emulator):
+    with ImpulseApplicator.open(emulator.port) as dev:
+        dev.set_duration(1000)
+        dev.arm()
+        dev.command("FIRE")
+        emulator.wait_sim(300)
+        emulator.estop(True)
+        ev = dev.wait_event("FIRED", 2.0)
+        assert ev.fields["abort"] == "ESTOP"
+        assert 0 < int(ev.fields["ticks"]) < 1000
+        st = dev.status()
+        assert st.state == "ESTOP" and not st.hold and not st.couple
+        with pytest.raises(CommandRefused) as info:
+            dev.arm()
+        assert info.value.code == 423
+        emulator.estop(False)
+        emulator.wait_sim(200)
+        dev.disarm()
+        assert dev.status().state == "SAFE"
+    edges = emulator.edges()
+    assert edges[-1].channel in ("HOLD", "COUPLE") and edges[-1].value == 0
+    assert [e.value for e in edges if e.channel == "HOLD"] == [1, 0]
+
+
+def test_fire_aborted_by_key_raises_with_result(emulator):
+    with ImpulseApplicator.open(emulator.port) as dev:
+        dev.set_duration(800)
+        dev.arm()
+        emulator.wait_sim(150)  # COUPLE settled: release follows FIRE on the next tick
+        dev.command("FIRE")
+        emulator.wait_sim(350)
+        emulator.key(False)
+        ev = dev.wait_event("FIRED", 5.0)
+    assert ev.fields["abort"] == "KEY"
+    assert 300 < int(ev.fields["ticks"]) < 800
+    assert int(ev.fields["applied_us"]) == pytest.approx(1000 * int(ev.fields["ticks"]), abs=20)
+
+
+def test_fire_aborted_raises_fire_aborted(emulator):
+    with ImpulseApplicator.open(emulator.port) as dev:
+        dev.arm()
+        emulator.estop(True)  # e-stop already pressed: FIRE is refused outright
+        with pytest.raises(CommandRefused) as info:
+            dev.fire(300)
+        assert info.value.code == 423
+        emulator.estop(False)
+        emulator.wait_sim(150)
+        dev.disarm()
+        dev.arm()
+        import threading
+
+        stopper = threading.Thread(target=lambda: (emulator.wait_sim(250), emulator.estop(True)))
+        stopper.start()
+        with pytest.raises(FireAborted) as aborted:
+            dev.fire(900)
+        stopper.join()
+        assert aborted.value.result.abort == "ESTOP"
+        assert aborted.value.result.duration_ms_measured < 900
+
+
+def test_timeout_when_device_hangs(emulator):
+    with ImpulseApplicator.open(emulator.port, timeout=0.5) as dev:
+        emulator.pause()
+        t0 = time.monotonic()
+        with pytest.raises(DeviceTimeout):
+            dev.status()
+        assert time.monotonic() - t0 < 1.5
+        emulator.resume()
+        emulator.wait_sim(100)
+        dev._ser.reset_input_buffer()
+        dev._buf.clear()
+        assert dev.status().state == "SAFE"
+
+
+def test_unplugged_device(emulator):
+    dev = ImpulseApplicator.open(emulator.port, timeout=1.0)
+    emulator.unplug()
+    t0 = time.monotonic()
+    with pytest.raises((DeviceDisconnected, DeviceTimeout)) as info:
+        dev.status()
+        dev.status()
+    assert isinstance(info.value, DeviceDisconnected)
+    assert time.monotonic() - t0 < 2.5
+    dev.close()
+    with pytest.raises(DeviceDisconnected):
+        ImpulseApplicator.open(emulator.port)
+
+
+def test_garbled_line(emulator):
+    with ImpulseApplicator.open(emulator.port) as dev:
+        emulator.inject("ZZ garbage without checksum")
+        with pytest.raises(ProtocolError, match="garbled"):
+            dev.status()
+
+
+def test_bad_checksum(emulator):
+    with ImpulseApplicator.open(emulator.port) as dev:
+        emulator.corrupt_next_line()
+        with pytest.raises(ProtocolError, match="bad checksum"):
+            dev.status()
+
+
+def test_device_rejects_bad_host_checksum(emulated_device):
+    from sawbench.device.protocol import parse_line
+
+    with ImpulseApplicator.open(emulated_device) as dev:
+        dev._write(b"ARM*0000\n")
+        reply = parse_line(dev._readline(time.monotonic() + 2, "ARM"))
+        assert (reply.code, reply.reason) == (402, "BAD_CHECKSUM")
+        assert dev.status().state == "SAFE"
+
+
+def test_watchdog_resets_to_safe(emulator):
+    with ImpulseApplicator.open(emulator.port) as dev:
+        dev.arm()
+        assert dev.status().couple
+        dev.command("SELFTEST WDT")
+        boot = dev.wait_event("BOOT", 2.0)
+        assert boot.fields["reset"] == "WATCHDOG"
+        st = dev.status()
+        assert st.state == "SAFE" and not st.couple and st.reset_cause == "WATCHDOG"
+    assert [e.value for e in emulator.edges() if e.channel == "COUPLE"] == [1, 0]
+
+
+def test_fire_button_long_press_arms_then_fires(emulator):
+    with ImpulseApplicator.open(emulator.port) as dev:
+        emulator.button(True)
+        emulator.wait_sim(2300)
+        emulator.button(False)
+        assert dev.status().state == "ARMED"
+        emulator.wait_sim(200)
+        emulator.button(True)
+        ev = dev.wait_event("FIRED", 3.0)
+        emulator.button(False)
+        assert ev.fields["abort"] == "NONE" and ev.fields["ticks"] == "300"
+
+
+def test_load_cell_measures_force(emulator_hx711):
+    emulator_hx711.load(98.1)
+    with ImpulseApplicator.open(emulator_hx711.port) as dev:
+        emulator_hx711.wait_sim(100)
+        dev.tare()
+        emulator_hx711.wait_sim(200)
+        assert dev.status().force_n == pytest.approx(0.0, abs=0.05)
+        result = dev.fire(300, arm=True)
+    assert result.peak_force_n == pytest.approx(98.1, abs=0.05)
+    assert result.force_onset_ms is not None and result.force_onset_ms <= 13  # 80 Hz sampling
+    assert 287 <= result.force_end_ms <= 300
+    assert result.impulse_ns == pytest.approx(98.1 * 0.3, rel=0.06)
+    assert result.record_fields()["measured_force_n"] == pytest.approx(98.1, abs=0.05)

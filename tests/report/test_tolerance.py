@@ -1,0 +1,96 @@
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import optimize
+
+from sawbench.report.stats import z_value
+from sawbench.report.tolerance import (
+    fieller_interval,
+    fit_logistic,
+    impulse_tolerance,
+    tolerance_from_levels,
+)
+
+
+def levels(x, n, k):
+    return pd.DataFrame({"impulse_ns": x, "trials": n, "successes": k})
+
+
+def test_fit_matches_direct_likelihood_maximisation():
+    x, n, k = np.array([20.0, 40, 60, 80, 100]), np.array([5, 5, 5, 5, 5]), np.array([5, 4, 3, 1, 1])
+
+    def nll(b):
+        eta = b[0] + b[1] * x
+        return -np.sum(k * eta - n * np.logaddexp(0, eta))
+
+    ref = optimize.minimize(nll, [0.0, 0.0], method="Nelder-Mead",
+                            options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 20000}).x
+    b0, b1, cov = fit_logistic(x, n, k)
+    assert (b0, b1) == pytest.approx(tuple(ref), rel=1e-5)
+    # The covariance is the inverse of the observed information at the optimum.
+    p = 1 / (1 + np.exp(-(b0 + b1 * x)))
+    X = np.column_stack([np.ones_like(x), x])
+    info = (X * (n * p * (1 - p))[:, None]).T @ X
+    assert cov == pytest.approx(np.linalg.inv(info), rel=1e-6)
+    row = tolerance_from_levels(levels(x, n, k))
+    assert row["status"] == "ok"
+    assert row["impulse_ns_50"] == pytest.approx(-ref[0] / ref[1], rel=1e-5)
+    assert row["impulse_ns_90"] == pytest.approx((math.log(9) - ref[0]) / ref[1], rel=1e-5)
+    assert row["ci_low"] < row["impulse_ns_50"] < row["ci_high"]
+
+
+def test_fieller_bounds_solve_the_defining_equation():
+    b0, b1, cov = fit_logistic([20.0, 40, 60, 80, 100], [5] * 5, [5, 4, 3, 1, 1])
+    z2 = z_value() ** 2
+    for p in (0.5, 0.9):
+        lo, hi = fieller_interval(p, b0, b1, cov)
+        L = math.log(p / (1 - p))
+        for theta in (lo, hi):
+            lhs = (b0 + b1 * theta - L) ** 2
+            rhs = z2 * (cov[0][0] + 2 * theta * cov[0][1] + theta**2 * cov[1][1])
+            assert lhs == pytest.approx(rhs, rel=1e-9)
+
+
+@pytest.mark.parametrize("k,status", [
+    ([5, 5, 5], "no_failures"),
+    ([0, 0, 0], "no_successes"),
+    ([5, 5, 0], "separated"),       # complete separation between 40 and 60
+    ([5, 3, 0], "separated"),       # quasi-complete: the mixed level is the only overlap
+    ([0, 2, 5], "slope_not_negative"),
+])
+def test_unsupported_fits_say_so(k, status):
+    row = tolerance_from_levels(levels([20.0, 40.0, 60.0], [5, 5, 5], k))
+    assert row["status"] == status
+    assert math.isnan(row["impulse_ns_50"]) and math.isnan(row["ci_low"])
+
+
+def test_separation_gives_bracketing_impulses():
+    row = tolerance_from_levels(levels([20.0, 40.0, 60.0], [5, 5, 5], [5, 5, 0]))
+    assert (row["bracket_low_ns"], row["bracket_high_ns"]) == (40.0, 60.0)
+
+
+def test_too_few_levels():
+    row = tolerance_from_levels(levels([20.0, 40.0], [5, 5], [4, 1]))
+    assert row["status"] == "too_few_levels"
+
+
+def test_extrapolation_is_flagged():
+    # Success still high at the largest impulse: the 50 % point lies beyond the tested range.
+    row = tolerance_from_levels(levels([10.0, 20.0, 30.0], [10, 10, 10], [10, 9, 8]))
+    assert row["status"] == "ok"
+    assert row["impulse_ns_50"] > 30 and row["extrapolated_50"]
+
+
+def test_impulse_tolerance_pools_durations_and_splits_them():
+    rows = []
+    for f, t, fell in [(100, 200, [0, 0, 0]), (150, 200, [0, 0, 1]), (100, 400, [0, 1, 1]), (150, 400, [1, 1, 1]),
+                       (200, 200, [0, 1, 1])]:
+        for i, x in enumerate(fell):
+            rows.append(dict(campaign_id="c", trial_id=f"{f}-{t}-{i}", test="push", controller="a", source="sim",
+                             status="done", direction="+y", force_n=f, duration_ms=t, fell=bool(x)))
+    tol = impulse_tolerance(pd.DataFrame(rows))
+    pooled = tol[tol.duration_ms.isna()].iloc[0]
+    assert pooled.levels == 4 and pooled.trials == 15  # impulses 20, 30, 40 (x2: 200x200 and 100x400), 60
+    assert set(tol.duration_ms.dropna()) == {200.0, 400.0}

@@ -1,0 +1,225 @@
+"""SimRobot and the drive laws, on a tiny model whose numbers can be worked out by hand."""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from sawbench.errors import SimulationError
+from sawbench.sim.drives import PDDrive, TorqueDrive
+from sawbench.sim.robot import SimRobot
+from sawbench.sim.variation import Variation
+
+XML = """\
+<mujoco model="hopper2">
+  <option timestep="0.001"/>
+  <worldbody>
+    <geom name="floor" type="plane" size="20 20 0.1"/>
+    <body name="base" pos="0 0 0.6">
+      <freejoint/>
+      <geom name="torso" type="box" size="0.1 0.15 0.1" mass="8"/>
+      <site name="rope" pos="0.05 0 0.2"/>
+      <body name="lleg" pos="0 0.1 -0.1">
+        <joint name="lhip" type="hinge" axis="0 1 0" damping="0.3"/>
+        <geom type="capsule" fromto="0 0 0 0 0 -0.38" size="0.02" mass="1"/>
+        <body name="lfoot" pos="0 0 -0.4">
+          <geom name="lsole" type="box" size="0.08 0.04 0.01" mass="0.5"/>
+        </body>
+      </body>
+      <body name="rleg" pos="0 -0.1 -0.1">
+        <joint name="rhip" type="hinge" axis="0 1 0" damping="0.3"/>
+        <geom type="capsule" fromto="0 0 0 0 0 -0.38" size="0.02" mass="1"/>
+        <body name="rfoot" pos="0 0 -0.4">
+          <geom name="rsole" type="box" size="0.08 0.04 0.01" mass="0.5"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="lhip" joint="lhip" gear="10" ctrllimited="true" ctrlrange="-3 3" user="600"/>
+    <motor name="rhip" joint="rhip" gear="10" ctrllimited="true" ctrlrange="-3 3" user="600"/>
+  </actuator>
+</mujoco>
+"""
+
+PROFILE = """\
+schema_version: 1
+name: hopper2
+model: {mjcf: hopper2.xml}
+base_body: base
+feet:
+  - {name: left, bodies: [lfoot]}
+  - {name: right, bodies: [rfoot]}
+rope: %(rope)s
+actuation: %(actuation)s
+standing_pose:
+  base_position_m: [0, 0, 0.515]
+  base_yaw_rad: %(yaw)s
+fall:
+  base_height_min_m: 0.4
+  tilt_max_deg: 40
+  non_foot_contact: true
+"""
+
+
+def make(tmp_path, rope="{site: rope}", actuation="{mode: torque}", yaw=0.0, variation=None) -> SimRobot:
+    (tmp_path / "hopper2.xml").write_text(XML)
+    path = tmp_path / "hopper2.yaml"
+    path.write_text(PROFILE % {"rope": rope, "actuation": actuation, "yaw": yaw})
+    return SimRobot.from_profile(path, variation)
+
+
+PD = "{mode: pd, kp: [50, 60], kd: [2, 3]}"
+
+
+# -- drive laws, against the formulas ------------------------------------------------------
+
+def test_pd_drive_torque_is_kp_and_kd_terms_limited():
+    d = PDDrive([0, 1], [0, 1], gear=[10, 10], ctrl_low=[-3, -3], ctrl_high=[3, 3], kp=[50, 60], kd=[2, 3])
+    q, qd = np.array([0.1, -0.2]), np.array([1.0, -2.0])
+    u = d.ctrl(np.array([0.3, 0.0]), q, qd, np.zeros(2))
+    # 50*(0.3-0.1) - 2*1 = 8 N·m -> ctrl 0.8; 60*(0+0.2) - 3*(-2) = 18 N·m -> 1.8
+    np.testing.assert_allclose(u, [0.8, 1.8])
+    np.testing.assert_allclose(d.torque_nm, [8.0, 18.0])
+    u = d.ctrl(np.array([5.0, -5.0]), q, qd, np.zeros(2))   # beyond the 30 N·m limit
+    np.testing.assert_allclose(u, [3.0, -3.0])
+    np.testing.assert_allclose(d.torque_nm, [30.0, -30.0])
+
+
+def test_kd_as_joint_damping_leaves_kd_out_of_ctrl_but_reports_it():
+    d = PDDrive([0], [0], gear=[10], ctrl_low=[-3], ctrl_high=[3], kp=[50], kd=[2], kd_as_joint_damping=True)
+    u = d.ctrl(np.array([0.3]), np.array([0.1]), np.array([1.0]), np.zeros(1))
+    np.testing.assert_allclose(u, [1.0])                  # 50*0.2 / 10
+    np.testing.assert_allclose(d.torque_nm, [10.0 - 2.0])  # the damper's -kd*qd counts
+
+
+def test_delay_ring_buffer_applies_command_from_k_minus_delay():
+    d = TorqueDrive([0], [0], gear=[1], ctrl_low=[-100], ctrl_high=[100], delay_steps=3)
+    applied = [float(d.ctrl(np.array([k + 1.0]), np.zeros(1), np.zeros(1), np.zeros(1))[0]) for k in range(6)]
+    assert applied == [0.0, 0.0, 0.0, 1.0, 2.0, 3.0]
+    d.reset()
+    assert float(d.ctrl(np.array([9.0]), np.zeros(1), np.zeros(1), np.zeros(1))[0]) == 0.0
+
+
+def test_speed_torque_limit_only_on_positive_side():
+    wmax = 100.0
+    d = PDDrive([0], [0], gear=[1], ctrl_low=[-2], ctrl_high=[2], kp=[1000], kd=[0], max_motor_speed_rad_s=[wmax])
+    for w, expected_upper in [(0.0, 2.0), (50.0, 2.0), (75.0, 1.0), (-75.0, 1.0), (100.0, 0.0), (150.0, 0.0)]:
+        # upper = clip(2c - 2c/wmax*|w|, 0, c) with c = 2
+        up = d.ctrl(np.array([1.0]), np.zeros(1), np.zeros(1), np.array([w]))[0]
+        down = d.ctrl(np.array([-1.0]), np.zeros(1), np.zeros(1), np.array([w]))[0]
+        assert up == pytest.approx(expected_upper)
+        assert down == pytest.approx(-2.0)
+
+
+# -- the robot ----------------------------------------------------------------------------
+
+def test_reset_pose_yaw_mass_and_feet(tmp_path):
+    r = make(tmp_path, yaw=0.7)
+    assert r.base_yaw() == pytest.approx(0.7)
+    np.testing.assert_allclose(r.base_position(), [0, 0, 0.515])
+    assert r.mass_kg == pytest.approx(8 + 2 * 1 + 2 * 0.5)
+    pts = r.foot_points()["left"]
+    # the sole box's corners, rotated by the yaw: half-diagonal in xy of 0.08 x 0.04
+    centre = pts.mean(axis=0)
+    np.testing.assert_allclose(np.linalg.norm(pts[:, :2] - centre[:2], axis=1), math.hypot(0.08, 0.04))
+    assert pts[:, 2].max() - pts[:, 2].min() == pytest.approx(0.02)
+    assert r.fall_reason() is None
+
+
+def test_rope_at_body_and_height_and_force_moment(tmp_path):
+    r = make(tmp_path, rope="{body: base, height_m: 0.75}")
+    np.testing.assert_allclose(r.rope_point(), [0, 0, 0.75], atol=1e-12)
+    r.set_external_force(np.array([20.0, 0, 0]))
+    com = r.data.xipos[r.base_id]
+    arm = np.array([0, 0, 0.75]) - com
+    np.testing.assert_allclose(r.data.xfrc_applied[r.base_id], [20, 0, 0, *np.cross(arm, [20, 0, 0])])
+    r.set_external_force(None)
+    assert not r.data.xfrc_applied.any()
+
+
+def test_pull_moves_robot_along_force(tmp_path):
+    r = make(tmp_path, actuation=PD)
+    r.reset(0)
+    r.set_external_force(np.array([0.0, 30.0, 0.0]))
+    r.step(np.zeros(2), 100)
+    assert r.base_position()[1] > 0.005
+
+
+def test_drive_torque_matches_actuator_force_in_torque_mode(tmp_path):
+    r = make(tmp_path)
+    r.reset(0)
+    r.step(np.array([2.0, -1.0]), 3)
+    np.testing.assert_allclose(r.drive_torque_nm(), [2.0, -1.0])
+    np.testing.assert_allclose(r.data.qfrc_actuator[r.qvel_idx], [2.0, -1.0])
+
+
+def test_pd_work_accumulates_power(tmp_path):
+    r = make(tmp_path, actuation=PD)
+    r.reset(0)
+    total = 0.0
+    for _ in range(50):
+        r.step(np.array([0.3, -0.3]), 1)
+        total += np.maximum(r.drive_torque_nm() * r.joint_velocity_rad_s(), 0).sum() * r.physics_dt_s
+    assert total > 0
+    assert r.positive_work_j.sum() == pytest.approx(total)
+
+
+def test_fall_by_height_tilt_and_contact(tmp_path):
+    r = make(tmp_path)
+    r.reset(0)
+    r.data.qpos[2] = 0.3
+    mujoco.mj_forward(r.model, r.data)
+    assert "base height 0.300 m" in r.fall_reason()
+    r.reset(0)
+    r.data.qpos[3:7] = [math.cos(0.4), math.sin(0.4), 0, 0]   # 45.8 deg roll
+    r.data.qpos[2] = 0.8
+    mujoco.mj_forward(r.model, r.data)
+    assert "tilt 45.8 deg" in r.fall_reason()
+    r.reset(0)
+    r.data.qpos[2] = 0.1                                  # torso box in the floor
+    r.data.qpos[3:7] = [1, 0, 0, 0]
+    r.profile.fall.base_height_min_m = None
+    mujoco.mj_forward(r.model, r.data)
+    # torso box bottom at 0 and both legs below the floor; the soles are feet
+    assert r.fall_reason() == "non-foot body touching the floor: base, lleg, rleg"
+
+
+def test_blow_up_is_a_simulation_error(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)   # MuJoCo appends its warning to ./MUJOCO_LOG.TXT
+    r = make(tmp_path)
+    r.reset(0)
+    r.data.qvel[:] = np.nan
+    with pytest.raises(SimulationError, match="unstable"):
+        r.step(np.zeros(2), 2)
+    with pytest.raises(SimulationError, match="shape"):
+        r.step(np.zeros(3), 1)
+
+
+def test_variation_draw_is_seeded_and_applied(tmp_path):
+    settings = {"friction_range": (0.5, 1.5), "mass_scale_range": (0.9, 1.1), "delay_steps_range": (1, 3),
+                "init_qpos_noise": 0.01}
+    a, b, c = Variation.draw(settings, 3), Variation.draw(settings, 3), Variation.draw(settings, 4)
+    assert a == b and a != c
+    assert 0.5 <= a.friction_scale <= 1.5 and 0.9 <= a.mass_scale <= 1.1 and a.delay_steps in (1, 2, 3)
+    assert Variation.from_dict(a.as_dict()) == a
+    rng = np.random.default_rng(3)   # the same draws, by hand
+    assert a.friction_scale == rng.uniform(0.5, 1.5) and a.mass_scale == rng.uniform(0.9, 1.1)
+    r = make(tmp_path, variation=a)
+    assert r.mass_kg == pytest.approx(11.0 * a.mass_scale)
+    floor = r.model.geom("floor").id
+    assert r.model.geom_friction[floor, 0] == pytest.approx(1.0 * a.friction_scale)
+    assert r.drive.delay_steps == a.delay_steps
+    r.reset(5)
+    q1 = r.data.qpos[r.qpos_idx].copy()
+    r.reset(5)
+    np.testing.assert_array_equal(q1, r.data.qpos[r.qpos_idx])
+    assert np.abs(q1).max() > 0   # noise was added to the joints
+
+
+def test_set_pd_gains_on_torque_robot_is_refused(tmp_path):
+    from sawbench.errors import ValidationError
+    with pytest.raises(ValidationError, match="torque-driven"):
+        make(tmp_path).set_pd_gains(1, 1)

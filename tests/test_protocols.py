@@ -1,0 +1,104 @@
+"""Protocol validation: good files load, each bad case gets its own clear message."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sawbench.errors import ValidationError
+from sawbench.protocols import G_M_S2, load_protocol, parse_protocol, protocol_hash, protocol_json_schema
+
+from paths import PROTOCOLS
+
+
+@pytest.mark.parametrize("name", ["push", "rotation", "velocity", "energy"])
+def test_shipped_protocols_are_the_papers(name):
+    p = load_protocol(PROTOCOLS / f"{name}.yaml")
+    assert p.test == name
+    if name == "push":
+        forces = [f.newtons for f in p.forces]
+        assert min(forces) == 79 and max(forces) == 214          # "[79, 214] N"
+        assert min(p.durations_ms) == 200 and max(p.durations_ms) == 500  # "[200, 500] ms"
+        assert p.trials_per_condition == 5 and p.stop_rule == "first_failure"
+        assert p.rope_height_m == 1.22 and set(p.directions) == {"+x", "-x", "+y", "-y"}
+    if name == "rotation":
+        assert p.omega_rad_s == 0.5 and p.durations_s == [1, 5, 30]
+        assert p.circle_diameter_m == pytest.approx(2 * 0.3048)
+    if name in ("velocity", "energy"):
+        assert (p.velocity_x_m_s, p.velocity_y_m_s, p.duration_s) == (1.0, 0.0, 10)
+
+
+def test_mass_becomes_force():
+    p = parse_protocol("test: push\nforces: [{mass_kg: 10}]\ndurations_ms: [300]\n")
+    assert p.forces[0].newtons == pytest.approx(10 * 9.80665)
+    assert G_M_S2 == 9.80665
+
+
+def _problems(text):
+    with pytest.raises(ValidationError) as exc:
+        parse_protocol(text, "bad.yaml")
+    return str(exc.value), exc.value.problems
+
+
+@pytest.mark.parametrize("text, line, needle", [
+    ("test: push\nforces: [{force_n: -79}]\ndurations_ms: [200]\n", 2, "greater than 0"),
+    ("test: push\nforces: [{force_n: 79}]\ndurations_ms: [200]\ndirections: [\"+z\"]\n", 4, "'+x', '-x', '+y' or '-y'"),
+    ("test: push\nforces: [{force_n: 79}]\ndurations_ms: [200]\ntrails_per_condition: 5\n", 4, "unknown field"),
+    ("test: push\nforces: [{force_n: 79}]\ndurations_ms:\n  - 200\n  - 0.5\n", 5, "looks like seconds"),
+    ("test: push\nforces: [{force_n: 79}, {force_n: 200, mass_kg: 3}]\ndurations_ms: [200]\n", 2, "exactly one of"),
+    ("test: rotation\ndurations_s: [1, 5000]\n", 2, "looks like milliseconds"),
+    ("test: rotation\nomega_rad_s: 28.6\n", 2, "deg/s"),
+    ("test: velocity\nvelocity_x_m_s: 0\n", None, "needs a velocity"),
+    ("test: energy\nwork_definition: kinetic\n", 2, "positive_per_joint"),
+])
+def test_bad_protocols_name_line_and_field(text, line, needle):
+    message, problems = _problems(text)
+    assert needle in message
+    if line is not None:
+        assert any(p.startswith(f"bad.yaml:{line}:") for p in problems), problems
+
+
+def test_every_problem_is_listed_at_once():
+    _, problems = _problems("test: push\nforces: [{force_n: -1}]\ndurations_ms: [0.2]\ncolour: red\n")
+    assert len(problems) == 3
+
+
+def test_safety_limit_refuses_large_impulse():
+    message, _ = _problems("test: push\nforces: [{force_n: 214}]\ndurations_ms: [500]\nmax_impulse_ns: 100\n")
+    assert "107.0 N·s exceeds the safety limit" in message
+
+
+def test_yaml_syntax_error_names_line():
+    with pytest.raises(ValidationError, match=r"bad.yaml:3: YAML syntax error"):
+        parse_protocol("test: push\nforces: [{force_n: 79}]\ndurations_ms: [200\n", "bad.yaml")
+
+
+def test_unknown_test_kind():
+    message, _ = _problems("test: jump\n")
+    assert "bad.yaml:1: test: expected one of push, rotation, velocity, energy" in message
+
+
+def test_newer_schema_is_refused():
+    message, _ = _problems("schema_version: 99\ntest: rotation\n")
+    assert "newer than this sawbench" in message
+
+
+def test_escalation_needs_ascending_order():
+    message, _ = _problems("test: push\nforces: [{force_n: 79}]\ndurations_ms: [200]\n"
+                           "stop_rule: escalation\norder: random\n")
+    assert "escalation" in message
+
+
+def test_hash_ignores_formatting_but_not_content():
+    a = parse_protocol("test: push\nforces: [{force_n: 79}]\ndurations_ms: [200]\n")
+    b = parse_protocol("# comment\ntest:   push\ndurations_ms: [200.0]\nforces:\n  - force_n: 79\n")
+    c = parse_protocol("test: push\nforces: [{force_n: 80}]\ndurations_ms: [200]\n")
+    assert protocol_hash(a) == protocol_hash(b) != protocol_hash(c)
+
+
+def test_json_schema_covers_every_kind():
+    schema = protocol_json_schema()
+    text = json.dumps(schema)
+    for field in ("force_n", "mass_kg", "durations_ms", "omega_rad_s", "circle_diameter_m", "work_definition"):
+        assert field in text
+    assert schema["discriminator"]["propertyName"] == "test" or "oneOf" in schema
