@@ -13,8 +13,8 @@ def register(app: typer.Typer) -> None:
     @app.command()
     def simulate(
         targets: List[Path] = typer.Argument(..., help="A campaign folder, or protocol YAML files to plan first."),
-        robot: Optional[str] = typer.Option(None, "--robot", "-r",
-                                            help="Robot profile name or YAML (default: the campaign's, else default-biped)."),
+        robot: Optional[str] = typer.Option(
+            None, "--robot", "-r", help="Robot profile name or YAML (default: the campaign's, else default-biped)."),
         controller: Optional[str] = typer.Option(
             None, "--controller", "-c",
             help="Controller spec: a name, module:attr or spec YAML; NAME=SPEC[,NAME=SPEC] for a campaign of "
@@ -23,7 +23,8 @@ def register(app: typer.Typer) -> None:
         workers: int = typer.Option(1, "--workers", "-j", min=1, help="Local worker processes."),
         scheduler: Optional[str] = typer.Option(None, "--scheduler",
                                                 help="Dask scheduler address tcp://HOST:PORT (needs sawbench[dask])."),
-        seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the per-trial variation (default: the campaign's)."),
+        seed: Optional[int] = typer.Option(
+            None, "--seed", help="Seed of the per-trial variation (default: the campaign's)."),
         video: Optional[str] = typer.Option(None, "--video", metavar="TRIAL_ID",
                                             help="Only render this trial to a video instead of running the schedule."),
         video_out: Optional[Path] = typer.Option(None, "--video-out", help="Video file (.mp4 or .gif)."),
@@ -34,7 +35,8 @@ def register(app: typer.Typer) -> None:
         Recorded trials are skipped, so running the same command again resumes an
         interrupted run. The stop rule applies as on hardware.
 
-        Example: `sawbench simulate protocols/velocity.yaml --robot digit --controller single-contact --out out/sim --workers 2`
+        Example: `sawbench simulate protocols/velocity.yaml --robot digit --controller single-contact
+        --out out/sim --workers 2`
         """
         from ..sim.runner import campaign_for, simulate_campaign
 
@@ -52,4 +54,5 @@ def register(app: typer.Typer) -> None:
                    f"{s.not_run} not run by the stop rule, {s.aborted} aborted")
         for line in s.errors[:10]:
             typer.echo(f"  aborted: {line}")
-        typer.echo(f"  records: {Path(s.campaign_dir) / 'store.sqlite'}  (next: sawbench report {s.campaign_dir})")
+        typer.echo(f"  records: {Path(s.campaign_dir) / 'store.sqlite'}  "
+                   f"(next: sawbench report {s.campaign_dir} --out REPORT_DIR)")

@@ -29,7 +29,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from .. import __version__
-from ..errors import CampaignError, LookupFailed, SawbenchError, SimulationError
+from ..errors import CampaignError, LookupFailed, SawbenchError
 from .procedures import PROCEDURES, TrialError
 
 #: Used when neither the command line nor the campaign names a robot or a controller.
@@ -107,7 +107,8 @@ def _load(robot_spec: str, controller_spec: str) -> _Loaded:
     info = {
         "robot": {"name": profile.name, "profile_sha256": _file_sha(profile.source),
                   "model_sha256": _file_sha(profile.mjcf_path())},
-        "controller": {"spec": controller_spec, "type": type(controller).__module__ + "." + type(controller).__qualname__,
+        "controller": {"spec": controller_spec,
+                       "type": type(controller).__module__ + "." + type(controller).__qualname__,
                        "version": str(getattr(controller, "version", "") or ""),
                        "spec_sha256": _file_sha(controller_spec) if Path(str(controller_spec)).is_file() else None},
         "sawbench_version": __version__,
@@ -265,7 +266,7 @@ def _robot_name(robot_spec: str) -> str:
         return resolve_profile(robot_spec).name
     except SawbenchError:
         raise
-    except Exception:  # noqa: BLE001 - a name is only a label here; the worker reports real errors
+    except Exception:
         return Path(robot_spec).stem
 
 
@@ -460,7 +461,14 @@ class _progress:
         if not self.enabled:
             return _NoBar()
         from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
         self._p = Progress(TextColumn("simulating"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                            TimeRemainingColumn(), console=Console(stderr=True))
         self._p.__enter__()

@@ -185,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     except SawbenchError as exc:
         print(str(exc).replace("\n", " "), file=sys.stderr)
         return 3
-    except Exception as exc:  # noqa: BLE001 - OpenGL failures surface as assorted exceptions
+    except Exception as exc:
         print(f"{type(exc).__name__}: {exc}".replace("\n", " "), file=sys.stderr)
         return 1
     print(json.dumps(info))

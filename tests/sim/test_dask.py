@@ -14,9 +14,10 @@ import pytest
 
 pytest.importorskip("dask.distributed")
 
-from sawbench.campaign import plan_campaign  # noqa: E402
-from sawbench.records import Store  # noqa: E402
-from sawbench.sim import runner  # noqa: E402
+from sawbench.campaign import plan_campaign
+from sawbench.errors import SimulationError
+from sawbench.records import Store
+from sawbench.sim import runner
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -113,6 +114,7 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path, monkeypatch):
     from sawbench.sim import executors
     monkeypatch.setattr(executors, "DASK_CONNECT_TIMEOUT_S", 2.0)
     c = _campaign(tmp_path, "c")
-    with pytest.raises(runner.SimulationError, match="cannot reach the Dask scheduler"):
-        runner.simulate_campaign(c.path, robot=str(toys.write_post(tmp_path / "post")), controller="toy_robots:ZeroController",
+    with pytest.raises(SimulationError, match="cannot reach the Dask scheduler"):
+        runner.simulate_campaign(c.path, robot=str(toys.write_post(tmp_path / "post")),
+                                 controller="toy_robots:ZeroController",
                                  progress=False, scheduler=f"tcp://127.0.0.1:{_free_port()}")

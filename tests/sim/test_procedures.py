@@ -16,7 +16,6 @@ from sawbench.sim.robot import SimRobot
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # toy_robots, also for worker processes
 import toy_robots as toys  # noqa: E402
 
-
 # -- measurement math ------------------------------------------------------------------
 
 @pytest.mark.parametrize("direction, expected", [
@@ -185,3 +184,19 @@ def test_fall_outside_a_push_is_a_trial_error(post):
         P.run_rotation_trial(post, Shove(), protocol, {"omega_rad_s": 0.5, "duration_s": 1}, seed=1)
     post.set_external_force(None)
     assert info.value.kind == "fell" and "before the rotation" in str(info.value)
+
+
+@pytest.mark.shared
+@pytest.mark.slow
+def test_digit_single_contact_turns_as_commanded(shared, monkeypatch):
+    """Digit with the roadrunner single-contact policy (../shared): a 2 s turn at 0.5 rad/s."""
+    monkeypatch.setenv("SAWBENCH_DIGIT_DIR", str(shared / "third_party" / "roadrunner-digit"))
+    from sawbench.sim.registry import resolve_controller
+    robot = SimRobot.from_profile("digit")
+    controller = resolve_controller("single-contact", robot)
+    protocol = parse_protocol("test: rotation\ndurations_s: [2]\nsettle_after_s: 1\n"
+                              "sim: {settle_s: 1, init_qpos_noise: 0}")
+    out = P.run_rotation_trial(robot, controller, protocol, {"omega_rad_s": 0.5, "duration_s": 2}, seed=0)
+    # The policy tracks a rotating heading: within a few degrees of the commanded 57.3 deg.
+    assert abs(out["angle_error_deg"]) < 5.0
+    assert 0.0 <= out["drift_m"] < 0.15

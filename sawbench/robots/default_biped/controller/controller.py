@@ -7,6 +7,8 @@ with whole-body inverse dynamics (:mod:`.wbc`). See ``docs/default-biped.md``.
 """
 from __future__ import annotations
 
+import copy
+
 import mujoco
 import numpy as np
 
@@ -108,7 +110,15 @@ class DefaultBipedController:
 
     # ------------------------------------------------------------------ setup
     def reset(self, model: mujoco.MjModel, seed: int) -> None:
-        """Start an episode on ``model``; the controller is deterministic, ``seed`` is unused."""
+        """Start an episode on ``model``; the controller is deterministic, ``seed`` is unused.
+
+        The controller works on its own copy of ``model`` with the derived constants
+        recomputed (``mj_setConst``): a model whose link masses were scaled in place
+        still carries the compile-time subtree masses, and MuJoCo's centre of mass and its
+        Jacobian would then be off by the scale (15 cm at 5 m for a 3 % change).
+        """
+        model = copy.deepcopy(model)
+        mujoco.mj_setConst(model, mujoco.MjData(model))
         self.wbc = WholeBodyController(model)
         self.nv = model.nv
         joint_ids = model.actuator_trnid[:, 0]

@@ -1,0 +1,72 @@
+"""The README's commands are run, so they never rot."""
+from __future__ import annotations
+
+import json
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from paths import REPO
+
+README = (REPO / "README.md").read_text()
+SAWBENCH = [sys.executable, "-m", "sawbench.cli.main"]
+
+
+def _blocks(title: str) -> list[str]:
+    section = README.split(f"## {title}", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"```sh\n(.*?)```", section, re.S)
+
+
+def _commands(title: str) -> list[str]:
+    lines = []
+    for block in _blocks(title):
+        lines += [ln.strip() for ln in block.splitlines() if ln.strip() and not ln.strip().startswith("#")]
+    return lines
+
+
+def _run(cmd: list[str], cwd: Path, stdin: str | None = None) -> subprocess.CompletedProcess:
+    env = {**os.environ, "COLUMNS": "160", "MPLBACKEND": "Agg"}
+    proc = subprocess.run(cmd, cwd=cwd, input=stdin, capture_output=True, text=True, env=env, timeout=600)
+    assert proc.returncode == 0, f"{' '.join(cmd)} failed:\n{proc.stdout}\n{proc.stderr}"
+    return proc
+
+
+def test_the_two_commands_are_near_the_top():
+    head = README[:1500]
+    assert "bash scripts/setup.sh && .venv/bin/sawbench demo --out demo" in head
+    assert "bash scripts/setup.sh --test && .venv/bin/python -m pytest -q" in head
+    ci = (REPO / ".ci" / "run").read_text()
+    assert "bash scripts/setup.sh --test && .venv/bin/python -m pytest -q" in ci
+
+
+def test_quick_start_commands_run(tmp_path):
+    (tmp_path / "protocols").symlink_to(REPO / "protocols")
+    commands = _commands("Quick start")
+    assert len(commands) >= 10
+    for line in commands:
+        argv = shlex.split(line)
+        assert argv[0] == "sawbench", line
+        interactive = argv[1] == "record" and len(argv) == 3
+        _run(SAWBENCH + argv[1:], tmp_path, stdin="no\n\n\nquit\n" if interactive else None)
+    summary = json.loads((tmp_path / "out/both/summary.json").read_text())
+    sources = {r["source"] for r in summary["push"]} | {r["source"] for r in summary["velocity"]}
+    assert sources == {"hardware", "sim"}
+    assert (tmp_path / "out/c/records.parquet").exists()
+
+
+@pytest.mark.slow
+def test_main_command_runs_the_demo(tmp_path):
+    main = next(c for c in _commands("Two commands") if "sawbench demo" in c)
+    argv = shlex.split(main.split("&&", 1)[1].strip())
+    assert argv[0].endswith("sawbench")
+    proc = _run(SAWBENCH + argv[1:], tmp_path)
+    report = tmp_path / "demo" / "report" / "report.html"
+    assert str(report.relative_to(tmp_path)) in proc.stdout
+    summary = json.loads((tmp_path / "demo/report/summary.json").read_text())
+    for test in ("push", "rotation", "velocity", "energy"):
+        assert summary[test], f"no {test} rows in the demo report"
