@@ -103,3 +103,19 @@ def format_pydantic_errors(exc: Any, name: str, line_map: LineMap | None, prefix
 
 # Discriminator tags pydantic inserts in error locations of tagged unions.
 _TAGS = {"push", "rotation", "velocity", "energy"}
+
+
+def validate_document(model: Any, data: Any, name: str, line_map: LineMap | None, what: str) -> Any:
+    """Validate parsed YAML ``data`` against pydantic ``model``; errors name the file and line.
+
+    ``what`` names the kind of document in messages ("robot profile", "log format", ...).
+    """
+    import pydantic
+
+    if not isinstance(data, dict):
+        raise ValidationError(f"{name}: expected a mapping of {what} fields, got {type(data).__name__}")
+    try:
+        return model.model_validate(data)
+    except pydantic.ValidationError as exc:
+        problems = format_pydantic_errors(exc, name, line_map)
+        raise ValidationError(f"{name}: invalid {what} ({len(problems)} problem(s))", problems) from None

@@ -5,7 +5,6 @@ from pathlib import Path
 
 from ..protocols import PushProtocol
 from ..templating import render
-from . import ids
 
 STOP_RULE_TEXT = {
     "first_failure": "Stop testing an impulse at its first failure: once the robot falls in a trial of a "
@@ -18,7 +17,8 @@ _DIR_TEXT = {"+x": "+x (pull forward, the way the robot faces)", "-x": "-x (pull
              "+y": "+y (pull to the robot's left)", "-y": "-y (pull to the robot's right)"}
 
 
-def _settings(row: dict) -> list[str]:
+def setting_texts(row: dict) -> list[str]:
+    """The settings to apply for a trial, in words (one string per sheet column)."""
     t = row["test"]
     if t == "push":
         weight = (f"{float(row['mass_kg']):g} kg" if row["mass_kg"] not in ("", None)
@@ -32,7 +32,8 @@ def _settings(row: dict) -> list[str]:
             f"{float(row['duration_s']):g} s", f"{float(row['commanded_distance_m']):.2f} m"]
 
 
-def _layout(test: str, protocol, energy: bool) -> dict:
+def sheet_layout(test: str, protocol, energy: bool) -> dict:
+    """Title, column headers, boxes to fill and the procedure text of a test's sheet."""
     if test == "push":
         return dict(title="Push trials (standing fall percentage)",
                     setting_headers=["Direction to rig", "Weight to hang", "Duration on device", "Impulse"],
@@ -67,11 +68,11 @@ def write_sheets(campaign, out_dir: Path) -> list[Path]:
     for (pname, test, controller), rows in groups.items():
         protocol = campaign.protocols[pname]
         energy = any(r["measures_energy"] == "true" for r in rows)
-        layout = _layout(test, protocol, energy)
+        layout = sheet_layout(test, protocol, energy)
         prev = None
         view = []
         for r in rows:
-            view.append({"order": r["order"], "trial_id": r["trial_id"], "settings": _settings(r),
+            view.append({"order": r["order"], "trial_id": r["trial_id"], "settings": setting_texts(r),
                          "new_condition": r["condition_id"] != prev})
             prev = r["condition_id"]
         stop = STOP_RULE_TEXT[protocol.stop_rule] if isinstance(protocol, PushProtocol) else ""

@@ -17,11 +17,9 @@ import re
 from pathlib import Path
 from typing import Literal
 
-import pydantic
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from ..errors import ValidationError
-from ..yamlio import format_pydantic_errors, load_yaml
+from ..yamlio import load_yaml, validate_document
 
 LOG_FORMAT_SCHEMA_VERSION = 1
 
@@ -179,10 +177,4 @@ def load_log_format(path: str | Path) -> LogFormat:
     data, lines = load_yaml(path)
     if data is None:
         data = {}
-    if not isinstance(data, dict):
-        raise ValidationError(f"{path}: expected a mapping of log-format fields, got {type(data).__name__}")
-    try:
-        return LogFormat.model_validate(data)
-    except pydantic.ValidationError as exc:
-        problems = format_pydantic_errors(exc, str(path), lines)
-        raise ValidationError(f"{path}: invalid log format ({len(problems)} problem(s))", problems) from None
+    return validate_document(LogFormat, data, str(path), lines, "log format")

@@ -18,8 +18,9 @@ RECORD_COLUMNS = ["source", "status", "version", "recorded_at", "operator", "not
 def load_records(campaign_dir: str | Path, robot_mass_kg: float | None = None) -> pd.DataFrame:
     """One row per planned trial: the schedule joined with the trial's current record.
 
-    Trials without a record have status ``pending``. ``robot_mass_kg`` (if known) is
-    added as a column, for the cost of transport.
+    Trials without a record have status ``pending``. ``robot_mass_kg`` (if given) is
+    added as a column, for the cost of transport; otherwise simulated records carry the
+    mass of the robot they ran on, and hardware records leave it empty.
     """
     campaign = load_campaign(campaign_dir)
     sched = pd.read_csv(Path(campaign_dir) / "schedule.csv", dtype={"mass_kg": float, "direction": str})
@@ -27,13 +28,19 @@ def load_records(campaign_dir: str | Path, robot_mass_kg: float | None = None) -
         payloads = store.current_payloads()
     cols = ["trial_id"] + RECORD_COLUMNS + OUTCOME_COLUMNS
     recs = pd.DataFrame([{c: p.get(c) for c in cols} for p in payloads], columns=cols)
+    # simulated records know the mass of the (randomised) robot they ran on
+    recs["sim_robot_mass_kg"] = [(p.get("sim") or {}).get("robot_mass_kg") for p in payloads]
     df = sched.merge(recs, on="trial_id", how="left", suffixes=("", "_record"))
     df["status"] = df["status"].fillna("pending")
     df.insert(0, "campaign_id", campaign.campaign_id)
     df["protocol_hash"] = df["protocol"].map(campaign.protocol_hashes)
     if "robot" in df:
         df["robot"] = df["robot"].fillna(campaign.robot) if campaign.robot else df["robot"]
-    df["robot_mass_kg"] = robot_mass_kg if robot_mass_kg is not None else float("nan")
+    if robot_mass_kg is not None:
+        df["robot_mass_kg"] = float(robot_mass_kg)
+    else:
+        df["robot_mass_kg"] = pd.to_numeric(df["sim_robot_mass_kg"], errors="coerce")
+    df = df.drop(columns=["sim_robot_mass_kg"])
     df["measures_energy"] = df["measures_energy"].map({True: True, False: False, "true": True, "false": False})
     for c in ("fell",):
         df[c] = df[c].astype("object")

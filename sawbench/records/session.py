@@ -13,7 +13,7 @@ from rich.console import Console
 from rich.panel import Panel
 
 from ..campaign import Campaign
-from ..campaign.sheets import _settings
+from ..campaign.sheets import setting_texts
 from ..errors import ValidationError
 from .api import commit, pending_trials, prepare_record
 from .store import Store
@@ -53,7 +53,7 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
             break
         row = pending[0]
         total = len(campaign.schedule)
-        console.print(Panel("\n".join(_settings(row)), title=f"[bold]{row['trial_id']}[/]  "
+        console.print(Panel("\n".join(setting_texts(row)), title=f"[bold]{row['trial_id']}[/]  "
                             f"(trial {row['order']} of {total}, {len(pending)} pending)", expand=False))
         extra = device_hook(row) if (device_hook and row["test"] == "push") else None
         values: dict[str, str] = {}

@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from ..campaign import Campaign
-from ..campaign.sheets import _layout, _settings
+from ..campaign.sheets import setting_texts, sheet_layout
 from ..records import OUTCOME_FIELDS, Store, load_records, pending_trials
 from ..records.progress import progress_table
 
@@ -15,14 +15,14 @@ def trial_settings(campaign: Campaign, row: dict) -> list[tuple[str, str]]:
     """(heading, value) pairs of a trial's settings, worded as on the printed sheet."""
     protocol = campaign.protocol_of(row)
     energy = row.get("measures_energy") == "true" or row["test"] == "energy"
-    headers = _layout(row["test"], protocol, energy)["setting_headers"]
-    return list(zip(headers, _settings(row)))
+    headers = sheet_layout(row["test"], protocol, energy)["setting_headers"]
+    return list(zip(headers, setting_texts(row)))
 
 
 def procedure_text(campaign: Campaign, row: dict) -> str:
     """The procedure paragraph of the trial's printed sheet."""
     energy = row.get("measures_energy") == "true" or row["test"] == "energy"
-    return _layout(row["test"], campaign.protocol_of(row), energy)["procedure"]
+    return sheet_layout(row["test"], campaign.protocol_of(row), energy)["procedure"]
 
 
 def next_pending(campaign: Campaign) -> tuple[dict | None, int]:

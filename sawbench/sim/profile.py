@@ -40,11 +40,10 @@ import re
 from pathlib import Path
 from typing import Literal, Optional, Union
 
-import pydantic
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, field_validator, model_validator
 
 from ..errors import LookupFailed, ValidationError
-from ..yamlio import format_pydantic_errors, load_yaml
+from ..yamlio import load_yaml, validate_document
 
 PROFILE_SCHEMA_VERSION = 1
 ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
@@ -253,11 +252,7 @@ def profile_from_data(data, name: str, line_map=None, source: Optional[Path] = N
     if isinstance(version, int) and version > PROFILE_SCHEMA_VERSION:
         raise ValidationError(f"{name}: schema_version {version} is newer than this sawbench understands "
                               f"({PROFILE_SCHEMA_VERSION}); upgrade sawbench")
-    try:
-        profile = RobotProfile.model_validate(data)
-    except pydantic.ValidationError as exc:
-        problems = format_pydantic_errors(exc, name, line_map)
-        raise ValidationError(f"{name}: invalid robot profile ({len(problems)} problem(s))", problems) from None
+    profile = validate_document(RobotProfile, data, name, line_map, "robot profile")
     profile._source = source
     return profile
 

@@ -37,11 +37,10 @@ from typing import Literal, Optional, Union
 
 import mujoco
 import numpy as np
-import pydantic
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ...errors import NotAvailable, ValidationError
-from ...yamlio import format_pydantic_errors
+from ...yamlio import validate_document
 from ..controller import Command, Observation
 from ..profile import PathCandidates, resolve_path
 
@@ -310,11 +309,7 @@ class PolicyController:
 
 def controller_from_spec(data: dict, path: Path, lines, robot) -> PolicyController:
     """Build a :class:`PolicyController` from a parsed spec file for ``robot``."""
-    try:
-        spec = PolicySpec.model_validate(data)
-    except pydantic.ValidationError as exc:
-        problems = format_pydantic_errors(exc, str(path), lines)
-        raise ValidationError(f"{path}: invalid policy spec ({len(problems)} problem(s))", problems) from None
+    spec = validate_document(PolicySpec, data, str(path), lines, "policy spec")
     if robot.profile.actuation.mode != "pd":
         raise ValidationError(f"{path}: policy specs produce joint setpoints; robot {robot.profile.name!r} "
                               f"is {robot.profile.actuation.mode}-driven")

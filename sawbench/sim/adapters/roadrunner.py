@@ -24,11 +24,10 @@ from typing import Literal, Optional
 
 import mujoco
 import numpy as np
-import pydantic
 from pydantic import BaseModel, ConfigDict, Field
 
 from ...errors import NotAvailable, ValidationError
-from ...yamlio import format_pydantic_errors
+from ...yamlio import validate_document
 from ..controller import Command, Observation
 from ..profile import PathCandidates, resolve_path
 
@@ -287,11 +286,7 @@ def _yaw(q) -> float:
 
 def controller_from_spec(data: dict, path: Path, lines, robot) -> RoadrunnerController:
     """Build a :class:`RoadrunnerController` from a parsed spec file for ``robot``."""
-    try:
-        spec = RoadrunnerSpec.model_validate(data)
-    except pydantic.ValidationError as exc:
-        problems = format_pydantic_errors(exc, str(path), lines)
-        raise ValidationError(f"{path}: invalid roadrunner-lstm spec ({len(problems)} problem(s))", problems) from None
+    spec = validate_document(RoadrunnerSpec, data, str(path), lines, "roadrunner-lstm spec")
     if robot.profile.actuation.mode != "pd":
         raise ValidationError(f"{path}: roadrunner policies output joint setpoints; robot "
                               f"{robot.profile.name!r} is {robot.profile.actuation.mode}-driven")
