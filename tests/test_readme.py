@@ -49,13 +49,15 @@ def test_quick_start_commands_run(tmp_path):
     commands = _commands("Quick start")
     assert len(commands) >= 10
     for line in commands:
-        argv = shlex.split(line)
+        argv = shlex.split(line, comments=True)
         assert argv[0] == "sawbench", line
         interactive = argv[1] == "record" and len(argv) == 3
         _run(SAWBENCH + argv[1:], tmp_path, stdin="no\n\n\nquit\n" if interactive else None)
     summary = json.loads((tmp_path / "out/both/summary.json").read_text())
     sources = {r["source"] for r in summary["push"]} | {r["source"] for r in summary["velocity"]}
     assert sources == {"hardware", "sim"}
+    # controller a on hardware and in simulation: the report puts them side by side
+    assert any(r["controller"] == "a" for r in summary["sim_vs_hardware"])
     assert (tmp_path / "out/c/records.parquet").exists()
 
 

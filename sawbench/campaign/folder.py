@@ -70,9 +70,9 @@ class Campaign:
         return self.protocols[row["protocol"]]
 
     def schedule_frame(self):
-        """The schedule as a pandas DataFrame (typed columns)."""
-        import pandas as pd
-        return pd.read_csv(self.path / "schedule.csv")
+        """The schedule as a pandas DataFrame: ids and names as text, parameters as numbers."""
+        from .schedule import schedule_frame
+        return schedule_frame(self.schedule)
 
 
 def _schedule_csv(rows: list[dict]) -> str:
@@ -122,11 +122,14 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
     if len(set(names)) != len(names):
         raise ValidationError(f"protocol names repeat: {names}; give each protocol file a distinct `name:`")
     _validate_controllers(controllers)
+    if out.exists() and not out.is_dir():
+        raise CampaignError(f"{out} exists and is not a folder")
     if out.exists() and any(out.iterdir()):
         if not force:
             raise CampaignError(f"{out} already exists and is not empty; use --force to replace it")
         if not (out / "campaign.yaml").exists():
             raise CampaignError(f"{out} is not a campaign folder; refusing to replace it even with --force")
+        _refuse_if_recorded(out)
 
     rows = build_schedule(loaded, controllers, seed)
     meta = {
@@ -153,12 +156,29 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
         from .sheets import write_sheets
         write_sheets(campaign, tmp / "sheets")
         if out.exists():
-            shutil.rmtree(out)
-        os.replace(tmp, out)
+            # move the old folder aside first: at every moment one complete campaign exists
+            old = out.with_name(f".{out.name}.replaced-{uuid.uuid4().hex[:8]}")
+            os.replace(out, old)
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return load_campaign(out)
+
+
+def _refuse_if_recorded(folder: Path) -> None:
+    """--force replaces a planned campaign, never one holding accepted records."""
+    from ..records.store import STORE_FILE, Store
+    if not (folder / STORE_FILE).exists():
+        return
+    with Store.open(folder) as store:
+        n = store.count()
+    if n:
+        raise CampaignError(f"{folder} holds {n} recorded trial version(s); --force never deletes records. "
+                            "Plan into a new folder (or archive this one and remove it yourself)")
 
 
 def load_campaign(path: str | Path) -> Campaign:
@@ -171,12 +191,20 @@ def load_campaign(path: str | Path) -> Campaign:
         meta: dict[str, Any] = yaml.safe_load(meta_file.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:
         raise CampaignError(f"{meta_file}: unreadable: {exc}") from None
+    required = ("campaign_id", "created_at", "controllers", "protocols")
+    if not isinstance(meta, dict) or any(k not in meta for k in required) or not isinstance(meta["protocols"], list):
+        raise CampaignError(f"{meta_file}: not a campaign description written by `sawbench plan` "
+                            f"(expected the fields {', '.join(required)})")
+    if not (path / "schedule.csv").exists():
+        raise CampaignError(f"{path}: schedule.csv is missing; the campaign folder is incomplete")
     version = meta.get("schema_version", 0)
     if version > CAMPAIGN_SCHEMA_VERSION:
         raise CampaignError(f"{meta_file}: campaign schema version {version} is newer than this sawbench "
                             f"supports ({CAMPAIGN_SCHEMA_VERSION}); upgrade sawbench")
     protocols, hashes = {}, {}
     for entry in meta["protocols"]:
+        if not isinstance(entry, dict) or not {"name", "hash", "resolved"} <= set(entry):
+            raise CampaignError(f"{meta_file}: each protocol entry needs name, hash and resolved")
         p = protocol_from_data(entry["resolved"], f"{meta_file} (protocol {entry['name']})")
         if entry.get("resolved", {}).get("schema_version", PROTOCOL_SCHEMA_VERSION) > PROTOCOL_SCHEMA_VERSION:
             raise CampaignError(f"{meta_file}: protocol {entry['name']} is newer than this sawbench")

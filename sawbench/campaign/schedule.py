@@ -13,9 +13,11 @@ Order (the ``order`` column, 1-based, the order to run the trials in):
 """
 from __future__ import annotations
 
+import math
 import random
 from dataclasses import dataclass, field
 
+from ..errors import ValidationError
 from ..protocols import EnergyProtocol, Protocol, PushProtocol, RotationProtocol, VelocityProtocol
 from . import ids
 
@@ -65,7 +67,7 @@ def _push_conditions(p: PushProtocol, seed: int) -> list[Condition]:
 def _rotation_conditions(p: RotationProtocol) -> list[Condition]:
     return [Condition("rotation", p.name, ids.rotation_condition(p.omega_rad_s, d),
                       {"omega_rad_s": p.omega_rad_s, "duration_s": d,
-                       "commanded_rotation_deg": round(p.omega_rad_s * d * 180.0 / 3.141592653589793, 4)},
+                       "commanded_rotation_deg": round(math.degrees(p.omega_rad_s * d), 9)},
                       p.trials) for d in p.durations_s]
 
 
@@ -114,6 +116,28 @@ def build_schedule(protocols: list[Protocol], controllers: list[str], seed: int 
                     "repeat": rep, "condition_id": cond.condition_id, "stop_rule": cond.stop_rule,
                 })
                 rows.append(row)
+    seen: dict[str, dict] = {}
     for i, row in enumerate(rows, start=1):
         row["order"] = i
+        first = seen.setdefault(row["trial_id"], row)
+        if first is not row:
+            raise ValidationError(
+                f"protocols {first['protocol']!r} and {row['protocol']!r} plan the same trial {row['trial_id']!r}"
+                if first["protocol"] != row["protocol"] else
+                f"protocol {row['protocol']!r} plans trial {row['trial_id']!r} twice (two settings that are equal "
+                "to 0.01 of their unit)")
     return rows
+
+
+NUMERIC_COLUMNS = ["order", "repeat", "force_n", "mass_kg", "duration_ms", "impulse_ns", "omega_rad_s", "duration_s",
+                   "commanded_rotation_deg", "velocity_x_m_s", "velocity_y_m_s", "commanded_distance_m"]
+
+
+def schedule_frame(rows: list[dict]):
+    """Schedule rows as a DataFrame: ids and names stay text (a controller '007' stays '007')."""
+    import pandas as pd
+    df = pd.DataFrame(rows, columns=SCHEDULE_COLUMNS).astype(str)
+    for c in NUMERIC_COLUMNS:
+        df[c] = pd.to_numeric(df[c].replace("", float("nan")), errors="coerce")
+    df["measures_energy"] = df["measures_energy"].map({"true": True, "false": False})
+    return df

@@ -26,6 +26,8 @@ def trials_to_skip(schedule: Iterable[Mapping], fell_by_trial: Mapping[str, bool
     (never skipped: what was recorded stays).
     """
     rows = [r for r in schedule if r["test"] == "push"]
+    # Only trials after the failure in run order are skipped: an earlier repeat still
+    # pending (entered out of order) was meant to be run before the failure happened.
     failed = {}  # (controller, condition) -> first failed trial id (schedule order)
     for r in sorted(rows, key=lambda r: int(r["order"])):
         if fell_by_trial.get(r["trial_id"]) is True:
@@ -39,14 +41,15 @@ def trials_to_skip(schedule: Iterable[Mapping], fell_by_trial: Mapping[str, bool
         if rule == "none":
             continue
         hit = failed.get((r["controller"], r["condition_id"]))
-        if hit is not None:
+        if hit is not None and int(r["order"]) > int(hit["order"]):
             skip[tid] = f"stop rule {rule}: {hit['trial_id']} fell"
             continue
         if rule == "escalation":
             for f in failed.values():
                 if (f["controller"] == r["controller"] and f["direction"] == r["direction"]
                         and _float(f["duration_ms"]) == _float(r["duration_ms"])
-                        and _float(r["impulse_ns"]) > _float(f["impulse_ns"])):
+                        and _float(r["impulse_ns"]) > _float(f["impulse_ns"])
+                        and int(r["order"]) > int(f["order"])):
                     skip[tid] = f"stop rule escalation: weaker impulse {f['trial_id']} fell"
                     break
     return skip

@@ -13,7 +13,7 @@ def register(app: typer.Typer) -> None:
     def demo(out: Path = typer.Option(Path("demo"), "--out", "-o", help="Folder for the campaign and the report."),
              workers: int = typer.Option(2, "--workers", "-j", min=1, help="Local worker processes."),
              seed: int = typer.Option(0, help="Campaign seed."),
-             force: bool = typer.Option(False, "--force", help="Start again instead of resuming.")):
+             force: bool = typer.Option(False, "--force", help="Start again (the old campaign is kept, renamed) instead of resuming.")):
         """Plan the demo campaign (push, rotation, velocity, energy), simulate it on the embedded default
         biped and its controller, and write the report. Running it again resumes.
 

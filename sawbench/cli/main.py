@@ -69,26 +69,25 @@ _register_all()
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Run the command line; library errors become a message and exit code 2."""
+    """Run the command line.
+
+    Usage errors are printed by typer with exit code 2; library errors
+    (:class:`SawbenchError`) and file-system errors on paths the user gave become one
+    message on stderr and exit code 2. Returns normally on success.
+    """
     try:
-        app(args=argv, standalone_mode=False)
+        app(args=argv, prog_name="sawbench", standalone_mode=True)
+    except SystemExit as exc:
+        if exc.code in (0, None):
+            return
+        raise
     except SawbenchError as exc:
         err_console.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
         sys.exit(exc.exit_code)
-    except typer.Exit as exc:
-        sys.exit(exc.exit_code)
-    except KeyboardInterrupt:
-        err_console.print("interrupted; everything accepted so far is stored")
-        sys.exit(130)
-    except Exception as exc:  # click usage errors
-        import click
-        if isinstance(exc, click.exceptions.ClickException):
-            exc.show()
-            sys.exit(exc.exit_code)
-        if isinstance(exc, click.exceptions.Abort):
-            err_console.print("aborted")
-            sys.exit(130)
-        raise
+    except OSError as exc:  # a path the user named: missing, a directory, not writable, ...
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        err_console.print(f"[bold red]error:[/] {exc.strerror or exc}{where}", markup=True, highlight=False)
+        sys.exit(2)
 
 
 if __name__ == "__main__":  # pragma: no cover

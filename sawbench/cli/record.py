@@ -26,13 +26,8 @@ def _parse_sets(sets: list[str]) -> dict[str, str]:
 def _parse_window(window: str | None) -> tuple[float, float] | None:
     if window is None:
         return None
-    try:
-        a, b = (float(x) for x in window.split(":"))
-    except ValueError:
-        raise ValidationError(f"--window {window!r}: expected START_S:END_S, e.g. --window 2.0:12.0") from None
-    if b <= a:
-        raise ValidationError(f"--window {window!r}: the end must come after the start")
-    return a, b
+    from ..logs import parse_window
+    return parse_window(window)
 
 
 def _print_stored(stored) -> None:
@@ -73,13 +68,20 @@ def register(app: typer.Typer) -> None:
 
         `sawbench record out/c` (interactive; Ctrl-C to leave, run again to resume)
         """
+        if (window or log_format) and not log:
+            raise ValidationError("--window and --log-format go with --log FILE")
+        if device and (trial or import_):
+            raise ValidationError("--device is used by the interactive session (sawbench record DIR --device PORT); "
+                                  "with --trial, give the measured values with --set measured_duration_ms=...")
+        if import_ is not None and (trial or set_ or log):
+            raise ValidationError("--import records a whole CSV; it does not go with --trial, --set or --log")
         campaign = load_campaign(campaign_dir)
         if import_ is not None:
-            stored = import_results(campaign, import_, operator=operator, allow_suspicious=allow_suspicious,
+            result = import_results(campaign, import_, operator=operator, allow_suspicious=allow_suspicious,
                                     reason=reason)
-            n_run = sum(1 for r in stored if r.status != "not_run" or r.reason)
-            typer.echo(f"imported {len(stored)} record(s) from {import_} "
-                       f"({len(stored) - n_run} not run by the stop rule)")
+            typer.echo(f"imported {len(result.imported)} trial(s) from {import_}; "
+                       f"{len(result.not_run_by_stop_rule)} marked not run by the stop rule; "
+                       f"{len(result.unchanged)} unchanged")
             return
         if trial is None:
             if set_ or log:
@@ -102,5 +104,5 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"energy: {extra['positive_work_j']:.1f} J ({extra['work_definition']}) over "
                        f"{extra['window_s'][0]:.2f}-{extra['window_s'][1]:.2f} s")
         stored = record_trial(campaign, trial, values, operator=operator, reason=reason,
-                              allow_suspicious=allow_suspicious, extra=extra)
+                              allow_suspicious=allow_suspicious, extra=extra, log=log)
         _print_stored(stored)

@@ -52,14 +52,14 @@ class EnergyResult(BaseModel):
 
 
 def parse_window(text: str) -> tuple[float, float]:
-    """Parse a ``START,END`` window in seconds (as given to ``--window``)."""
+    """Parse a ``START:END`` (or ``START,END``) window in seconds, as given to ``--window``."""
     parts = [p.strip() for p in str(text).replace(":", ",").split(",")]
     try:
         if len(parts) != 2:
             raise ValueError
         start, end = float(parts[0]), float(parts[1])
     except ValueError:
-        raise ValidationError(f"--window: expected START,END in seconds (e.g. 12.5,22.5), got {text!r}") from None
+        raise ValidationError(f"--window: expected START:END in seconds (e.g. 12.5:22.5), got {text!r}") from None
     if not (math.isfinite(start) and math.isfinite(end)):
         raise ValidationError(f"--window: START and END must be finite numbers, got {text!r}")
     if not end > start:

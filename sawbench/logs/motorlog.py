@@ -111,7 +111,7 @@ class MotorLog:
         it (the command holds until the next sample), or to the log's end. Fails when there
         is no command channel, no walk, or more than one separate walk.
         """
-        hint = "give the walking window explicitly (--window START,END in seconds)"
+        hint = "give the walking window explicitly (--window START:END in seconds)"
         if self.command is None:
             raise ValidationError(f"{self.source}: the log has no command channel to find the walk in; {hint}")
         walking = np.asarray(self.command) == WALK

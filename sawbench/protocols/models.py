@@ -6,6 +6,7 @@ the sentence of the paper each default comes from.
 from __future__ import annotations
 
 import math
+import re
 from typing import Annotated, Literal, Optional, Union
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -22,7 +23,18 @@ DIRECTIONS: tuple[str, ...] = ("+x", "-x", "+y", "-y")
 class Strict(BaseModel):
     """Base of every protocol model: unknown keys are errors."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+def _check_name(v: str) -> str:
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}", v):
+        raise ValueError(f"name {v!r}: use up to 64 letters, digits, '_', '.' and '-', starting with a letter "
+                         "or digit (it becomes part of file names)")
+    return v
+
+
+#: Protocol names become part of file names and ids.
+ProtocolName = Annotated[str, AfterValidator(_check_name)]
 
 
 class SimSettings(Strict):
@@ -89,7 +101,7 @@ class PushProtocol(Strict):
 
     schema_version: int = PROTOCOL_SCHEMA_VERSION
     test: Literal["push"] = "push"
-    name: str = "push"
+    name: ProtocolName = "push"
     description: str = ""
     directions: list[Direction] = Field(default_factory=lambda: list(DIRECTIONS), min_length=1)
     forces: list[Force] = Field(min_length=1)
@@ -140,10 +152,17 @@ class RotationProtocol(Strict):
 
     schema_version: int = PROTOCOL_SCHEMA_VERSION
     test: Literal["rotation"] = "rotation"
-    name: str = "rotation"
+    name: ProtocolName = "rotation"
     description: str = ""
     omega_rad_s: float = Field(0.5, description="Commanded yaw rate, counter-clockwise positive.")
     durations_s: list[DurationS] = Field(default_factory=lambda: [1.0, 5.0, 30.0], min_length=1)
+
+    @field_validator("durations_s")
+    @classmethod
+    def _unique(cls, v):
+        if len(set(v)) != len(v):
+            raise ValueError(f"durations repeat: {v}")
+        return v
     circle_diameter_m: float = Field(0.6096, gt=0, le=10)
     trials: int = Field(5, ge=1, le=100)
     settle_after_s: float = Field(3.0, ge=0, le=120, description="Standing time after the stand command before measuring.")
@@ -189,7 +208,7 @@ class VelocityProtocol(Walk):
 
     schema_version: int = PROTOCOL_SCHEMA_VERSION
     test: Literal["velocity"] = "velocity"
-    name: str = "velocity"
+    name: ProtocolName = "velocity"
     description: str = ""
     sim: SimSettings = Field(default_factory=SimSettings)
 
@@ -199,7 +218,7 @@ class EnergyProtocol(Walk):
 
     schema_version: int = PROTOCOL_SCHEMA_VERSION
     test: Literal["energy"] = "energy"
-    name: str = "energy"
+    name: ProtocolName = "energy"
     description: str = ""
     work_definition: Literal["positive_per_joint", "net", "absolute"] = "positive_per_joint"
     required_channels: list[str] = Field(default_factory=lambda: ["time_s", "*.torque_nm", "*.velocity_rad_s"])

@@ -6,7 +6,8 @@ walk, the CSV import, the browser form, the device, simulation) goes through
 """
 from __future__ import annotations
 
-from typing import Any, Iterable, Mapping
+from pathlib import Path
+from typing import Any, Mapping
 
 import pydantic
 
@@ -77,12 +78,9 @@ def prepare_record(campaign: Campaign, trial_id: str, values: Mapping[str, Any],
                        reason=reason if current else None, sim=sim)
 
 
-def stop_rule_records(campaign: Campaign, store_current: Mapping[str, Record], new: Iterable[Record],
-                      source: str = "hardware", operator: str | None = None) -> list[Record]:
-    """``not_run`` records for the trials the stop rule now removes, given ``new`` records."""
-    current = dict(store_current)
-    for r in new:
-        current[r.trial_id] = r
+def stop_rule_records(campaign: Campaign, current: Mapping[str, Record], source: str = "hardware",
+                      operator: str | None = None) -> list[Record]:
+    """``not_run`` records for the trials the stop rule removes, given all current records."""
     fell = {tid: bool(getattr(r, "fell", False)) for tid, r in current.items()
             if r.test == "push" and r.status == "done"}
     recorded = set(current)
@@ -99,20 +97,39 @@ def commit(campaign: Campaign, store: Store, records: list[Record], *, source: s
            operator: str | None = None, expected_version: dict[str, int] | None = None,
            apply_stop_rule: bool = True) -> list[Record]:
     """Store ``records`` and the stop rule's consequences in one transaction."""
-    extra = stop_rule_records(campaign, store.current(), records, source, operator) if apply_stop_rule else []
-    return store.append_many(list(records) + extra, expected_version=expected_version)
+    derive = (lambda current: stop_rule_records(campaign, current, source, operator)) if apply_stop_rule else None
+    return store.append_many(records, expected_version=expected_version, derive=derive)
 
 
 def record_trial(campaign: Campaign, trial_id: str, values: Mapping[str, Any], *, source: str = "hardware",
                  operator: str | None = None, reason: str | None = None, allow_suspicious: bool = False,
-                 expected_version: int | None = None, extra: Mapping[str, Any] | None = None) -> list[Record]:
-    """Record one trial (and whatever its stop rule skips); returns the stored records."""
+                 expected_version: int | None = None, extra: Mapping[str, Any] | None = None,
+                 log: str | Path | None = None) -> list[Record]:
+    """Record one trial (and whatever its stop rule skips); returns the stored records.
+
+    ``log``: the motor log the energy fields in ``extra`` were computed from; it is
+    copied into the campaign once the record is valid, and removed again if storing
+    the record fails, so a refused record leaves nothing behind.
+    """
     with Store.open(campaign.path) as store:
         current = store.latest(trial_id)
         rec = prepare_record(campaign, trial_id, values, source=source, operator=operator, reason=reason,
                              allow_suspicious=allow_suspicious, current=current, extra=extra)
         ev = {trial_id: expected_version} if expected_version is not None else None
-        return commit(campaign, store, [rec], source=source, operator=operator, expected_version=ev)
+        new_copy = None
+        if log is not None:
+            digest, rel, is_new = store.store_log(log)
+            if digest != rec.log_sha256:
+                if is_new:
+                    (store.folder / rel).unlink()
+                raise ValidationError(f"{log}: the file changed while it was read; try again")
+            new_copy = store.folder / rel if is_new else None
+        try:
+            return commit(campaign, store, [rec], source=source, operator=operator, expected_version=ev)
+        except BaseException:
+            if new_copy is not None:
+                new_copy.unlink(missing_ok=True)
+            raise
 
 
 def pending_trials(campaign: Campaign, store: Store) -> list[dict]:

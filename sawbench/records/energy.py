@@ -6,7 +6,7 @@ from pathlib import Path
 from ..campaign import Campaign
 from ..errors import ValidationError
 from ..protocols import EnergyProtocol
-from .store import Store
+from .store import log_store_path
 
 
 def _energy_protocol(campaign: Campaign, row: dict) -> EnergyProtocol | None:
@@ -21,11 +21,11 @@ def _energy_protocol(campaign: Campaign, row: dict) -> EnergyProtocol | None:
 
 def energy_fields(campaign: Campaign, trial_id: str, log: str | Path, window_s: tuple[float, float] | None,
                   log_format: str | Path | None = None) -> dict:
-    """Compute the work of a walk trial from ``log``, keep a copy of the log, return record fields.
+    """Compute the work of a walk trial from ``log``; return the record's energy fields.
 
     The work definition and required channels come from the campaign's energy
-    protocol. The log is copied into the campaign (content-addressed) before anything
-    is recorded, so the record always points at a file that exists.
+    protocol. ``log_file`` names where :func:`sawbench.records.record_trial` (given
+    ``log=``) keeps the copy of the log, inside the campaign.
     """
     from ..logs import compute_energy, load_log_format
 
@@ -40,11 +40,7 @@ def energy_fields(campaign: Campaign, trial_id: str, log: str | Path, window_s: 
     result = compute_energy(log, window_s, definition=protocol.work_definition, fmt=fmt,
                             required_channels=protocol.required_channels)
     fields = result.record_fields()
-    with Store.open(campaign.path) as store:
-        digest, rel = store.store_log(log)
-    if digest != fields["log_sha256"]:
-        raise ValidationError(f"{log}: the file changed while it was read; try again")
     fields["window_s"] = tuple(float(x) for x in fields["window_s"])
     fields["positive_work_j"] = float(fields["positive_work_j"])
-    fields["log_file"] = rel
+    fields["log_file"] = log_store_path(Path(log), fields["log_sha256"])
     return fields

@@ -23,7 +23,7 @@ def load_records(campaign_dir: str | Path, robot_mass_kg: float | None = None) -
     mass of the robot they ran on, and hardware records leave it empty.
     """
     campaign = load_campaign(campaign_dir)
-    sched = pd.read_csv(Path(campaign_dir) / "schedule.csv", dtype={"mass_kg": float, "direction": str})
+    sched = campaign.schedule_frame()
     with Store.open(campaign_dir) as store:
         payloads = store.current_payloads()
     cols = ["trial_id"] + RECORD_COLUMNS + OUTCOME_COLUMNS
@@ -41,7 +41,6 @@ def load_records(campaign_dir: str | Path, robot_mass_kg: float | None = None) -
     else:
         df["robot_mass_kg"] = pd.to_numeric(df["sim_robot_mass_kg"], errors="coerce")
     df = df.drop(columns=["sim_robot_mass_kg"])
-    df["measures_energy"] = df["measures_energy"].map({True: True, False: False, "true": True, "false": False})
     for c in ("fell",):
         df[c] = df[c].astype("object")
     return df

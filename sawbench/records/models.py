@@ -25,7 +25,7 @@ def utcnow() -> datetime:
 class RecordBase(BaseModel):
     """Fields every record carries."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     schema_version: int = RECORD_SCHEMA_VERSION
     campaign_id: str

@@ -95,7 +95,7 @@ def check_plausible(row: Mapping, outcome: dict, circle_diameter_m: float | None
     if out.get("status", "done") != "done":
         return out, sus
     if test == "rotation":
-        commanded = _f(row, "commanded_rotation_deg")
+        commanded = math.degrees(_f(row, "omega_rad_s") * _f(row, "duration_s"))
         actual = out.get("actual_rotation_deg")
         if actual is not None:
             derived = actual - commanded

@@ -45,11 +45,13 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
     """
     console = console or Console()
     recorded = 0
+    skipped: set[str] = set()  # left pending in this session; offered again next time
     while limit is None or recorded < limit:
         with Store.open(campaign.path) as store:
-            pending = pending_trials(campaign, store)
+            pending = [r for r in pending_trials(campaign, store) if r["trial_id"] not in skipped]
         if not pending:
-            console.print("[green]all trials of the campaign are recorded[/]")
+            console.print("[green]no pending trial left[/]" + (f" ({len(skipped)} skipped in this session)"
+                                                               if skipped else ""))
             break
         row = pending[0]
         total = len(campaign.schedule)
@@ -87,8 +89,9 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
             console.print("stopped; resume with the same command")
             break
         if skip:
-            console.print("left pending")
-            break
+            console.print("left pending; on to the next trial")
+            skipped.add(row["trial_id"])
+            continue
         if values.get("status") != "aborted":
             notes = ask("Notes (blank for none)").strip()
             if notes:

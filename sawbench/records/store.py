@@ -16,7 +16,7 @@ import json
 import shutil
 import sqlite3
 from pathlib import Path
-from typing import Iterable, Iterator
+from typing import Callable, Iterable, Iterator
 
 import pydantic
 
@@ -60,6 +60,11 @@ def sha256_file(path: Path) -> str:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+def log_store_path(src: Path, digest: str) -> str:
+    """Where a log with this content lives inside a campaign: ``logs/<sha256><suffixes>``."""
+    return (Path("logs") / f"{digest}{''.join(src.suffixes[-2:])}").as_posix()
 
 
 class Store:
@@ -114,6 +119,8 @@ class Store:
             if "locked" in str(exc) or "busy" in str(exc):
                 raise StoreBusy(f"{path}: store busy, retry ({exc})") from None
             raise StoreError(f"{path}: cannot open store: {exc}") from None
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"{path}: not a sawbench store ({exc})") from None
         return conn
 
     def close(self) -> None:
@@ -132,12 +139,16 @@ class Store:
         return self.append_many([record], expected_version={record.trial_id: expected_version}
                                 if expected_version is not None else None)[0]
 
-    def append_many(self, records: Iterable[Record], expected_version: dict[str, int] | None = None) -> list[Record]:
+    def append_many(self, records: Iterable[Record], expected_version: dict[str, int] | None = None,
+                    derive: Callable[[dict[str, Record]], list[Record]] | None = None) -> list[Record]:
         """Append records atomically: all are stored, or none.
 
         Each record's ``version`` must be one more than the trial's current version
         (1 for a first record). ``expected_version`` maps trial ids to the version the
         caller saw; a mismatch raises :class:`RecordConflict` and stores nothing.
+        ``derive(current)`` is called inside the transaction with the current records
+        (the new ones included) and returns more records to store with them (the stop
+        rule's ``not_run`` records), so no other writer can slip in between.
         """
         records = list(records)
         try:
@@ -145,6 +156,10 @@ class Store:
         except sqlite3.OperationalError as exc:
             raise StoreBusy(f"{self.folder / STORE_FILE}: store busy, retry ({exc})") from None
         try:
+            if derive is not None:
+                current = self.current()
+                current.update({r.trial_id: r for r in records})
+                records += derive(current)
             for rec in records:
                 cur = self._latest_version(rec.trial_id)
                 if expected_version and rec.trial_id in expected_version and expected_version[rec.trial_id] != cur:
@@ -161,18 +176,22 @@ class Store:
             raise
         return records
 
-    def store_log(self, path: str | Path) -> tuple[str, str]:
-        """Copy a log file into ``logs/`` under its sha256; return (sha256, relative path)."""
+    def store_log(self, path: str | Path) -> tuple[str, str, bool]:
+        """Copy a log file into ``logs/`` under its sha256.
+
+        Returns (sha256, path relative to the campaign, whether the copy is new).
+        """
         src = Path(path)
         digest = sha256_file(src)
-        rel = Path("logs") / f"{digest}{''.join(src.suffixes[-2:]) or ''}"
+        rel = log_store_path(src, digest)
         dest = self.folder / rel
-        if not dest.exists():
-            dest.parent.mkdir(exist_ok=True)
-            tmp = dest.with_suffix(dest.suffix + ".part")
-            shutil.copyfile(src, tmp)
-            tmp.replace(dest)
-        return digest, rel.as_posix()
+        if dest.exists():
+            return digest, rel, False
+        dest.parent.mkdir(exist_ok=True)
+        tmp = dest.with_name(dest.name + ".part")
+        shutil.copyfile(src, tmp)
+        tmp.replace(dest)
+        return digest, rel, True
 
     # -- reading -------------------------------------------------------------------
     def _latest_version(self, trial_id: str) -> int:

@@ -24,7 +24,7 @@ from sawbench.report import (
     summary,
     tolerance,
 )
-from sawbench.report.frame import EXCLUDED, NOT_RUN, PENDING, RUN
+from sawbench.report.frame import EXCLUDED, NOT_RUN, PENDING, RUN, fill_source
 from sawbench.report.stats import CONTINUOUS_TESTS
 
 TABLES = ("push", "impulse_tolerance", "rotation", "velocity", "energy", "comparisons", "sim_vs_hardware")
@@ -74,7 +74,9 @@ def label_campaigns(records: pd.DataFrame, pool: bool = False) -> pd.DataFrame:
     """
     if pool or records.empty:
         return records
-    n = records.groupby(["controller", "source"])["campaign_id"].transform("nunique")
+    # pending rows have no source of their own yet: group them with their campaign's
+    source = fill_source(records) if records["source"].isna().any() else records["source"]
+    n = records.assign(source=source).groupby(["controller", "source"])["campaign_id"].transform("nunique")
     out = records.copy()
     split = n > 1
     out.loc[split, "controller"] = out.loc[split, "controller"].astype(str) + " [" + \

@@ -53,7 +53,8 @@ def rotation_accuracy(records: pd.DataFrame) -> pd.DataFrame:
     """Metrics 2 and 3 per controller x source x yaw rate x duration.
 
     ``angle_error_deg_mean_abs`` / ``_std``: mean and sample std of |actual - commanded|;
-    ``angle_error_deg_bias``: mean signed error (positive = turned too far);
+    ``angle_error_deg_bias``: mean signed error in the direction of the command
+    (error x sign(omega), so positive = turned too far for either turning direction);
     ``drift_m_mean`` / ``_std``: furthest-foot distance outside the start circle.
     """
     df = prepare(records, "rotation")
@@ -62,9 +63,10 @@ def rotation_accuracy(records: pd.DataFrame) -> pd.DataFrame:
     counts = status_counts(df, ROTATION_KEYS).drop(columns=["run", "not_run"])
     run = df[(df["status"] == RUN) & df["angle_error_deg"].notna()].copy()
     run["abs_err"] = run["angle_error_deg"].abs()
+    run["overshoot_deg"] = run["angle_error_deg"] * np.sign(run["omega_rad_s"])
     m = _agg(run, ROTATION_KEYS, {
         "trials": ("abs_err", "count"), "angle_error_deg_mean_abs": ("abs_err", "mean"),
-        "angle_error_deg_std": ("abs_err", "std"), "angle_error_deg_bias": ("angle_error_deg", "mean"),
+        "angle_error_deg_std": ("abs_err", "std"), "angle_error_deg_bias": ("overshoot_deg", "mean"),
         "drift_m_mean": ("drift_m", "mean"), "drift_m_std": ("drift_m", "std"),
     })
     out = counts.merge(m, on=ROTATION_KEYS, how="left")

@@ -36,12 +36,14 @@ CONTRACT_FIELDS = {
 
 METHODS = {
     "success": "successes / trials run (status done); trials not run because of the stop rule, pending, "
-               "aborted and invalid trials are excluded and counted separately",
+               "aborted and invalid trials are excluded and counted separately. With a stop rule the number "
+               "of trials depends on the outcomes (sequential sampling); intervals and tests treat it as "
+               "fixed, so conditions truncated by the stop rule are less certain than they look",
     "success_interval": f"{stats.WILSON}, 95%",
     "impulse_tolerance": tolerance.METHOD,
     "std": "sample standard deviation (ddof=1); null with fewer than 2 trials",
     "rotation": "angular error = actual - commanded rotation (deg); mean and std of |error|, bias = mean "
-                "signed error; drift = furthest foot outside the start circle (m)",
+                "signed error x sign(omega) (positive = turned too far); drift = furthest foot outside the start circle (m)",
     "velocity": "velocity = distance / commanded duration per trial, then mean; ratio = mean velocity / "
                 "commanded speed",
     "energy": "J/m = positive work / distance per trial (distance > 0), then mean and std; cost of "

@@ -75,6 +75,11 @@ def _instantiate(obj: Any, robot: "SimRobot", kwargs: dict, what: str) -> Contro
             params = {}
         if "robot" in params and "robot" not in kwargs:
             kwargs = {**kwargs, "robot": robot}
+        try:
+            bound = inspect.signature(obj).bind(**kwargs) if params else None
+        except TypeError as exc:
+            raise ValidationError(f"{what}: cannot be called with {sorted(kwargs) or 'no arguments'}: {exc}") from None
+        del bound
         controller = obj(**kwargs)
     else:
         raise ValidationError(f"{what}: {obj!r} is neither a controller nor a factory of one")

@@ -42,3 +42,11 @@ def test_other_controller_unaffected():
     rows = _sched("first_failure") + [_row(20, "c79", 2, 79, "first_failure", ctrl="b")]
     skip = trials_to_skip(rows, {"a-c79-r1": True})
     assert "b-c79-r2" not in skip
+
+
+def test_an_earlier_pending_repeat_is_not_skipped():
+    # r2 fell while r1 (earlier in the run order) was not entered yet: r1 stays to be run, r3 is skipped
+    skip = trials_to_skip(_sched("first_failure"), {"a-c100-r2": True})
+    assert set(skip) == {"a-c100-r3"}
+    skip = trials_to_skip(_sched("escalation"), {"a-c100-r2": True})
+    assert "a-c100-r1" not in skip and {"a-c100-r3", "a-c120-r1"} <= set(skip)

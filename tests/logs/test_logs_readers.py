@@ -219,7 +219,7 @@ def test_window_errors(tmp_path):
 
 def test_walking_window_errors(tmp_path):
     df = default_frame(walk_s=None)
-    with pytest.raises(ValidationError, match=r"no command channel .*\(--window START,END in seconds\)"):
+    with pytest.raises(ValidationError, match=r"no command channel .*\(--window START:END in seconds\)"):
         compute_energy(write(df, tmp_path / "a.csv"))
     df["command"] = "stand"
     with pytest.raises(ValidationError, match="never says 'walk'"):
@@ -299,7 +299,7 @@ def test_log_format_yaml_errors_name_the_line(tmp_path):
 def test_parse_window():
     assert parse_window("12.5,22.5") == (12.5, 22.5)
     assert parse_window(" 1 : 2 ") == (1.0, 2.0)
-    for bad, message in (("12.5", "expected START,END"), ("a,b", "expected START,END"),
+    for bad, message in (("12.5", "expected START:END"), ("a,b", "expected START:END"),
                          ("3,1", "END must be after START"), ("nan,1", "finite")):
         with pytest.raises(ValidationError, match=message):
             parse_window(bad)

@@ -173,3 +173,73 @@ def test_folder_alone_rebuilds(small_campaign, tmp_path):
     df = load_records(copy)
     assert df.set_index("trial_id").loc["push-b-+x-79N-200ms-r1", "notes"] == "ok"
     assert load_campaign(copy).campaign_id == small_campaign.campaign_id
+
+
+def test_reimporting_a_growing_sheet_adds_only_new_rows(small_campaign):
+    path = small_campaign.path / "results.csv"
+    ids = [r["trial_id"] for r in small_campaign.schedule]
+    _fill(path, {ids[0]: {"fell": "no"}})
+    assert import_results(small_campaign, path).imported == [ids[0]]
+    _fill(path, {ids[1]: {"fell": "no"}})
+    result = import_results(small_campaign, path)
+    assert result.imported == [ids[1]] and result.unchanged == [ids[0]]
+    _fill(path, {ids[0]: {"fell": "yes"}})  # a changed row is a correction
+    with pytest.raises(ValidationError, match="needs --reason"):
+        import_results(small_campaign, path)
+    result = import_results(small_campaign, path, reason="re-watched the video")
+    assert result.imported == [ids[0]] and result.not_run_by_stop_rule == [ids[2]]
+    with Store.open(small_campaign.path) as st:
+        assert [r.version for r in st.history(ids[0])] == [1, 2]
+
+
+def test_csv_with_a_broken_quote_is_refused(small_campaign, tmp_path):
+    bad = tmp_path / "q.csv"
+    bad.write_text('trial_id,fell\n"push-a-+x-79N-200ms-r1,no\n')
+    with pytest.raises(ValidationError):
+        import_results(small_campaign, bad)
+    dup = tmp_path / "h.csv"
+    dup.write_text("trial_id,fell,fell\npush-a-+x-79N-200ms-r1,no,yes\n")
+    with pytest.raises(ValidationError, match="appear more than once"):
+        import_results(small_campaign, dup)
+
+
+def test_a_refused_energy_record_leaves_no_log_copy(tmp_path):
+    import numpy as np
+    import pandas as pd
+    c = plan_campaign([PROTOCOLS / "velocity.yaml", PROTOCOLS / "energy.yaml"], ["a"], tmp_path / "c")
+    t = np.linspace(0, 4, 401)
+    pd.DataFrame({"time_s": t, "m.torque_nm": np.sin(t), "m.velocity_rad_s": np.cos(t)}).to_csv(tmp_path / "l.csv",
+                                                                                                index=False)
+    from sawbench.records.energy import energy_fields
+    extra = energy_fields(c, "velocity-a-1mps-0mps-10s-r1", tmp_path / "l.csv", (0.5, 3.5))
+    with pytest.raises(ValidationError, match="negative"):
+        record_trial(c, "velocity-a-1mps-0mps-10s-r1", {"distance_m": "-7"}, extra=extra, log=tmp_path / "l.csv")
+    assert not (c.path / "logs").exists() or not any((c.path / "logs").iterdir())
+    record_trial(c, "velocity-a-1mps-0mps-10s-r1", {"distance_m": "7"}, extra=extra, log=tmp_path / "l.csv")
+    assert len(list((c.path / "logs").iterdir())) == 1
+
+
+def test_force_never_replaces_a_campaign_with_records(small_campaign, small_push):
+    record_trial(small_campaign, "push-a-+x-79N-200ms-r1", {"fell": "no"})
+    with pytest.raises(CampaignError, match="never deletes records"):
+        plan_campaign([small_push], ["a"], small_campaign.path, force=True)
+    assert load_records(small_campaign.path).status.eq("done").sum() == 1
+
+
+def test_numeric_looking_controller_names_survive(tmp_path, small_push):
+    c = plan_campaign([small_push], ["007", "NA"], tmp_path / "c")
+    record_trial(c, "push-007-+x-79N-200ms-r1", {"fell": "no"})
+    df = load_records(c.path)
+    assert set(df.controller) == {"007", "NA"}
+    assert df.set_index("trial_id").loc["push-007-+x-79N-200ms-r1", "status"] == "done"
+
+
+def test_duplicate_trial_ids_are_refused(tmp_path):
+    v2 = tmp_path / "v2.yaml"
+    v2.write_text("test: velocity\nname: velocity2\n")
+    with pytest.raises(ValidationError, match="plan the same trial"):
+        plan_campaign([PROTOCOLS / "velocity.yaml", v2], ["a"], tmp_path / "c")
+    close = tmp_path / "p.yaml"
+    close.write_text("test: push\nforces: [{force_n: 100.001}, {force_n: 100.002}]\ndurations_ms: [200]\n")
+    with pytest.raises(ValidationError, match="twice"):
+        plan_campaign([close], ["a"], tmp_path / "d")

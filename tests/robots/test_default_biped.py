@@ -130,3 +130,57 @@ def test_survives_the_smallest_paper_push_by_stepping():
 def test_falls_under_a_push_far_beyond_the_grid():
     r = run(make_controller(), MODEL_PATH, push=Push((400.0, 0.0), onset_s=1.0, duration_s=0.5), seconds=3.0)
     assert r["fell"]
+
+
+def test_controller_centre_of_mass_is_right_on_a_mass_scaled_model():
+    # The runner scales link masses in place; MuJoCo's compile-time subtree masses then
+    # no longer match, so the controller must recompute them on its own copy.
+    m = _model()
+    m.body_mass[1:] *= 0.97
+    m.body_inertia[1:] *= 0.97
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    d.qpos[0] = 5.0  # far from the origin, where a wrong total mass shows most
+    mujoco.mj_forward(m, d)
+    expected = (m.body_mass[1:, None] * d.xipos[1:]).sum(axis=0) / m.body_mass[1:].sum()
+    ctl = make_controller()
+    ctl.reset(m, 0)
+    st = ctl.wbc.update(d.qpos, d.qvel)
+    np.testing.assert_allclose(st.com, expected, atol=1e-9)
+    assert m.body_subtreemass[1] == pytest.approx(47.2)  # the given model is left untouched
+
+
+# ---------------------------------------------------------------- the demo, end to end
+def test_reduced_demo_campaign_plans_simulates_and_reports(tmp_path, monkeypatch):
+    import json
+
+    import yaml
+
+    import sawbench.demo as demo
+
+    reduced = []
+    for path in demo.demo_protocols():
+        data = yaml.safe_load(path.read_text())
+        if data["test"] == "rotation":
+            data.update(durations_s=[1], trials=1, settle_after_s=1.0)
+        elif data["test"] == "velocity":
+            data.update(duration_s=3, trials=1, settle_after_s=2.0)
+        else:
+            continue
+        out = tmp_path / "protocols" / path.name
+        out.parent.mkdir(exist_ok=True)
+        out.write_text(yaml.safe_dump(data))
+        reduced.append(out)
+    monkeypatch.setattr(demo, "demo_protocols", lambda: reduced)
+
+    result = demo.run_demo(tmp_path / "demo", workers=1, progress=False, tests=("rotation", "velocity"))
+    assert result.trials_run == 2
+    assert result.report_html.is_file()
+    summary = json.loads((result.report_dir / "summary.json").read_text())
+    assert summary["campaigns"][0]["counts"]["done"] == 2
+    (rotation,) = summary["rotation"]
+    assert rotation["commanded_rotation_deg"] == pytest.approx(math.degrees(0.5 * 1.0))
+    assert rotation["angle_error_deg_mean_abs"] < 10.0
+    (velocity,) = summary["velocity"]
+    # the ramps are symmetric, so a 3 s walk at 1 m/s covers about 3 m
+    assert velocity["distance_m_mean"] == pytest.approx(3.0, rel=0.25)

@@ -1,4 +1,5 @@
 # Booster T1 walking policy (booster_gym deploy/models/T1.pt, TorchScript) as a generic
+# Values transcribed from BoosterRobotics/booster_gym (Apache-2.0): see NOTICE.md beside this file.
 # policy spec: observation layout, scales and gait clock from booster_gym's envs/T1.yaml
 # (training) and deploy/configs/T1.yaml. 47 inputs, 12 outputs, 50 Hz.
 kind: policy

@@ -1,4 +1,5 @@
 # Booster T1 (legs only, 31.6 kg) in MuJoCo, as booster_gym's MuJoCo model describes it.
+# Values transcribed from BoosterRobotics/booster_gym (Apache-2.0): see NOTICE.md beside this file.
 #
 # The model is not part of sawbench: set SAWBENCH_T1_DIR to a folder holding
 # model/T1_locomotion.xml (an extracted copy) or resources/T1/T1_locomotion.xml (a

@@ -1,4 +1,5 @@
 # Roadrunner pretrained Digit policy: clock.
+# Constants transcribed from osudrl/roadrunner (MIT License): see NOTICE.md beside this file.
 # LSTM policy trained with the linear-clock reward, 76 inputs; it steps in place when told to stand.
 # Weights are read from SAWBENCH_DIGIT_DIR: an extracted copy (policies/clock/) or a
 # roadrunner checkout (pretrained_models/...). With torch installed actor.pt is used,

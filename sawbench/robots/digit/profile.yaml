@@ -1,4 +1,5 @@
 # Agility Robotics Digit V3 in MuJoCo, driven as osudrl/roadrunner drives it at evaluation.
+# Constants transcribed from osudrl/roadrunner (MIT License): see NOTICE.md beside this file.
 #
 # The model is not part of sawbench: set SAWBENCH_DIGIT_DIR to a folder that holds it,
 # either a roadrunner checkout (sim/digit_sim/digit-v3.xml) or an extracted copy

@@ -1,4 +1,5 @@
 # Roadrunner pretrained Digit policy: single-contact.
+# Constants transcribed from osudrl/roadrunner (MIT License): see NOTICE.md beside this file.
 # Clock-free LSTM policy trained with the single-contact (feet air time) reward, 70 inputs.
 # Weights are read from SAWBENCH_DIGIT_DIR: an extracted copy (policies/single-contact/) or a
 # roadrunner checkout (pretrained_models/...). With torch installed actor.pt is used,

@@ -36,7 +36,7 @@ MAX_STEP_YAW_RAD = 0.35
 #: Push detection: DCM outside the support polygon shrunk by this margin (m).
 CAPTURE_MARGIN_M = 0.03
 #: Per-step speed integrator: gain, range of the relative forward correction, lateral limit (m/s).
-SPEED_GAIN = 0.1
+SPEED_GAIN = 0.25
 SPEED_SCALE_RANGE = (-0.3, 0.5)
 LATERAL_CORRECTION_M_S = 0.15
 #: Stop stepping at a touchdown when the DCM is this close to the feet midpoint (m)

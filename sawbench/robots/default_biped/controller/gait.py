@@ -32,7 +32,7 @@ LANDING_DEPTH_M = 0.002
 SWING_X_START = 0.02
 SWING_X_END = 0.92
 #: Fraction of the swing after which a loaded, low foot counts as landed.
-EARLY_TOUCHDOWN = 0.7
+EARLY_TOUCHDOWN = 0.95
 #: Fraction of the swing after which the landing point is frozen.
 REPLAN_UNTIL = 0.8
 

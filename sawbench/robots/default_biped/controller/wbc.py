@@ -89,10 +89,21 @@ def _full_mass_matrix(m: mujoco.MjModel, d: mujoco.MjData, out: np.ndarray) -> N
         mujoco.mj_fullM(m, d, out)
 
 
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (n, 3) arrays (or of two 3-vectors).
+
+    Written out because ``np.cross`` costs more than the arithmetic for such small
+    arrays, and it is called several times per control tick.
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def orientation_error(rot: np.ndarray, rot_des: np.ndarray) -> np.ndarray:
     """World-frame rotation vector (small-angle form) that turns ``rot`` towards ``rot_des``."""
-    return 0.5 * (np.cross(rot[:, 0], rot_des[:, 0]) + np.cross(rot[:, 1], rot_des[:, 1])
-                  + np.cross(rot[:, 2], rot_des[:, 2]))
+    # the sum of the cross products of matching columns
+    return 0.5 * cross_rows(rot.T, rot_des.T).sum(axis=0)
 
 
 def yaw_rotation(yaw: float) -> np.ndarray:
@@ -179,7 +190,7 @@ class WholeBodyController:
         """Generalized forces (nv x 16) of unit contact coefficients of one foot."""
         st = self.state
         r = self._corners_local @ st.sole_rot[side].T  # corner offsets from the sole centre, world
-        torque = np.cross(r, self._edges16.T).T  # (3, 16)
+        torque = cross_rows(r, self._edges16.T).T  # (3, 16)
         js = st.jac_sole[side]
         return js[:3].T @ self._edges16 + js[3:].T @ torque
 
