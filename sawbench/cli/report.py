@@ -10,6 +10,14 @@ from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 STEPS = ["loading records", "computing metrics", "writing tables", "drawing figures", "rendering HTML", "done"]
 
 
+def _formats(values: list[str]) -> tuple[str, ...]:
+    from sawbench.errors import ValidationError
+    bad = [v for v in values if v not in ("png", "svg")]
+    if bad or not values:
+        raise ValidationError(f"--figure-format: expected png and/or svg, got {', '.join(bad) or 'nothing'}")
+    return tuple(dict.fromkeys(values))
+
+
 def register(app: typer.Typer) -> None:
     """Add the ``report`` command."""
 
@@ -24,6 +32,8 @@ def register(app: typer.Typer) -> None:
                                                  "reporting each campaign separately."),
         robot_mass_kg: float = typer.Option(None, "--robot-mass-kg", min=0.0,
                                             help="Robot mass, for the cost of transport."),
+        figure_format: list[str] = typer.Option(["png", "svg"], "--figure-format",
+                                                help="Figure file formats to write (repeat: png, svg)."),
     ):
         """Report on campaigns: report.html, figures/, summary.json and tables/*.csv in OUT.
 
@@ -40,7 +50,7 @@ def register(app: typer.Typer) -> None:
                 bar.update(task, description=name, completed=STEPS.index(name) if name in STEPS else 0)
 
             result = build_report(campaign_dirs, out, continuous_test=test, pool_campaigns=pool_campaigns,
-                                  robot_mass_kg=robot_mass_kg, progress=step)
+                                  robot_mass_kg=robot_mass_kg, formats=_formats(figure_format), progress=step)
         console.print(f"report: {result.html}")
         console.print(f"summary: {result.summary} ({len(result.figures)} figure files, "
                       f"{len(result.warnings)} warnings)")

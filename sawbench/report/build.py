@@ -68,15 +68,21 @@ def compute_metrics(records: pd.DataFrame, continuous_test: str = "welch") -> di
 def label_campaigns(records: pd.DataFrame, pool: bool = False) -> pd.DataFrame:
     """Keep results of one controller from different campaigns apart unless ``pool``.
 
-    When the same controller and source appear in several campaigns (this month against
-    last), the controller is reported as ``"name [campaign_id]"`` so the two runs are
-    compared rather than silently merged.
+    When the same controller, source and test appear in several campaigns (this month
+    against last), the controller is reported as ``"name [campaign_id]"`` so the two runs
+    are compared rather than silently merged.
     """
     if pool or records.empty:
         return records
     # pending rows have no source of their own yet: group them with their campaign's
     source = fill_source(records) if records["source"].isna().any() else records["source"]
-    n = records.assign(source=source).groupby(["controller", "source"])["campaign_id"].transform("nunique")
+    # only a controller measured on the same test with the same source in several campaigns is
+    # split (push in one campaign and walks in another are the same run of that controller)
+    by = ["controller", "source"] + (["test"] if "test" in records else [])
+    per_test = records.assign(source=source).groupby(by)["campaign_id"]
+    repeated = per_test.transform("nunique") > 1
+    keys = records.loc[repeated, "controller"].unique()
+    n = records["controller"].isin(keys).astype(int) + 1
     out = records.copy()
     split = n > 1
     out.loc[split, "controller"] = out.loc[split, "controller"].astype(str) + " [" + \

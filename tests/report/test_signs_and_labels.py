@@ -35,3 +35,9 @@ def test_pending_rows_are_labelled_with_their_campaign():
                        "status": ["done", "pending", "done", "pending"]})
     out = label_campaigns(df)
     assert list(out["controller"]) == ["a [jan]", "a [jan]", "a [feb]", "a [feb]"]
+
+
+def test_different_tests_in_different_campaigns_are_one_run():
+    df = pd.DataFrame({"campaign_id": ["push-c", "walk-c"], "controller": "a", "test": ["push", "velocity"],
+                       "source": "sim", "status": "done"})
+    assert list(label_campaigns(df)["controller"]) == ["a", "a"]
