@@ -12,71 +12,210 @@ Two laws, chosen by the robot profile's ``actuation.mode``:
 Both report the full joint-side torque the drive applied in the last physics step
 (:attr:`Drive.torque_nm`), including the damper when it is implemented as joint
 damping, because that is what a real drive applies and what the energy metric needs.
+
+The law runs in Python once per physics step, so it is written for speed: the
+constants are computed once, the operations write into preallocated buffers, and
+:meth:`Drive.advance` (the loop :class:`~sawbench.sim.robot.SimRobot` uses) reads the
+MuJoCo state through views bound once and works out the torques of a whole controller
+period in one vectorised pass after stepping. :meth:`Drive.ctrl` is the same law, one
+step at a time, for callers that hold their own state.
 """
 from __future__ import annotations
 
 import math
+from typing import Callable, Optional
 
+import mujoco
 import numpy as np
+
+# (Fancy indexing into a fresh array is several times faster than np.take(..., out=)
+# on arrays this small, and ufuncs with an array operand faster than with a scalar.)
+_subtract, _multiply, _divide = np.subtract, np.multiply, np.divide
+_minimum, _maximum, _abs = np.minimum, np.maximum, np.abs
 
 
 class Drive:
-    """Common part: actuator indexing, gear, limits and the delay ring buffer.
+    """Common part: actuator indexing, gear, limits and the delay line.
 
     ``qpos_idx``/``qvel_idx`` address each actuator's joint; ``gear`` converts joint-side
     torque to the actuator's ctrl (ctrl = τ / gear); ``ctrl_low``/``ctrl_high`` are the
     actuator-side command limits.
+
+    The delay line is a tape of commands: row ``i + delay`` receives the command
+    computed at step ``i`` of a stepping call and row ``i`` is the one applied, i.e. the
+    command computed ``delay`` steps earlier. Within a call the rows are addressed by
+    index (nothing moves); at its end the ``delay`` commands still pending are carried
+    to the front, once per call rather than once per step.
     """
 
+    #: True when the command depends on the state, so it must be recomputed every step.
+    state_dependent = True
+
     def __init__(self, qpos_idx, qvel_idx, gear, ctrl_low, ctrl_high, delay_steps: int = 0):
-        self.qpos_idx = np.asarray(qpos_idx, dtype=int)
-        self.qvel_idx = np.asarray(qvel_idx, dtype=int)
+        self.qpos_idx = np.asarray(qpos_idx, dtype=np.intp)
+        self.qvel_idx = np.asarray(qvel_idx, dtype=np.intp)
         self.gear = np.asarray(gear, dtype=float)
         self.ctrl_low = np.asarray(ctrl_low, dtype=float)
         self.ctrl_high = np.asarray(ctrl_high, dtype=float)
         self.n = len(self.gear)
-        self.set_delay(delay_steps)
         self.damping = np.zeros(self.n)  # joint damping the drive owns (kd_as_joint_damping)
-        self.torque_nm = np.zeros(self.n)
+        self._bound = None
+        self._tape = np.zeros((0, self.n))
+        self.set_delay(delay_steps)
+
+    # -- state -----------------------------------------------------------------------------
 
     def set_delay(self, delay_steps: int) -> None:
         """Number of physics steps between computing a command and applying it."""
+        if int(delay_steps) < 0:
+            raise ValueError(f"delay_steps must be >= 0, got {delay_steps}")
         self.delay_steps = int(delay_steps)
         self.reset()
 
     def reset(self) -> None:
-        """Zero the delay buffer and the torque record (at episode start)."""
-        self._buffer = np.zeros((max(self.delay_steps, 1), self.n))
-        self._head = 0
+        """Zero the delay line and the torque record (at episode start)."""
+        self._ensure_tape(1)
+        self._tape[:] = 0.0
         self.torque_nm = np.zeros(self.n)
 
-    def _delay(self, u: np.ndarray) -> np.ndarray:
-        # Ring buffer: the command applied at step k is the one computed at step k - delay.
-        if self.delay_steps == 0:
-            return u
-        out = self._buffer[self._head].copy()
-        self._buffer[self._head] = u
-        self._head = (self._head + 1) % self.delay_steps
-        return out
+    def _ensure_tape(self, n_steps: int) -> None:
+        rows = n_steps + self.delay_steps
+        if self._tape.shape[0] < rows:
+            tape = np.zeros((max(rows, 2 * self._tape.shape[0]), self.n))
+            keep = min(self.delay_steps, self._tape.shape[0])
+            tape[:keep] = self._tape[:keep]
+            self._tape = tape
+            self._rows = list(tape)          # row views, indexed without creating new ones
+            self._qvel_log = np.zeros((tape.shape[0] + 1, self.n))
+
+    def _carry(self, n_steps: int) -> None:
+        """Move the commands still pending after ``n_steps`` steps to the front of the tape."""
+        d = self.delay_steps
+        if d:
+            self._tape[:d] = self._tape[n_steps:n_steps + d]
+
+    # -- the law ---------------------------------------------------------------------------
+
+    def _command(self, out: np.ndarray, targets: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                 actuator_velocity: np.ndarray) -> None:
+        """Write the limited, undelayed actuator command for the current state into ``out``."""
+        raise NotImplementedError  # each law defines it (PDDrive picks one of two versions)
 
     def ctrl(self, targets: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
              actuator_velocity: np.ndarray) -> np.ndarray:
-        """Actuator commands for this physics step; also sets :attr:`torque_nm`."""
-        raise NotImplementedError
+        """Actuator commands for one physics step; also sets :attr:`torque_nm`.
 
-    def _finish(self, u: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        applied = self._delay(np.minimum(np.maximum(u, self.ctrl_low), self.ctrl_high))
+        ``qpos``/``qvel`` are the full state vectors, ``actuator_velocity`` one value per
+        drive actuator (motor side).
+        """
+        targets = np.asarray(targets, dtype=float)
+        d = self.delay_steps
+        self._command(self._rows[d], targets, qpos, qvel, np.asarray(actuator_velocity, dtype=float))
+        applied = self._tape[0].copy()
+        self._carry(1)
         # The damper acts on the velocity at the start of the step (MuJoCo integrates it
         # implicitly, so this is the explicit estimate of the same torque).
-        self.torque_nm = applied * self.gear - self.damping * qvel[self.qvel_idx]
+        self.torque_nm = applied * self.gear - self.damping * np.asarray(qvel)[self.qvel_idx]
         return applied
+
+    # -- stepping MuJoCo ---------------------------------------------------------------------
+
+    def bind(self, data: mujoco.MjData, actuator_ids) -> None:
+        """Read and write ``data`` through views cached here (for :meth:`advance`)."""
+        ids = np.asarray(actuator_ids, dtype=np.intp)
+        every = len(ids) == data.ctrl.shape[0] and bool(np.all(ids == np.arange(len(ids))))
+        self._bound = (data, None if every else ids)
+
+    def advance(self, model: mujoco.MjModel, data: mujoco.MjData, targets: np.ndarray, n_steps: int,
+                before_step: Optional[Callable[[], None]] = None,
+                record: bool = True) -> Optional[tuple[np.ndarray, np.ndarray]]:
+        """Step ``data`` ``n_steps`` physics steps, applying the law before each.
+
+        ``targets`` are held; ``before_step`` (e.g. re-aiming an external force) runs just
+        before each ``mj_step``. Sets :attr:`torque_nm` to the last step's torque. With
+        ``record``, returns ``(torque, qvel)``: the joint-side torque of every step, shape
+        (n_steps, n), and the joint velocities at the start of every step and after the
+        last one, shape (n_steps + 1, n); these are buffers reused by the next call.
+        """
+        if self._bound is None or self._bound[0] is not data:
+            raise RuntimeError("Drive.advance needs Drive.bind(data, actuator_ids) first")
+        if n_steps < 1:
+            raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+        self._ensure_tape(n_steps)
+        ids = self._bound[1]
+        qpos, qvel, ctrl, actvel = data.qpos, data.qvel, data.ctrl, data.actuator_velocity
+        rows, qv_log, d = self._rows, self._qvel_log, self.delay_steps
+        qvel_idx, command, step = self.qvel_idx, self._command, mujoco.mj_step
+        last = n_steps - 1
+        if ids is None and before_step is None and not record:
+            # The common case (all actuators, no push, no per-step record), kept lean.
+            for i in range(last):
+                command(rows[i + d], targets, qpos, qvel, actvel)
+                ctrl[:] = rows[i]
+                step(model, data)
+            command(rows[last + d], targets, qpos, qvel, actvel)
+            ctrl[:] = rows[last]
+            qv_log[last] = qvel[qvel_idx]   # the damper's velocity in the last step
+            step(model, data)
+            self.torque_nm = rows[last] * self.gear - self.damping * qv_log[last]
+            self._carry(n_steps)
+            return None
+        if record:
+            qv_log[0] = qvel[qvel_idx]
+        for i in range(n_steps):
+            command(rows[i + d], targets, qpos, qvel, actvel if ids is None else actvel[ids])
+            if ids is None:
+                ctrl[:] = rows[i]
+            else:
+                ctrl[ids] = rows[i]
+            if before_step is not None:
+                before_step()
+            if not record and i == last:
+                qv_log[i] = qvel[qvel_idx]   # the damper's velocity in the last step
+            step(model, data)
+            if record:
+                qv_log[i + 1] = qvel[qvel_idx]
+        gear, damping = self.gear, self.damping
+        if record:
+            qv = self._qvel_log[:n_steps + 1]
+            torque = self._tape[:n_steps] * gear - damping * qv[:n_steps]
+            self.torque_nm = torque[-1].copy()
+            result = (torque, qv)
+        else:
+            # The same expression as a row of the recorded torque.
+            self.torque_nm = rows[last] * gear - damping * qv_log[last]
+            result = None
+        self._carry(n_steps)
+        return result
 
 
 class TorqueDrive(Drive):
     """Targets are joint-side torques in N·m."""
 
-    def ctrl(self, targets, qpos, qvel, actuator_velocity):
-        return self._finish(np.asarray(targets, dtype=float) / self.gear, qvel)
+    state_dependent = False
+
+    def _command(self, out, targets, qpos, qvel, actuator_velocity):
+        _divide(targets, self.gear, out=out)
+        _maximum(out, self.ctrl_low, out=out)
+        _minimum(out, self.ctrl_high, out=out)
+
+    def hold(self, data: mujoco.MjData, targets: np.ndarray) -> None:
+        """Write the command for ``targets`` into ``data.ctrl`` (undelayed drives only).
+
+        The command of an undelayed torque drive does not depend on the state, so it can
+        be held over several physics steps stepped by MuJoCo alone.
+        """
+        if self.delay_steps:
+            raise RuntimeError("TorqueDrive.hold needs a drive without delay")
+        row = self._rows[0]
+        self._command(row, targets, None, None, None)
+        ids = self._bound[1] if self._bound is not None else None
+        if ids is None:
+            data.ctrl[:] = row
+        else:
+            data.ctrl[ids] = row
+        # No damper on a torque drive: the torque is the command times the gear.
+        self.torque_nm = row * self.gear
 
 
 class PDDrive(Drive):
@@ -84,29 +223,73 @@ class PDDrive(Drive):
 
     def __init__(self, qpos_idx, qvel_idx, gear, ctrl_low, ctrl_high, kp, kd, delay_steps: int = 0,
                  kd_as_joint_damping: bool = False, max_motor_speed_rad_s=None):
-        super().__init__(qpos_idx, qvel_idx, gear, ctrl_low, ctrl_high, delay_steps)
         self.kd_as_joint_damping = kd_as_joint_damping
-        self.set_gains(kp, kd)
         self.max_motor_speed = None if max_motor_speed_rad_s is None else np.asarray(max_motor_speed_rad_s, float)
+        super().__init__(qpos_idx, qvel_idx, gear, ctrl_low, ctrl_high, delay_steps)
+        self._work = np.zeros(self.n)
+        self._limit = np.zeros(self.n)
+        self._zero = np.zeros(self.n)
+        # With the speed limit, the setpoint error and the speed limit are worked on as the
+        # two rows of one array where their steps coincide (fewer, equally exact calls).
+        self._pair = np.zeros((2, self.n))
+        self._pair_rows = tuple(self._pair)
+        if self.max_motor_speed is not None:
+            # Roadrunner's speed-torque curve: full torque up to half the no-load speed,
+            # falling linearly to zero at it: upper = clip(2c - (2c/ω_max)·|ω|, 0, c).
+            self._two_c = 2 * self.ctrl_high
+            self._slope = self._two_c / self.max_motor_speed
+            self._pair_floor = np.stack([self.ctrl_low, np.zeros(self.n)])
+        self.set_gains(kp, kd)
 
     def set_gains(self, kp, kd) -> None:
         """Replace the gains (one per actuator, or one for all)."""
         self.kp = np.broadcast_to(np.asarray(kp, dtype=float), (self.n,)).copy()
         self.kd = np.broadcast_to(np.asarray(kd, dtype=float), (self.n,)).copy()
         self.damping = self.kd.copy() if self.kd_as_joint_damping else np.zeros(self.n)
+        self._command = self._command_plain
+        if self.max_motor_speed is not None and np.all(self.ctrl_low <= 0):
+            self._pair_gain = np.stack([self.kp, self._slope])
+            self._command = self._command_paired
 
-    def ctrl(self, targets, qpos, qvel, actuator_velocity):
-        tau = self.kp * (targets - qpos[self.qpos_idx])
+    def _command_plain(self, out, targets, qpos, qvel, actuator_velocity):
+        # The same operations, in the same order, as the plain formula
+        # u = min(max(min(kp·(s − q)/gear, upper), low), high); only the buffers differ.
+        _subtract(targets, qpos[self.qpos_idx], out=out)
+        _multiply(self.kp, out, out=out)
         if not self.kd_as_joint_damping:
-            tau -= self.kd * qvel[self.qvel_idx]
-        u = tau / self.gear
+            w = self._work
+            _multiply(self.kd, qvel[self.qvel_idx], out=w)
+            _subtract(out, w, out=out)
+        _divide(out, self.gear, out=out)
         if self.max_motor_speed is not None:
-            # Roadrunner's speed-torque curve: full torque up to half the no-load speed,
-            # falling linearly to zero at it; only the positive side is limited.
-            c = self.ctrl_high
-            upper = np.clip(2 * c - (2 * c / self.max_motor_speed) * np.abs(actuator_velocity), 0.0, c)
-            u = np.minimum(u, upper)
-        return self._finish(u, qvel)
+            lim = self._limit
+            _abs(actuator_velocity, out=lim)
+            _multiply(self._slope, lim, out=lim)
+            _subtract(self._two_c, lim, out=lim)
+            _maximum(lim, self._zero, out=lim)
+            # The clip's upper bound c is ctrl_high, which the final limit applies anyway.
+            _minimum(out, lim, out=out)
+        _maximum(out, self.ctrl_low, out=out)
+        _minimum(out, self.ctrl_high, out=out)
+
+    def _command_paired(self, out, targets, qpos, qvel, actuator_velocity):
+        # Row 0: u = kp·(s − q)[− kd·q̇]/gear; row 1: e = max(2c − slope·|ω|, 0). Then
+        # min(max(u, low), e, high), which equals the plain order min(max(min(u, e, c),
+        # low), high) exactly (min and max only select) because low <= 0 <= e.
+        pair = self._pair
+        u, e = self._pair_rows
+        _subtract(targets, qpos[self.qpos_idx], out=u)
+        _abs(actuator_velocity, out=e)
+        _multiply(self._pair_gain, pair, out=pair)
+        if not self.kd_as_joint_damping:
+            w = self._work
+            _multiply(self.kd, qvel[self.qvel_idx], out=w)
+            _subtract(u, w, out=u)
+        _divide(u, self.gear, out=u)
+        _subtract(self._two_c, e, out=e)
+        _maximum(pair, self._pair_floor, out=pair)
+        _minimum(u, e, out=out)
+        _minimum(out, self.ctrl_high, out=out)
 
 
 def rpm_to_rad_s(rpm) -> np.ndarray:

@@ -20,8 +20,12 @@ from .profile import RobotProfile, resolve_profile
 from .variation import Variation
 
 _OBJ = mujoco.mjtObj
-_BLOWUP_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                    mujoco.mjtWarning.mjWARN_BADQVEL)
+#: MuJoCo's instability warnings. On a bad qacc, qpos or qvel MuJoCo resets the state to
+#: the model's reference pose and carries on; on a bad ctrl it zeroes all controls. Either
+#: way a trial would silently go on; the counters in ``data.warning`` survive the reset.
+_BLOWUP_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADCTRL,
+                    mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
+_BLOWUP_IDX = np.array([int(w) for w in _BLOWUP_WARNINGS])
 
 
 def _id(model: mujoco.MjModel, kind, name: str, what: str, profile: RobotProfile) -> int:
@@ -62,11 +66,21 @@ class SimRobot:
         self.data = mujoco.MjData(m)
         self.physics_dt_s = float(m.opt.timestep)
         self._resolve_indices()
+        # The model as compiled, so a reused robot can take a new variation (set_variation).
+        self._masses_changed = False
+        self._nominal = {"geom_friction": m.geom_friction.copy(), "body_mass": m.body_mass.copy(),
+                         "body_inertia": m.body_inertia.copy()}
         self.drive = self._make_drive()
+        self.drive.bind(self.data, self.actuator_ids)
         self._apply_variation()
         self.mass_kg = float(m.body_mass.sum())
         self._force = None
-        self._rng = np.random.default_rng(0)
+        self._xfrc_row = self.data.xfrc_applied[self.rope_body_id]
+        #: Accumulate :attr:`positive_work_j` / :attr:`net_work_j` (Σ max(τ·q̇, 0)·dt and
+        #: Σ τ·q̇·dt per actuator) over the physics steps. When off they stay at zero, the
+        #: per-step velocities are not kept, and a drive whose command does not depend on
+        #: the state (an undelayed torque drive) is stepped by MuJoCo alone, n steps per call.
+        self.track_work = True
         self.positive_work_j = np.zeros(self.n_actuators)
         self.net_work_j = np.zeros(self.n_actuators)
         self._rope_local = None
@@ -99,7 +113,6 @@ class SimRobot:
         self.joint_ids = np.array(joints, dtype=int)
         self.qpos_idx = m.jnt_qposadr[self.joint_ids].copy()
         self.qvel_idx = m.jnt_dofadr[self.joint_ids].copy()
-        self._all_actuators = bool(len(self.actuator_ids) == m.nu and np.all(self.actuator_ids == np.arange(m.nu)))
         self.base_id = _id(m, _OBJ.mjOBJ_BODY, p.base_body, "base_body", p)
         # The base's orientation lives in its free or ball joint, if it has one.
         self._base_quat_adr = None
@@ -128,6 +141,9 @@ class SimRobot:
                                        for i in range(len(self.foot_body_ids[f]))}
         for b in p.fall.allowed_contact_bodies:
             self.allowed_contact_bodies.add(_id(m, _OBJ.mjOBJ_BODY, b, "fall.allowed_contact_bodies", p))
+        # The geoms whose touching the floor is not a fall (of the feet and allowed bodies).
+        self._contact_ok = {int(g) for g in np.flatnonzero(np.isin(m.geom_bodyid, sorted(self.allowed_contact_bodies)))}
+        self._contact_ok.update(int(g) for g in self.foot_geom_ids)
         rope = p.rope
         if rope.site is not None:
             self._rope_site = _id(m, _OBJ.mjOBJ_SITE, rope.site, "rope site", p)
@@ -177,6 +193,9 @@ class SimRobot:
             if speed is None or np.any(speed <= 0):
                 raise ValidationError(f"robot {self.profile.name!r}: actuation.speed_torque_limit needs the "
                                       "motor's no-load speed in RPM as each actuator's `user` value")
+            if not np.all(np.isfinite(high)):
+                raise ValidationError(f"robot {self.profile.name!r}: actuation.speed_torque_limit needs a "
+                                      "finite torque limit per actuator (ctrlrange or torque_limit_nm)")
         drive = PDDrive(self.qpos_idx, self.qvel_idx, gear, low, high, act.kp, act.kd, delay,
                         kd_as_joint_damping=act.kd_as_joint_damping, max_motor_speed_rad_s=speed)
         self._sync_damping(drive)
@@ -200,6 +219,31 @@ class SimRobot:
         if v.mass_scale != 1.0:
             m.body_mass[1:] *= v.mass_scale
             m.body_inertia[1:] *= v.mass_scale
+        if v.mass_scale != 1.0 or self._masses_changed:
+            # derived constants (subtree masses, inverse weights) follow the new masses; without
+            # this MuJoCo's centre of mass and its Jacobian would be off by the mass scale
+            mujoco.mj_setConst(m, self.data)
+        self._masses_changed = v.mass_scale != 1.0
+
+    def set_variation(self, variation: Optional[Variation]) -> None:
+        """Give this robot ``variation`` in place of its current one.
+
+        Friction, masses, inertias and the actuation delay become exactly what
+        ``SimRobot.from_profile(profile, variation=variation)`` would build (the scaling
+        starts again from the compiled model, so variations never compound); the
+        joint-position noise applies from the next :meth:`reset`. PD gains a controller
+        set with :meth:`set_pd_gains` are kept. Resets the robot to the standing pose
+        (seed 0), as construction does.
+        """
+        m, nominal = self.model, self._nominal
+        m.geom_friction[:] = nominal["geom_friction"]
+        m.body_mass[:] = nominal["body_mass"]
+        m.body_inertia[:] = nominal["body_inertia"]
+        self.variation = variation or Variation()
+        self._apply_variation()
+        self.drive.set_delay(self.profile.actuation.delay_steps + self.variation.delay_steps)
+        self.mass_kg = float(m.body_mass.sum())
+        self.reset(0)
 
     def _rope_offset(self) -> Optional[np.ndarray]:
         """Rope point in the rope body's frame, fixed from the standing pose."""
@@ -258,39 +302,50 @@ class SimRobot:
     def step(self, targets: np.ndarray, n_substeps: int) -> None:
         """Hold ``targets`` for ``n_substeps`` physics steps through the drive law.
 
-        Raises :class:`SimulationError` when the simulation blows up (non-finite state
-        or a MuJoCo instability warning): that is an error of the trial, never a fall.
+        Raises :class:`SimulationError` when the simulation blows up (non-finite state,
+        or a MuJoCo instability warning during these steps): that is an error of the
+        trial, never a fall. The check runs once per call: MuJoCo's warning counters
+        and a non-finite state persist, so nothing that happened in between is missed.
         """
         targets = np.asarray(targets, dtype=float)
         if targets.shape != (self.n_actuators,):
             raise SimulationError(f"controller returned targets of shape {targets.shape}; robot "
                                   f"{self.profile.name!r} expects ({self.n_actuators},)")
-        if not np.all(np.isfinite(targets)):
+        if not np.isfinite(targets).all():
             raise SimulationError(f"controller returned non-finite targets at t={self.data.time:.3f} s")
+        if n_substeps < 1:
+            return
         m, d, drive = self.model, self.data, self.drive
-        dt = self.physics_dt_s
-        qvel_idx = self.qvel_idx
         t0 = d.time
-        for _ in range(n_substeps):
-            u = drive.ctrl(targets, d.qpos, d.qvel, d.actuator_velocity[self.actuator_ids])
-            if self._all_actuators:
-                d.ctrl[:] = u
-            else:
-                d.ctrl[self.actuator_ids] = u
-            if self._force is not None:
-                self._apply_force()
-            mujoco.mj_step(m, d)
-            power = drive.torque_nm * d.qvel[qvel_idx]
-            self.positive_work_j += np.maximum(power, 0.0) * dt
-            self.net_work_j += power * dt
-        self._check_blowup(t0, n_substeps)
+        before = d.warning.number[_BLOWUP_IDX]
+        if not drive.state_dependent and drive.delay_steps == 0 and self._force is None and not self.track_work:
+            # Nothing to do between the physics steps: let MuJoCo run them in one call.
+            drive.hold(d, targets)
+            mujoco.mj_step(m, d, n_substeps)
+        else:
+            recorded = drive.advance(m, d, targets, n_substeps,
+                                     self._apply_force if self._force is not None else None, self.track_work)
+            if recorded is not None:
+                # Power of each step: its torque times the joint velocity after the step.
+                torque, qvel = recorded
+                power = torque * qvel[1:]
+                dt = self.physics_dt_s
+                self.positive_work_j += np.maximum(power, 0.0).sum(axis=0) * dt
+                self.net_work_j += power.sum(axis=0) * dt
+        self._check_blowup(t0, n_substeps, before)
 
-    def _check_blowup(self, t0: float, n: int) -> None:
+    def _check_blowup(self, t0: float, n: int, before: np.ndarray) -> None:
         d = self.data
-        bad = [w.name for w in _BLOWUP_WARNINGS if d.warning[w].number > 0]
-        if bad or not np.isfinite(d.qpos).all() or not np.isfinite(d.qvel).all() or d.time < t0:
+        changed = d.warning.number[_BLOWUP_IDX] != before
+        bad = [w.name for w, c in zip(_BLOWUP_WARNINGS, changed) if c] if changed.any() else []
+        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+            bad.append("non-finite state")
+        # A time other than t0 + n·dt means MuJoCo reset the state in between.
+        if abs(d.time - (t0 + n * self.physics_dt_s)) > 0.5 * self.physics_dt_s:
+            bad.append("MuJoCo reset the state")
+        if bad:
             raise SimulationError(f"robot {self.profile.name!r}: simulation became unstable near "
-                                  f"t={t0 + n * self.physics_dt_s:.3f} s ({', '.join(bad) or 'non-finite state'})")
+                                  f"t={t0 + n * self.physics_dt_s:.3f} s ({', '.join(bad)})")
 
     # -- measurements -------------------------------------------------------------------
 
@@ -304,7 +359,8 @@ class SimRobot:
 
     def base_tilt_deg(self) -> float:
         """Angle between the base body's z axis and the vertical (deg)."""
-        zz = float(np.clip(self.data.xmat[self.base_id, 8], -1.0, 1.0))
+        zz = float(self.data.xmat[self.base_id, 8])
+        zz = 1.0 if zz > 1.0 else -1.0 if zz < -1.0 else zz   # (a NaN stays a NaN)
         return math.degrees(math.acos(zz))
 
     def foot_points(self) -> dict[str, np.ndarray]:
@@ -337,28 +393,39 @@ class SimRobot:
 
     def _apply_force(self) -> None:
         # xfrc_applied acts at the body's centre of mass; add the moment of the offset.
-        d, b = self.data, self.rope_body_id
-        arm = self.rope_point() - d.xipos[b]
-        d.xfrc_applied[b, :3] = self._force
-        d.xfrc_applied[b, 3:] = np.cross(arm, self._force)
+        # Runs before every physics step of a push: the cross product is written out
+        # (the same products and differences as numpy.cross, without its overhead).
+        ax, ay, az = (self.rope_point() - self.data.xipos[self.rope_body_id]).tolist()
+        f = self._force
+        fx, fy, fz = f.tolist()
+        row = self._xfrc_row
+        row[:3] = f
+        row[3] = ay * fz - az * fy
+        row[4] = az * fx - ax * fz
+        row[5] = ax * fy - ay * fx
 
     def non_foot_contacts(self) -> list[str]:
         """Names of bodies other than the feet (and allowed bodies) touching the floor."""
         m, d = self.model, self.data
-        if d.ncon == 0 or self.floor_id < 0:
+        ncon, floor = d.ncon, self.floor_id
+        if ncon == 0 or floor < 0:
             return []
-        geoms = d.contact.geom[: d.ncon]
-        touching = d.contact.dist[: d.ncon] <= 0
-        names = []
-        for (g1, g2), hit in zip(geoms, touching):
-            if not hit or (g1 != self.floor_id and g2 != self.floor_id):
+        # Called every controller period; a loop over the few contacts as Python numbers
+        # is several times faster than vectorising over them.
+        contact, ok = d.contact, self._contact_ok
+        names = set()
+        for (g1, g2), dist in zip(contact.geom[:ncon].tolist(), contact.dist[:ncon].tolist()):
+            if not dist <= 0:
                 continue
-            other = g2 if g1 == self.floor_id else g1
-            body = int(m.geom_bodyid[other])
-            if other in self.foot_geom_ids or body in self.allowed_contact_bodies:
+            if g1 == floor:
+                other = g2
+            elif g2 == floor:
+                other = g1
+            else:
                 continue
-            names.append(m.body(body).name)
-        return sorted(set(names))
+            if other not in ok:
+                names.add(m.body(int(m.geom_bodyid[other])).name)
+        return sorted(names)
 
     def fall_reason(self) -> Optional[str]:
         """Why the robot counts as fallen by the profile's criteria, or None if upright."""

@@ -18,9 +18,11 @@ How a run is organised:
 """
 from __future__ import annotations
 
+import contextlib
+
 import hashlib
 import time
-from concurrent.futures import FIRST_COMPLETED, Future, wait
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -75,7 +77,6 @@ _CACHE: dict[tuple[str, str], Any] = {}
 class _Loaded:
     robot: Any
     controller: Any
-    nominal: dict
     info: dict = field(default_factory=dict)
 
 
@@ -100,9 +101,9 @@ def _load(robot_spec: str, controller_spec: str) -> _Loaded:
 
     robot = SimRobot.from_profile(robot_spec)
     controller = resolve_controller(controller_spec, robot)
-    m = robot.model
-    nominal = {"geom_friction": m.geom_friction.copy(), "body_mass": m.body_mass.copy(),
-               "body_inertia": m.body_inertia.copy()}
+    # Energy is integrated from the per-step samples the procedures take, not from the
+    # robot's own accumulators; without them an undelayed torque drive steps in one call.
+    robot.track_work = False
     profile = robot.profile
     info = {
         "robot": {"name": profile.name, "profile_sha256": _file_sha(profile.source),
@@ -114,7 +115,7 @@ def _load(robot_spec: str, controller_spec: str) -> _Loaded:
         "sawbench_version": __version__,
         "mujoco_version": _mujoco_version(),
     }
-    loaded = _Loaded(robot, controller, nominal, info)
+    loaded = _Loaded(robot, controller, info)
     _CACHE.clear()  # one pair per process is enough and bounds memory
     _CACHE[key] = loaded
     return loaded
@@ -127,18 +128,7 @@ def _mujoco_version() -> str:
 
 def apply_variation(loaded: _Loaded, variation) -> None:
     """Give the cached robot ``variation``, as if it had been built with it."""
-    robot = loaded.robot
-    if hasattr(robot, "set_variation"):
-        robot.set_variation(variation)
-        return
-    m = robot.model
-    m.geom_friction[:] = loaded.nominal["geom_friction"]
-    m.body_mass[:] = loaded.nominal["body_mass"]
-    m.body_inertia[:] = loaded.nominal["body_inertia"]
-    robot.variation = variation
-    robot._apply_variation()
-    robot.drive.set_delay(robot.profile.actuation.delay_steps + variation.delay_steps)
-    robot.mass_kg = float(m.body_mass.sum())
+    loaded.robot.set_variation(variation)
 
 
 def _protocol(task: TrialTask):
@@ -300,7 +290,8 @@ class SimulationSummary(BaseModel):
 def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
                       controller: "str | Mapping[str, str] | None" = None, workers: int = 1,
                       scheduler: str | None = None, progress: bool = True, seed: int | None = None,
-                      trial_ids: list[str] | None = None, operator: str | None = None) -> SimulationSummary:
+                      trial_ids: list[str] | None = None, operator: str | None = None,
+                      executor: "tuple[Executor, int] | None" = None) -> SimulationSummary:
     """Run the campaign's schedule in simulation and append ``source: sim`` records.
 
     ``robot`` is a profile name or YAML path (default: the campaign's robot, else
@@ -308,7 +299,9 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
     :func:`controller_specs`). ``workers`` > 1 uses a local process pool, ``scheduler``
     (``tcp://HOST:PORT``) a Dask cluster. ``seed`` overrides the campaign seed for the
     per-trial seeds. ``trial_ids`` limits the run to those trials. Recorded trials are
-    skipped, so an interrupted run resumes where it stopped.
+    skipped, so an interrupted run resumes where it stopped. ``executor`` (an executor and
+    how many tasks it runs at once) reuses a pool the caller owns, e.g. one kept warm
+    across several campaigns, instead of ``workers``/``scheduler``.
     """
     from ..campaign import load_campaign
     from ..campaign.stoprules import trials_to_skip
@@ -336,6 +329,13 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
 
     with Store.open(campaign.path) as store:
         current = store.current()
+        hardware = sorted({rec.controller for rec in current.values() if rec.source == "hardware"} & set(specs))
+        if hardware:
+            # simulated records would take the ids of trials still to be run on the robot
+            raise CampaignError(
+                f"campaign {campaign.path} holds hardware records of controller(s) {', '.join(hardware)}; "
+                "simulate into a campaign of its own (sawbench simulate PROTOCOL... --out DIR) and report "
+                "both folders together")
         recorded = set(current)
         fell = {tid: bool(rec.fell) for tid, rec in current.items()
                 if getattr(rec, "fell", None) is not None and rec.status == "done"}
@@ -366,7 +366,8 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
 
         pending_ids = {r["trial_id"] for c in chains for r in c}
         in_flight_ids: set[str] = set()
-        with make_executor(workers, scheduler) as (executor, slots), _progress(progress, todo) as bar:
+        pool = contextlib.nullcontext(executor) if executor is not None else make_executor(workers, scheduler)
+        with pool as (executor, slots), _progress(progress, todo) as bar:
             summary["workers"] = slots
             skip_stopped(bar)  # a resumed run may have falls whose consequences are unrecorded
             queues = [list(c) for c in chains]
@@ -515,13 +516,16 @@ def campaign_for(targets: list[str | Path], out_dir: str | Path | None, robot: s
     if out_dir is None:
         raise CampaignError("planning from protocols needs --out DIR for the campaign folder")
     out = Path(out_dir)
-    label = controller_label(controller or DEFAULT_CONTROLLER)
+    if controller and "=" in controller:  # NAME=SPEC[,NAME=SPEC]: the campaign's names are given
+        labels = [p.split("=", 1)[0].strip() for p in controller.split(",") if p.strip()]
+    else:
+        labels = [controller_label(controller or DEFAULT_CONTROLLER)]
     if (out / "campaign.yaml").exists():
         existing = load_campaign(out)
         wanted = sorted(protocol_hash(load_protocol(p)) for p in paths)
-        if sorted(existing.protocol_hashes.values()) == wanted and label in existing.controllers:
+        if sorted(existing.protocol_hashes.values()) == wanted and set(labels) <= set(existing.controllers):
             return out
         raise CampaignError(f"{out} holds a different campaign (other protocols or controllers); "
                             "choose another --out or give the campaign folder itself")
-    plan_campaign(paths, [label], out, seed=seed, robot=robot or DEFAULT_ROBOT)
+    plan_campaign(paths, labels, out, seed=seed, robot=robot or DEFAULT_ROBOT)
     return out

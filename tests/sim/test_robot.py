@@ -64,8 +64,8 @@ fall:
 """
 
 
-def make(tmp_path, rope="{site: rope}", actuation="{mode: torque}", yaw=0.0, variation=None) -> SimRobot:
-    (tmp_path / "hopper2.xml").write_text(XML)
+def make(tmp_path, rope="{site: rope}", actuation="{mode: torque}", yaw=0.0, variation=None, xml=XML) -> SimRobot:
+    (tmp_path / "hopper2.xml").write_text(xml)
     path = tmp_path / "hopper2.yaml"
     path.write_text(PROFILE % {"rope": rope, "actuation": actuation, "yaw": yaw})
     return SimRobot.from_profile(path, variation)
@@ -223,3 +223,109 @@ def test_set_pd_gains_on_torque_robot_is_refused(tmp_path):
     from sawbench.errors import ValidationError
     with pytest.raises(ValidationError, match="torque-driven"):
         make(tmp_path).set_pd_gains(1, 1)
+
+
+# -- instability warnings and reuse ---------------------------------------------------------
+
+def unlimited(tmp_path) -> SimRobot:
+    """The hopper with unlimited motors (any torque gets through)."""
+    return make(tmp_path, xml=XML.replace('ctrllimited="true" ctrlrange="-3 3"', 'ctrllimited="false"'))
+
+
+@pytest.mark.parametrize("track_work", [True, False])
+def test_bad_ctrl_warning_is_a_simulation_error(tmp_path, monkeypatch, track_work):
+    monkeypatch.chdir(tmp_path)   # MuJoCo appends its warning to ./MUJOCO_LOG.TXT
+    r = unlimited(tmp_path)
+    r.track_work = track_work     # False: torque drive stepped in one mj_step call
+    r.step(np.zeros(2), 5)
+    # 1e12 N·m / gear 10 = 1e11 > mjMAXVAL (1e10): MuJoCo zeroes all ctrl and goes on
+    # with a warning; the state itself stays finite.
+    with pytest.raises(SimulationError, match="mjWARN_BADCTRL"):
+        r.step(np.array([1e12, 0.0]), 5)
+    assert np.isfinite(r.data.qpos).all()
+    assert r.data.warning[mujoco.mjtWarning.mjWARN_BADCTRL].number == 5
+
+
+def test_bad_qacc_warning_is_a_simulation_error(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    r = unlimited(tmp_path)
+    # 1e9 N·m on a leg of ~0.02 kg·m² gives |qacc| ~ 1e11 > mjMAXVAL: MuJoCo resets the
+    # state to qpos0 and carries on.
+    with pytest.raises(SimulationError, match="mjWARN_BADQACC"):
+        r.step(np.array([1e9, 0.0]), 3)
+    r.reset(0)                    # a reset clears the warnings: the robot is usable again
+    r.step(np.zeros(2), 3)
+
+
+def test_blow_up_in_an_episode_is_a_numerical_trial_error(tmp_path, monkeypatch):
+    from sawbench.sim.procedures import Episode, TrialError
+    monkeypatch.chdir(tmp_path)
+
+    class Huge:
+        rate_hz = 100.0
+
+        def reset(self, model, seed):
+            pass
+
+        def act(self, obs, command):
+            return np.array([1e9, -1e9]) if obs.time_s > 0.045 else np.zeros(2)
+
+    ep = Episode(unlimited(tmp_path), Huge(), seed=0)
+    with pytest.raises(TrialError) as info:
+        ep.run(100)
+    assert info.value.kind == "numerical" and "mjWARN_BADQACC" in str(info.value)
+    assert info.value.time_s == pytest.approx(0.05)   # the start of the period that blew up
+
+
+def test_set_variation_equals_a_fresh_robot(tmp_path):
+    act = "{mode: pd, kp: [50, 60], kd: [2, 3], delay_steps: 1}"
+    first = Variation(seed=1, friction_scale=1.3, mass_scale=1.1, delay_steps=4, init_qpos_noise=0.02)
+    second = Variation(seed=2, friction_scale=0.7, mass_scale=0.9, delay_steps=2, init_qpos_noise=0.01)
+    reused = make(tmp_path, actuation=act, variation=first)
+    reused.step(np.array([0.2, -0.2]), 50)          # some history to be forgotten
+    reused.set_variation(second)
+    fresh = make(tmp_path, actuation=act, variation=second)
+    for name in ("geom_friction", "body_mass", "body_inertia", "dof_damping"):
+        np.testing.assert_array_equal(getattr(reused.model, name), getattr(fresh.model, name), err_msg=name)
+    assert reused.drive.delay_steps == fresh.drive.delay_steps == 1 + 2
+    assert reused.mass_kg == fresh.mass_kg == pytest.approx(11.0 * 0.9)
+    assert reused.variation == second
+    # ... and the same trial on both is the same trajectory, bit for bit
+    for r in (reused, fresh):
+        r.reset(7)
+        r.set_external_force(np.array([5.0, 0, 0]))
+        for k in range(30):
+            r.step(np.array([0.3 * math.sin(k / 5), -0.2]), 4)
+    np.testing.assert_array_equal(reused.data.qpos, fresh.data.qpos)
+    np.testing.assert_array_equal(reused.drive_torque_nm(), fresh.drive_torque_nm())
+    # back to neutral: the compiled model, not the first variation compounded
+    reused.set_variation(None)
+    np.testing.assert_array_equal(reused.model.body_mass, make(tmp_path, actuation=act).model.body_mass)
+    assert reused.drive.delay_steps == 1
+
+
+def test_set_variation_keeps_gains_a_controller_set(tmp_path):
+    r = make(tmp_path, actuation="{mode: pd, kp: [50, 60], kd: [2, 3], kd_as_joint_damping: true}")
+    r.set_pd_gains([10, 20], [0.5, 0.7])
+    r.set_variation(Variation(seed=3, mass_scale=1.2))
+    assert r.drive.kp.tolist() == [10, 20]
+    np.testing.assert_array_equal(r.model.dof_damping[r.qvel_idx], [0.5, 0.7])
+
+
+def test_mass_variation_keeps_the_centre_of_mass_right():
+    """Scaled link masses must carry MuJoCo's derived constants along (subtree masses)."""
+    import mujoco
+    from sawbench.sim.robot import SimRobot
+    from sawbench.sim.variation import Variation
+
+    robot = SimRobot.from_profile("default-biped", variation=Variation(mass_scale=1.03))
+    robot.data.qpos[0] += 5.0  # far from the origin, where a stale subtree mass shows most
+    mujoco.mj_forward(robot.model, robot.data)
+    m, d = robot.model, robot.data
+    com = (m.body_mass[1:, None] * d.xipos[1:]).sum(axis=0) / m.body_mass[1:].sum()
+    assert np.allclose(d.subtree_com[0], com, atol=1e-9)
+    robot.set_variation(Variation())  # back to nominal masses: constants follow again
+    robot.data.qpos[0] += 5.0
+    mujoco.mj_forward(m, d)
+    com = (m.body_mass[1:, None] * d.xipos[1:]).sum(axis=0) / m.body_mass[1:].sum()
+    assert np.allclose(d.subtree_com[0], com, atol=1e-9)

@@ -246,3 +246,17 @@ def test_controller_mapping_for_several_controllers(tmp_path):
     with pytest.raises(runner.CampaignError, match="say which one"):
         runner.controller_specs(c, "pkg:make")
     assert math.isclose(len(c.schedule), 2)
+
+
+def test_a_hardware_campaign_is_not_simulated_into(tmp_path):
+    from sawbench.campaign import plan_campaign
+    from sawbench.errors import CampaignError
+    from sawbench.records import record_trial
+    from sawbench.sim.runner import simulate_campaign
+
+    p = tmp_path / "rot.yaml"
+    p.write_text("test: rotation\ndurations_s: [1]\ntrials: 2\n")
+    c = plan_campaign([p], ["a"], tmp_path / "c")
+    record_trial(c, "rotation-a-0.5rads-1s-r1", {"angle_error_deg": "1", "drift_m": "0"})
+    with pytest.raises(CampaignError, match="hardware records of controller"):
+        simulate_campaign(c.path, controller="a=default", progress=False)
