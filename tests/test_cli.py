@@ -93,3 +93,24 @@ def test_record_status_history_export(small_campaign, capsys):
 def test_unknown_campaign_folder(tmp_path, capsys):
     code, _, err = _main(["status", str(tmp_path)], capsys)
     assert code == 2 and "not a campaign folder" in err
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["plan", "protocols/push.yaml", "--out", "q"], "Missing option"),
+    (["status", "--bogus"], "No such option"),
+    (["simulate", "x", "--workers", "0"], "--workers"),
+])
+def test_usage_errors_exit_2_without_a_traceback(argv, needle, capsys):
+    code, _, err = _main(argv, capsys)
+    assert code == 2
+    assert needle in err and "Traceback" not in err
+
+
+def test_file_system_errors_are_messages(small_campaign, tmp_path, capsys):
+    code, _, err = _main(["export", str(small_campaign.path), "--out", str(tmp_path / "no" / "such" / "x.csv")],
+                         capsys)
+    assert code == 2 and "non-existent directory" in err and "Traceback" not in err
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "campaign.yaml").write_text("protocols: 3\n")
+    code, _, err = _main(["status", str(tmp_path / "junk")], capsys)
+    assert code == 2 and "not a campaign description" in err
