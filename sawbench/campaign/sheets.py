@@ -13,8 +13,9 @@ STOP_RULE_TEXT = {
                   "and duration once one fails.",
     "none": "Run every planned trial, whatever the outcome.",
 }
-_DIR_TEXT = {"+x": "+x (pull forward, the way the robot faces)", "-x": "-x (pull backward)",
-             "+y": "+y (pull to the robot's left)", "-y": "-y (pull to the robot's right)"}
+#: How to rig each direction (x: the way the robot faces; y: its left).
+_DIR_TEXT = {"+x": "+x (pull forward)", "-x": "-x (pull backward)",
+             "+y": "+y (pull to its left)", "-y": "-y (pull to its right)"}
 
 
 def setting_texts(row: dict) -> list[str]:

@@ -72,7 +72,7 @@ def test_trial_page_shows_the_settings_large(push_campaign, client_for):
     s = soup(r)
     settings = {dt.get_text(): dd.get_text() for dt, dd in zip(s.select("#settings dt"), s.select("#settings dd"))}
     kg = 100 / 9.80665  # the weight that pulls with 100 N
-    assert settings == {"Direction to rig": "-y (pull to the robot's right)",
+    assert settings == {"Direction to rig": "-y (pull to its right)",
                         "Weight to hang": f"hang {kg:.2f} kg (100.0 N)", "Duration on device": "set 200 ms",
                         "Impulse": "20.0 N·s"}
     assert "stop testing an impulse at its first failure" in s.select_one("#stop-rule").get_text().lower()
