@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 from typer.testing import CliRunner
@@ -28,13 +29,15 @@ def test_fire_with_arm(emulated_device):
     result = runner.invoke(device.app, ["fire", "--port", emulated_device, "--duration-ms", "300", "--arm", "--json"])
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)
-    assert data["ticks"] == 300 and data["duration_ms_measured"] == 300.0 and data["abort"] is None
+    # exactly 300 timer ticks; the edge-to-edge time has the timer's 4 us resolution
+    assert data["ticks"] == 300 and abs(data["duration_ms_measured"] - 300.0) <= 0.02 and data["abort"] is None
 
 
 def test_fire_text_and_status(emulated_device):
     result = runner.invoke(device.app, ["fire", "-p", emulated_device, "-d", "200", "--arm"])
     assert result.exit_code == 0, result.output
-    assert "requested 200 ms, measured 200.000 ms (200 ticks)" in result.output
+    found = re.search(r"requested 200 ms, measured (\d+\.\d+) ms \(200 ticks\)", result.output)
+    assert found and abs(float(found.group(1)) - 200.0) <= 0.02, result.output
     status = runner.invoke(device.app, ["status", "-p", emulated_device, "--json"])
     assert json.loads(status.output)["fires"] == 1
 
