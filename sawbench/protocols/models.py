@@ -92,6 +92,12 @@ def _check_s(d: float) -> float:
     return d
 
 
+def _no_repeats(values: list) -> list:
+    if len(set(values)) != len(values):
+        raise ValueError(f"values repeat: {values}")
+    return values
+
+
 DurationMs = Annotated[float, AfterValidator(_check_ms)]
 DurationS = Annotated[float, AfterValidator(_check_s)]
 
@@ -103,9 +109,10 @@ class PushProtocol(Strict):
     test: Literal["push"] = "push"
     name: ProtocolName = "push"
     description: str = ""
-    directions: list[Direction] = Field(default_factory=lambda: list(DIRECTIONS), min_length=1)
+    directions: Annotated[list[Direction], AfterValidator(_no_repeats)] = Field(
+        default_factory=lambda: list(DIRECTIONS), min_length=1)
     forces: list[Force] = Field(min_length=1)
-    durations_ms: list[DurationMs] = Field(min_length=1)
+    durations_ms: Annotated[list[DurationMs], AfterValidator(_no_repeats)] = Field(min_length=1)
     trials_per_condition: int = Field(5, ge=1, le=100)
     stop_rule: Literal["first_failure", "none", "escalation"] = "first_failure"
     order: Literal["ascending_impulse", "random"] = "ascending_impulse"
@@ -114,20 +121,6 @@ class PushProtocol(Strict):
     settle_s: float = Field(3.0, ge=0, le=120, description="Standing time before the push.")
     recovery_window_s: float = Field(5.0, gt=0, le=120, description="Time after the push in which a fall counts.")
     sim: SimSettings = Field(default_factory=SimSettings)
-
-    @field_validator("directions")
-    @classmethod
-    def _unique_dirs(cls, v):
-        if len(set(v)) != len(v):
-            raise ValueError(f"directions repeat: {v}")
-        return v
-
-    @field_validator("durations_ms")
-    @classmethod
-    def _durations(cls, v):
-        if len(set(v)) != len(v):
-            raise ValueError(f"durations repeat: {v}")
-        return v
 
     @model_validator(mode="after")
     def _safety(self):
@@ -155,14 +148,8 @@ class RotationProtocol(Strict):
     name: ProtocolName = "rotation"
     description: str = ""
     omega_rad_s: float = Field(0.5, description="Commanded yaw rate, counter-clockwise positive.")
-    durations_s: list[DurationS] = Field(default_factory=lambda: [1.0, 5.0, 30.0], min_length=1)
-
-    @field_validator("durations_s")
-    @classmethod
-    def _unique(cls, v):
-        if len(set(v)) != len(v):
-            raise ValueError(f"durations repeat: {v}")
-        return v
+    durations_s: Annotated[list[DurationS], AfterValidator(_no_repeats)] = Field(
+        default_factory=lambda: [1.0, 5.0, 30.0], min_length=1)
     circle_diameter_m: float = Field(0.6096, gt=0, le=10)
     trials: int = Field(5, ge=1, le=100)
     settle_after_s: float = Field(3.0, ge=0, le=120, description="Standing time after the stand command before measuring.")

@@ -15,7 +15,7 @@ from .. import __version__
 from ..campaign import Campaign, trials_to_skip
 from ..errors import ValidationError
 from .models import RECORD_TYPES, Record
-from .outcome import check_plausible, parse_outcome
+from .outcome import screen_outcome
 from .store import Store
 
 
@@ -54,12 +54,7 @@ def prepare_record(campaign: Campaign, trial_id: str, values: Mapping[str, Any],
     """
     row = campaign.trial(trial_id)
     try:
-        outcome = parse_outcome(row["test"], values)
-    except ValueError as exc:
-        raise ValidationError(f"trial {trial_id}: {exc}") from None
-    circle = getattr(campaign.protocol_of(row), "circle_diameter_m", None)
-    try:
-        outcome, suspicions = check_plausible(row, outcome, circle)
+        outcome, suspicions = screen_outcome(row, values)
     except ValueError as exc:
         raise ValidationError(f"trial {trial_id}: {exc}") from None
     if suspicions and not allow_suspicious:

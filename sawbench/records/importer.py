@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..campaign import Campaign
-from ..errors import ValidationError
+from ..errors import SawbenchError, ValidationError
 from .api import commit, prepare_record
 from .models import OUTCOME_FIELDS
 from .store import Store
@@ -82,9 +82,7 @@ def import_results(campaign: Campaign, csv_path: str | Path, *, operator: str | 
                     continue
                 records.append(prepare_record(campaign, tid, relevant, operator=operator, reason=reason,
                                               allow_suspicious=allow_suspicious, current=current.get(tid)))
-            except Exception as exc:  # collect every bad row, then refuse them all
-                if not isinstance(exc, (ValidationError,)) and not hasattr(exc, "exit_code"):
-                    raise
+            except SawbenchError as exc:  # collect every bad row, then refuse them all
                 problems.append(f"{path}:{line}: {str(exc).replace(chr(10), ' ')}")
         if problems:
             raise ValidationError(f"{path}: nothing imported; {len(problems)} bad row(s)", problems)
@@ -113,7 +111,7 @@ def _unchanged(campaign: Campaign, trial_id: str, values: dict, current) -> bool
     try:
         candidate = prepare_record(campaign, trial_id, values, current=None, allow_suspicious=True,
                                    operator=current.operator)
-    except Exception:
+    except SawbenchError:  # not a valid record, so not the same as the current one
         return False
     keys = set(OUTCOME_FIELDS[current.test]) | {"status", "notes"}
     old, new = current.model_dump(), candidate.model_dump()

@@ -82,7 +82,7 @@ def _f(row: Mapping, key: str) -> float:
     return float(v) if v not in ("", None) else float("nan")
 
 
-def check_plausible(row: Mapping, outcome: dict, circle_diameter_m: float | None = None) -> tuple[dict, list[str]]:
+def check_plausible(row: Mapping, outcome: dict) -> tuple[dict, list[str]]:
     """Check an outcome against its planned trial; derive values.
 
     Returns the (possibly completed) outcome and a list of *suspicions*: values that are
@@ -130,3 +130,12 @@ def check_plausible(row: Mapping, outcome: dict, circle_diameter_m: float | None
         if md is not None and planned > 0 and md < 10:
             sus.append(f"measured_duration_ms {md:g} looks like seconds")
     return out, sus
+
+
+def screen_outcome(row: Mapping, values: Mapping[str, Any]) -> tuple[dict, list[str]]:
+    """Parse text ``values`` for the trial ``row`` and check them: (outcome, suspicions).
+
+    The one screening every entry path applies (``record``, the interactive walk, the
+    import, the form). Unparsable or impossible values raise ``ValueError``.
+    """
+    return check_plausible(row, parse_outcome(row["test"], values))

@@ -16,6 +16,7 @@ from ..campaign import Campaign
 from ..campaign.sheets import setting_texts
 from ..errors import ValidationError
 from .api import commit, pending_trials, prepare_record
+from .outcome import screen_outcome
 from .store import Store
 
 #: What is asked per test: (field, prompt text, optional?)
@@ -113,10 +114,8 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
 
 def _check_field(row: dict, values: dict) -> None:
     """Parse and plausibility-check the answers given so far for one trial."""
-    from .outcome import check_plausible, parse_outcome
     try:
-        parsed = parse_outcome(row["test"], values)
-        _, sus = check_plausible(row, parsed)
+        _, sus = screen_outcome(row, values)
     except ValueError as exc:
         raise ValidationError(str(exc)) from None
     if sus:

@@ -215,9 +215,7 @@ def create_app(campaign_dir: str | Path, *, require_token: bool, token: str | No
                 now = store.latest(trial_id)
             if (now.version if now else 0) != expected:  # recorded between our check and the write
                 return conflict(now)
-            errors = forms.explain(row, values, exc,
-                                   circle_diameter_m=getattr(campaign.protocol_of(row), "circle_diameter_m", None),
-                                   correction=current is not None, reason=reason)
+            errors = forms.explain(row, values, exc, correction=current is not None, reason=reason)
             return trial_form(request, row, current, values, status=422, errors=errors, reason=reason,
                               operator=operator)
         first = stored[0]

@@ -17,7 +17,7 @@ from typing import Any, Mapping
 
 from ..errors import ValidationError
 from ..records import OUTCOME_FIELDS, RECORD_TYPES
-from ..records.outcome import STATUSES, check_plausible, parse_outcome
+from ..records.outcome import STATUSES, parse_outcome, screen_outcome
 from ..records.session import QUESTIONS
 
 #: Form fields that are not outcome values (handled by the app itself).
@@ -153,7 +153,7 @@ def _owner(message: str, names: list[str]) -> tuple[str | None, str]:
 
 
 def explain(row: Mapping[str, Any], values: Mapping[str, str], exc: ValidationError, *,
-            circle_diameter_m: float | None, correction: bool, reason: str) -> FormErrors:
+            correction: bool, reason: str) -> FormErrors:
     """Place the messages of a refusal by ``prepare_record`` next to their fields.
 
     ``values`` are the outcome texts that were submitted; ``exc`` is the refusal.
@@ -170,9 +170,8 @@ def explain(row: Mapping[str, Any], values: Mapping[str, str], exc: ValidationEr
             errors.add(owner if owner == key else None, msg if owner == key else str(e))
     # 2. impossible or suspicious combinations, as prepare_record checks them
     if not errors:
-        parsed = parse_outcome(test, values)
         try:
-            _, suspicions = check_plausible(row, parsed, circle_diameter_m)
+            _, suspicions = screen_outcome(row, values)
         except ValueError as e:
             owner, _ = _owner(str(e), names)
             errors.add(owner, str(e))

@@ -18,6 +18,9 @@ import ipaddress
 import secrets
 from typing import Awaitable, Callable
 
+#: An ASGI application: ``await app(scope, receive, send)``.
+ASGIApp = Callable[..., Awaitable[None]]
+
 TOKEN_COOKIE = "sawbench_token"
 CSRF_COOKIE = "sawbench_csrf"
 CSRF_FIELD = "csrf"

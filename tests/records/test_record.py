@@ -195,7 +195,7 @@ def test_reimporting_a_growing_sheet_adds_only_new_rows(small_campaign):
 def test_csv_with_a_broken_quote_is_refused(small_campaign, tmp_path):
     bad = tmp_path / "q.csv"
     bad.write_text('trial_id,fell\n"push-a-+x-79N-200ms-r1,no\n')
-    with pytest.raises(ValidationError):
+    with pytest.raises(ValidationError, match="not a readable CSV file"):
         import_results(small_campaign, bad)
     dup = tmp_path / "h.csv"
     dup.write_text("trial_id,fell,fell\npush-a-+x-79N-200ms-r1,no,yes\n")

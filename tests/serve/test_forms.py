@@ -37,7 +37,7 @@ def _refusal(campaign, tid, values, current=None):
     with pytest.raises(ValidationError) as exc:
         prepare_record(campaign, tid, values, current=current)
     row = campaign.trial(tid)
-    return explain(row, values, exc.value, circle_diameter_m=None, correction=current is not None,
+    return explain(row, values, exc.value, correction=current is not None,
                    reason=values.get("reason", ""))
 
 

@@ -5,6 +5,10 @@ It makes ``sawbench simulate`` work on a fresh install with nothing downloaded.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .controller import DefaultBipedController
 
 #: Folder of the model and its robot profile.
 ROBOT_DIR = Path(__file__).resolve().parent
