@@ -1,14 +1,29 @@
-"""Benchmark: a report over ~100 000 synthetic trial records.
+"""Benchmark: the full report of about 100 000 trial records read from real stores.
 
-Run: python benchmarks/bench_report.py [--records 100000] [--out DIR]
+Run: python benchmarks/bench_report.py [--records 100000] [--stores DIR] [--profile FILE]
 
-Prints the time of the metrics alone (the baseline, measured in the same run) and of the
-full report (metrics, warnings, CSVs, summary.json, figures, HTML), and their ratio.
-The target is about 10 s or less for the full report on a 2-core machine.
+Plans two campaign folders (hardware and simulation, five controllers, all four tests),
+fills their record stores with synthetic outcomes of a known shape (fixed seed), then
+times, in the same run:
+
+- the baseline: reading the same stores into pandas without sawbench (``pd.read_sql``
+  of the current payloads, one ``json.loads`` per record, ``pd.DataFrame``);
+- the full report: ``build_report`` on the two folders (load, metrics, warnings, CSVs,
+  summary.json, figures as PNG and SVG, report.html).
+
+It prints both times, their ratio and the load average (the machine is shared, so a
+time means little without it). The target is 3 s or less for the full report on a
+2-core machine. ``--stores DIR`` keeps the campaign folders there and reuses them on
+the next run (building them takes a minute); ``--profile FILE`` writes a cProfile of
+the full report.
 """
 from __future__ import annotations
 
 import argparse
+import cProfile
+import json
+import os
+import sqlite3
 import sys
 import tempfile
 import time
@@ -17,75 +32,140 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from sawbench.report.build import build_report_from_records, compute_metrics
+from sawbench.campaign import load_campaign, plan_campaign
+from sawbench.report.build import build_report
+from sawbench.store import Store
+from sawbench.trials.models import RECORD_TYPES
 
-CONTROLLERS = ["agility", "clock", "single-contact", "single-contact-pp"]
+CONTROLLERS = ["agility", "clock", "single_contact", "single_contact_pp", "walk_only"]
 SOURCES = ["hardware", "sim"]
+ROBOT_MASS_KG = 48.0
+#: Shares of the trials: push, rotation, velocity walks, energy walks (protocols allow at most
+#: 100 repeats per condition, so 100 000 trials need five controllers in two campaigns).
+SHARES = {"push": 0.95, "rotation": 0.03, "velocity": 0.01, "energy": 0.01}
+PUSH_CONDITIONS = 4 * 6 * 4  # directions x forces x durations of protocols/push.yaml
+ROTATION_CONDITIONS = 3
 
 
-def synthetic_records(n_target: int = 100_000, seed: int = 0) -> pd.DataFrame:
-    """Records shaped like load_records' output: push, rotation and velocity+energy trials."""
-    rng = np.random.default_rng(seed)
-    forces = [79.0, 100.0, 120.0, 150.0, 180.0, 214.0]
-    durations = [200.0, 300.0, 400.0, 500.0]
-    directions = ["+x", "-x", "+y", "-y"]
-    groups = len(CONTROLLERS) * len(SOURCES)
-    push_conditions = len(forces) * len(durations) * len(directions)
-    # 80 % push, 12 % rotation, 8 % walks.
-    reps_push = max(1, int(0.8 * n_target / groups / push_conditions))
-    reps_rot = max(2, int(0.12 * n_target / groups / 3))
-    reps_walk = max(2, n_target // groups - reps_push * push_conditions - reps_rot * 3)
-    frames = []
-    for ci, ctrl in enumerate(CONTROLLERS):
+def _protocols(folder: Path, per_campaign: int) -> list[Path]:
+    """The shipped protocols with repeats scaled so a campaign holds about ``per_campaign`` trials."""
+    import yaml
+
+    root = Path(__file__).resolve().parents[1] / "protocols"
+    per_controller = per_campaign / len(CONTROLLERS)
+    repeats = {"push": ("trials_per_condition", per_controller * SHARES["push"] / PUSH_CONDITIONS),
+               "rotation": ("trials", per_controller * SHARES["rotation"] / ROTATION_CONDITIONS),
+               "velocity": ("trials", per_controller * SHARES["velocity"]),
+               "energy": ("trials", per_controller * SHARES["energy"])}
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, (key, n) in repeats.items():
+        doc = yaml.safe_load((root / f"{name}.yaml").read_text(encoding="utf-8"))
+        doc[key] = min(100, max(2, int(round(n))))
+        if name == "energy":
+            doc["share_velocity_walk"] = False  # its own walks, so every walk carries one kind of record
+        path = folder / f"{name}.yaml"
+        path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+        paths.append(path)
+    return paths
+
+
+def _outcome(trial, ci: int, source: str, rng: np.random.Generator) -> dict:
+    """A synthetic outcome: controller ``ci`` tolerates more impulse, walks a little faster."""
+    if trial.test == "push":
+        if rng.random() < 0.03:
+            return {"status": "not_run", "reason": None}
         tol = 40.0 + 12.0 * ci
-        for src in SOURCES:
-            base = dict(campaign_id="bench", controller=ctrl, source=src, protocol_hash="h" + src, robot="digit",
-                        robot_mass_kg=48.0)
-            f, t, d = np.meshgrid(forces, durations, directions, indexing="ij")
-            f, t, d = (np.repeat(a.ravel(), reps_push) for a in (f, t, d))
-            imp = f * t / 1000.0
-            fell = rng.random(imp.size) > 1.0 / (1.0 + np.exp((imp - tol) / 6.0))
-            status = np.where(rng.random(imp.size) < 0.03, "not_run", "done")
-            frames.append(pd.DataFrame({**base, "test": "push", "protocol": "push", "direction": d, "force_n": f,
-                                        "duration_ms": t, "impulse_ns": imp, "status": status,
-                                        "fell": np.where(status == "done", fell, None)}))
-            dur = np.repeat([1.0, 5.0, 30.0], reps_rot)
-            frames.append(pd.DataFrame({**base, "test": "rotation", "protocol": "rotation", "omega_rad_s": 0.5,
-                                        "duration_s": dur, "status": "done",
-                                        "angle_error_deg": rng.normal(2.0 * ci, 3.0 + dur / 10, dur.size),
-                                        "drift_m": np.abs(rng.normal(0.05 * dur / 5, 0.05, dur.size))}))
-            speed = 1.0 + 0.05 * ci - (0.1 if src == "sim" else 0.0)
-            dist = rng.normal(10 * speed, 0.3, reps_walk)
-            frames.append(pd.DataFrame({**base, "test": "velocity", "protocol": "velocity", "velocity_x_m_s": 1.0,
-                                        "velocity_y_m_s": 0.0, "duration_s": 10.0, "status": "done",
-                                        "measures_energy": True, "distance_m": dist,
-                                        "positive_work_j": dist * rng.normal(150 + 10 * ci, 8, reps_walk),
-                                        "work_definition": "positive_per_joint"}))
-    df = pd.concat(frames, ignore_index=True)
-    df["trial_id"] = [f"T{i:06d}" for i in range(len(df))]
-    df["recorded_at"] = pd.Timestamp("2025-01-01T00:00:00Z")
-    return df
+        p_stand = 1.0 / (1.0 + np.exp((trial.impulse_ns - tol) / 6.0))
+        return {"fell": bool(rng.random() > p_stand), "steps_taken": int(rng.integers(0, 4))}
+    if trial.test == "rotation":
+        return {"angle_error_deg": float(rng.normal(2.0 * ci, 3.0 + trial.duration_s / 10)),
+                "drift_m": float(abs(rng.normal(0.05 * trial.duration_s / 5, 0.05)))}
+    speed = 1.0 + 0.05 * ci - (0.1 if source == "sim" else 0.0)
+    dist = float(rng.normal(10 * speed, 0.3))
+    out = {"distance_m": dist, "lateral_offset_m": float(rng.normal(0, 0.1))}
+    if trial.test == "energy":
+        out.update(positive_work_j=float(dist * rng.normal(150 + 10 * ci, 8)), work_definition="positive_per_joint")
+    return out
+
+
+def build_stores(folder: Path, n_target: int = 100_000, seed: int = 0) -> list[Path]:
+    """Plan the two campaigns in ``folder`` and fill their stores (reused when already there)."""
+    dirs = [folder / src for src in SOURCES]
+    if all((d / "store.sqlite").exists() for d in dirs):
+        return dirs
+    rng = np.random.default_rng(seed)
+    protos = _protocols(folder / "protocols", n_target // len(SOURCES))
+    for src, d in zip(SOURCES, dirs):
+        campaign = plan_campaign(protos, CONTROLLERS, d, seed=seed, robot="digit", force=True)
+        hashes = campaign.protocol_hashes
+        records = []
+        for t in campaign.schedule:
+            outcome = _outcome(t, CONTROLLERS.index(t.controller), src, rng)
+            sim = {"robot_mass_kg": float(ROBOT_MASS_KG * rng.uniform(0.97, 1.03)), "seed": int(t.order)} \
+                if src == "sim" else None
+            records.append(RECORD_TYPES[t.test].model_validate({
+                "campaign_id": campaign.campaign_id, "trial_id": t.trial_id, "test": t.test,
+                "controller": t.controller, "source": src, "robot": "digit", "protocol_hash": hashes[t.protocol],
+                "recorded_at": "2025-01-01T00:00:00+00:00", "sim": sim, **outcome}))
+        with Store.open(d) as store:
+            store.append_many(records)
+    return dirs
+
+
+def baseline_read(dirs: list[Path]) -> pd.DataFrame:
+    """The same stores read into pandas without sawbench: SQL, one json.loads per payload."""
+    frames = []
+    for d in dirs:
+        with sqlite3.connect(d / "store.sqlite") as conn:
+            raw = pd.read_sql("SELECT r.payload FROM records r JOIN (SELECT trial_id, MAX(version) v FROM records "
+                              "GROUP BY trial_id) m ON r.trial_id = m.trial_id AND r.version = m.v", conn)
+        frames.append(pd.DataFrame([json.loads(p) for p in raw["payload"]]))
+    return pd.concat(frames, ignore_index=True)
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Build (or reuse) the stores, time baseline and full report, print times, ratio and load."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--records", type=int, default=100_000)
+    ap.add_argument("--stores", type=Path, default=None,
+                    help="keep the campaign folders here and reuse them (default: a temporary folder)")
     ap.add_argument("--out", type=Path, default=None, help="keep the report here (default: a temporary folder)")
+    ap.add_argument("--profile", type=Path, default=None, help="write a cProfile of the full report here")
     args = ap.parse_args(argv)
-    records = synthetic_records(args.records)
-    print(f"records: {len(records)}")
-    t0 = time.perf_counter()
-    compute_metrics(records)
-    t_metrics = time.perf_counter() - t0
     with tempfile.TemporaryDirectory() as tmp:
-        out = args.out or Path(tmp) / "report"
         t0 = time.perf_counter()
-        result = build_report_from_records(records, out)
+        dirs = build_stores(args.stores or Path(tmp) / "stores", args.records)
+        t_build = time.perf_counter() - t0
+        n = sum(len(load_campaign(d).schedule) for d in dirs)
+        print(f"records: {n} in {len(dirs)} campaign stores (ready in {t_build:.1f} s)")
+        t0 = time.perf_counter()
+        base = baseline_read(dirs)
+        t_base = time.perf_counter() - t0
+        out = args.out or Path(tmp) / "report"
+        load_before = os.getloadavg()
+        prof = cProfile.Profile() if args.profile else None
+        marks: list[tuple[str, float]] = []
+        t0 = time.perf_counter()
+        if prof:
+            prof.enable()
+        result = build_report(dirs, out, robot_mass_kg=ROBOT_MASS_KG,
+                              progress=lambda step: marks.append((step, time.perf_counter())))
+        if prof:
+            prof.disable()
         t_full = time.perf_counter() - t0
+        load_after = os.getloadavg()
+        if prof:
+            prof.dump_stats(str(args.profile))
         size = result.html.stat().st_size
-    print(f"metrics only (baseline): {t_metrics:.2f} s")
-    print(f"full report:             {t_full:.2f} s  (report.html {size / 1e6:.1f} MB, {len(result.figures)} figure files)")
-    print(f"ratio full / metrics:    {t_full / t_metrics:.2f}")
+    print(f"baseline (pd.read_sql + json.loads of {len(base)} payloads): {t_base:.2f} s")
+    print(f"full report:  {t_full:.2f} s  (report.html {size / 1e6:.1f} MB, {len(result.figures)} figure files)"
+          + ("" if t_full <= 3.0 else "  [over the 3 s target]"))
+    print(f"ratio full / baseline: {t_full / t_base:.2f}")
+    stages = [(name, end - start) for (name, start), (_, end) in zip(marks, marks[1:])]
+    print("stages: " + ", ".join(f"{name} {dt:.2f} s" for name, dt in stages))
+    print("load average (1, 5, 15 min): before {:.2f} {:.2f} {:.2f}, after {:.2f} {:.2f} {:.2f} on {} cores".format(
+        *load_before, *load_after, os.cpu_count()))
     return 0
 
 

@@ -99,6 +99,7 @@ def physics_ratio(robot_spec: str, controller_spec: str, seconds: float, repeats
 
     from sawbench.protocols import parse_protocol
     from sawbench.sim import procedures
+    from sawbench.trials.trial import Trial
     from sawbench.sim.controller import Command
     from sawbench.sim.runner import _load
     from sawbench.sim.variation import Variation
@@ -106,9 +107,9 @@ def physics_ratio(robot_spec: str, controller_spec: str, seconds: float, repeats
     loaded = _load(robot_spec, controller_spec)
     robot = loaded.robot
     robot.set_variation(Variation())
-    protocol = parse_protocol(f"test: rotation\ndurations_s: [{seconds}]\nsettle_after_s: 0\n"
-                              "sim: {settle_s: 0, init_qpos_noise: 0}")
-    row = {"omega_rad_s": 0.5, "duration_s": seconds}
+    protocol = parse_protocol(f"test: rotation\ndurations_s: [{seconds}]\nsettle_s: 0\nsettle_after_s: 0\n"
+                              "sim: {init_qpos_noise: 0}")
+    row = Trial.standalone("rotation", omega_rad_s=0.5, duration_s=seconds)
 
     controls = []
 
@@ -161,7 +162,7 @@ def push_campaign(folder: Path, trials: int, settle_s: float, recovery_s: float)
     proto.write_text(
         "test: push\ndirections: ['+x', '-y']\nforces: " + str(forces).replace("'", "") + "\n"
         f"durations_ms: [200]\ntrials_per_condition: {per}\nstop_rule: none\nsettle_s: {settle_s}\n"
-        f"recovery_window_s: {recovery_s}\nsim: {{settle_s: 1.0, push_onset_jitter_s: 0.1}}\n")
+        f"recovery_window_s: {recovery_s}\nsim: {{push_onset_jitter_s: 0.1}}\n")
     return plan_campaign([proto], ["policy"], folder / "camp40", seed=1).path
 
 

@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../sawbench-protocol.schema.json
 # Energy test: "Metric 5: Energy Efficiency" of the paper.
-schema_version: 1
+schema_version: 2
 test: energy
 name: energy
 description: Positive motor work per metre during the 1 m/s x 10 s walk.
@@ -8,10 +8,12 @@ description: Positive motor work per metre during the 1 m/s x 10 s walk.
 # "During the same 10 second walk we record positive work done by the motors": the walk
 # is the velocity test's. With share_velocity_walk, a campaign that also plans the
 # velocity protocol measures energy on the velocity trials (one walk, two metrics).
+# settle_s: standing time before the walk command, as in ../velocity.yaml.
 velocity_x_m_s: 1.0
 velocity_y_m_s: 0.0
 duration_s: 10
 trials: 5
+settle_s: 2.0
 settle_after_s: 3.0
 share_velocity_walk: true
 
@@ -27,7 +29,6 @@ work_definition: positive_per_joint
 required_channels: ["time_s", "*.torque_nm", "*.velocity_rad_s"]
 
 sim:
-  settle_s: 2.0
   init_qpos_noise: 0.002
   push_onset_jitter_s: 0.0
   friction_range: [0.9, 1.1]

@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../sawbench-protocol.schema.json
 # Push test: "Metric 1: Standing Fall Percentage" of the paper (van Marum et al.).
-schema_version: 1
+schema_version: 2
 test: push
 name: push
 description: Impulse pushes while standing, four directions, the paper's force and duration ranges.
@@ -40,13 +40,13 @@ max_impulse_ns: 130
 
 # "Each trial involves initializing the robot by issuing a standing command and then using
 #  the device ... to provide the specified impulse weight and duration." The paper gives
-# no times; we stand 3 s before the push, and a fall within 5 s after it counts.
+# no times; we stand 3 s before the push (settle_s: the same field, with the same meaning,
+# in every protocol, on hardware and in simulation), and a fall within 5 s after it counts.
 settle_s: 3.0
 recovery_window_s: 5.0
 
 # Variation between simulated repeats (ignored on hardware), so repeats are not copies.
 sim:
-  settle_s: 2.0
   init_qpos_noise: 0.002
   push_onset_jitter_s: 0.2
   friction_range: [0.9, 1.1]

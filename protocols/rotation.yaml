@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../sawbench-protocol.schema.json
 # Rotation test: "Metrics 2 and 3: In-Place Rotation Accuracy" of the paper.
-schema_version: 1
+schema_version: 2
 test: rotation
 name: rotation
 description: Rotate in place at 0.5 rad/s for 1, 5 and 30 s; angular error and lateral drift.
@@ -14,6 +14,10 @@ durations_s: [1, 5, 30]
 #  which is considered the region of zero positional error."  2 ft = 0.6096 m.
 circle_diameter_m: 0.6096
 
+# "... the robot starts in a standing position": the robot stands for settle_s after the
+# stand command before the yaw rate is commanded (the paper gives no time; we use 2 s).
+settle_s: 2.0
+
 # "Error bars are standard deviation." The paper does not state the number of trials;
 # we use 5, as for the pushes.
 trials: 5
@@ -24,7 +28,6 @@ trials: 5
 settle_after_s: 3.0
 
 sim:
-  settle_s: 2.0
   init_qpos_noise: 0.002
   push_onset_jitter_s: 0.0
   friction_range: [0.9, 1.1]

@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../sawbench-protocol.schema.json
 # Velocity test: "Metric 4: Velocity Accuracy" of the paper.
-schema_version: 1
+schema_version: 2
 test: velocity
 name: velocity
 description: From standing, walk at 1 m/s forward for 10 s, then stand; distance travelled.
@@ -15,12 +15,16 @@ duration_s: 10
 # The paper does not state the number of trials; we use 5.
 trials: 5
 
+# "... each trial of the experiments starts the duration clock when the robot is in a
+#  standing position": the robot stands for settle_s after the stand command before the
+# walk is commanded (the paper gives no time; we use 2 s).
+settle_s: 2.0
+
 # "... after Δt seconds the standing command is issued." We measure once the robot has
 # stood for 3 s ("velocity ramp up and down are assumed symmetrical, thus canceling out").
 settle_after_s: 3.0
 
 sim:
-  settle_s: 2.0
   init_qpos_noise: 0.002
   push_onset_jitter_s: 0.0
   friction_range: [0.9, 1.1]

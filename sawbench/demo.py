@@ -1,8 +1,10 @@
 """The demo campaign: all four tests planned, simulated on the embedded default robot, reported.
 
 This is what ``sawbench demo`` (the README's main command) runs. The protocols are
-the reduced grid in ``protocols/demo/``; the robot and controller are the embedded
-default biped and its model-based controller, so nothing needs downloading.
+the reduced grid in ``protocols/demo/``; the robot is the embedded default biped, and
+the campaign compares two gait timings of its model-based controller
+(:data:`DEMO_CONTROLLERS`), so the report has controller-against-controller results and
+nothing needs downloading.
 """
 from __future__ import annotations
 
@@ -15,6 +17,12 @@ from .campaign import plan_campaign
 _HERE = Path(__file__).resolve().parent
 DEMO_TESTS = ("push", "rotation", "velocity", "energy")
 
+#: The demo's controllers: campaign controller name (part of the trial ids) -> controller
+#: spec of the default biped (``sawbench/robots/default_biped/profile.yaml``). ``base`` walks
+#: with 0.40 s steps, ``quick`` with 0.36 s steps; see docs/default-biped.md.
+DEMO_CONTROLLERS: dict[str, str] = {"base": "default", "quick": "default-quick"}
+DEMO_ROBOT = "default-biped"
+
 
 def demo_protocols() -> list[Path]:
     """Paths of the demo protocols (shipped with the package)."""
@@ -26,24 +34,34 @@ def demo_protocols() -> list[Path]:
 
 @dataclass
 class DemoResult:
-    """Where the demo wrote its campaign and report, and what it ran."""
+    """Where the demo wrote its campaign and report, and what it ran.
+
+    ``trials_run`` counts the trials simulated by this call (a resumed demo runs only
+    the missing ones); ``trials_not_run`` counts the campaign's trials that the stop rule
+    skipped (status ``not_run``), taken from the report's campaign counts.
+    """
 
     campaign_dir: Path
     report_dir: Path
     report_html: Path
     trials_run: int
+    trials_not_run: int = 0
+    controllers: dict[str, str] | None = None
 
 
 def run_demo(out_dir: str | Path, *, workers: int = 2, seed: int = 0, force: bool = False,
-             progress: bool = True, tests: tuple[str, ...] = DEMO_TESTS) -> DemoResult:
+             progress: bool = True, tests: tuple[str, ...] = DEMO_TESTS,
+             controllers: dict[str, str] | None = None) -> DemoResult:
     """Plan the demo campaign in ``out_dir/campaign``, simulate it, report to ``out_dir/report``.
 
-    Running it again resumes the campaign; ``force`` moves the old campaign aside to
-    ``out_dir/campaign-<UTC time>`` and starts a new one.
+    ``controllers`` maps campaign controller names to controller specs (default
+    :data:`DEMO_CONTROLLERS`). Running it again resumes the campaign; ``force`` moves the
+    old campaign aside to ``out_dir/campaign-<UTC time>`` and starts a new one.
     """
     from .report import build_report
     from .sim.runner import simulate_campaign
 
+    controllers = dict(DEMO_CONTROLLERS if controllers is None else controllers)
     out = Path(out_dir)
     protocols = [p for p in demo_protocols() if p.stem in tests]
     campaign_dir = out / "campaign"
@@ -53,7 +71,8 @@ def run_demo(out_dir: str | Path, *, workers: int = 2, seed: int = 0, force: boo
         stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%S")
         campaign_dir.rename(out / f"campaign-{stamp}")
     if not (campaign_dir / "campaign.yaml").exists():
-        plan_campaign(protocols, ["default"], campaign_dir, seed=seed, robot="default-biped")
-    summary = simulate_campaign(campaign_dir, workers=workers, progress=progress)
+        plan_campaign(protocols, list(controllers), campaign_dir, seed=seed, robot=DEMO_ROBOT)
+    summary = simulate_campaign(campaign_dir, controller=controllers, workers=workers, progress=progress)
     report = build_report([campaign_dir], out / "report")
-    return DemoResult(campaign_dir, report.out_dir, report.html, summary.trials_run)
+    not_run = sum(int(c.get("counts", {}).get("not_run", 0)) for c in report.summary_doc.get("campaigns", []))
+    return DemoResult(campaign_dir, report.out_dir, report.html, summary.trials_run, not_run, controllers)

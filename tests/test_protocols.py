@@ -102,3 +102,82 @@ def test_json_schema_covers_every_kind():
     for field in ("force_n", "mass_kg", "durations_ms", "omega_rad_s", "circle_diameter_m", "work_definition"):
         assert field in text
     assert schema["discriminator"]["propertyName"] == "test" or "oneOf" in schema
+
+
+# -- settle_s: one field, one meaning (schema 2) ---------------------------------------------
+
+@pytest.mark.parametrize("test, extra", [
+    ("push", "forces: [{force_n: 79}]\ndurations_ms: [200]\n"),
+    ("rotation", ""), ("velocity", ""), ("energy", ""),
+])
+def test_every_protocol_has_its_own_settle_s_and_sim_has_none(test, extra):
+    p = parse_protocol(f"test: {test}\n{extra}settle_s: 1.25\n")
+    assert p.settle_s == 1.25
+    assert p.schema_version == 2
+    assert "settle_s" not in p.sim.model_dump()
+
+
+@pytest.mark.parametrize("name, settle", [("push", 3.0), ("rotation", 2.0), ("velocity", 2.0), ("energy", 2.0)])
+def test_shipped_protocols_are_current_and_keep_their_standing_time(name, settle):
+    # 2.0 s is what the simulation stood before rotations and walks in schema 1 (sim.settle_s).
+    p = load_protocol(PROTOCOLS / f"{name}.yaml")
+    assert p.schema_version == 2 and p.settle_s == settle
+    assert "sim:\n  settle_s" not in (PROTOCOLS / f"{name}.yaml").read_text()
+
+
+def test_current_protocol_with_the_removed_sim_settle_s_names_its_line_and_the_new_field():
+    message, _ = _problems("test: rotation\nsim:\n  init_qpos_noise: 0.0\n  settle_s: 1.0\n")
+    assert message.startswith("bad.yaml:4: sim.settle_s: removed in protocol schema 2")
+    assert "the protocol's own `settle_s`" in message and "schema_version: 1" in message
+
+
+def test_schema_1_rotation_and_walks_take_sim_settle_s_as_their_settle_s():
+    for test in ("rotation", "velocity", "energy"):
+        p = parse_protocol(f"schema_version: 1\ntest: {test}\nsim: {{settle_s: 0.75, init_qpos_noise: 0.01}}\n")
+        assert (p.schema_version, p.settle_s, p.sim.init_qpos_noise) == (2, 0.75, 0.01)
+        # Without sim.settle_s, schema 1 stood for its default, 2 s.
+        assert parse_protocol(f"schema_version: 1\ntest: {test}\n").settle_s == 2.0
+
+
+def test_schema_1_push_keeps_its_settle_s_and_drops_the_unread_sim_settle_s():
+    p = parse_protocol("schema_version: 1\ntest: push\nforces: [{force_n: 79}]\ndurations_ms: [200]\n"
+                       "settle_s: 4.0\nsim: {settle_s: 2.0, push_onset_jitter_s: 0.1}\n")
+    assert (p.schema_version, p.settle_s, p.sim.push_onset_jitter_s) == (2, 4.0, 0.1)
+    default = parse_protocol("schema_version: 1\ntest: push\nforces: [{force_n: 79}]\ndurations_ms: [200]\n")
+    assert default.settle_s == 3.0
+
+
+def test_upgraded_protocol_hashes_like_the_same_protocol_written_in_schema_2():
+    old = parse_protocol("schema_version: 1\ntest: velocity\nsim: {settle_s: 1.5}\n")
+    new = parse_protocol("schema_version: 2\ntest: velocity\nsettle_s: 1.5\n")
+    assert protocol_hash(old) == protocol_hash(new)
+
+
+@pytest.mark.parametrize("version", [0, -1, "2", True])
+def test_schema_version_that_is_not_one_is_refused(version):
+    message, _ = _problems(f"schema_version: {json.dumps(version)}\ntest: rotation\n")
+    assert "schema_version" in message
+
+
+def test_sheets_state_the_settle_time_of_every_test():
+    from sawbench.campaign.sheets import sheet_layout
+    for test, text in [("push", "forces: [{force_n: 79}]\ndurations_ms: [200]\n"), ("rotation", ""), ("velocity", "")]:
+        p = parse_protocol(f"test: {test}\n{text}settle_s: 1.75\n")
+        assert "Command stand; wait 1.75 s;" in sheet_layout(test, p, energy=False)["procedure"]
+
+
+def test_campaign_planned_under_schema_1_still_loads_with_its_recorded_hash(tmp_path):
+    import yaml
+
+    from sawbench.campaign import load_campaign, plan_campaign
+    (tmp_path / "r.yaml").write_text("test: rotation\ndurations_s: [1]\ntrials: 1\nsettle_s: 1.5\n")
+    folder = plan_campaign([tmp_path / "r.yaml"], ["a"], tmp_path / "c").path
+    meta = yaml.safe_load((folder / "campaign.yaml").read_text())
+    resolved = meta["protocols"][0]["resolved"]      # written back as schema 1 would have had it
+    resolved["schema_version"] = 1
+    resolved["sim"]["settle_s"] = resolved.pop("settle_s")
+    meta["protocols"][0]["hash"] = "sha256:0123456789abcdef"
+    (folder / "campaign.yaml").write_text(yaml.safe_dump(meta, sort_keys=False))
+    campaign = load_campaign(folder)
+    assert campaign.protocols["rotation"].settle_s == 1.5
+    assert campaign.protocol_hashes["rotation"] == "sha256:0123456789abcdef"

@@ -69,6 +69,17 @@ def test_main_command_runs_the_demo(tmp_path):
     proc = _run(SAWBENCH + argv[1:], tmp_path)
     report = tmp_path / "demo" / "report" / "report.html"
     assert str(report.relative_to(tmp_path)) in proc.stdout
+    assert re.search(r"\b\d+ trials? not run by the stop rule", proc.stdout), proc.stdout
     summary = json.loads((tmp_path / "demo/report/summary.json").read_text())
     for test in ("push", "rotation", "velocity", "energy"):
         assert summary[test], f"no {test} rows in the demo report"
+        assert {r["controller"] for r in summary[test]} == {"base", "quick"}, test
+    # the demo compares its two controllers: one comparison row per metric at least
+    compared = {r["metric"] for r in summary["comparisons"]
+                if r["kind"] == "controllers" and {r["controller_a"], r["controller_b"]} == {"base", "quick"}}
+    assert {"velocity_m_s", "energy_j_per_m"} <= compared, compared
+    assert any(m.startswith("push_success") for m in compared) and any(m.startswith("rotation") for m in compared)
+    if "verdict" in summary:
+        assert len(summary["verdict"]) >= 1
+        assert any("base" in str(r["a"]) + str(r["b"]) and "quick" in str(r["a"]) + str(r["b"])
+                   for r in summary["verdict"])

@@ -60,7 +60,7 @@ size: $(ELF)
 	$(AVR_SIZE) -C --mcu=$(MCU) $(ELF)
 
 $(HEX): $(ELF)
-	$(AVR_OBJCOPY) -O ihex -R .eeprom $< $@
+	$(AVR_OBJCOPY) -O ihex -R .eeprom -R .fuse -R .lock -R .signature $< $@
 
 $(ELF): $(APP_OBJS) $(CORE_OBJS)
 	$(AVR_CC) $(AVR_LDFLAGS) -o $@ $(APP_OBJS) $(CORE_OBJS) -lm

@@ -8,7 +8,9 @@
  * Timer1 runs in CTC mode at 1 kHz (16 MHz / 64 / 250): its compare interrupt
  * samples the inputs, runs Core::tick() and switches the magnet channels, so a
  * pull lasts exactly the requested number of 1 ms ticks. now_us() reads
- * TCNT1 (4 us resolution) to measure the applied duration between the edges.
+ * TCNT1 (4 us resolution) to time the MCU's own output edges (on the same
+ * resonator, so it cannot see the clock's error; see README "Timing").
+ * The drains of both MOSFETs are read back on A0/A1 every tick.
  *
  * Wiring table and safety reasoning: README.md.
  */
@@ -16,6 +18,9 @@
 #include <avr/io.h>
 #include <avr/interrupt.h>
 #include <avr/wdt.h>
+#include <avr/boot.h>
+#include <avr/eeprom.h>
+#include <avr/pgmspace.h>
 #include "src/ia_core.h"
 #include "src/ia_protocol.h"
 #include "src/ia_hx711.h"
@@ -30,21 +35,74 @@ static const uint8_t PIN_HOLD = 7;     // HOLD channel driver = PD7
 static const uint8_t PIN_COUPLE = 8;   // COUPLE channel driver = PB0
 static const uint8_t PIN_BUZZER = 9;   // active buzzer via transistor
 static const uint8_t PIN_LED = 13;     // status LED (on-board, plus panel LED)
+// A0 = PC0: HOLD MOSFET drain through a divider; A1 = PC1: COUPLE drain (HIGH = coil supply present, MOSFET off)
 
 #ifndef IA_OUTPUT_ACTIVE_LOW
 #define IA_OUTPUT_ACTIVE_LOW 0         // 1 for relay boards that energise on LOW
 #endif
 
 // ---- reset cause, captured before the C runtime and the bootloader's WDT state ----
+// Optiboot 8 and later pass the reset cause in r2 (they clear MCUSR); the
+// Optiboot 4.4 shipped on the Uno passes nothing, so r2 is then garbage and the
+// cause is reported as UNKNOWN. The bootloader's version word is the last word
+// of flash (0xFFFF = erased: no bootloader, MCUSR is intact).
+static const uint32_t kSelftestMagic = 0x57445431UL;  // "WDT1"
 extern "C" {
 uint8_t g_mcusr __attribute__((section(".noinit")));
+uint8_t g_r2 __attribute__((section(".noinit")));
+uint32_t g_selftest_magic __attribute__((section(".noinit")));  // set just before the self-test stops the watchdog
+uint16_t g_boot_counter __attribute__((section(".noinit")));
+uint16_t g_boot_counter_check __attribute__((section(".noinit")));
 }
 void ia_early_init(void) __attribute__((naked, used, section(".init3")));
 void ia_early_init(void) {
-  asm volatile("sts g_mcusr, r2");  // Optiboot passes the reset cause in r2
-  if (MCUSR) g_mcusr = MCUSR;       // other bootloaders (or none) leave it in MCUSR
+  asm volatile("sts g_r2, r2");
+  g_mcusr = MCUSR;
   MCUSR = 0;
   wdt_disable();  // a watchdog reset leaves the WDT running at 16 ms
+}
+
+static uint8_t bootloader_major() { return pgm_read_byte((uint16_t)(FLASHEND)); }
+
+static ia::Boot boot_cause(uint8_t m);
+
+static ia::Boot trusted_boot_cause() {
+  if (g_selftest_magic == kSelftestMagic) {  // the watchdog self-test reset us: proven
+    g_selftest_magic = 0;
+    return ia::B_WATCHDOG;
+  }
+  uint8_t major = bootloader_major();
+  if (major == 0xFF) return boot_cause(g_mcusr);                  // no bootloader
+  if (major >= 8 && major < 0x80) return boot_cause(g_r2 | g_mcusr);  // Optiboot >= 8 passes r2
+  return g_mcusr ? boot_cause(g_mcusr) : ia::B_UNKNOWN;           // old bootloader: do not trust r2
+}
+
+/** Per-boot nonce: a counter kept in .noinit (random after power-up), never 0. */
+static uint16_t next_boot_id() {
+  uint16_t c = g_boot_counter;
+  if ((uint16_t)~c != g_boot_counter_check) c = (uint16_t)(TCNT0 * 257u + g_r2 + 0x5A5Au);
+  ++c;
+  if (!c) ++c;
+  g_boot_counter = c;
+  g_boot_counter_check = (uint16_t)~c;
+  return c;
+}
+
+// The fuses this firmware expects (an Uno's defaults except BODLEVEL): low 0xFF (16 MHz
+// crystal/resonator), high 0xDE (Optiboot, 512 B boot section), extended 0xFC (brown-out
+// at 4.3 V: 16 MHz needs at least 3.78 V; the Uno ships with 0xFD = 2.7 V). Not in the
+// .hex (avrdude writes fuses separately: `make fuses` prints the command).
+FUSES = {0xFF, 0xDE, 0xFC};
+
+/** Brown-out level from the extended fuse (BODLEVEL2:0), mV; 0 = disabled. */
+static uint16_t bod_mv_from_fuse() {
+  uint8_t efuse = boot_lock_fuse_bits_get(GET_EXTENDED_FUSE_BITS) & 0x07;
+  switch (efuse) {
+    case 0x04: return 4300;
+    case 0x05: return 2700;
+    case 0x06: return 1800;
+    default: return 0;
+  }
 }
 
 static volatile uint32_t g_ticks = 0;
@@ -77,17 +135,28 @@ class BoardHal : public ia::Hal {
 class BoardPlatform : public ia::Platform {
  public:
   void write(const char* data, uint16_t len) override { Serial.write((const uint8_t*)data, len); }
+  uint16_t write_room() override { int n = Serial.availableForWrite(); return n > 0 ? (uint16_t)n : 0; }
   void lock() override { sreg_ = SREG; cli(); }
   void unlock() override { SREG = sreg_; }
-  void selftest_watchdog() override { g_selftest = true; }
+  void selftest_watchdog() override {
+    g_selftest_magic = kSelftestMagic;
+    g_selftest = true;
+  }
+  void eeprom_read(uint16_t addr, uint8_t* data, uint8_t len) override {
+    eeprom_read_block(data, (const void*)addr, len);
+  }
+  void eeprom_write(uint16_t addr, const uint8_t* data, uint8_t len) override {
+    eeprom_update_block(data, (void*)addr, len);
+  }
  private:
   uint8_t sreg_ = 0;
 };
 
 class BoardHx711Pins : public ia::Hx711Pins {
  public:
-  bool dout() override { return digitalRead(PIN_HX_DOUT) == HIGH; }
-  void sck(bool high) override { digitalWrite(PIN_HX_SCK, high ? HIGH : LOW); }
+  // Direct port access (PD5, PD6): keeps each masked clock pulse to a few cycles.
+  bool dout() override { return (PIND & _BV(PD5)) != 0; }
+  void sck(bool high) override { if (high) PORTD |= _BV(PD6); else PORTD &= (uint8_t)~_BV(PD6); }
   void pause() override { delayMicroseconds(1); }
   void lock() override { sreg_ = SREG; cli(); }
   void unlock() override { SREG = sreg_; }
@@ -109,6 +178,9 @@ ISR(TIMER1_COMPA_vect) {
   in.estop = digitalRead(PIN_ESTOP) == HIGH;
   in.key_on = digitalRead(PIN_KEY) == LOW;
   in.button = digitalRead(PIN_FIRE) == LOW;
+  uint8_t fb = PINC;  // drains through dividers: HIGH = supply present, MOSFET off
+  in.hold_fb = (fb & _BV(PC0)) != 0;
+  in.couple_fb = (fb & _BV(PC1)) != 0;
   g_core.tick(in);
   digitalWrite(PIN_LED, g_core.led() ? HIGH : LOW);
   digitalWrite(PIN_BUZZER, g_core.buzzer() ? HIGH : LOW);
@@ -136,9 +208,15 @@ void setup() {
   pinMode(PIN_HX_SCK, OUTPUT);
   pinMode(PIN_BUZZER, OUTPUT);
   pinMode(PIN_LED, OUTPUT);
+  pinMode(A0, INPUT);  // read-back dividers (no pull-up: an open divider reads LOW = fault)
+  pinMode(A1, INPUT);
 
   Serial.begin(115200);
-  g_core.begin(boot_cause(g_mcusr));
+  g_core.begin(trusted_boot_cause(), next_boot_id());
+  g_core.set_bod_mv(bod_mv_from_fuse());
+  int32_t cal = 0;
+  bool cal_ok = ia::load_calibration(g_platform, cal);
+  g_core.set_lc_cal_restored(cal, cal_ok);
 
   // Timer1: CTC, prescaler 64, 250 counts = 1 ms.
   cli();
@@ -167,7 +245,11 @@ void loop() {
     last_tick = now;
   }
 
-  while (Serial.available() > 0) g_proto.feed((char)Serial.read());
+  // Output first (pending line, then events), so input cannot starve the events;
+  // then at most IA_RX_BUDGET bytes, and none while a reply is still being sent.
+  g_proto.poll_events();
+  for (uint8_t n = 0; n < IA_RX_BUDGET && g_proto.accepting() && Serial.available() > 0; ++n)
+    g_proto.feed((char)Serial.read());
 
   if (g_hx.ready()) {
     int32_t raw = g_hx.read();

@@ -1,7 +1,7 @@
 # yaml-language-server: $schema=../../sawbench-protocol.schema.json
 # The demo's push test: the paper's procedure (see ../push.yaml for the sentences each field
 # comes from) on a reduced grid, so the demo campaign runs in a few minutes on two cores.
-schema_version: 1
+schema_version: 2
 test: push
 name: push
 description: Demo push grid, four directions, three forces, two durations, two trials each.
@@ -19,7 +19,6 @@ max_impulse_ns: 130
 settle_s: 1.5
 recovery_window_s: 3.0
 sim:
-  settle_s: 1.5
   init_qpos_noise: 0.002
   push_onset_jitter_s: 0.2
   friction_range: [0.9, 1.1]

@@ -1,7 +1,8 @@
 """Campaigns: protocols x controllers expanded into an ordered schedule of trials."""
 from .folder import RESULT_COLUMNS, Campaign, load_campaign, plan_campaign
-from .schedule import SCHEDULE_COLUMNS, build_schedule
+from ..trials.trial import SCHEDULE_COLUMNS, Trial
+from .schedule import build_schedule
 from .stoprules import trials_to_skip
 
-__all__ = ["RESULT_COLUMNS", "SCHEDULE_COLUMNS", "Campaign", "build_schedule", "load_campaign",
+__all__ = ["RESULT_COLUMNS", "SCHEDULE_COLUMNS", "Campaign", "Trial", "build_schedule", "load_campaign",
            "plan_campaign", "trials_to_skip"]

@@ -27,16 +27,13 @@ from .. import __version__
 from ..errors import CampaignError, ValidationError
 from ..protocols import Protocol, load_protocol, protocol_from_data, protocol_hash
 from ..protocols.models import PROTOCOL_SCHEMA_VERSION
+from ..store import STORE_FILE, Store
+from ..trials.fields import RESULT_COLUMNS
+from ..trials.trial import SCHEDULE_COLUMNS, Trial
 from . import ids
-from .schedule import SCHEDULE_COLUMNS, build_schedule
+from .schedule import build_schedule
 
 CAMPAIGN_SCHEMA_VERSION = 1
-RESULT_COLUMNS = [
-    "trial_id", "test", "controller", "condition_id", "repeat", "status",
-    "fell", "steps_taken", "measured_force_n", "measured_duration_ms",
-    "angle_error_deg", "actual_rotation_deg", "drift_m",
-    "distance_m", "lateral_offset_m", "positive_work_j", "operator", "notes",
-]
 
 
 @dataclass
@@ -53,21 +50,25 @@ class Campaign:
     operator: str | None
     created_at: str
     sawbench_version: str
-    schedule: list[dict] = field(default_factory=list)
+    schedule: list[Trial] = field(default_factory=list)
+    _by_id: dict[str, Trial] = field(default_factory=dict, init=False, repr=False, compare=False)
 
-    def trial(self, trial_id: str) -> dict:
-        """The schedule row of a trial; unknown ids list close matches."""
-        for row in self.schedule:
-            if row["trial_id"] == trial_id:
-                return row
+    def __post_init__(self) -> None:
+        self._by_id = {t.trial_id: t for t in self.schedule}
+
+    def trial(self, trial_id: str) -> Trial:
+        """The planned trial with this id; unknown ids list close matches."""
+        found = self._by_id.get(trial_id)
+        if found is not None:
+            return found
         import difflib
-        close = difflib.get_close_matches(trial_id, [r["trial_id"] for r in self.schedule], n=5)
+        close = difflib.get_close_matches(trial_id, list(self._by_id), n=5)
         hint = f"; did you mean {', '.join(close)}?" if close else f"; see {self.path / 'schedule.csv'}"
         raise CampaignError(f"unknown trial {trial_id!r} in campaign {self.path}{hint}")
 
-    def protocol_of(self, row: dict) -> Protocol:
-        """The protocol a schedule row was planned from."""
-        return self.protocols[row["protocol"]]
+    def protocol_of(self, trial: Trial) -> Protocol:
+        """The protocol a trial was planned from."""
+        return self.protocols[trial.protocol]
 
     def schedule_frame(self):
         """The schedule as a pandas DataFrame: ids and names as text, parameters as numbers."""
@@ -75,22 +76,22 @@ class Campaign:
         return schedule_frame(self.schedule)
 
 
-def _schedule_csv(rows: list[dict]) -> str:
+def _schedule_csv(trials: list[Trial]) -> str:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=SCHEDULE_COLUMNS, lineterminator="\n")
     w.writeheader()
-    for r in rows:
-        w.writerow({k: ("true" if v is True else "false" if v is False else v) for k, v in r.items()})
+    for t in trials:
+        w.writerow(t.row())
     return buf.getvalue()
 
 
-def _results_csv(rows: list[dict]) -> str:
+def _results_csv(trials: list[Trial]) -> str:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=RESULT_COLUMNS, lineterminator="\n")
     w.writeheader()
-    for r in rows:
-        w.writerow({"trial_id": r["trial_id"], "test": r["test"], "controller": r["controller"],
-                    "condition_id": r["condition_id"], "repeat": r["repeat"]})
+    for t in trials:
+        w.writerow({"trial_id": t.trial_id, "test": t.test, "controller": t.controller,
+                    "condition_id": t.condition_id, "repeat": t.repeat})
     return buf.getvalue()
 
 
@@ -150,7 +151,6 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
         (tmp / "campaign.yaml").write_text(yaml.safe_dump(meta, sort_keys=False, allow_unicode=True), encoding="utf-8")
         (tmp / "schedule.csv").write_text(_schedule_csv(rows), encoding="utf-8")
         (tmp / "results.csv").write_text(_results_csv(rows), encoding="utf-8")
-        from ..records.store import Store
         Store.create(tmp).close()
         campaign = load_campaign(tmp)
         from .sheets import write_sheets
@@ -171,7 +171,6 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
 
 def _refuse_if_recorded(folder: Path) -> None:
     """--force replaces a planned campaign, never one holding accepted records."""
-    from ..records.store import STORE_FILE, Store
     if not (folder / STORE_FILE).exists():
         return
     with Store.open(folder) as store:
@@ -210,11 +209,13 @@ def load_campaign(path: str | Path) -> Campaign:
             raise CampaignError(f"{meta_file}: protocol {entry['name']} is newer than this sawbench")
         protocols[entry["name"]] = p
         hashes[entry["name"]] = entry["hash"]
-    with open(path / "schedule.csv", newline="", encoding="utf-8") as fh:
-        schedule = list(csv.DictReader(fh))
-    for r in schedule:
-        r["order"] = int(r["order"])
-        r["repeat"] = int(r["repeat"])
+    schedule_file = path / "schedule.csv"
+    with open(schedule_file, newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        try:
+            schedule = [Trial.from_row(r, f"{schedule_file}:{reader.line_num}") for r in reader]
+        except ValueError as exc:
+            raise CampaignError(str(exc)) from None
     return Campaign(path=path, campaign_id=meta["campaign_id"], protocols=protocols, protocol_hashes=hashes,
                     controllers=list(meta["controllers"]), seed=int(meta.get("seed", 0)), robot=meta.get("robot"),
                     operator=meta.get("operator"), created_at=meta["created_at"],

@@ -13,22 +13,13 @@ Order (the ``order`` column, 1-based, the order to run the trials in):
 """
 from __future__ import annotations
 
-import math
 import random
 from dataclasses import dataclass, field
 
 from ..errors import ValidationError
 from ..protocols import EnergyProtocol, Protocol, PushProtocol, RotationProtocol, VelocityProtocol
+from ..trials.trial import SCHEDULE_COLUMNS, Trial, impulse_ns
 from . import ids
-
-#: Columns of schedule.csv, in order. Parameters not used by a test are left empty.
-SCHEDULE_COLUMNS = [
-    "order", "trial_id", "test", "protocol", "controller", "repeat", "condition_id",
-    "direction", "force_n", "mass_kg", "duration_ms", "impulse_ns",
-    "omega_rad_s", "duration_s", "commanded_rotation_deg",
-    "velocity_x_m_s", "velocity_y_m_s", "commanded_distance_m", "measures_energy",
-    "stop_rule",
-]
 
 
 @dataclass
@@ -53,10 +44,9 @@ def _push_conditions(p: PushProtocol, seed: int) -> list[Condition]:
                 force = f.newtons
                 conds.append(Condition(
                     "push", p.name, ids.push_condition(direction, force, dur),
-                    {"direction": direction, "force_n": round(force, 4),
-                     "mass_kg": f.mass_kg if f.mass_kg is not None else "",
-                     "duration_ms": dur, "impulse_ns": round(force * dur / 1000.0, 4)},
-                    p.trials_per_condition, p.stop_rule, (d_i, force * dur, force, dur)))
+                    {"direction": direction, "force_n": round(force, 4), "mass_kg": f.mass_kg,
+                     "duration_ms": float(dur)},
+                    p.trials_per_condition, p.stop_rule, (d_i, impulse_ns(force, dur), force, dur)))
         conds.sort(key=lambda c: c.sort_key)
         out.extend(conds)
     if p.order == "random":
@@ -66,16 +56,14 @@ def _push_conditions(p: PushProtocol, seed: int) -> list[Condition]:
 
 def _rotation_conditions(p: RotationProtocol) -> list[Condition]:
     return [Condition("rotation", p.name, ids.rotation_condition(p.omega_rad_s, d),
-                      {"omega_rad_s": p.omega_rad_s, "duration_s": d,
-                       "commanded_rotation_deg": round(math.degrees(p.omega_rad_s * d), 9)},
+                      {"omega_rad_s": float(p.omega_rad_s), "duration_s": float(d)},
                       p.trials) for d in p.durations_s]
 
 
 def _walk_condition(p: VelocityProtocol | EnergyProtocol, test: str, measures_energy: bool) -> Condition:
     return Condition(test, p.name, ids.walk_condition(p.velocity_x_m_s, p.velocity_y_m_s, p.duration_s),
-                     {"velocity_x_m_s": p.velocity_x_m_s, "velocity_y_m_s": p.velocity_y_m_s,
-                      "duration_s": p.duration_s, "commanded_distance_m": round(p.speed_m_s * p.duration_s, 4),
-                      "measures_energy": measures_energy}, p.trials)
+                     {"velocity_x_m_s": float(p.velocity_x_m_s), "velocity_y_m_s": float(p.velocity_y_m_s),
+                      "duration_s": float(p.duration_s), "measures_energy": measures_energy}, p.trials)
 
 
 def conditions_for(protocols: list[Protocol], seed: int) -> list[Condition]:
@@ -101,30 +89,25 @@ def conditions_for(protocols: list[Protocol], seed: int) -> list[Condition]:
     return out
 
 
-def build_schedule(protocols: list[Protocol], controllers: list[str], seed: int = 0) -> list[dict]:
-    """The schedule rows (dicts keyed by :data:`SCHEDULE_COLUMNS`) in run order."""
-    rows: list[dict] = []
+def build_schedule(protocols: list[Protocol], controllers: list[str], seed: int = 0) -> list[Trial]:
+    """The planned trials in run order (``order`` from 1)."""
+    rows: list[Trial] = []
     for k, cond in enumerate(conditions_for(protocols, seed)):
         block = controllers if k % 2 == 0 else list(reversed(controllers))
         for controller in block:
             for rep in range(1, cond.repeats + 1):
-                row = {c: "" for c in SCHEDULE_COLUMNS}
-                row.update(cond.params)
-                row.update({
-                    "trial_id": ids.trial_id(cond.test, controller, cond.condition_id, rep),
-                    "test": cond.test, "protocol": cond.protocol, "controller": controller,
-                    "repeat": rep, "condition_id": cond.condition_id, "stop_rule": cond.stop_rule,
-                })
-                rows.append(row)
-    seen: dict[str, dict] = {}
-    for i, row in enumerate(rows, start=1):
-        row["order"] = i
-        first = seen.setdefault(row["trial_id"], row)
+                rows.append(Trial(
+                    order=len(rows) + 1, trial_id=ids.trial_id(cond.test, controller, cond.condition_id, rep),
+                    test=cond.test, protocol=cond.protocol, controller=controller, repeat=rep,
+                    condition_id=cond.condition_id, stop_rule=cond.stop_rule, **cond.params))
+    seen: dict[str, Trial] = {}
+    for row in rows:
+        first = seen.setdefault(row.trial_id, row)
         if first is not row:
             raise ValidationError(
-                f"protocols {first['protocol']!r} and {row['protocol']!r} plan the same trial {row['trial_id']!r}"
-                if first["protocol"] != row["protocol"] else
-                f"protocol {row['protocol']!r} plans trial {row['trial_id']!r} twice (two settings that are equal "
+                f"protocols {first.protocol!r} and {row.protocol!r} plan the same trial {row.trial_id!r}"
+                if first.protocol != row.protocol else
+                f"protocol {row.protocol!r} plans trial {row.trial_id!r} twice (two settings that are equal "
                 "to 0.01 of their unit)")
     return rows
 
@@ -133,11 +116,15 @@ NUMERIC_COLUMNS = ["order", "repeat", "force_n", "mass_kg", "duration_ms", "impu
                    "commanded_rotation_deg", "velocity_x_m_s", "velocity_y_m_s", "commanded_distance_m"]
 
 
-def schedule_frame(rows: list[dict]):
-    """Schedule rows as a DataFrame: ids and names stay text (a controller '007' stays '007')."""
+def schedule_frame(trials: list[Trial]):
+    """The trials as a DataFrame with the schedule.csv columns: ids and names as text, settings as numbers."""
     import pandas as pd
-    df = pd.DataFrame(rows, columns=SCHEDULE_COLUMNS).astype(str)
+    data = {c: [getattr(t, c) for t in trials] for c in SCHEDULE_COLUMNS}
+    df = pd.DataFrame(data, columns=SCHEDULE_COLUMNS)
     for c in NUMERIC_COLUMNS:
-        df[c] = pd.to_numeric(df[c].replace("", float("nan")), errors="coerce")
-    df["measures_energy"] = df["measures_energy"].map({"true": True, "false": False})
+        df[c] = pd.to_numeric(df[c], errors="coerce")
+    df["measures_energy"] = df["measures_energy"].astype(bool)
+    for c in ("trial_id", "test", "protocol", "controller", "condition_id", "stop_rule"):
+        df[c] = df[c].astype(str)
+    df["direction"] = df["direction"].fillna("").astype(str)
     return df

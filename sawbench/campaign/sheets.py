@@ -4,7 +4,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..protocols import PushProtocol
+from ..protocols.models import G_M_S2 as G
 from ..templating import render
+from ..trials.trial import Trial
 
 STOP_RULE_TEXT = {
     "first_failure": "Stop testing an impulse at its first failure: once the robot falls in a trial of a "
@@ -18,19 +20,17 @@ _DIR_TEXT = {"+x": "+x (pull forward)", "-x": "-x (pull backward)",
              "+y": "+y (pull to its left)", "-y": "-y (pull to its right)"}
 
 
-def setting_texts(row: dict) -> list[str]:
+def setting_texts(trial: Trial) -> list[str]:
     """The settings to apply for a trial, in words (one string per sheet column)."""
-    t = row["test"]
-    if t == "push":
-        weight = (f"{float(row['mass_kg']):g} kg" if row["mass_kg"] not in ("", None)
-                  else f"{float(row['force_n']) / 9.80665:.2f} kg")
-        return [_DIR_TEXT[row["direction"]], f"hang {weight} ({float(row['force_n']):.1f} N)",
-                f"set {float(row['duration_ms']):g} ms", f"{float(row['impulse_ns']):.1f} N·s"]
-    if t == "rotation":
-        return [f"{float(row['omega_rad_s']):g} rad/s", f"{float(row['duration_s']):g} s",
-                f"{float(row['commanded_rotation_deg']):.1f}°"]
-    return [f"vx {float(row['velocity_x_m_s']):g} m/s, vy {float(row['velocity_y_m_s']):g} m/s",
-            f"{float(row['duration_s']):g} s", f"{float(row['commanded_distance_m']):.2f} m"]
+    t = trial
+    if t.test == "push":
+        weight = f"{t.mass_kg:g} kg" if t.mass_kg is not None else f"{t.force_n / G:.2f} kg"
+        return [_DIR_TEXT[t.direction], f"hang {weight} ({t.force_n:.1f} N)", f"set {t.duration_ms:g} ms",
+                f"{t.impulse_ns:.1f} N·s"]
+    if t.test == "rotation":
+        return [f"{t.omega_rad_s:g} rad/s", f"{t.duration_s:g} s", f"{t.commanded_rotation_deg:.1f}°"]
+    return [f"vx {t.velocity_x_m_s:g} m/s, vy {t.velocity_y_m_s:g} m/s", f"{t.duration_s:g} s",
+            f"{t.commanded_distance_m:.2f} m"]
 
 
 def sheet_layout(test: str, protocol, energy: bool) -> dict:
@@ -47,13 +47,15 @@ def sheet_layout(test: str, protocol, energy: bool) -> dict:
                     setting_headers=["Yaw rate", "Duration", "Commanded rotation"],
                     boxes=["Actual rotation (deg)", "Angle error (deg)", "Drift (m)"], yes_no_box="",
                     procedure=(f"Stand in the middle of the {protocol.circle_diameter_m:.4g} m circle, facing the "
-                               f"mark. Command the yaw rate for the duration, then stand; after "
+                               f"mark. Command stand; wait {protocol.settle_s:g} s; command the yaw rate for the "
+                               "duration, then stand; after "
                                f"{protocol.settle_after_s:g} s measure the rotation (counter-clockwise +) and the "
                                "distance of the furthest foot outside the circle (0 if inside)."))
     boxes = ["Distance (m)", "Lateral offset (m)"] + (["Positive work (J)"] if energy else [])
     return dict(title="Walk trials (velocity accuracy" + (" and energy)" if energy else ")"),
                 setting_headers=["Command", "Duration", "Commanded distance"], boxes=boxes, yes_no_box="",
-                procedure=(f"From standing, command the velocity for the duration, then stand; after "
+                procedure=(f"Command stand; wait {protocol.settle_s:g} s; command the velocity for the duration, "
+                           "then stand; after "
                            f"{protocol.settle_after_s:g} s measure the distance along the commanded direction "
                            "(negative if it went backwards) and the sideways offset (left +)."
                            + (" Keep the motor log of the walk for the energy metric." if energy else "")))
@@ -63,19 +65,19 @@ def write_sheets(campaign, out_dir: Path) -> list[Path]:
     """Render one sheet per (test, controller) into ``out_dir``; returns the paths."""
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
-    groups: dict[tuple[str, str, str], list[dict]] = {}
-    for row in sorted(campaign.schedule, key=lambda r: r["order"]):
-        groups.setdefault((row["protocol"], row["test"], row["controller"]), []).append(row)
+    groups: dict[tuple[str, str, str], list[Trial]] = {}
+    for row in sorted(campaign.schedule, key=lambda r: r.order):
+        groups.setdefault((row.protocol, row.test, row.controller), []).append(row)
     for (pname, test, controller), rows in groups.items():
         protocol = campaign.protocols[pname]
-        energy = any(r["measures_energy"] == "true" for r in rows)
+        energy = any(r.takes_energy for r in rows)
         layout = sheet_layout(test, protocol, energy)
         prev = None
         view = []
         for r in rows:
-            view.append({"order": r["order"], "trial_id": r["trial_id"], "settings": setting_texts(r),
-                         "new_condition": r["condition_id"] != prev})
-            prev = r["condition_id"]
+            view.append({"order": r.order, "trial_id": r.trial_id, "settings": setting_texts(r),
+                         "new_condition": r.condition_id != prev})
+            prev = r.condition_id
         stop = STOP_RULE_TEXT[protocol.stop_rule] if isinstance(protocol, PushProtocol) else ""
         html = render("trial_sheet.html.j2", campaign=campaign, controller=controller, test=test,
                       protocol=protocol, rows=view, stop_rule_text=stop, **layout)

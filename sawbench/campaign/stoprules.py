@@ -11,45 +11,41 @@ from __future__ import annotations
 
 from typing import Iterable, Mapping
 
-
-def _float(x) -> float:
-    return float(x) if x not in ("", None) else float("nan")
+from ..trials.trial import Trial
 
 
-def trials_to_skip(schedule: Iterable[Mapping], fell_by_trial: Mapping[str, bool],
+def trials_to_skip(schedule: Iterable[Trial], fell_by_trial: Mapping[str, bool],
                    recorded: set[str] | frozenset[str] = frozenset()) -> dict[str, str]:
     """Trials that the stop rule removes, mapped to the reason (naming the failed trial).
 
-    ``schedule``: rows with ``trial_id, test, controller, condition_id, direction,
-    force_n, duration_ms, impulse_ns, stop_rule``. ``fell_by_trial``: outcome of the
+    ``schedule``: the campaign's trials. ``fell_by_trial``: outcome of the
     trials done so far (True = fell). ``recorded``: trials that already have a record
     (never skipped: what was recorded stays).
     """
-    rows = [r for r in schedule if r["test"] == "push"]
+    rows = [r for r in schedule if r.test == "push"]
     # Only trials after the failure in run order are skipped: an earlier repeat still
     # pending (entered out of order) was meant to be run before the failure happened.
     failed = {}  # (controller, condition) -> first failed trial id (schedule order)
-    for r in sorted(rows, key=lambda r: int(r["order"])):
-        if fell_by_trial.get(r["trial_id"]) is True:
-            failed.setdefault((r["controller"], r["condition_id"]), r)
+    for r in sorted(rows, key=lambda r: r.order):
+        if fell_by_trial.get(r.trial_id) is True:
+            failed.setdefault((r.controller, r.condition_id), r)
     skip: dict[str, str] = {}
     for r in rows:
-        tid = r["trial_id"]
+        tid = r.trial_id
         if tid in recorded or tid in fell_by_trial:
             continue
-        rule = r["stop_rule"]
+        rule = r.stop_rule
         if rule == "none":
             continue
-        hit = failed.get((r["controller"], r["condition_id"]))
-        if hit is not None and int(r["order"]) > int(hit["order"]):
-            skip[tid] = f"stop rule {rule}: {hit['trial_id']} fell"
+        hit = failed.get((r.controller, r.condition_id))
+        if hit is not None and r.order > hit.order:
+            skip[tid] = f"stop rule {rule}: {hit.trial_id} fell"
             continue
         if rule == "escalation":
             for f in failed.values():
-                if (f["controller"] == r["controller"] and f["direction"] == r["direction"]
-                        and _float(f["duration_ms"]) == _float(r["duration_ms"])
-                        and _float(r["impulse_ns"]) > _float(f["impulse_ns"])
-                        and int(r["order"]) > int(f["order"])):
-                    skip[tid] = f"stop rule escalation: weaker impulse {f['trial_id']} fell"
+                if (f.controller == r.controller and f.direction == r.direction
+                        and f.duration_ms == r.duration_ms and r.impulse_ns > f.impulse_ns
+                        and r.order > f.order):
+                    skip[tid] = f"stop rule escalation: weaker impulse {f.trial_id} fell"
                     break
     return skip

@@ -1,4 +1,4 @@
-"""``sawbench demo``: the whole pipeline on the embedded default robot."""
+"""``sawbench demo``: the whole pipeline on the embedded default robot, two controllers compared."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -14,12 +14,18 @@ def register(app: typer.Typer) -> None:
              workers: int = typer.Option(2, "--workers", "-j", min=1, help="Local worker processes."),
              seed: int = typer.Option(0, help="Campaign seed."),
              force: bool = typer.Option(False, "--force", help="Start again (the old campaign is kept, renamed) instead of resuming.")):
-        """Plan the demo campaign (push, rotation, velocity, energy), simulate it on the embedded default
-        biped and its controller, and write the report. Running it again resumes.
+        """Plan the demo campaign (push, rotation, velocity, energy) for two gait timings of the
+        embedded default biped's controller (base: 0.40 s steps, quick: 0.36 s steps), simulate
+        it and write the report comparing them. Running it again resumes.
 
         Example: `sawbench demo --out demo --workers 2`
         """
         from ..demo import run_demo
         result = run_demo(out, workers=workers, seed=seed, force=force)
-        typer.echo(f"campaign: {result.campaign_dir} ({result.trials_run} trials simulated)")
+        pairs = ", ".join(f"{name} = {spec}" for name, spec in (result.controllers or {}).items())
+        typer.echo(f"campaign: {result.campaign_dir} ({result.trials_run} trials simulated; controllers {pairs})")
+        skipped = result.trials_not_run
+        typer.echo(f"          {skipped} trial{'' if skipped == 1 else 's'} not run by the stop rule")
         typer.echo(f"report:   {result.report_html}")
+        from ..report.terminal import print_verdict_from_summary
+        print_verdict_from_summary(result.report_dir / "summary.json")

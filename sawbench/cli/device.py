@@ -80,7 +80,7 @@ def arm(port: str = PORT, timeout: float = TIMEOUT):
     dev = ImpulseApplicator.open(port, timeout=timeout)
     try:
         dev.arm()
-        typer.echo("ARMED")
+        typer.echo("ARMED (opening the port again resets an Uno, which disarms it: use `fire --arm`)")
     finally:
         dev.close()
 
@@ -113,10 +113,7 @@ def fire(port: str = PORT,
     if as_json:
         typer.echo(json.dumps(dataclasses.asdict(result)))
         return
-    force = "n/a (no load cell)" if result.peak_force_n is None else f"{result.peak_force_n:.2f} N"
-    typer.echo(f"fire #{result.seq}: requested {result.requested_ms} ms, measured {result.duration_ms_measured:.3f} ms "
-               f"({result.ticks} ticks), released at {result.release_ms} ms, decoupled at {result.decouple_ms} ms, "
-               f"peak force {force}")
+    typer.echo(result.summary())
 
 
 @app.command()

@@ -42,23 +42,10 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
     """sawbench."""
 
 
-def _not_available(name: str, why: str):
-    def command():
-        err_console.print(f"sawbench {name}: not available in this installation ({why})")
-        raise typer.Exit(2)
-    command.__doc__ = f"(not available: {why})"
-    return command
-
-
 def _register_all() -> None:
+    """Add every command module's commands; an import error is a bug and is raised."""
     for module, group in COMMAND_MODULES:
-        try:
-            mod = importlib.import_module(f"{__package__}.{module}")
-        except ModuleNotFoundError as exc:
-            if exc.name and exc.name.startswith("sawbench"):
-                app.command(name=module)(_not_available(module, "not available yet"))
-                continue
-            raise
+        mod = importlib.import_module(f"{__package__}.{module}")
         if group:
             app.add_typer(mod.app, name=group)
         else:

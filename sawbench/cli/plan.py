@@ -29,7 +29,7 @@ def register(app: typer.Typer) -> None:
         c = plan_campaign(protocols, controller, out, seed=seed, robot=robot, operator=operator, force=force)
         counts: dict[str, int] = {}
         for r in c.schedule:
-            counts[r["test"]] = counts.get(r["test"], 0) + 1
+            counts[r.test] = counts.get(r.test, 0) + 1
         typer.echo(f"planned campaign {c.campaign_id} in {out}: {len(c.schedule)} trials ("
                    + ", ".join(f"{k} {v}" for k, v in counts.items()) + ")")
         typer.echo(f"  schedule: {out / 'schedule.csv'}\n  sheets:   {out / 'sheets'}\n  results:  {out / 'results.csv'}")

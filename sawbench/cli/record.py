@@ -11,6 +11,7 @@ from rich.prompt import Prompt
 from ..campaign import load_campaign
 from ..errors import ValidationError
 from ..records import import_results, record_trial
+from ..records.outcome import parse_log_window
 
 
 def _parse_sets(sets: list[str]) -> dict[str, str]:
@@ -23,18 +24,24 @@ def _parse_sets(sets: list[str]) -> dict[str, str]:
     return values
 
 
-def _parse_window(window: str | None) -> tuple[float, float] | None:
-    if window is None:
-        return None
-    from ..logs import parse_window
-    return parse_window(window)
-
-
 def _print_stored(stored) -> None:
     first, rest = stored[0], stored[1:]
     typer.echo(f"recorded {first.trial_id} (version {first.version}, {first.status})")
     for r in rest:
         typer.echo(f"  not run: {r.trial_id} ({r.notes})")
+
+
+def _print_measured(rec) -> None:
+    """What the log gave, one line per outcome."""
+    if getattr(rec, "positive_work_j", None) is not None and getattr(rec, "work_definition", None):
+        typer.echo(f"energy: {rec.positive_work_j:.1f} J ({rec.work_definition}) over "
+                   f"{rec.window_s[0]:.2f}-{rec.window_s[1]:.2f} s")
+    method = getattr(rec, "log_method", None) or ""
+    for name, unit in (("distance_m", "m"), ("lateral_offset_m", "m"), ("actual_rotation_deg", "deg"),
+                       ("drift_m", "m")):
+        value = getattr(rec, name, None)
+        if value is not None and name in method:  # measured from the log (a typed value within tolerance stays)
+            typer.echo(f"{name}: {value:.3f} {unit}")
 
 
 def register(app: typer.Typer) -> None:
@@ -46,17 +53,22 @@ def register(app: typer.Typer) -> None:
         trial: Optional[str] = typer.Option(None, "--trial", "-t", help="Trial id (see schedule.csv)."),
         set_: List[str] = typer.Option([], "--set", help="FIELD=VALUE of the outcome; repeat for several."),
         import_: Optional[Path] = typer.Option(None, "--import", help="Import a filled results.csv (all or nothing)."),
-        log: Optional[Path] = typer.Option(None, "--log", help="Motor log (CSV/Parquet/roadrunner pickle) for energy."),
-        log_format: Optional[Path] = typer.Option(None, "--log-format", help="YAML description of a log layout."),
-        window: Optional[str] = typer.Option(None, "--window", help="Walking window START_S:END_S of the log."),
+        log: Optional[Path] = typer.Option(
+            None, "--log", help="Log of the trial: motor log (CSV/Parquet/roadrunner) for energy, a ROS bag, "
+                                "rosbag2 folder or MCAP file (energy, and with a pose source rotation, distance, "
+                                "drift), or a mocap CSV."),
+        log_format: Optional[Path] = typer.Option(None, "--log-format",
+                                                  help="YAML: the log's layout, topic map and pose source."),
+        window: Optional[str] = typer.Option(None, "--window",
+                                             help="Command window START_S:END_S of the log (default: its command)."),
         device: Optional[str] = typer.Option(None, "--device", help="Serial port of the impulse applicator."),
         reason: Optional[str] = typer.Option(None, "--reason", help="Why a recorded trial is corrected."),
         operator: Optional[str] = typer.Option(None, "--operator", help="Who measured."),
         allow_suspicious: bool = typer.Option(False, "--allow-suspicious",
                                               help="Keep values that look like unit slips, flagged in notes."),
     ):
-        """Record trial outcomes: one trial with --set, a filled CSV with --import, energy from a --log,
-        or (with no option) an interactive walk through the pending trials.
+        """Record trial outcomes: one trial with --set, a filled CSV with --import, outcomes measured
+        from a --log, or (with no option) an interactive walk through the pending trials.
 
         Examples:
 
@@ -65,6 +77,8 @@ def register(app: typer.Typer) -> None:
         `sawbench record out/c --import out/c/results.csv`
 
         `sawbench record out/c --trial velocity-a-1mps-0mps-10s-r1 --set distance_m=10.4 --log walk.csv`
+
+        `sawbench record out/c --trial rotation-a-0.5rads-5s-r1 --log run.mcap --log-format topics.yaml`
 
         `sawbench record out/c` (interactive; Ctrl-C to leave, run again to resume)
         """
@@ -97,12 +111,9 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"recorded {n} trial(s)")
             return
         values = _parse_sets(set_)
-        extra = None
-        if log is not None:
-            from ..records.energy import energy_fields
-            extra = energy_fields(campaign, trial, log, _parse_window(window), log_format)
-            typer.echo(f"energy: {extra['positive_work_j']:.1f} J ({extra['work_definition']}) over "
-                       f"{extra['window_s'][0]:.2f}-{extra['window_s'][1]:.2f} s")
         stored = record_trial(campaign, trial, values, operator=operator, reason=reason,
-                              allow_suspicious=allow_suspicious, extra=extra, log=log)
+                              allow_suspicious=allow_suspicious, log=log, window_s=parse_log_window(window, "--window"),
+                              log_format=log_format)
+        if log is not None:
+            _print_measured(stored[0])
         _print_stored(stored)

@@ -31,15 +31,18 @@ def register(app: typer.Typer) -> None:
                                             help="Merge one controller's results across campaigns instead of "
                                                  "reporting each campaign separately."),
         robot_mass_kg: float = typer.Option(None, "--robot-mass-kg", min=0.0,
-                                            help="Robot mass, for the cost of transport."),
+                                            help="Robot mass (kg) for the cost of transport of trials "
+                                                 "whose records carry none (hardware); simulated "
+                                                 "records keep their own."),
         figure_format: list[str] = typer.Option(["png", "svg"], "--figure-format",
                                                 help="Figure file formats to write (repeat: png, svg)."),
     ):
-        """Report on campaigns: report.html, figures/, summary.json and tables/*.csv in OUT.
+        """Report on campaigns: report.html, figures/, summary.json and tables/*.csv in OUT; print the verdict.
 
         Example: `sawbench report out/c --out out/c-report`
         """
         from sawbench.report.build import build_report
+        from sawbench.report.terminal import print_verdict
 
         console = Console()
         with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
@@ -54,3 +57,4 @@ def register(app: typer.Typer) -> None:
         console.print(f"report: {result.html}")
         console.print(f"summary: {result.summary} ({len(result.figures)} figure files, "
                       f"{len(result.warnings)} warnings)")
+        print_verdict(result.summary_doc.get("verdict", []), console)

@@ -63,15 +63,24 @@ class Edge:
 
     channel: str  # "HOLD" or "COUPLE"
     value: int
-    sim_us: int
+    sim_us: int   # the MCU's time (its resonator)
     wall_us: int
+    true_us: int  # real time (differs from sim_us by the resonator error, ``clock_ppm``)
 
 
 class EmulatedApplicator:
     """One simulated board; see the module docstring. Start with ``start()`` or ``with``."""
 
-    def __init__(self, *, speed: float = 1.0, hx711: bool = False, key_on: bool = True, build_first: bool = True):
+    def __init__(self, *, speed: float = 1.0, hx711: bool = False, key_on: bool = True, build_first: bool = True,
+                 dtr_reset_ms: int | None = None, bootloader: str = "none", clock_ppm: float = 0.0,
+                 efuse: int | None = None):
+        """``dtr_reset_ms``: reset the MCU whenever the port is opened, with a bootloader that
+        ignores input for that long (a stock Uno); ``bootloader``: "none", "stock" (Optiboot
+        4.4, passes no reset cause) or "r2" (Optiboot 8); ``clock_ppm``: resonator error;
+        ``efuse``: the extended fuse the firmware reads (default: the one the ELF declares)."""
         self.speed, self.hx711, self.key_on_at_start, self.build_first = speed, hx711, key_on, build_first
+        self.dtr_reset_ms, self.bootloader, self.clock_ppm, self.efuse = dtr_reset_ms, bootloader, clock_ppm, efuse
+        self.resets = 0
         self.port = ""
         self._proc: subprocess.Popen[str] | None = None
         self._acks: queue.Queue[str] = queue.Queue()
@@ -83,7 +92,13 @@ class EmulatedApplicator:
         fw = firmware_dir()
         if self.build_first:
             build()
-        cmd = [str(fw / BRIDGE), "--speed", str(self.speed)] + (["--hx711"] if self.hx711 else []) + [str(fw / ELF)]
+        cmd = [str(fw / BRIDGE), "--speed", str(self.speed), "--bootloader", self.bootloader,
+               "--clock-ppm", str(self.clock_ppm)] + (["--hx711"] if self.hx711 else [])
+        if self.efuse is not None:
+            cmd += ["--efuse", f"{self.efuse:02X}"]
+        if self.dtr_reset_ms is not None:
+            cmd += ["--dtr-reset", str(int(self.dtr_reset_ms))]
+        cmd.append(str(fw / ELF))
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                                       text=True, bufsize=1)
         first = self._proc.stdout.readline() if self._proc.stdout else ""
@@ -111,7 +126,11 @@ class EmulatedApplicator:
                 self._acks.put(line.strip())
             elif parts[0] == "EDGE":
                 with self._lock:
-                    self._edges.append(Edge(parts[1], int(parts[2]), int(kv["sim_us"]), int(kv["wall_us"])))
+                    self._edges.append(Edge(parts[1], int(parts[2]), int(kv["sim_us"]), int(kv["wall_us"]),
+                                            int(kv.get("true_us", kv["sim_us"]))))
+            elif parts[0] == "RESET":
+                with self._lock:
+                    self.resets += 1
             elif parts[0] == "TIME":
                 self._times.put((int(kv["sim_us"]), int(kv["wall_us"])))
 
@@ -136,6 +155,18 @@ class EmulatedApplicator:
 
     def button(self, pressed: bool) -> None:
         self._control(f"SET FIRE {int(pressed)}")
+
+    def supply(self, on: bool) -> None:
+        """Coil supply of the power stage (off: both drains read LOW on A0/A1)."""
+        self._control(f"SET SUPPLY {int(on)}")
+
+    def mosfet(self, channel: str, ok: bool) -> None:
+        """``ok=False``: the ``HOLD`` or ``COUPLE`` MOSFET stays open when driven."""
+        self._control(f"SET {channel.upper()}_MOSFET {int(ok)}")
+
+    def load_cell_dropout(self, dropped: bool = True) -> None:
+        """The HX711 stops converting (DOUT stays high), like a loose wire."""
+        self._control(f"HX DROP {int(dropped)}")
 
     def load(self, newtons: float) -> None:
         """Force the load cell reads while the weight pulls the rope (enables the HX711)."""

@@ -24,11 +24,15 @@ class ProtocolError(DeviceError):
 
 _HINTS = {
     424: "turn the arm key switch ON",
-    423: "release the emergency stop, then DISARM to acknowledge",
+    423: "release the emergency stop, then turn the arm key OFF and ON again",
     425: "arm first (ARM, with the key switch ON)",
     422: "choose a duration inside the device's limits",
-    409: "wait for the current fire to finish, or DISARM",
-    426: "no HX711 load cell is connected",
+    409: "wait for the current fire to finish, or DISARM; a FAULT is left by turning the key OFF and ON",
+    426: "no live HX711 load cell (not connected, or it stopped answering)",
+    427: "the output read-back failed: check the coil supply, the MOSFETs and the A0/A1 dividers",
+    428: "the brown-out fuse is below 4.3 V: set the extended fuse (firmware README, Fuses)",
+    429: "the previous fire record is not reported yet; read it first",
+    402: "state-changing commands need the *XXXX checksum",
 }
 
 
@@ -49,6 +53,6 @@ class FireAborted(DeviceError):
     def __init__(self, result: Any):
         self.result = result
         super().__init__(
-            f"fire #{result.seq} aborted by {result.abort} after {result.duration_ms_measured:.3f} ms "
-            f"of {result.requested_ms} ms"
+            f"fire #{result.seq} aborted by {result.abort} after {result.edge_interval_ms:.3f} ms "
+            f"(MCU edge interval) of {result.requested_ms} ms"
         )

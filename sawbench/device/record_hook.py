@@ -2,8 +2,13 @@
 
 For each push trial the session shows the setting; this hook sets the trial's duration
 on the device, waits for the operator to confirm that the weight is hung and the rope
-rigged, arms, fires, and returns the device's measured timing, which is stored with
-the trial's record (``measured_duration_ms``, and ``measured_force_n`` with a load cell).
+rigged, tares the load cell, arms, fires, and returns the fire's record fields
+(:meth:`~sawbench.device.results.FireResult.record_fields`): always the commanded
+duration and the MCU's edge interval; the measured duration, peak and mean force,
+onset, end and impulse only from a live, calibrated, tared load cell with the output
+read-back confirmed, otherwise ``not_measured_reason``.
+
+One serial connection is kept for the whole session: opening the port resets an Uno.
 """
 from __future__ import annotations
 
@@ -30,18 +35,18 @@ def device_hook(port: str, ask: Callable[[str], str] | None = None, console: Con
             return Prompt.ask(q, console=console, default="")
     dev = applicator or ImpulseApplicator.open(port)
 
-    def hook(row: dict) -> dict | None:
-        duration_ms = int(round(float(row["duration_ms"])))
+    def hook(row: "Trial") -> dict | None:
+        duration_ms = int(round(row.duration_ms))
         dev.set_duration(duration_ms)
         answer = ask(f"Applicator set to {duration_ms} ms. Rig the rope and hang the weight, then press Enter "
                      "to fire (or type 'manual' to enter without the device)").strip().lower()
         if answer == "manual":
             return None
         result = dev.fire(duration_ms, arm=True)
-        fields = result.record_fields()
-        console.print(f"fired: {fields['measured_duration_ms']:.2f} ms measured"
-                      + (f", peak {fields['measured_force_n']:.1f} N" if "measured_force_n" in fields else ""))
-        return fields
+        console.print(result.summary(), markup=False)
+        if not result.measured:
+            console.print(f"[yellow]recorded without load-cell values: {result.not_measured_reason}[/yellow]")
+        return result.record_fields()
 
     hook.applicator = dev  # type: ignore[attr-defined]
     return hook

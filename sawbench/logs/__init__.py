@@ -1,4 +1,4 @@
-"""Motor logs for the energy metric (paper Metric 5): readers, checks and work integration.
+"""Logs as labs record them: motor logs for the energy (paper Metric 5), bags and MCAP, pose logs.
 
 Typical use::
 
@@ -18,10 +18,24 @@ from .energy import (
 )
 from .formats import DEFAULT_LOG_FORMAT, LogFormat, load_log_format
 from .motorlog import MotorLog
+from .pose import PoseResult, PoseTrack, measure_rotation, measure_walk, read_mocap_csv
+from .rosbag import BagLog, is_bag, read_bag
+from .sources import LogData, read_log_data, stored_log_path
 from .readers import log_kind, read_motor_log, read_roadrunner_log
 from .work import WORK_DEFINITIONS, integrate_work, per_joint_work, work_from_power
 
 __all__ = [
+    "BagLog",
+    "LogData",
+    "PoseResult",
+    "PoseTrack",
+    "is_bag",
+    "measure_rotation",
+    "measure_walk",
+    "read_bag",
+    "read_log_data",
+    "read_mocap_csv",
+    "stored_log_path",
     "DEFAULT_LOG_FORMAT",
     "WORK_DEFINITIONS",
     "EnergyResult",

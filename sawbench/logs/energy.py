@@ -51,19 +51,22 @@ class EnergyResult(BaseModel):
                 "log_sha256": self.log_sha256, "window_s": [self.window_s[0], self.window_s[1]]}
 
 
-def parse_window(text: str) -> tuple[float, float]:
-    """Parse a ``START:END`` (or ``START,END``) window in seconds, as given to ``--window``."""
+def parse_window(text: str, field: str = "--window") -> tuple[float, float]:
+    """Parse a ``START:END`` (or ``START,END``) window in seconds, as given to ``--window``.
+
+    ``field`` names the input in the error (``--window``, a CSV column, a form field).
+    """
     parts = [p.strip() for p in str(text).replace(":", ",").split(",")]
     try:
         if len(parts) != 2:
             raise ValueError
         start, end = float(parts[0]), float(parts[1])
     except ValueError:
-        raise ValidationError(f"--window: expected START:END in seconds (e.g. 12.5:22.5), got {text!r}") from None
+        raise ValidationError(f"{field}: expected START:END in seconds (e.g. 12.5:22.5), got {text!r}") from None
     if not (math.isfinite(start) and math.isfinite(end)):
-        raise ValidationError(f"--window: START and END must be finite numbers, got {text!r}")
+        raise ValidationError(f"{field}: START and END must be finite numbers, got {text!r}")
     if not end > start:
-        raise ValidationError(f"--window: END must be after START, got {text!r}")
+        raise ValidationError(f"{field}: END must be after START, got {text!r}")
     return start, end
 
 
@@ -77,10 +80,36 @@ def files_sha256(files: list[Path]) -> str:
     return digest.hexdigest()
 
 
+def _bag_motor_log(path: str | Path, fmt: LogFormat | None) -> MotorLog:
+    """The one motor group of a bag, with the command topic as its command channel."""
+    from .rosbag import read_bag
+
+    bag = read_bag(path, fmt)
+    if len(bag.motor_groups) != 1:
+        raise ValidationError(f"{path}: the joints of {bag.joint_topic} are sampled at {len(bag.motor_groups)} "
+                              "different sets of times; read the bag with sawbench.logs.read_log_data")
+    log = bag.motor_groups[0]
+    if bag.command is not None:
+        # Each joint sample takes the latest command at or before it (standing before the first).
+        k = np.searchsorted(bag.command.time_s, log.time_s, side="right") - 1
+        labels = np.asarray(bag.command.command)
+        log.command = np.where(k >= 0, labels[np.clip(k, 0, None)], "stand")
+    return log
+
+
 def read_log(path: str | Path, fmt: LogFormat | str | Path | None = None) -> MotorLog:
-    """Read any supported motor log: CSV, Parquet, or a roadrunner pickle (file or folder)."""
+    """Read any supported motor log: CSV, Parquet, a roadrunner pickle (file or folder), or a bag.
+
+    A bag (ROS 1 ``.bag``, rosbag2 ``.db3``/``.mcap`` file or folder) gives its joint states
+    as one :class:`MotorLog` when every joint is sampled at the same times (else use
+    :func:`sawbench.logs.read_log_data`), with the command topic as its command channel.
+    """
+    from .rosbag import is_bag
+
     if fmt is not None and not isinstance(fmt, LogFormat):
         fmt = load_log_format(fmt)
+    if is_bag(path):
+        return _bag_motor_log(path, fmt)
     if log_kind(path) == "roadrunner":
         if fmt is not None:
             raise ValidationError(f"{path}: a log-format description applies to CSV/Parquet logs, "
@@ -144,7 +173,7 @@ def compute_energy(path: str | Path, window_s: tuple[float, float] | None = None
                    definition: WorkDefinition = "positive_per_joint", fmt: LogFormat | str | Path | None = None,
                    required_channels: list[str] | None = None, *, motors: list[str] | None = None,
                    max_gap_factor: float | None = DEFAULT_MAX_GAP_FACTOR) -> EnergyResult:
-    """Energy of the walk recorded in the log at ``path`` (CSV, Parquet or roadrunner).
+    """Energy of the walk recorded in the log at ``path`` (CSV, Parquet, roadrunner or a bag).
 
     ``window_s`` (start, end) in the log's seconds; None takes the walk from the log's
     command channel. ``definition`` is ``positive_per_joint`` (the paper's positive
@@ -154,5 +183,25 @@ def compute_energy(path: str | Path, window_s: tuple[float, float] | None = None
     motors. A time step longer than ``max_gap_factor`` × the median step inside the
     window is an error (None accepts any gap).
     """
+    from .rosbag import is_bag
+
+    if is_bag(path):
+        from .sources import read_log_data
+
+        data = read_log_data(path, fmt)
+        window, origin = data.window(window_s)
+        groups = data.motor_groups if motors is None else [g.select_motors([m for m in motors if m in g.motor_names])
+                                                           for g in data.motor_groups
+                                                           if any(m in g.motor_names for m in motors)]
+        if motors is not None:
+            known = {m for g in data.motor_groups for m in g.motor_names}
+            if set(motors) - known:
+                raise ValidationError(f"{path}: unknown motor(s) {', '.join(sorted(set(motors) - known))}; the bag "
+                                      f"has: {', '.join(sorted(known))}")
+        from .sources import energy_of_groups
+
+        result = energy_of_groups(groups, window, definition, required_channels, max_gap_factor, data.sha256,
+                                  data.source)
+        return result.model_copy(update={"window_from": origin})
     log = read_log(path, fmt)
     return energy_of_log(log, window_s, definition, required_channels, motors, max_gap_factor)

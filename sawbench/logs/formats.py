@@ -10,6 +10,10 @@ file validated by :class:`LogFormat` (see ``docs/logs.md``)::
     torque: {pattern: "tau_{motor}", unit: mN*m}
     velocity: {pattern: "dq_{motor}", unit: deg/s}
     command: {column: mode, walk: ["1"], stand: ["0"]}
+
+Bags and MCAP files are read through the topic map ``ros:`` (:class:`RosSpec`); the
+rotation, distance and drift come from a pose source ``pose:`` (:class:`PoseSpec`: an
+odometry topic, tf frames, or a motion-capture CSV).
 """
 from __future__ import annotations
 
@@ -130,6 +134,90 @@ class CommandSpec(_Strict):
         return self
 
 
+class EffortSpec(_Strict):
+    """The unit of ``sensor_msgs/JointState.effort`` (joint torque by ROS convention)."""
+
+    unit: Literal["N*m", "mN*m"] = "N*m"
+    scale: float = Field(1.0, gt=0, description="Extra multiplier after the unit (e.g. a torque constant for current).")
+
+    @property
+    def scale_to_si(self) -> float:
+        """Multiplier from the message's values to N·m."""
+        return TORQUE_UNITS[self.unit] * self.scale
+
+
+class CommandTopicSpec(_Strict):
+    """The velocity-command topic (``geometry_msgs/Twist`` or ``TwistStamped``) the window comes from.
+
+    A message commands motion ("walk") when the absolute value of ``linear.x``,
+    ``linear.y`` or ``angular.z`` exceeds ``threshold`` (m/s or rad/s); else it commands
+    standing. The command holds until the next message.
+    """
+
+    topic: str = "/cmd_vel"
+    threshold: float = Field(0.001, ge=0)
+    required: bool = Field(False, description="Fail when the topic is absent (else the window must be given).")
+
+
+class RosSpec(_Strict):
+    """Topics of a ROS 1 / ROS 2 bag or MCAP file (the topic map)."""
+
+    joint_states: str | None = Field("/joint_states", description="sensor_msgs/JointState topic (None: no energy).")
+    joints: list[str] | None = Field(None, min_length=1,
+                                     description="Joint names or globs to sum the work over (default: every joint "
+                                                 "that has effort and velocity).")
+    effort: EffortSpec = Field(default_factory=EffortSpec)
+    velocity_unit: Literal["rad/s", "deg/s", "rpm"] = "rad/s"
+    stamp: Literal["header", "receive"] = Field(
+        "header", description="Time of a message: its header.stamp, or when the recorder received it.")
+    command: CommandTopicSpec | None = Field(default_factory=CommandTopicSpec)
+
+    @property
+    def velocity_scale_to_si(self) -> float:
+        """Multiplier from JointState.velocity to rad/s."""
+        return VELOCITY_UNITS[self.velocity_unit]
+
+
+POSE_SOURCES = ("odometry", "tf", "mocap")
+POSITION_UNITS = {"m": 1.0, "mm": 1e-3}
+
+
+class PoseSpec(_Strict):
+    """Where the base pose (and the feet, for drift) come from.
+
+    ``odometry``: a ``nav_msgs/Odometry`` (or ``geometry_msgs/PoseStamped``) topic of a bag.
+    ``tf``: frames of ``/tf`` and ``/tf_static`` in a bag, resolved into ``world``.
+    ``mocap``: a motion-capture CSV file (columns ``<body>.x``, ``.y``, ``.z`` and the base's
+    orientation; see docs/logs.md).
+    """
+
+    source: Literal["odometry", "tf", "mocap"]
+    topic: str = Field("/odom", description="odometry: the Odometry or PoseStamped topic.")
+    tf_topics: list[str] = Field(default_factory=lambda: ["/tf", "/tf_static"], min_length=1)
+    world: str | None = Field(None, description="tf: the fixed frame positions are measured in (e.g. odom, map).")
+    base: str | None = Field(None, description="tf: the base frame; mocap: the base body's column prefix.")
+    feet: list[str] = Field(default_factory=list, description="tf frames or mocap bodies whose positions give drift.")
+    time: TimeSpec = Field(default_factory=TimeSpec, description="mocap: the time column.")
+    position_unit: Literal["m", "mm"] = Field("m", description="mocap: unit of the position columns.")
+    heading: Literal["quaternion", "yaw_deg", "yaw_rad"] = Field(
+        "quaternion", description="mocap: the base's orientation as <base>.qx/.qy/.qz/.qw or <base>.yaw_deg/_rad.")
+
+    @model_validator(mode="after")
+    def _needs(self) -> PoseSpec:
+        if self.source in ("tf", "mocap") and not self.base:
+            raise ValueError(f"base: a {self.source} pose source needs the base frame or body name")
+        if self.source == "tf" and not self.world:
+            raise ValueError("world: a tf pose source needs the fixed frame to measure in (e.g. odom or map)")
+        if self.source == "odometry" and self.feet:
+            raise ValueError("feet: an odometry topic carries only the base; take the feet from tf or mocap")
+        return self
+
+    @property
+    def position_scale_to_m(self) -> float:
+        """Multiplier from the mocap position columns to metres."""
+        return POSITION_UNITS[self.position_unit]
+
+
 class LogFormat(_Strict):
     """How to read a motor log: the columns, their units, and the command column.
 
@@ -147,6 +235,8 @@ class LogFormat(_Strict):
     power: PowerSpec = Field(default_factory=PowerSpec)
     motors: dict[str, MotorColumns] | None = None
     command: CommandSpec | None = Field(default_factory=CommandSpec)
+    ros: RosSpec = Field(default_factory=RosSpec, description="Topic map of bag and MCAP logs.")
+    pose: PoseSpec | None = Field(None, description="Source of the base pose and feet (rotation, distance, drift).")
 
     @model_validator(mode="after")
     def _explicit_motors_complete(self) -> LogFormat:

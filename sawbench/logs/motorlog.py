@@ -156,21 +156,32 @@ class MotorLog:
 
     def check_gaps(self, rows: slice, max_gap_factor: float | None) -> None:
         """Fail when a time step in ``rows`` exceeds ``max_gap_factor`` × the median step."""
-        if max_gap_factor is None or self.n_samples < 3:
-            return
-        steps = np.diff(self.time_s)
-        median = float(np.median(steps))
         lo = rows.start or 0
         hi = self.n_samples if rows.stop is None else rows.stop
-        local = steps[lo:max(hi - 1, lo)]
-        big = np.flatnonzero(local > max_gap_factor * median)
+        median, big = find_gaps(self.time_s, lo, hi, max_gap_factor)
         if big.size:
-            shown = [f"{local[i]:g} s between {self.locate(lo + i)} (t = {self.time_s[lo + i]:g} s) and "
-                     f"t = {self.time_s[lo + i + 1]:g} s" for i in big[:5]]
+            steps = np.diff(self.time_s)
+            shown = [f"{steps[i]:g} s between {self.locate(i)} (t = {self.time_s[i]:g} s) and "
+                     f"t = {self.time_s[i + 1]:g} s" for i in big[:5]]
             raise ValidationError(
                 f"{self.source}: {big.size} gap(s) longer than {max_gap_factor:g} × the median step "
                 f"({median:g} s) inside the window; the log lost samples there (raise the gap threshold "
                 "to accept them)", shown)
+
+
+def find_gaps(time_s: np.ndarray, lo: int, hi: int, max_gap_factor: float | None) -> tuple[float, np.ndarray]:
+    """(median step of the whole series, indices i in [lo, hi - 1) whose step t[i+1] - t[i] is a gap).
+
+    A gap is a step longer than ``max_gap_factor`` × the median step; None finds none.
+    Motor logs and pose streams use the same rule.
+    """
+    t = np.asarray(time_s, dtype=float)
+    if max_gap_factor is None or t.size < 3:
+        return 0.0, np.array([], dtype=int)
+    steps = np.diff(t)
+    median = float(np.median(steps))
+    local = steps[lo:max(hi - 1, lo)]
+    return median, np.flatnonzero(local > max_gap_factor * median) + lo
 
 
 def check_time_increasing(time_s: np.ndarray, source: str, column: str,

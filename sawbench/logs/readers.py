@@ -39,7 +39,8 @@ def log_kind(path: str | Path) -> str:
         return "parquet"
     raise ValidationError(
         f"{p}: unknown log type {''.join(p.suffixes) or '(no suffix)'!r}; expected a .csv, .csv.gz, .tsv, "
-        ".parquet or .pq file, a roadrunner logdata_part<k>.pkl file or its folder")
+        ".parquet or .pq file, a roadrunner logdata_part<k>.pkl file or its folder, a ROS .bag, a rosbag2 "
+        ".db3 or .mcap file or its folder")
 
 
 @dataclass

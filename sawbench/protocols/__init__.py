@@ -1,5 +1,5 @@
 """Protocols: declarative descriptions of the four tests of the paper."""
-from .loader import canonical_json, load_protocol, parse_protocol, protocol_from_data, protocol_hash, protocol_json_schema
+from .loader import canonical_json, load_protocol, parse_protocol, protocol_from_data, protocol_hash, protocol_json_schema, upgrade_protocol_data
 from .models import (
     DIRECTIONS, G_M_S2, PROTOCOL_SCHEMA_VERSION, EnergyProtocol, Force, Protocol, PushProtocol,
     RotationProtocol, SimSettings, VelocityProtocol, Walk,
@@ -8,5 +8,5 @@ from .models import (
 __all__ = [
     "DIRECTIONS", "G_M_S2", "PROTOCOL_SCHEMA_VERSION", "EnergyProtocol", "Force", "Protocol", "PushProtocol",
     "RotationProtocol", "SimSettings", "VelocityProtocol", "Walk", "canonical_json", "load_protocol",
-    "parse_protocol", "protocol_from_data", "protocol_hash", "protocol_json_schema",
+    "parse_protocol", "protocol_from_data", "protocol_hash", "protocol_json_schema", "upgrade_protocol_data",
 ]

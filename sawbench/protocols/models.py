@@ -13,8 +13,9 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validat
 
 #: Standard gravity, used to turn a hung weight into a force (F = m·g).
 G_M_S2 = 9.80665
-#: Schema version written by this sawbench; older versions are upgraded on load.
-PROTOCOL_SCHEMA_VERSION = 1
+#: Schema version written by this sawbench; older versions are upgraded on load
+#: (see :func:`sawbench.protocols.loader.upgrade_protocol_data`).
+PROTOCOL_SCHEMA_VERSION = 2
 
 Direction = Literal["+x", "-x", "+y", "-y"]
 DIRECTIONS: tuple[str, ...] = ("+x", "-x", "+y", "-y")
@@ -37,10 +38,17 @@ def _check_name(v: str) -> str:
 ProtocolName = Annotated[str, AfterValidator(_check_name)]
 
 
-class SimSettings(Strict):
-    """Seeded per-trial variation used by ``sawbench simulate`` (ignored on hardware)."""
+#: ``settle_s`` has one meaning in every protocol, on hardware and in simulation.
+SETTLE_DESCRIPTION = ("Standing time between the stand command that starts the trial and the {what}, "
+                      "on hardware and in simulation.")
 
-    settle_s: float = Field(2.0, ge=0, le=60, description="Standing time before each trial starts.")
+
+class SimSettings(Strict):
+    """Seeded per-trial variation used by ``sawbench simulate`` (ignored on hardware).
+
+    Schema 1 also had ``settle_s`` here; it is now the protocol's own ``settle_s``.
+    """
+
     init_qpos_noise: float = Field(0.002, ge=0, le=0.1, description="Std of Gaussian noise added to the joint positions of the standing pose (rad or m).")
     push_onset_jitter_s: float = Field(0.2, ge=0, le=5, description="Push onset drawn uniformly in [0, jitter] after settling.")
     friction_range: tuple[float, float] = Field((0.9, 1.1), description="Floor friction scale drawn uniformly from this range.")
@@ -118,7 +126,7 @@ class PushProtocol(Strict):
     order: Literal["ascending_impulse", "random"] = "ascending_impulse"
     rope_height_m: float = Field(1.22, gt=0, le=3)
     max_impulse_ns: float = Field(130.0, gt=0, description="Safety limit: a condition with a larger impulse is refused.")
-    settle_s: float = Field(3.0, ge=0, le=120, description="Standing time before the push.")
+    settle_s: float = Field(3.0, ge=0, le=120, description=SETTLE_DESCRIPTION.format(what="push"))
     recovery_window_s: float = Field(5.0, gt=0, le=120, description="Time after the push in which a fall counts.")
     sim: SimSettings = Field(default_factory=SimSettings)
 
@@ -152,6 +160,7 @@ class RotationProtocol(Strict):
         default_factory=lambda: [1.0, 5.0, 30.0], min_length=1)
     circle_diameter_m: float = Field(0.6096, gt=0, le=10)
     trials: int = Field(5, ge=1, le=100)
+    settle_s: float = Field(3.0, ge=0, le=120, description=SETTLE_DESCRIPTION.format(what="yaw-rate command"))
     settle_after_s: float = Field(3.0, ge=0, le=120, description="Standing time after the stand command before measuring.")
     sim: SimSettings = Field(default_factory=SimSettings)
 
@@ -171,7 +180,8 @@ class Walk(Strict):
     velocity_y_m_s: float = Field(0.0, ge=-3, le=3)
     duration_s: DurationS = Field(10.0, le=600)
     trials: int = Field(5, ge=1, le=100)
-    settle_after_s: float = Field(3.0, ge=0, le=120)
+    settle_s: float = Field(3.0, ge=0, le=120, description=SETTLE_DESCRIPTION.format(what="velocity command"))
+    settle_after_s: float = Field(3.0, ge=0, le=120, description="Standing time after the stand command before measuring.")
 
     @model_validator(mode="after")
     def _moving(self):

@@ -1,133 +1,233 @@
-"""Putting measurements into a campaign: build, validate, apply the stop rule, store.
+"""The one write path: every measurement enters a campaign's store through :func:`write_entries`.
 
-Every path by which a measurement enters a campaign (``record --set``, the interactive
-walk, the CSV import, the browser form, the device, simulation) goes through
-:func:`prepare_record` and :func:`commit`, so they accept and refuse the same values.
+Typed values (``record --set``), the interactive walk, the CSV import, the browser form,
+the impulse applicator, a motor log and the simulation all describe what they measured
+as :class:`Entry` objects. :func:`write_entries` then, for all of them alike:
+
+1. screens every value (typed *and* measured) with the same parsers and plausibility
+   checks (:func:`~sawbench.records.outcome.screen_outcome`);
+2. measures what the trial's log gives, if one is given (a walk's energy and distance,
+   a rotation's angle and drift: :func:`~sawbench.records.energy.log_fields`);
+3. builds the next version of each trial's record (a correction needs a reason);
+4. refuses the whole batch, listing every problem, if any entry is bad;
+5. copies the logs into the campaign and stores the records together with the stop
+   rule's ``not_run`` records in one transaction (all or nothing).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Collection, Mapping
 
 import pydantic
 
 from .. import __version__
 from ..campaign import Campaign, trials_to_skip
-from ..errors import ValidationError
-from .models import RECORD_TYPES, Record
+from ..errors import SawbenchError, ValidationError
+from ..store import Store
+from ..trials.models import RECORD_TYPES, Record
+from ..trials.trial import Trial
 from .outcome import screen_outcome
-from .store import Store
 
 
-def make_record(campaign: Campaign, row: Mapping, outcome: Mapping[str, Any], *, source: str = "hardware",
-                operator: str | None = None, notes: str | None = None, sim: dict | None = None,
-                version: int = 1, reason: str | None = None, robot: str | None = None) -> Record:
-    """Build and validate a record of trial ``row`` from already-typed ``outcome`` values."""
-    test = row["test"]
+@dataclass
+class Entry:
+    """One trial's measurement on its way into the store.
+
+    ``values``: what a person gave (text or typed values, field names of the registry, plus
+    status, operator, notes). ``measured``: what an instrument or the simulation produced
+    (the applicator's timing, a simulated outcome); screened exactly like ``values``.
+    ``log`` (with ``window_s`` and ``log_format``): a log (motor log, bag, MCAP, pose log)
+    the trial's energy, rotation, distance or drift are measured from. ``reason``: why an already recorded trial is corrected. ``expected_version``: the
+    version the caller saw (a form), so a concurrent write is refused rather than
+    overwritten. ``sim``: the simulation's provenance. ``where``: how to name the entry in
+    error messages (e.g. ``results.csv:7``).
+    """
+
+    trial_id: str
+    values: Mapping[str, Any] = field(default_factory=dict)
+    measured: Mapping[str, Any] | None = None
+    log: str | Path | None = None
+    window_s: tuple[float, float] | None = None
+    log_format: str | Path | None = None
+    reason: str | None = None
+    expected_version: int | None = None
+    sim: dict | None = None
+    operator: str | None = None
+    where: str | None = None
+
+
+def build_record(campaign: Campaign, trial: Trial, outcome: Mapping[str, Any], *, source: str = "hardware",
+                 operator: str | None = None, sim: dict | None = None, version: int = 1,
+                 reason: str | None = None, robot: str | None = None) -> Record:
+    """Validate an already screened ``outcome`` of ``trial`` as a record (the record model's checks)."""
     fields = dict(outcome)
     payload = {
-        "campaign_id": campaign.campaign_id, "trial_id": row["trial_id"], "test": test,
-        "controller": row["controller"], "source": source, "robot": robot or campaign.robot,
+        "campaign_id": campaign.campaign_id, "trial_id": trial.trial_id, "test": trial.test,
+        "controller": trial.controller, "source": source, "robot": robot or campaign.robot,
         "operator": fields.pop("operator", None) or operator or campaign.operator,
-        "notes": fields.pop("notes", None) or notes or "", "status": fields.pop("status", "done"),
-        "version": version, "reason": reason, "protocol_hash": campaign.protocol_hashes[row["protocol"]],
+        "notes": fields.pop("notes", None) or "", "status": fields.pop("status", "done"),
+        "version": version, "reason": reason, "protocol_hash": campaign.protocol_hashes[trial.protocol],
         "sawbench_version": __version__, "sim": sim,
     }
     payload.update(fields)
     try:
-        return RECORD_TYPES[test].model_validate(payload)
+        return RECORD_TYPES[trial.test].model_validate(payload)
     except pydantic.ValidationError as exc:
         problems = [f"{'.'.join(str(x) for x in e['loc']) or 'record'}: {e['msg'].removeprefix('Value error, ')}"
                     for e in exc.errors()]
-        raise ValidationError(f"trial {row['trial_id']}: invalid outcome", problems) from None
+        raise ValidationError(f"trial {trial.trial_id}: invalid outcome", problems) from None
 
 
-def prepare_record(campaign: Campaign, trial_id: str, values: Mapping[str, Any], *, source: str = "hardware",
-                   operator: str | None = None, reason: str | None = None, allow_suspicious: bool = False,
-                   current: Record | None = None, sim: dict | None = None, extra: Mapping[str, Any] | None = None
-                   ) -> Record:
-    """Parse text ``values`` for a trial, check plausibility and build the next version.
+def prepare_entry(campaign: Campaign, entry: Entry, current: Record | None, *, source: str = "hardware",
+                  operator: str | None = None, robot: str | None = None, allow_suspicious: bool = False
+                  ) -> Record:
+    """Screen one entry and build the record it would store (nothing is written).
 
-    Suspicious values (likely unit slips) are refused unless ``allow_suspicious``, in which
-    case the suspicion is kept in the record's notes. A trial that already has a record
-    needs a ``reason`` (a correction).
+    Raises :class:`ValidationError` naming the trial and every problem. Suspicious values
+    (likely unit slips) are refused unless ``allow_suspicious``, in which case they are
+    kept, flagged in the record's notes.
     """
-    row = campaign.trial(trial_id)
+    trial = campaign.trial(entry.trial_id)
+    measured = dict(entry.measured or {})
+    if entry.log is not None:
+        from .energy import log_fields
+        measured.update(log_fields(campaign, trial, entry.log, entry.window_s, entry.log_format))
     try:
-        outcome, suspicions = screen_outcome(row, values)
+        outcome, suspicions = screen_outcome(trial, entry.values, measured)
     except ValueError as exc:
-        raise ValidationError(f"trial {trial_id}: {exc}") from None
+        raise ValidationError(f"trial {trial.trial_id}: {exc}") from None
     if suspicions and not allow_suspicious:
-        raise ValidationError(f"trial {trial_id}: suspicious value(s) refused (check the units; pass "
+        raise ValidationError(f"trial {trial.trial_id}: suspicious value(s) refused (check the units; pass "
                               "--allow-suspicious to keep them, flagged)", suspicions)
     if suspicions:
         note = "; ".join(f"suspicious: {s}" for s in suspicions)
         outcome["notes"] = (outcome.get("notes", "") + " | " if outcome.get("notes") else "") + note
-    if extra:
-        outcome.update(extra)
-    version = (current.version + 1) if current else 1
+    reason = entry.reason
     if current is not None and not (reason and reason.strip()):
-        raise ValidationError(f"trial {trial_id} already has a record (version {current.version}, "
+        raise ValidationError(f"trial {trial.trial_id} already has a record (version {current.version}, "
                               f"status {current.status}); a correction needs --reason")
-    return make_record(campaign, row, outcome, source=source, operator=operator, version=version,
-                       reason=reason if current else None, sim=sim)
+    return build_record(campaign, trial, outcome, source=source, operator=entry.operator or operator,
+                        sim=entry.sim, version=(current.version + 1) if current else 1,
+                        reason=reason if current else None, robot=robot)
 
 
-def stop_rule_records(campaign: Campaign, current: Mapping[str, Record], source: str = "hardware",
-                      operator: str | None = None) -> list[Record]:
-    """``not_run`` records for the trials the stop rule removes, given all current records."""
+def stop_rule_records(campaign: Campaign, current: Mapping[str, Record], *, source: str = "hardware",
+                      operator: str | None = None, robot: str | None = None,
+                      running: Collection[str] = ()) -> list[Record]:
+    """``not_run`` records for the trials the stop rule removes, given all current records.
+
+    ``running``: trials being run right now (parallel simulation); they keep their own result.
+    """
     fell = {tid: bool(getattr(r, "fell", False)) for tid, r in current.items()
             if r.test == "push" and r.status == "done"}
-    recorded = set(current)
-    skip = trials_to_skip(campaign.schedule, fell, recorded)
-    out = []
-    for tid, why in skip.items():
-        row = campaign.trial(tid)
-        out.append(make_record(campaign, row, {"status": "not_run", "notes": why}, source=source,
-                               operator=operator))
-    return out
+    skip = trials_to_skip(campaign.schedule, fell, set(current) | set(running))
+    return [build_record(campaign, campaign.trial(tid), {"status": "not_run", "notes": why}, source=source,
+                         operator=operator, robot=robot)
+            for tid, why in sorted(skip.items(), key=lambda kv: campaign.trial(kv[0]).order)]
 
 
-def commit(campaign: Campaign, store: Store, records: list[Record], *, source: str = "hardware",
-           operator: str | None = None, expected_version: dict[str, int] | None = None,
-           apply_stop_rule: bool = True) -> list[Record]:
-    """Store ``records`` and the stop rule's consequences in one transaction."""
-    derive = (lambda current: stop_rule_records(campaign, current, source, operator)) if apply_stop_rule else None
-    return store.append_many(records, expected_version=expected_version, derive=derive)
+@dataclass
+class WriteResult:
+    """What one call of :func:`write_entries` stored."""
+
+    records: list[Record]          # the entries' records, in the order given
+    not_run: list[Record]          # the stop rule's consequences, stored in the same transaction
+
+    @property
+    def stored(self) -> list[Record]:
+        """Everything stored: the entries' records, then the stop rule's."""
+        return self.records + self.not_run
+
+
+def write_entries(campaign: Campaign, entries: list[Entry], *, source: str = "hardware",
+                  operator: str | None = None, robot: str | None = None, allow_suspicious: bool = False,
+                  apply_stop_rule: bool = True, running: Collection[str] = (),
+                  store: Store | None = None) -> WriteResult:
+    """Screen, validate and store ``entries`` with the stop rule's consequences, all or nothing.
+
+    Every bad entry is reported (named by its ``where`` or trial id) in one
+    :class:`ValidationError`, and then nothing is stored. Logs are copied into the campaign
+    only when the records are accepted. An empty ``entries`` list stores just what the
+    stop rule implies (a resumed simulation). ``store``: an open store to use (else the
+    campaign's is opened and closed).
+    """
+    if store is None:
+        with Store.open(campaign.path) as opened:
+            return write_entries(campaign, entries, source=source, operator=operator, robot=robot,
+                                 allow_suspicious=allow_suspicious, apply_stop_rule=apply_stop_rule,
+                                 running=running, store=opened)
+    problems: list[str] = []
+    records: list[Record] = []
+    seen: dict[str, str] = {}
+    for e in entries:
+        label = e.where or e.trial_id
+        if e.trial_id in seen:
+            problems.append(f"{label}: trial {e.trial_id} appears again (first at {seen[e.trial_id]})")
+            continue
+        seen[e.trial_id] = label
+        try:
+            records.append(prepare_entry(campaign, e, store.latest(e.trial_id), source=source, operator=operator,
+                                         robot=robot, allow_suspicious=allow_suspicious))
+        except SawbenchError as exc:
+            if len(entries) == 1:
+                raise  # one entry: its own error, as it was
+            problems.append(f"{label}: " + " ".join(line.strip() for line in str(exc).splitlines()))
+    if problems:
+        raise ValidationError(f"nothing stored; {len(problems)} bad entr{'y' if len(problems) == 1 else 'ies'}",
+                              problems)
+    expected = {e.trial_id: e.expected_version for e in entries if e.expected_version is not None}
+    copies = _copy_logs(store, entries, records)
+    derive = None
+    if apply_stop_rule:
+        def derive(current):
+            return stop_rule_records(campaign, current, source=source, operator=operator, robot=robot,
+                                     running=running)
+    try:
+        stored = store.append_many(records, expected_version=expected or None, derive=derive)
+    except BaseException:
+        for path in copies:
+            path.unlink(missing_ok=True)
+        raise
+    return WriteResult(records=stored[:len(records)], not_run=stored[len(records):])
+
+
+def _copy_logs(store: Store, entries: list[Entry], records: list[Record]) -> list[Path]:
+    """Copy each entry's log into the campaign; the new copies (to remove if storing fails)."""
+    new: list[Path] = []
+    try:
+        for e, rec in zip(entries, records):
+            if e.log is None:
+                continue
+            from ..logs.sources import stored_log_path
+            digest, rel, is_new = store.store_log(stored_log_path(e.log))
+            if is_new:
+                new.append(store.folder / rel)
+            if digest != getattr(rec, "log_sha256", None):
+                raise ValidationError(f"{e.log}: the file changed while it was read; try again")
+    except BaseException:
+        for path in new:
+            path.unlink(missing_ok=True)
+        raise
+    return new
 
 
 def record_trial(campaign: Campaign, trial_id: str, values: Mapping[str, Any], *, source: str = "hardware",
                  operator: str | None = None, reason: str | None = None, allow_suspicious: bool = False,
-                 expected_version: int | None = None, extra: Mapping[str, Any] | None = None,
-                 log: str | Path | None = None) -> list[Record]:
-    """Record one trial (and whatever its stop rule skips); returns the stored records.
+                 expected_version: int | None = None, measured: Mapping[str, Any] | None = None,
+                 log: str | Path | None = None, window_s: tuple[float, float] | None = None,
+                 log_format: str | Path | None = None) -> list[Record]:
+    """Record one trial (and whatever its stop rule skips); returns the stored records, the trial's first.
 
-    ``log``: the motor log the energy fields in ``extra`` were computed from; it is
-    copied into the campaign once the record is valid, and removed again if storing
-    the record fails, so a refused record leaves nothing behind.
+    A convenience over :func:`write_entries` for one :class:`Entry`.
     """
-    with Store.open(campaign.path) as store:
-        current = store.latest(trial_id)
-        rec = prepare_record(campaign, trial_id, values, source=source, operator=operator, reason=reason,
-                             allow_suspicious=allow_suspicious, current=current, extra=extra)
-        ev = {trial_id: expected_version} if expected_version is not None else None
-        new_copy = None
-        if log is not None:
-            digest, rel, is_new = store.store_log(log)
-            if digest != rec.log_sha256:
-                if is_new:
-                    (store.folder / rel).unlink()
-                raise ValidationError(f"{log}: the file changed while it was read; try again")
-            new_copy = store.folder / rel if is_new else None
-        try:
-            return commit(campaign, store, [rec], source=source, operator=operator, expected_version=ev)
-        except BaseException:
-            if new_copy is not None:
-                new_copy.unlink(missing_ok=True)
-            raise
+    entry = Entry(trial_id, values, measured=measured, log=log, window_s=window_s, log_format=log_format,
+                  reason=reason, expected_version=expected_version)
+    return write_entries(campaign, [entry], source=source, operator=operator,
+                         allow_suspicious=allow_suspicious).stored
 
 
-def pending_trials(campaign: Campaign, store: Store) -> list[dict]:
-    """Schedule rows without a record, in run order."""
-    done = store.current()
-    return [r for r in sorted(campaign.schedule, key=lambda r: r["order"]) if r["trial_id"] not in done]
+def pending_trials(campaign: Campaign, store: Store) -> list[Trial]:
+    """Trials without a record, in run order."""
+    done = store.recorded_ids()
+    return [t for t in sorted(campaign.schedule, key=lambda t: t.order) if t.trial_id not in done]

@@ -1,4 +1,18 @@
-"""Energy outcome of a walk trial computed from its motor log (``record --log``)."""
+"""Outcomes of a trial measured from its log (``record --log``): energy, and rotation, distance and drift.
+
+:func:`log_fields` reads the log once (:func:`sawbench.logs.read_log_data`) and returns
+the record fields it measures for the trial, with the log's hash, the campaign path of
+its copy, the window and ``log_method`` (how each value was measured):
+
+- a walk of a campaign with an energy protocol: ``positive_work_j`` and
+  ``work_definition`` from the motor samples (CSV, Parquet, roadrunner, bag joint states);
+- a walk whose log format names a pose source: ``distance_m`` and ``lateral_offset_m``;
+- a rotation whose log format names a pose source: ``actual_rotation_deg`` and, with
+  feet, ``drift_m``.
+
+The values go through the write path's screening like typed ones; a value also typed
+for the same trial must agree within the field's tolerance.
+"""
 from __future__ import annotations
 
 from pathlib import Path
@@ -6,41 +20,70 @@ from pathlib import Path
 from ..campaign import Campaign
 from ..errors import ValidationError
 from ..protocols import EnergyProtocol
-from .store import log_store_path
+from ..store import log_store_path
+from ..trials.trial import Trial
 
 
-def _energy_protocol(campaign: Campaign, row: dict) -> EnergyProtocol | None:
+def _energy_protocol(campaign: Campaign, trial: Trial) -> EnergyProtocol | None:
     for p in campaign.protocols.values():
         if isinstance(p, EnergyProtocol):
-            if row["test"] == "energy" and p.name == row["protocol"]:
+            if trial.test == "energy" and p.name == trial.protocol:
                 return p
-            if row["test"] == "velocity" and row.get("measures_energy") == "true":
+            if trial.test == "velocity" and trial.measures_energy:
                 return p
     return None
 
 
-def energy_fields(campaign: Campaign, trial_id: str, log: str | Path, window_s: tuple[float, float] | None,
-                  log_format: str | Path | None = None) -> dict:
-    """Compute the work of a walk trial from ``log``; return the record's energy fields.
+def log_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tuple[float, float] | None,
+               log_format: str | Path | None = None) -> dict:
+    """Measure ``trial``'s outcomes from ``log``; return the record's fields (see the module docstring).
 
-    The work definition and required channels come from the campaign's energy
-    protocol. ``log_file`` names where :func:`sawbench.records.record_trial` (given
-    ``log=``) keeps the copy of the log, inside the campaign.
+    ``window_s``: the command window (start, end) in the log's seconds; None takes it
+    from the log's command column or topic. ``log_format``: the YAML describing the
+    log's layout, topic map and pose source.
     """
-    from ..logs import compute_energy, load_log_format
+    from ..logs import load_log_format, measure_rotation, measure_walk, read_log_data
 
-    row = campaign.trial(trial_id)
-    if row["test"] not in ("velocity", "energy"):
-        raise ValidationError(f"--log: trial {trial_id} is a {row['test']} trial; energy is measured on walks")
-    protocol = _energy_protocol(campaign, row)
-    if protocol is None:
-        raise ValidationError(f"--log: trial {trial_id} does not measure energy (the campaign has no energy "
-                              "protocol with this walk)")
+    if not (trial.is_walk or trial.test == "rotation"):
+        raise ValidationError(f"--log: trial {trial.trial_id} is a {trial.test} trial; energy is measured on walks, "
+                              "rotation and drift on rotations, distance on walks")
     fmt = load_log_format(log_format) if log_format else None
-    result = compute_energy(log, window_s, definition=protocol.work_definition, fmt=fmt,
-                            required_channels=protocol.required_channels)
-    fields = result.record_fields()
-    fields["window_s"] = tuple(float(x) for x in fields["window_s"])
-    fields["positive_work_j"] = float(fields["positive_work_j"])
-    fields["log_file"] = log_store_path(Path(log), fields["log_sha256"])
+    has_pose = fmt is not None and fmt.pose is not None
+    energy = _energy_protocol(campaign, trial) if trial.is_walk else None
+    if not has_pose:
+        if trial.test == "rotation":
+            raise ValidationError(f"--log: trial {trial.trial_id} is a rotation; its log needs a pose source "
+                                  "(pose: in the --log-format YAML, see docs/logs.md)")
+        if energy is None:
+            raise ValidationError(f"log: trial {trial.trial_id} does not measure energy (the campaign has no energy "
+                                  "protocol with this walk) and the log format names no pose source")
+    data = read_log_data(log, fmt, need_motors=energy is not None and not has_pose)
+    window, origin = data.window(window_s)
+    fields: dict = {}
+    methods = [f"window {window[0]:.3f}-{window[1]:.3f} s "
+               + (f"from {data.command_from}" if origin == "command" else "as given")]
+    if energy is not None and data.motor_groups:
+        result = data.energy(window, energy.work_definition, energy.required_channels)
+        fields.update(positive_work_j=float(result.work_j), work_definition=result.definition)
+        methods.append(f"positive_work_j: {result.definition} work of {len(result.motors)} motor(s) from "
+                       f"{data.motors_from}")
+    protocol = campaign.protocols[trial.protocol]
+    if has_pose:
+        settle = float(getattr(protocol, "settle_after_s", 0.0))
+        if trial.test == "rotation":
+            pose = measure_rotation(data.pose, window, float(protocol.circle_diameter_m), settle)
+        else:
+            pose = measure_walk(data.pose, window, float(trial.velocity_x_m_s or 0.0),
+                                float(trial.velocity_y_m_s or 0.0), settle)
+        fields.update(pose.values)
+        methods.append(pose.method)
+    fields.update(log_sha256=data.sha256, log_file=log_store_path(data.path, data.sha256),
+                  window_s=(float(window[0]), float(window[1])),
+                  log_method="; ".join(methods + data.notes))
     return fields
+
+
+def energy_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tuple[float, float] | None,
+                  log_format: str | Path | None = None) -> dict:
+    """The fields :func:`log_fields` measures (the name this function had when logs gave only energy)."""
+    return log_fields(campaign, trial, log, window_s, log_format)

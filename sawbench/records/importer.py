@@ -14,9 +14,10 @@ from pathlib import Path
 
 from ..campaign import Campaign
 from ..errors import SawbenchError, ValidationError
-from .api import commit, prepare_record
-from .models import OUTCOME_FIELDS
-from .store import Store
+from ..store import Store
+from ..trials.fields import LOG_INPUTS, OUTCOME_FIELDS, RESULT_COLUMNS, TEXT_FIELDS
+from .api import Entry, prepare_entry, write_entries
+from .outcome import parse_log_window
 
 _MEASURES = {f for fields in OUTCOME_FIELDS.values() for f in fields} | {"status"}
 
@@ -51,7 +52,7 @@ def import_results(campaign: Campaign, csv_path: str | Path, *, operator: str | 
         raise ValidationError(f"{path}: is a folder; expected a CSV file") from None
     except (UnicodeDecodeError, csv.Error) as exc:
         raise ValidationError(f"{path}: line {getattr(reader, 'line_num', '?')}: not a readable CSV file: {exc}") from None
-    problems, records, seen, unchanged = [], [], {}, []
+    problems, entries, seen, unchanged = [], [], {}, []
     with Store.open(campaign.path) as store:
         current = store.current()
         for line, row in rows:
@@ -59,35 +60,39 @@ def import_results(campaign: Campaign, csv_path: str | Path, *, operator: str | 
                 problems.append(f"{path}:{line}: more cells than columns")
                 continue
             tid = (row.get("trial_id") or "").strip()
-            values = {k: v for k, v in row.items() if k in _MEASURES or k in ("notes", "operator")}
-            if not any((values.get(k) or "").strip() for k in _MEASURES):
+            values = {k: v for k, v in row.items() if (k in _MEASURES or k in TEXT_FIELDS) and k not in LOG_INPUTS}
+            log_text, window_text = ((row.get(k) or "").strip() for k in LOG_INPUTS)
+            if not log_text and not any((values.get(k) or "").strip() for k in _MEASURES):
                 continue
             if tid in seen:
                 problems.append(f"{path}:{line}: trial {tid} appears again (first on line {seen[tid]})")
                 continue
             seen[tid] = line
             try:
-                trial = campaign.trial(tid)
-                test = trial["test"]
+                test = campaign.trial(tid).test
                 given_test = (row.get("test") or "").strip()
                 if given_test and given_test != test:
                     raise ValidationError(f"test column says {given_test!r} but trial {tid} is a {test} trial")
-                relevant = {k: v for k, v in values.items()
-                            if k in OUTCOME_FIELDS[test] or k in ("status", "notes", "operator")}
+                relevant = {k: v for k, v in values.items() if k in OUTCOME_FIELDS[test] or k in TEXT_FIELDS}
                 stray = [k for k in values if k in _MEASURES and k not in relevant and (values[k] or "").strip()]
                 if stray:
                     raise ValidationError(f"column(s) {', '.join(stray)} do not apply to a {test} trial")
-                if _unchanged(campaign, tid, relevant, current.get(tid)):
+                entry = Entry(tid, relevant, reason=reason, where=f"{path}:{line}", **_log_inputs(path, log_text,
+                                                                                                window_text))
+                if entry.log is None and _unchanged(campaign, entry, current.get(tid)):
                     unchanged.append(tid)
                     continue
-                records.append(prepare_record(campaign, tid, relevant, operator=operator, reason=reason,
-                                              allow_suspicious=allow_suspicious, current=current.get(tid)))
+                # screen every row now, so every bad row is listed (the write screens them again)
+                prepare_entry(campaign, entry, current.get(tid), operator=operator, allow_suspicious=allow_suspicious)
+                entries.append(entry)
             except SawbenchError as exc:  # collect every bad row, then refuse them all
                 problems.append(f"{path}:{line}: {str(exc).replace(chr(10), ' ')}")
         if problems:
             raise ValidationError(f"{path}: nothing imported; {len(problems)} bad row(s)", problems)
-        stored = commit(campaign, store, records, operator=operator) if records else []
-        return ImportResult(stored=stored, imported=[r.trial_id for r in records], unchanged=unchanged)
+        result = write_entries(campaign, entries, operator=operator, allow_suspicious=allow_suspicious,
+                               store=store) if entries else None
+    stored = result.stored if result else []
+    return ImportResult(stored=stored, imported=[e.trial_id for e in entries], unchanged=unchanged)
 
 
 @dataclass
@@ -104,20 +109,32 @@ class ImportResult:
         return [r.trial_id for r in self.stored if r.trial_id not in set(self.imported)]
 
 
-def _unchanged(campaign: Campaign, trial_id: str, values: dict, current) -> bool:
+def _unchanged(campaign: Campaign, entry: Entry, current) -> bool:
     """True when the row says exactly what the trial's current record says."""
     if current is None:
         return False
     try:
-        candidate = prepare_record(campaign, trial_id, values, current=None, allow_suspicious=True,
-                                   operator=current.operator)
+        candidate = prepare_entry(campaign, Entry(entry.trial_id, entry.values), None, allow_suspicious=True,
+                                  operator=current.operator)
     except SawbenchError:  # not a valid record, so not the same as the current one
         return False
     keys = set(OUTCOME_FIELDS[current.test]) | {"status", "notes"}
     old, new = current.model_dump(), candidate.model_dump()
-    return all(old.get(k) == new.get(k) for k in keys if k in values or k == "status")
+    return all(old.get(k) == new.get(k) for k in keys if k in entry.values or k == "status")
+
+
+def _log_inputs(csv_path: Path, log_text: str, window_text: str) -> dict:
+    """The log and window of a row (the log's path relative to the CSV file's folder)."""
+    if not log_text:
+        if window_text:
+            raise ValidationError("log_window_s: given without a log")
+        return {}
+    log = Path(log_text)
+    log = log if log.is_absolute() else csv_path.parent / log
+    if not log.is_file():
+        raise ValidationError(f"log: no such file {log}")
+    return {"log": log, "window_s": parse_log_window(window_text)}
 
 
 def _known_columns() -> set[str]:
-    from ..campaign import RESULT_COLUMNS
     return set(RESULT_COLUMNS)

@@ -1,24 +1,28 @@
-"""Parsing typed or imported outcome values and checking them against the trial.
+"""Parsing outcome values and checking them against the planned trial.
 
-The same functions serve ``record --set``, the interactive walk, the CSV import and the
-browser form, so all of them accept and refuse exactly the same values.
+:func:`screen_outcome` is the one screening of the one write path
+(:func:`sawbench.records.write_entries`): values typed at the terminal, imported from a
+CSV, submitted by the form, measured by the applicator, computed from a log or produced
+by the simulation all pass through it, so they are accepted and refused alike. Field
+names, types and limits come from the field registry (:mod:`sawbench.trials.fields`).
 """
 from __future__ import annotations
 
 import math
 from typing import Any, Mapping
 
-from .models import OUTCOME_FIELDS
+from ..errors import SawbenchError
+from ..trials.fields import STATUSES, TEXT_FIELDS, entered_names, fields_of
+from ..trials.trial import Trial
 
 _TRUE = {"true", "yes", "y", "1", "fell", "t"}
 _FALSE = {"false", "no", "n", "0", "stood", "f"}
-STATUSES = ("done", "not_run", "aborted", "invalid")
-#: Free-text fields accepted next to the outcome fields.
-TEXT_FIELDS = ("notes", "status", "operator")
 
 
-def parse_bool(text: str, field: str) -> bool:
-    """'yes'/'no', 'true'/'false', '1'/'0' (any case) to bool."""
+def parse_bool(text: Any, field: str) -> bool:
+    """'yes'/'no', 'true'/'false', '1'/'0' (any case), or a bool, to bool."""
+    if isinstance(text, bool):
+        return text
     t = str(text).strip().lower()
     if t in _TRUE:
         return True
@@ -28,9 +32,11 @@ def parse_bool(text: str, field: str) -> bool:
 
 
 def parse_number(text: Any, field: str, integer: bool = False) -> float | int:
-    """A finite number from text; ``integer`` also refuses fractions."""
+    """A finite number from text (or a number); ``integer`` also refuses fractions."""
+    if isinstance(text, bool):
+        raise ValueError(f"{field}: expected a number, got {text!r}")
     try:
-        v = float(str(text).strip().replace(",", "."))
+        v = float(text) if isinstance(text, (int, float)) else float(str(text).strip().replace(",", "."))
     except ValueError:
         raise ValueError(f"{field}: expected a number, got {text!r}") from None
     if not math.isfinite(v):
@@ -42,13 +48,30 @@ def parse_number(text: Any, field: str, integer: bool = False) -> float | int:
     return v
 
 
-def parse_outcome(test: str, values: Mapping[str, Any]) -> dict:
-    """Parse ``{field: text}`` into typed values for ``test``; blank values are dropped.
+def _parse_window(raw: Any, field: str) -> tuple[float, float]:
+    from ..logs.energy import parse_window
+    if not isinstance(raw, str):
+        raw = ":".join(str(x) for x in raw)
+    try:
+        return parse_window(raw, field)
+    except SawbenchError as exc:
+        raise ValueError(str(exc)) from None
 
-    Raises ``ValueError`` with one line per problem (field named) for unknown fields and
-    unparsable values.
+
+def parse_log_window(text: str | None, field: str = "log_window_s") -> tuple[float, float] | None:
+    """A walking window typed as ``START:END`` seconds (None when blank); ``ValidationError`` naming ``field``."""
+    from ..logs.energy import parse_window
+    return parse_window(str(text).strip(), field) if text is not None and str(text).strip() else None
+
+
+def parse_outcome(test: str, values: Mapping[str, Any], *, derived: bool = False) -> dict:
+    """Parse ``{field: text or value}`` into typed values for ``test``; blank values are dropped.
+
+    Accepts the outcome fields people enter and the text fields; ``derived`` also accepts
+    the fields sawbench derives (from a log: work definition, log digest, window). Raises
+    ``ValueError`` with one message per problem (each naming its field).
     """
-    allowed = OUTCOME_FIELDS[test]
+    known = {f.name: f for f in fields_of(test) if f.entered or derived}
     out: dict[str, Any] = {}
     problems = []
     for key, raw in values.items():
@@ -62,14 +85,21 @@ def parse_outcome(test: str, values: Mapping[str, Any]) -> dict:
                 if s not in STATUSES:
                     raise ValueError(f"status: expected one of {', '.join(STATUSES)}, got {raw!r}")
                 out[key] = s
-            elif key not in allowed:
-                raise ValueError(f"{key}: not an outcome of a {test} trial; expected one of {', '.join(allowed)}")
-            elif key == "fell":
-                out[key] = raw if isinstance(raw, bool) else parse_bool(raw, key)
-            elif key == "steps_taken":
-                out[key] = parse_number(raw, key, integer=True)
+            elif key not in known:
+                raise ValueError(f"{key}: not an outcome of a {test} trial; expected one of "
+                                 f"{', '.join(entered_names(test))}")
             else:
-                out[key] = parse_number(raw, key)
+                kind = known[key].kind
+                if kind == "yesno":
+                    out[key] = parse_bool(raw, key)
+                elif kind == "integer":
+                    out[key] = parse_number(raw, key, integer=True)
+                elif kind == "number":
+                    out[key] = parse_number(raw, key)
+                elif kind == "window":
+                    out[key] = _parse_window(raw, key)
+                else:
+                    out[key] = str(raw)
         except ValueError as exc:
             problems.append(str(exc))
     if problems:
@@ -77,12 +107,7 @@ def parse_outcome(test: str, values: Mapping[str, Any]) -> dict:
     return out
 
 
-def _f(row: Mapping, key: str) -> float:
-    v = row.get(key, "")
-    return float(v) if v not in ("", None) else float("nan")
-
-
-def check_plausible(row: Mapping, outcome: dict) -> tuple[dict, list[str]]:
+def check_plausible(trial: Trial, outcome: dict) -> tuple[dict, list[str]]:
     """Check an outcome against its planned trial; derive values.
 
     Returns the (possibly completed) outcome and a list of *suspicions*: values that are
@@ -91,11 +116,15 @@ def check_plausible(row: Mapping, outcome: dict) -> tuple[dict, list[str]]:
     """
     out = dict(outcome)
     sus: list[str] = []
-    test = row["test"]
     if out.get("status", "done") != "done":
         return out, sus
-    if test == "rotation":
-        commanded = math.degrees(_f(row, "omega_rad_s") * _f(row, "duration_s"))
+    for f in fields_of(trial.test):
+        v = out.get(f.name)
+        if f.suspicious_above is not None and v is not None and v > f.suspicious_above:
+            sus.append(f"{f.name} {v:g} {f.unit or ''} is implausible for a {trial.test} trial "
+                       f"(more than {f.suspicious_above:g}; measured in the wrong unit?)".replace("  ", " "))
+    if trial.test == "rotation":
+        commanded = trial.commanded_rotation_deg
         actual = out.get("actual_rotation_deg")
         if actual is not None:
             derived = actual - commanded
@@ -110,32 +139,59 @@ def check_plausible(row: Mapping, outcome: dict) -> tuple[dict, list[str]]:
         err = out.get("angle_error_deg")
         if err is not None and abs(err) > max(90.0, abs(commanded)):
             sus.append(f"angle_error_deg {err:g} is larger than the commanded rotation ({commanded:g} deg)")
-        drift = out.get("drift_m")
-        if drift is not None and drift > 5.0:
-            sus.append(f"drift_m {drift:g} m is implausible for in-place rotation (measured in cm?)")
-    elif test in ("velocity", "energy"):
+    elif trial.is_walk:
         d = out.get("distance_m")
-        dc = _f(row, "commanded_distance_m")
+        dc = trial.commanded_distance_m or 0.0
         if d is not None:
             if d < 0:
                 sus.append(f"distance_m {d:g} is negative: the distance is signed along the commanded direction, "
                            "so a negative value means the robot went backwards")
             elif dc > 0 and d > 3 * dc:
                 sus.append(f"distance_m {d:g} m is more than 3x the commanded {dc:g} m (measured in cm or feet?)")
-        if out.get("positive_work_j") is not None and d is not None and d > 0 and out["positive_work_j"] / d > 20000:
-            sus.append(f"positive_work_j {out['positive_work_j']:g} J over {d:g} m is implausibly high")
-    elif test == "push":
+        work = out.get("positive_work_j")
+        if work is not None and d is not None and d > 0 and work / d > 20000:
+            sus.append(f"positive_work_j {work:g} J over {d:g} m is implausibly high")
+    elif trial.test == "push":
         md = out.get("measured_duration_ms")
-        planned = _f(row, "duration_ms")
-        if md is not None and planned > 0 and md < 10:
+        if md is not None and (trial.duration_ms or 0) > 0 and md < 10:
             sus.append(f"measured_duration_ms {md:g} looks like seconds")
     return out, sus
 
 
-def screen_outcome(row: Mapping, values: Mapping[str, Any]) -> tuple[dict, list[str]]:
-    """Parse text ``values`` for the trial ``row`` and check them: (outcome, suspicions).
+def screen_outcome(trial: Trial, values: Mapping[str, Any], measured: Mapping[str, Any] | None = None
+                   ) -> tuple[dict, list[str]]:
+    """Parse and check everything a trial's record will hold: (outcome, suspicions).
 
-    The one screening every entry path applies (``record``, the interactive walk, the
-    import, the form). Unparsable or impossible values raise ``ValueError``.
+    ``values`` are what a person gave (text or typed); ``measured`` what an instrument,
+    a log or the simulation produced (derived fields allowed). Both are parsed and then
+    checked together, so a measured value is as plausibility-checked as a typed one. A
+    value given both ways must agree: exactly, or within the field's ``tolerance`` (then
+    the typed value is kept and the measured one noted in ``notes``); beyond it the
+    entry is refused, listing both. Unparsable or impossible values raise ``ValueError``.
     """
-    return check_plausible(row, parse_outcome(row["test"], values))
+    typed = parse_outcome(trial.test, values)
+    agree: list[str] = []
+    if measured:
+        got = parse_outcome(trial.test, measured, derived=True)
+        tolerance = {f.name: f.tolerance for f in fields_of(trial.test)}
+        clash = []
+        for k in got:
+            if k not in typed or k in TEXT_FIELDS or typed[k] == got[k]:
+                continue
+            tol = tolerance.get(k)
+            numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (typed[k], got[k]))
+            if tol is not None and numbers and abs(typed[k] - got[k]) <= tol:
+                agree.append(f"{k}: typed {typed[k]:g}, measured {got[k]:g} (within {tol:g})")
+            elif tol is not None and numbers:
+                clash.append(f"{k}: typed {typed[k]:g} but measured {got[k]:g}, {abs(typed[k] - got[k]):g} apart "
+                             f"(more than the tolerance of {tol:g}); check both, then give one of them")
+            else:
+                clash.append(f"{k}: typed {typed[k]!r} but measured {got[k]!r}; give one of them")
+        if clash:
+            raise ValueError("; ".join(clash))
+        typed = {**got, **typed}  # within the tolerance the typed value stays, the measured one goes to the notes
+    out, sus = check_plausible(trial, typed)
+    if agree:
+        note = "typed kept, measured agrees: " + "; ".join(agree)
+        out["notes"] = (out["notes"] + " | " if out.get("notes") else "") + note
+    return out, sus

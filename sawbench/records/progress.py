@@ -7,10 +7,10 @@ from pathlib import Path
 import pandas as pd
 
 from ..errors import ValidationError
+from ..store import Store
+from ..trials.fields import PROGRESS_STATUSES
 from .frame import load_records
-from .store import Store
 
-STATUS_ORDER = ["done", "pending", "not_run", "aborted", "invalid"]
 EXPORT_FORMATS = ("csv", "parquet", "jsonl")
 
 
@@ -18,7 +18,7 @@ def progress_table(campaign_dir: str | Path) -> pd.DataFrame:
     """Counts of trials per test and controller by status (done, pending, not_run, ...)."""
     df = load_records(campaign_dir)
     table = (df.groupby(["test", "controller", "status"]).size().unstack("status", fill_value=0)
-             .reindex(columns=STATUS_ORDER, fill_value=0))
+             .reindex(columns=list(PROGRESS_STATUSES), fill_value=0))
     table["total"] = table.sum(axis=1)
     if "push" in set(df["test"]):
         push = df[(df.test == "push") & (df.status == "done")]

@@ -14,25 +14,19 @@ from rich.panel import Panel
 
 from ..campaign import Campaign
 from ..campaign.sheets import setting_texts
-from ..errors import ValidationError
-from .api import commit, pending_trials, prepare_record
-from .outcome import screen_outcome
-from .store import Store
+from ..errors import SawbenchError, ValidationError
+from ..store import Store
+from ..trials.fields import asked_fields
+from ..trials.trial import Trial
+from .api import Entry, pending_trials, write_entries
+from .outcome import parse_log_window, screen_outcome
 
-#: What is asked per test: (field, prompt text, optional?)
-QUESTIONS = {
-    "push": [("fell", "Did it fall? (yes/no)", False), ("steps_taken", "Steps taken (blank if not counted)", True)],
-    "rotation": [("actual_rotation_deg", "Actual rotation in degrees, counter-clockwise + (blank to give the error)", True),
-                 ("angle_error_deg", "Angle error in degrees (actual - commanded)", True),
-                 ("drift_m", "Drift of the furthest foot outside the circle, in metres (0 if inside)", False)],
-    "velocity": [("distance_m", "Distance along the command, in metres", False),
-                 ("lateral_offset_m", "Sideways offset in metres, left + (blank if not measured)", True)],
-}
-QUESTIONS["energy"] = QUESTIONS["velocity"]
+LOG_PROMPT = "Motor log of the walk, for the energy (a file path; blank for none)"
+WINDOW_PROMPT = "Walking window START:END in seconds (blank: from the log's command column)"
 
-#: A device hook: called with the trial row before the questions, returns extra fields
-#: (e.g. the measured duration from the impulse applicator) or None.
-DeviceHook = Callable[[dict], Optional[dict]]
+#: A device hook: called with the trial before the questions, returns measured fields
+#: (e.g. the duration timed by the impulse applicator) or None.
+DeviceHook = Callable[[Trial], Optional[dict]]
 
 
 def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console | None = None, *,
@@ -49,19 +43,20 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
     skipped: set[str] = set()  # left pending in this session; offered again next time
     while limit is None or recorded < limit:
         with Store.open(campaign.path) as store:
-            pending = [r for r in pending_trials(campaign, store) if r["trial_id"] not in skipped]
+            pending = [t for t in pending_trials(campaign, store) if t.trial_id not in skipped]
         if not pending:
             console.print("[green]no pending trial left[/]" + (f" ({len(skipped)} skipped in this session)"
                                                                if skipped else ""))
             break
         row = pending[0]
         total = len(campaign.schedule)
-        console.print(Panel("\n".join(setting_texts(row)), title=f"[bold]{row['trial_id']}[/]  "
-                            f"(trial {row['order']} of {total}, {len(pending)} pending)", expand=False))
-        extra = device_hook(row) if (device_hook and row["test"] == "push") else None
+        console.print(Panel("\n".join(setting_texts(row)), title=f"[bold]{row.trial_id}[/]  "
+                            f"(trial {row.order} of {total}, {len(pending)} pending)", expand=False))
+        measured = device_hook(row) if (device_hook and row.test == "push") else None
         values: dict[str, str] = {}
         quit_now = skip = False
-        for field, text, optional in QUESTIONS[row["test"]]:
+        for question in asked_fields(row.test):
+            field, text, optional = question.name, question.prompt, question.ask == "optional"
             if field == "angle_error_deg" and values.get("actual_rotation_deg"):
                 continue
             while True:
@@ -79,7 +74,7 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
                 if answer == "" and optional:
                     break
                 try:  # validate this one answer at once
-                    _check_field(row, {**values, field: answer})
+                    _check_field(row, {**values, field: answer}, measured)
                     values[field] = answer
                     break
                 except ValidationError as exc:
@@ -91,31 +86,33 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
             break
         if skip:
             console.print("left pending; on to the next trial")
-            skipped.add(row["trial_id"])
+            skipped.add(row.trial_id)
             continue
-        if values.get("status") != "aborted":
-            notes = ask("Notes (blank for none)").strip()
-            if notes:
-                values["notes"] = notes
-        with Store.open(campaign.path) as store:
-            try:
-                rec = prepare_record(campaign, row["trial_id"], values, operator=operator,
-                                     current=store.latest(row["trial_id"]), extra=extra)
-            except ValidationError as exc:
-                console.print(f"[red]{exc}[/]\nlet us take this trial again")
-                continue
-            stored = commit(campaign, store, [rec], operator=operator)
+        try:
+            log = window = None
+            if values.get("status") != "aborted":
+                if row.takes_energy:
+                    log = ask(LOG_PROMPT).strip() or None
+                    window = parse_log_window(ask(WINDOW_PROMPT)) if log else None
+                notes = ask("Notes (blank for none)").strip()
+                if notes:
+                    values["notes"] = notes
+            entry = Entry(row.trial_id, values, measured=measured, log=log, window_s=window)
+            result = write_entries(campaign, [entry], operator=operator)
+        except SawbenchError as exc:
+            console.print(f"[red]{exc}[/]\nlet us take this trial again")
+            continue
         recorded += 1
-        skipped = [r.trial_id for r in stored[1:]]
-        console.print(f"[green]recorded {row['trial_id']}[/]" + (
-            f"; stop rule: {len(skipped)} trial(s) not run" if skipped else ""))
+        stopped = [r.trial_id for r in result.not_run]
+        console.print(f"[green]recorded {row.trial_id}[/]" + (
+            f"; stop rule: {len(stopped)} trial(s) not run" if stopped else ""))
     return recorded
 
 
-def _check_field(row: dict, values: dict) -> None:
+def _check_field(trial: Trial, values: dict, measured: dict | None) -> None:
     """Parse and plausibility-check the answers given so far for one trial."""
     try:
-        _, sus = screen_outcome(row, values)
+        _, sus = screen_outcome(trial, values, measured)
     except ValueError as exc:
         raise ValidationError(str(exc)) from None
     if sus:

@@ -20,9 +20,12 @@ from sawbench.report import (
     continuous,
     figures,
     html,
+    power,
     push,
     summary,
     tolerance,
+    tradeoff,
+    verdict_format,
 )
 from sawbench.report.frame import EXCLUDED, NOT_RUN, PENDING, RUN, fill_source
 from sawbench.report.stats import CONTINUOUS_TESTS
@@ -146,7 +149,7 @@ def load_campaign_records(campaign_dirs: list[Path], robot_mass_kg: float | None
         if not d.is_dir():
             raise CampaignError(f"campaign folder {str(d)!r} does not exist")
         meta = load_campaign(d)
-        df = load_records(d, robot_mass_kg=robot_mass_kg)
+        df = load_records(d, robot_mass_kg=robot_mass_kg, campaign=meta)
         metas[str(meta.campaign_id)] = meta
         frames.append(df)
     ids = [str(m) for m in metas]
@@ -186,20 +189,24 @@ def _warning_groups(warn: pd.DataFrame) -> list[dict]:
     return groups
 
 
-def _figure_entry(paths: dict[str, Path], name: str, caption: str) -> dict:
+def _figure_entry(paths: dict[str, Path], name: str, caption: str, width_in: float | None = None) -> dict:
     src = html.embed_png(paths["png"]) if "png" in paths else ""
-    return {"name": name, "src": src, "alt": caption, "caption": caption}
+    return {"name": name, "src": src, "alt": caption, "caption": caption,
+            "width_in": round(float(width_in), 2) if width_in else None}
 
 
-def _render_figures(tables: dict[str, pd.DataFrame], fig_dir: Path, colours: dict, formats) -> tuple[dict, list[Path]]:
+def _render_figures(tables: dict[str, pd.DataFrame], fig_dir: Path, colours: dict, formats,
+                    labels: dict | None = None, records: pd.DataFrame | None = None,
+                    campaign_dirs: dict | None = None) -> tuple[dict, list[Path]]:
     fmts = tuple(dict.fromkeys(("png",) + tuple(formats)))  # PNG is always made: it is what the HTML embeds
-    out = {"push": [], "tolerance": [], "rotation": [], "walk": []}
+    out = {"push": [], "tolerance": [], "rotation": [], "walk": [], "power": []}
     written: list[Path] = []
 
     def save(fig, key, name, caption):
+        width_in = fig.get_size_inches()[0]
         paths = figures.save_figure(fig, fig_dir, name, fmts)
         written.extend(p for f, p in paths.items() if f in formats)
-        out[key].append(_figure_entry(paths, name, caption))
+        out[key].append(_figure_entry(paths, name, caption, width_in))
         for f, p in paths.items():
             if f not in formats:
                 p.unlink()
@@ -207,22 +214,39 @@ def _render_figures(tables: dict[str, pd.DataFrame], fig_dir: Path, colours: dic
     p = tables["push"]
     if not p.empty:
         for ctrl, src in figures._series(p):
-            save(figures.push_grid_figure(p, ctrl, src, colours), "push", figures.safe_name("push-grid", ctrl, src),
-                 f"Push success grid, {ctrl} ({src}): successes/trials per force and duration")
+            label = figures._label(labels, ctrl, src)
+            save(figures.push_grid_figure(p, ctrl, src, colours, label), "push",
+                 figures.safe_name("push-grid", ctrl, src),
+                 f"Push success grid, {label}: successes/trials run per force and duration; hatched: not run "
+                 "(stop rule); plain white: pending or not tested")
         if (p["trials"] > 0).any():
-            save(figures.success_impulse_figure(p, tables["impulse_tolerance"], colours), "tolerance",
+            save(figures.success_impulse_figure(p, tables["impulse_tolerance"], colours, labels), "tolerance",
                  "push-success-impulse", "Success rate against impulse with the pooled logistic fit")
     if (tables["rotation"]["trials"] > 0).any() if not tables["rotation"].empty else False:
-        save(figures.rotation_figure(tables["rotation"], colours), "rotation", "rotation",
-             "Lateral drift and |angular error| per rotation duration (error bars: sample std)")
+        save(figures.rotation_figure(tables["rotation"], colours, labels), "rotation", "rotation",
+             "Lateral drift and |angular error| per rotation duration (error bars: sample std; "
+             "none for a single trial, marked n = 1)")
     if (not tables["velocity"].empty and (tables["velocity"]["trials"] > 0).any()) or not tables["energy"].empty:
-        save(figures.walk_figure(tables["velocity"], tables["energy"], colours), "walk", "walk",
-             "Distance walked, mean velocity and positive work per metre (error bars: sample std)")
+        save(figures.walk_figure(tables["velocity"], tables["energy"], colours, labels), "walk", "walk",
+             "Distance walked, mean velocity and positive work per metre (error bars: sample std; "
+             "none for a single trial, marked n = 1)")
+    traces = power.walk_power_traces(records, campaign_dirs) if records is not None else None
+    if traces:
+        save(power.power_figure(traces, colours, labels), "power", "power", power.caption(traces))
+    out["power_note"] = power.note(records, traces) if records is not None else ""
     return out, written
 
 
+def compute_verdict(records: pd.DataFrame, continuous_test: str = "welch") -> list[dict]:
+    """The verdict rows of :func:`sawbench.report.verdict.verdict_rows`, as a list of dicts."""
+    from sawbench.report.verdict import verdict_rows
+
+    rows = verdict_rows(records, continuous_test=continuous_test)
+    return rows.to_dict("records") if isinstance(rows, pd.DataFrame) else list(rows)
+
+
 def _columns(names: list[str]) -> list[tuple[str, str]]:
-    return [(n, n.replace("_", " ")) for n in names]
+    return html.column_labels(names)
 
 
 def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns: dict | None = None,
@@ -250,12 +274,21 @@ def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns
     warn_path = out_dir / "tables" / "warnings.csv"
     warn.to_csv(warn_path, index=False)
     table_paths["warnings"] = warn_path
-    doc = summary.build_summary(tables, heads, warn, sawbench.__version__, generated_at)
+    doc = summary.build_summary(tables, heads, warn, sawbench.__version__, generated_at,
+                                verdict=compute_verdict(records, continuous_test))
     summary_path = summary.write_summary(doc, out_dir / "summary.json")
+    verdict_path = out_dir / "tables" / "verdict.csv"
+    pd.DataFrame(doc["verdict"], columns=summary.VERDICT_FIELDS).to_csv(verdict_path, index=False)
+    table_paths["verdict"] = verdict_path
 
     step("drawing figures")
     colours = figures.controller_colours(records["controller"].astype(str).unique()) if len(records) else {}
-    figs, fig_paths = _render_figures(tables, out_dir / "figures", colours, formats)
+    figs, fig_paths = _render_figures(tables, out_dir / "figures", colours, formats,
+                                      figures.series_labels(records), records,
+                                      {str(k): Path(m.path) for k, m in (campaigns or {}).items()
+                                       if getattr(m, "path", None) is not None})
+    panels, panel_paths = tradeoff.render_tradeoff(tables, out_dir / "figures", colours, formats)
+    fig_paths += panel_paths
 
     step("rendering HTML")
     t = tables
@@ -268,19 +301,25 @@ def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns
         "controllers": [{"name": c, "colour": col} for c, col in colours.items()],
         "sources": sorted(records["source"].dropna().astype(str).unique()) if len(records) else [],
         "warnings": _warning_groups(warn),
+        "warnings_total": len(warn),
+        "verdict": {"rows": verdict_format.display_rows(doc["verdict"]), "panels": panels,
+                    "caption": tradeoff.CAPTION, "note": verdict_format.VERDICT_NOTE,
+                    "empty": verdict_format.NO_VERDICT},
         "push": {
             "figures": figs["push"], "tolerance_figures": figs["tolerance"],
             "table": html.html_table(t["push"], _columns(push.PUSH_COLUMNS), max_rows=MAX_TABLE_ROWS),
-            "tolerance_table": html.html_table(t["impulse_tolerance"], _columns(
+            "tolerance_table": html.html_table(t["impulse_tolerance"], html.column_labels(
                 ["controller", "source", "direction", "duration_ms", "status", "trials", "levels",
                  "impulse_ns_50", "ci_low", "ci_high", "impulse_ns_90", "ci90_low", "ci90_high",
-                 "bracket_low_ns", "bracket_high_ns", "extrapolated_50", "extrapolated_90"]), max_rows=MAX_TABLE_ROWS),
+                 "bracket_low_ns", "bracket_high_ns", "extrapolated_50", "extrapolated_90"], html.TOLERANCE_HEADERS),
+                max_rows=MAX_TABLE_ROWS),
         },
         "rotation": {"figures": figs["rotation"], "table": html.html_table(
             t["rotation"], _columns(continuous.ROTATION_COLUMNS), max_rows=MAX_TABLE_ROWS)},
         "velocity": {"figures": figs["walk"], "table": html.html_table(
             t["velocity"], _columns(continuous.VELOCITY_COLUMNS[:10]), max_rows=MAX_TABLE_ROWS)},
-        "energy": {"table": html.html_table(t["energy"], _columns(
+        "energy": {"power_figures": figs["power"], "power_note": figs["power_note"],
+                   "table": html.html_table(t["energy"], _columns(
             ["controller", "source", "commanded_m_s", "duration_s", "work_definition", "trials",
              "positive_work_j_mean", "positive_work_j_std", "energy_j_per_m_mean", "energy_j_per_m_std",
              "robot_mass_kg", "cost_of_transport_mean", "cost_of_transport_std"]), max_rows=MAX_TABLE_ROWS)},
@@ -289,12 +328,13 @@ def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns
             "table": html.html_table(t["comparisons"][t["comparisons"]["kind"] == "controllers"], _columns(
                 ["metric", "condition", "controller_a", "controller_b", "source_a", "n_a", "n_b", "value_a",
                  "value_b", "difference", "statistic_name", "statistic", "p_value", "p_value_holm", "test", "note"]),
-                max_rows=MAX_TABLE_ROWS),
+                max_rows=MAX_TABLE_ROWS, sort_by=["metric", "condition", "controller_a", "controller_b"]),
         },
         "sim_hw": {
             "note": summary.METHODS["sim_vs_hardware"] + ".",
             "straddle": compare.velocity_command_straddle(t["velocity"]),
-            "table": html.html_table(t["sim_vs_hardware"], _columns(compare.SIM_HW_COLUMNS), max_rows=MAX_TABLE_ROWS),
+            "table": html.html_table(t["sim_vs_hardware"], _columns(compare.SIM_HW_COLUMNS), max_rows=MAX_TABLE_ROWS,
+                                     sort_by=["metric", "condition", "controller"]),
         },
         "methods": [(k.replace("_", " "), v) for k, v in summary.METHODS.items()],
     }

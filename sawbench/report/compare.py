@@ -2,14 +2,20 @@
 
 Success (push) is compared with Fisher's exact test per condition and pooled over the
 conditions both groups ran; continuous metrics (|angular error|, drift, velocity, J/m)
-with Welch's t-test or the Mann-Whitney U test, named in every row. Holm-adjusted
-p-values are given over all rows of one comparison table, for readers who want a
-family-wise error rate; the raw p-value is the test's own.
+with Welch's t-test or the Mann-Whitney U test, named in every row.
+
+Holm family: ``p_value_holm`` adjusts over the rows of one kind (controllers, or
+simulation against hardware) that are in the family (``in_holm_family``): the pooled push
+tests and the continuous metrics. Per-condition Fisher tests are descriptive and stay
+outside the family (``p_value_holm`` empty, ``note`` says why): a condition has at most 5
+trials and, with stop-at-first-failure, at most one failure, so its p-value cannot go
+below 1/6; in the family such tests only dilute the tests that can find something. The
+raw p-value is the test's own.
 
 Simulation against hardware puts the two sources of one controller side by side; a gap
-is *flagged* when the test finds it significant (p < ``ALPHA``) or when the relative
-difference |hw - sim| / |hw| reaches ``GAP_THRESHOLD`` (10 %), e.g. 1.13 m/s on hardware
-against 0.97 m/s in simulation.
+is *flagged* when the test finds it significant after Holm's adjustment
+(``p_value_holm`` < ``ALPHA``) or when the relative difference |hw - sim| / |hw| reaches
+``GAP_THRESHOLD`` (10 %), e.g. 1.13 m/s on hardware against 0.97 m/s in simulation.
 """
 from __future__ import annotations
 
@@ -17,6 +23,8 @@ from itertools import combinations
 
 import numpy as np
 import pandas as pd
+
+from scipy import stats as _st
 
 from sawbench.report.continuous import energy_trials
 from sawbench.report.frame import RUN, prepare
@@ -27,11 +35,14 @@ GAP_THRESHOLD = 0.10
 COMPARISON_COLUMNS = [
     "kind", "metric", "condition", "controller_a", "source_a", "controller_b", "source_b",
     "n_a", "n_b", "value_a", "value_b", "difference", "statistic_name", "statistic", "p_value",
-    "p_value_holm", "test", "note",
+    "p_value_holm", "test", "note", "in_holm_family",
 ]
 SIM_HW_COLUMNS = ["controller", "metric", "condition", "hardware", "sim", "difference",
-                  "relative_difference", "n_hardware", "n_sim", "p_value", "test", "significant",
-                  "exceeds_threshold", "flagged", "note"]
+                  "relative_difference", "n_hardware", "n_sim", "p_value", "p_value_holm", "test",
+                  "significant", "exceeds_threshold", "flagged", "note"]
+#: Why a per-condition Fisher test is outside the Holm family (the row's ``note``).
+DESCRIPTIVE_NOTE = ("descriptive, outside the Holm family: one condition has at most 5 trials and, with "
+                    "stop-at-first-failure, at most one failure, so p cannot go below 1/6")
 CONTINUOUS_METRICS = {
     "rotation_abs_angle_error_deg": "|angular error| (deg)",
     "rotation_drift_m": "drift (m)",
@@ -158,8 +169,27 @@ def compare_controllers(records: pd.DataFrame, continuous: str = "welch",
     out = pd.DataFrame([{**r, "kind": "controllers", "controller_a": r["a"], "controller_b": r["b"],
                          "source_a": r["fixed"], "source_b": r["fixed"]} for r in rows],
                        columns=COMPARISON_COLUMNS)
-    out["p_value_holm"] = holm_adjust(out["p_value"]) if len(out) else []
-    return out[COMPARISON_COLUMNS]
+    return with_holm_family(out)[COMPARISON_COLUMNS]
+
+
+def with_holm_family(rows: pd.DataFrame) -> pd.DataFrame:
+    """Mark the Holm family and adjust over it (see the module docstring).
+
+    Per-condition push rows (``metric == "push_success"``) are descriptive: outside the
+    family, ``p_value_holm`` NaN, and ``DESCRIPTIVE_NOTE`` in ``note``.
+    """
+    out = rows.copy()
+    if out.empty:
+        out["in_holm_family"] = pd.Series(dtype=bool)
+        out["p_value_holm"] = pd.Series(dtype=float)
+        return out
+    family = (out["metric"] != "push_success").to_numpy()
+    out["in_holm_family"] = family
+    p = out["p_value"].astype(float).to_numpy()
+    out["p_value_holm"] = holm_adjust(np.where(family, p, np.nan))
+    note = out["note"].fillna("").astype(str)
+    out["note"] = np.where(family, note, np.where(note == "", DESCRIPTIVE_NOTE, note + "; " + DESCRIPTIVE_NOTE))
+    return out
 
 
 def compare_sources(records: pd.DataFrame, continuous: str = "welch",
@@ -172,8 +202,7 @@ def compare_sources(records: pd.DataFrame, continuous: str = "welch",
     out = pd.DataFrame([{**r, "kind": "sim_vs_hardware", "source_a": r["a"], "source_b": r["b"],
                          "controller_a": r["fixed"], "controller_b": r["fixed"]} for r in rows],
                        columns=COMPARISON_COLUMNS)
-    out["p_value_holm"] = holm_adjust(out["p_value"]) if len(out) else []
-    return out[COMPARISON_COLUMNS]
+    return with_holm_family(out)[COMPARISON_COLUMNS]
 
 
 def sim_vs_hardware(source_rows: pd.DataFrame, alpha: float = ALPHA,
@@ -181,6 +210,8 @@ def sim_vs_hardware(source_rows: pd.DataFrame, alpha: float = ALPHA,
     """Side-by-side table from :func:`compare_sources` rows, with the gap flags.
 
     ``difference`` = hardware - sim; ``relative_difference`` = difference / |hardware|.
+    ``significant`` uses the Holm-adjusted p-value (``p_value_holm`` < ``alpha``), so
+    descriptive per-condition rows (outside the family) are never called significant.
     ``note`` carries the test's note (e.g. too few trials for a test).
     """
     if source_rows.empty:
@@ -189,30 +220,54 @@ def sim_vs_hardware(source_rows: pd.DataFrame, alpha: float = ALPHA,
     hw, sim = r["value_a"].astype(float), r["value_b"].astype(float)
     with np.errstate(invalid="ignore", divide="ignore"):
         rel = (hw - sim) / hw.abs()
-    significant = r["p_value"].astype(float) < alpha
+    holm = r["p_value_holm"].astype(float)
+    significant = holm < alpha
     exceeds = rel.abs() >= threshold
     out = pd.DataFrame({
         "controller": r["controller_a"], "metric": r["metric"], "condition": r["condition"],
         "hardware": hw, "sim": sim, "difference": hw - sim, "relative_difference": rel,
-        "n_hardware": r["n_a"], "n_sim": r["n_b"], "p_value": r["p_value"], "test": r["test"],
+        "n_hardware": r["n_a"], "n_sim": r["n_b"], "p_value": r["p_value"], "p_value_holm": holm,
+        "test": r["test"],
         "significant": significant, "exceeds_threshold": exceeds, "flagged": significant | exceeds,
         "note": r["note"],
     })
     return out[SIM_HW_COLUMNS].reset_index(drop=True)
 
 
-def velocity_command_straddle(velocity: pd.DataFrame) -> list[str]:
-    """Messages for controllers whose hardware and sim velocities lie on both sides of the command."""
+def mean_t_interval(mean: float, std: float, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Two-sided t-interval mean ± t(n-1)·s/√n from summary values; NaN with fewer than 2 trials."""
+    if pd.isna(n) or int(n) < 2 or pd.isna(mean) or pd.isna(std):
+        return np.nan, np.nan
+    half = float(_st.t.ppf(0.5 + confidence / 2.0, int(n) - 1)) * float(std) / np.sqrt(int(n))
+    return float(mean) - half, float(mean) + half
+
+
+def velocity_command_straddle(velocity: pd.DataFrame, confidence: float = 0.95) -> list[str]:
+    """Controllers whose hardware and simulated velocities lie on opposite sides of the command.
+
+    A side counts only when its 95 % t-interval of the mean velocity excludes the commanded
+    speed (hardware 1.01 m/s with interval 0.990-1.040 is *not* overshooting). Each message
+    gives both means with their intervals.
+    """
     msgs = []
     if velocity.empty:
         return msgs
     for (ctrl, cmd, dur), g in velocity.groupby(["controller", "commanded_m_s", "duration_s"]):
-        vals = dict(zip(g["source"], g["velocity_m_s_mean"]))
-        if "hardware" in vals and "sim" in vals and cmd > 0:
-            hw, sim = vals["hardware"], vals["sim"]
-            if (hw - cmd) * (sim - cmd) < 0:
-                msgs.append(f"{ctrl}: {hw:.2f} m/s on hardware vs {sim:.2f} m/s in simulation for a "
-                            f"{cmd:g} m/s x {dur:g} s command (one overshoots, the other undershoots)")
+        rows = {r["source"]: r for _, r in g.iterrows()}
+        if "hardware" not in rows or "sim" not in rows or not cmd > 0:
+            continue
+        side, text = {}, {}
+        for src in ("hardware", "sim"):
+            r = rows[src]
+            lo, hi = mean_t_interval(r["velocity_m_s_mean"], r["velocity_m_s_std"], r["trials"], confidence)
+            side[src] = 1 if lo > cmd else (-1 if hi < cmd else 0)
+            text[src] = f"{r['velocity_m_s_mean']:.2f} m/s ({lo:.2f}-{hi:.2f})"
+        if side["hardware"] * side["sim"] < 0:
+            over = "hardware" if side["hardware"] > 0 else "simulation"
+            under = "simulation" if over == "hardware" else "hardware"
+            msgs.append(f"{ctrl}: {text['hardware']} on hardware vs {text['sim']} in simulation for a "
+                        f"{cmd:g} m/s x {dur:g} s command: {over} overshoots and {under} undershoots "
+                        f"(each {confidence:.0%} interval excludes the command)")
     return msgs
 
 
@@ -224,5 +279,7 @@ __all__ = [
     "compare_sources",
     "sim_vs_hardware",
     "trial_values",
+    "mean_t_interval",
     "velocity_command_straddle",
+    "with_holm_family",
 ]

@@ -23,17 +23,48 @@ from matplotlib.patches import Rectangle
 from sawbench.report.tolerance import fitted_curve
 
 OKABE_ITO = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#F0E442", "#000000"]
-SUCCESS_CMAP = "cividis"  # perceptually uniform and readable with colour-vision deficiency
-UNTESTED_COLOUR = "#d9d9d9"
-UNTESTED_HATCH = "///"
+#: Success-rate colour scale: perceptually uniform, readable with colour-vision deficiency, and
+#: with no grey anywhere (chroma >= 0.27), so a partial success never looks like an empty cell.
+SUCCESS_CMAP = "viridis"
+NOT_RUN_HATCH = "///"  # hatching alone means: planned, not run (the stop rule skipped it)
 SIM_HATCH = "//"
 DIRECTION_ORDER = ["+x", "-x", "+y", "-y"]
+#: Printable width of an A4 page with the report's 12 mm margins, in inches. Figures meant to be
+#: read on paper are drawn at this width (or less) and printed at their own size (see html.py).
+A4_PRINT_WIDTH_IN = (210 - 2 * 12) / 25.4
+#: Font size of the push-grid cell labels; printed at the figure's own size, at least 7 pt.
+CELL_FONT_PT = 7.5
+DPI = 110
 
 
 def controller_colours(controllers) -> dict[str, str]:
     """A stable colour per controller (sorted names, palette order, cycling if needed)."""
     names = sorted({str(c) for c in controllers})
     return {c: OKABE_ITO[i % len(OKABE_ITO)] for i, c in enumerate(names)}
+
+
+def series_labels(records: pd.DataFrame) -> dict[tuple[str, str], str]:
+    """Legend label per (controller, source): "name (source)", plus the robot when robots differ.
+
+    When the records hold more than one robot (a Digit campaign next to a T1 one), each
+    label names the robot(s) its controller ran on: "clock (sim, digit)".
+    """
+    if records.empty:
+        return {}
+    robots = records["robot"].astype(object).where(records["robot"].notna(), None) if "robot" in records \
+        else pd.Series([None] * len(records), index=records.index)
+    many = robots.dropna().nunique() > 1
+    src = records["source"].astype(object).where(records["source"].notna(), "unrecorded")
+    out = {}
+    frame = pd.DataFrame({"c": records["controller"].astype(str), "s": src.astype(str), "r": robots})
+    for (c, s_), g in frame.groupby(["c", "s"], sort=True):
+        names = sorted(str(r) for r in g["r"].dropna().unique())
+        out[(c, s_)] = f"{c} ({s_}, {'/'.join(names)})" if many and names else f"{c} ({s_})"
+    return out
+
+
+def _label(labels: dict | None, ctrl: str, src: str) -> str:
+    return (labels or {}).get((ctrl, src), f"{ctrl} ({src})")
 
 
 def _directions(values) -> list[str]:
@@ -47,71 +78,144 @@ def _series(table: pd.DataFrame) -> list[tuple[str, str]]:
     return sorted(pairs, key=lambda p: (p[0], p[1] != "hardware", p[1]))
 
 
-def push_grid_figure(push: pd.DataFrame, controller: str, source: str, colours: dict[str, str]) -> Figure:
+def _cell_text(row) -> tuple[str, str]:
+    """(kind, label) of one push-grid cell: run, not_run, pending or untested."""
+    extra = []
+    if row is not None and row["not_run"] > 0:
+        extra.append(f"+{int(row['not_run'])} not run")
+    if row is not None and row["pending"] > 0:
+        extra.append(f"+{int(row['pending'])} pending")
+    if row is not None and row["trials"] > 0:
+        return "run", "\n".join([f"{int(row['successes'])}/{int(row['trials'])}"] + extra)
+    if row is not None and row["not_run"] > 0:
+        return "not_run", "\n".join(["0 run"] + [e.lstrip("+") for e in extra])
+    if row is not None and row["pending"] > 0:
+        return "pending", f"{int(row['pending'])} pending"
+    return "untested", "not tested"
+
+
+def push_grid_figure(push: pd.DataFrame, controller: str, source: str, colours: dict[str, str],
+                     label: str | None = None) -> Figure:
     """Success-rate grid per direction (rows: force, columns: duration) for one controller.
 
-    Every cell with run trials is coloured by success rate and annotated
-    successes/trials (plus the count not run because of the stop rule); a condition
-    with no run trial is grey and hatched with "not tested", so it never reads as 0 %.
-    The axes are the union of conditions over all controllers, so grids line up.
+    A cell with run trials is coloured by its success rate and labelled successes/trials
+    (plus the trials not run because of the stop rule, and those still pending). A cell
+    with nothing run is white: hatched when the stop rule skipped it ("not run"), plain
+    with "pending" when its trials await a record, plain with "not tested" when the
+    controller never had it planned; none of these can read as 0 %. The axes are the
+    union of conditions over all controllers, so grids line up. Two panels a row, drawn
+    at A4 print width so the cell labels print at ``CELL_FONT_PT``.
     """
     dirs = _directions(push["direction"])
-    width = 3.2 * len(dirs) + 0.9
-    fig, axes = plt.subplots(1, len(dirs), figsize=(width, 3.4), squeeze=False)
+    ncols = min(2, len(dirs))
+    nrows = -(-len(dirs) // ncols)
+    width = A4_PRINT_WIDTH_IN
+    height = 2.55 * nrows + 0.75
+    fig, axes = plt.subplots(nrows, ncols, figsize=(width, height), squeeze=False)
     # Fixed margins: constrained layout would triple the drawing time of a report.
-    fig.subplots_adjust(left=0.7 / width, right=1 - 0.9 / width, bottom=0.16, top=0.82, wspace=0.35)
+    fig.subplots_adjust(left=0.62 / width, right=1 - 0.95 / width, bottom=0.5 / height, top=1 - 0.55 / height,
+                        wspace=0.3, hspace=0.55 * 3 / (2.55 * nrows))
     mine = push[(push["controller"] == controller) & (push["source"] == source)]
+    cmap = plt.get_cmap(SUCCESS_CMAP)
     image = None
-    for ax, d in zip(axes[0], dirs):
+    for k, ax in enumerate(axes.flat):
+        if k >= len(dirs):
+            ax.remove()  # no empty panel
+            continue
+        d = dirs[k]
         all_d = push[push["direction"] == d]
         forces = sorted(all_d["force_n"].unique())
         durations = sorted(all_d["duration_ms"].unique())
         grid = np.full((len(forces), len(durations)), np.nan)
-        sub = mine[mine["direction"] == d].set_index(["force_n", "duration_ms"])
+        sub = mine[mine["direction"] == d]
+        cells = {(r["force_n"], r["duration_ms"]): r for r in sub.to_dict("records")}
         for i, f in enumerate(forces):
             for j, t in enumerate(durations):
-                row = sub.loc[(f, t)] if (f, t) in sub.index else None
-                if row is not None and row["trials"] > 0:
+                row = cells.get((f, t))
+                kind, text = _cell_text(row)
+                if kind == "run":
                     grid[i, j] = row["success_rate"]
-                    label = f"{int(row['successes'])}/{int(row['trials'])}"
-                    if row["not_run"] > 0:
-                        label += f"\n+{int(row['not_run'])} not run"
-                    shade = plt.get_cmap(SUCCESS_CMAP)(row["success_rate"])
+                    shade = cmap(row["success_rate"])
                     ink = "black" if (0.299 * shade[0] + 0.587 * shade[1] + 0.114 * shade[2]) > 0.5 else "white"
-                    ax.text(j, i, label, ha="center", va="center", fontsize=7, color=ink, gid="cell-label")
                 else:
-                    ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, facecolor=UNTESTED_COLOUR,
-                                           hatch=UNTESTED_HATCH, edgecolor="#9a9a9a", linewidth=0, gid="untested"))
-                    text = "not tested"
-                    if row is not None and row["not_run"] > 0:
-                        text = f"0/0\n{int(row['not_run'])} not run"
-                    ax.text(j, i, text, ha="center", va="center", fontsize=7, color="#333333", gid="cell-label")
-        image = ax.imshow(np.ma.masked_invalid(grid), cmap=SUCCESS_CMAP, vmin=0, vmax=1, origin="lower",
-                          aspect="auto")
+                    ink = "#222222"
+                    ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, facecolor="white", edgecolor="#555555",
+                                           hatch=NOT_RUN_HATCH if kind == "not_run" else None,
+                                           linestyle=":" if kind == "pending" else "-",
+                                           linewidth=0.6 if kind == "pending" else 0, gid=kind))
+                ax.text(j, i, text, ha="center", va="center", fontsize=CELL_FONT_PT, color=ink, gid="cell-label",
+                        linespacing=1.05)
+        image = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=0, vmax=1, origin="lower", aspect="auto")
         ax.set_xticks(range(len(durations)), [f"{t:g}" for t in durations])
         ax.set_yticks(range(len(forces)), [f"{f:g}" for f in forces])
-        ax.set_xlabel("duration (ms)")
-        ax.set_ylabel("force (N)")
-        ax.set_title(f"push {d}")
+        ax.tick_params(labelsize=8)
+        ax.set_xlabel("duration (ms)", fontsize=8)
+        ax.set_ylabel("force (N)", fontsize=8)
+        ax.set_title(f"push {d}", fontsize=9)
     if image is not None:
-        cax = fig.add_axes((1 - 0.7 / width, 0.16, 0.15 / width, 0.66))
+        cax = fig.add_axes((1 - 0.72 / width, 0.5 / height, 0.14 / width, 1 - 1.05 / height))
         fig.colorbar(image, cax=cax, label="success rate")
-    fig.suptitle(f"{controller} ({source})", color=colours.get(controller, "black"), fontweight="bold")
+        cax.tick_params(labelsize=8)
+    fig.suptitle(label or f"{controller} ({source})", color=colours.get(controller, "black"), fontweight="bold",
+                 fontsize=10)
     return fig
 
 
-def success_impulse_figure(push: pd.DataFrame, tolerance: pd.DataFrame, colours: dict[str, str]) -> Figure:
+def _legend_beside(fig: Figure, axes, right: float) -> None:
+    """One legend for the figure, right of the axes (never over data); ``right``: axes' right edge."""
+    handles, labels = [], []
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    if handles:
+        fig.legend(handles, labels, loc="center left", bbox_to_anchor=(right + 0.01, 0.5), fontsize=8,
+                   frameon=False, borderaxespad=0.0)
+
+
+def legend_width_in(labels) -> float:
+    """Room (inches) for a legend of ``labels`` at 8 pt beside the axes: marker plus the longest label.
+
+    DejaVu Sans at 8 pt averages under 0.07 in per character; the estimate keeps the legend
+    inside the figure without a second layout pass (constrained or tight layout would
+    redraw every figure).
+    """
+    longest = max((len(str(lab)) for lab in labels), default=0)
+    return max(1.0, 0.45 + 0.07 * longest)
+
+
+def _series_names(table: pd.DataFrame, labels: dict | None) -> list[str]:
+    return [_label(labels, c, s) for c, s in _series(table)] if len(table) else []
+
+
+def _no_data(ax, what: str = "no data") -> None:
+    ax.text(0.5, 0.5, what, transform=ax.transAxes, ha="center", va="center", color="#555555", gid="no-data")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def success_impulse_figure(push: pd.DataFrame, tolerance: pd.DataFrame, colours: dict[str, str],
+                           labels: dict | None = None) -> Figure:
     """Success rate per condition against impulse, with the pooled logistic fit per controller.
 
+    One panel per direction with run trials (a direction nothing was run in has no panel).
     Markers: filled for hardware, hollow for simulation, area growing with the trials run. The
     fitted curve is drawn only over the tested impulse range and only where the fit is ok.
+    The legend sits right of the panels.
     """
-    dirs = _directions(push["direction"])
-    fig, axes = plt.subplots(1, len(dirs), figsize=(3.4 * len(dirs), 3.6), squeeze=False, sharey=True)
-    fig.subplots_adjust(left=0.8 / (3.4 * len(dirs)), right=0.98, bottom=0.3, top=0.9, wspace=0.12)
     run = push[push["trials"] > 0]
+    dirs = _directions(run["direction"]) or ["+x"]
+    room = legend_width_in(_series_names(run, labels))
+    width = 2.9 * len(dirs) + 0.8 + room
+    right = 1 - room / width
+    fig, axes = plt.subplots(1, len(dirs), figsize=(width, 3.2), squeeze=False, sharey=True)
+    fig.subplots_adjust(left=0.7 / width, right=right, bottom=0.17, top=0.88, wspace=0.12)
     biggest = max(1, int(run["trials"].max())) if not run.empty else 1
     for ax, d in zip(axes[0], dirs):
+        if run.empty:
+            _no_data(ax)
+            continue
         for ctrl, src in _series(run):
             sub = run[(run["direction"] == d) & (run["controller"] == ctrl) & (run["source"] == src)]
             if sub.empty:
@@ -119,7 +223,7 @@ def success_impulse_figure(push: pd.DataFrame, tolerance: pd.DataFrame, colours:
             colour = colours[ctrl]
             hollow = src != "hardware"
             ax.scatter(sub["impulse_ns"], sub["success_rate"], s=10 + 50 * sub["trials"] / biggest,
-                       facecolors="none" if hollow else colour, edgecolors=colour, label=f"{ctrl} ({src})",
+                       facecolors="none" if hollow else colour, edgecolors=colour, label=_label(labels, ctrl, src),
                        gid=f"points:{ctrl}:{src}")
             fit = tolerance[(tolerance["controller"] == ctrl) & (tolerance["source"] == src)
                             & (tolerance["direction"] == d) & tolerance["duration_ms"].isna()]
@@ -131,105 +235,142 @@ def success_impulse_figure(push: pd.DataFrame, tolerance: pd.DataFrame, colours:
         ax.set_xlabel("impulse (N·s)")
         ax.set_ylim(-0.05, 1.05)
     axes[0][0].set_ylabel("success rate")
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    for ax in axes[0][1:]:
-        h, lab = ax.get_legend_handles_labels()
-        for hh, ll in zip(h, lab):
-            if ll not in labels:
-                handles.append(hh)
-                labels.append(ll)
-    if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=8, frameon=False)
+    _legend_beside(fig, axes[0], right)
     return fig
 
 
 def _grouped_bars(ax, table: pd.DataFrame, category_col: str, mean_col: str, std_col: str,
-                  colours: dict[str, str], category_fmt=str) -> None:
-    """Bars of ``mean_col`` with ``std_col`` error bars: one group per category, one bar per series."""
+                  colours: dict[str, str], category_fmt=str, labels: dict | None = None) -> bool:
+    """Bars of ``mean_col`` with ``std_col`` error bars: one group per category, one bar per series.
+
+    A bar of one trial has no error bar (a spread of one value is undefined) and is marked
+    "n = 1" instead. Returns whether anything was drawn; an empty panel says "no data".
+    """
+    table = table[table[mean_col].notna()] if mean_col in table else table.iloc[0:0]
     cats = sorted(table[category_col].dropna().unique())
+    if not cats:
+        _no_data(ax)
+        return False
     series = _series(table)
     width = 0.8 / max(1, len(series))
+    spread = table[std_col].fillna(0.0) if std_col in table else 0.0
+    top = float((table[mean_col] + spread).max())
+    positive = bool((table[mean_col] >= 0).all())
     for k, (ctrl, src) in enumerate(series):
         sub = table[(table["controller"] == ctrl) & (table["source"] == src)].set_index(category_col)
-        xs, means, stds = [], [], []
+        xs, means, stds, ones = [], [], [], []
         for i, c in enumerate(cats):
             if c in sub.index and not pd.isna(sub.loc[c, mean_col]):
-                xs.append(i - 0.4 + width * (k + 0.5))
+                x = i - 0.4 + width * (k + 0.5)
+                xs.append(x)
                 means.append(float(sub.loc[c, mean_col]))
-                s = sub.loc[c, std_col]
-                stds.append(0.0 if pd.isna(s) else float(s))
+                s = sub.loc[c, std_col] if std_col in sub else np.nan
+                n = int(sub.loc[c, "trials"]) if "trials" in sub else 2
+                stds.append(0.0 if pd.isna(s) or n < 2 else float(s))
+                if n == 1:
+                    ones.append((x, means[-1]))
         if not xs:
             continue
-        ax.bar(xs, means, width=width * 0.95, yerr=stds, capsize=3, color=colours[ctrl],
+        ax.bar(xs, means, width=width * 0.95, color=colours[ctrl],
                hatch=SIM_HATCH if src != "hardware" else None, edgecolor="white" if src != "hardware" else None,
-               label=f"{ctrl} ({src})", gid=f"bars:{ctrl}:{src}")
+               label=_label(labels, ctrl, src), gid=f"bars:{ctrl}:{src}")
+        spread = [(x, m, e) for x, m, e in zip(xs, means, stds) if e > 0]
+        if spread:  # error bars only where a spread exists (two trials or more)
+            ex, em, ee = zip(*spread)
+            ax.errorbar(ex, em, yerr=ee, fmt="none", ecolor="#222222", elinewidth=1, capsize=3,
+                        gid=f"std:{ctrl}:{src}")
+        for x, m in ones:
+            ax.annotate("n = 1", (x, max(m, 0.0)), xytext=(0, 2), textcoords="offset points", ha="center",
+                        va="bottom", fontsize=7, rotation=90 if len(series) > 3 else 0, gid="n=1")
     ax.set_xticks(range(len(cats)), [category_fmt(c) for c in cats])
+    if positive and top > 0:  # headroom for the "n = 1" marks
+        ax.set_ylim(0, top * 1.18)
+    return True
 
 
-def rotation_figure(rotation: pd.DataFrame, colours: dict[str, str]) -> Figure:
+def rotation_figure(rotation: pd.DataFrame, colours: dict[str, str], labels: dict | None = None) -> Figure:
     """Fig. 4: lateral drift and |angular error|, mean with sample-std error bars, per duration."""
-    fig, (ax_d, ax_a) = plt.subplots(1, 2, figsize=(9, 3.8))
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.3, top=0.9, wspace=0.25)
+    room = legend_width_in(_series_names(rotation[rotation["trials"] > 0], labels))
+    width = 7.4 + room
+    right = 1 - room / width
+    fig, (ax_d, ax_a) = plt.subplots(1, 2, figsize=(width, 3.4))
+    fig.subplots_adjust(left=0.08, right=right, bottom=0.17, top=0.88, wspace=0.3)
     table = rotation[rotation["trials"] > 0]
-    _grouped_bars(ax_d, table, "duration_s", "drift_m_mean", "drift_m_std", colours, lambda c: f"{c:g} s")
+    _grouped_bars(ax_d, table, "duration_s", "drift_m_mean", "drift_m_std", colours, lambda c: f"{c:g} s", labels)
     _grouped_bars(ax_a, table, "duration_s", "angle_error_deg_mean_abs", "angle_error_deg_std", colours,
-                  lambda c: f"{c:g} s")
+                  lambda c: f"{c:g} s", labels)
     ax_d.set_ylabel("drift (m)")
     ax_d.set_title("lateral drift")
     ax_a.set_ylabel("|angular error| (deg)")
     ax_a.set_title("angular error")
     for ax in (ax_d, ax_a):
         ax.set_xlabel("rotation duration")
-        ax.set_ylim(bottom=0)
-    _legend_below(fig, ax_d)
+    _legend_beside(fig, (ax_d, ax_a), right)
     return fig
 
 
-def walk_figure(velocity: pd.DataFrame, energy: pd.DataFrame, colours: dict[str, str]) -> Figure:
-    """Fig. 5: distance walked (commanded distance dotted), mean velocity and energy per metre."""
-    fig, (ax_dist, ax_vel, ax_en) = plt.subplots(1, 3, figsize=(12, 3.8))
-    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.3, top=0.9, wspace=0.3)
-    vel = velocity[velocity["trials"] > 0].copy()
-    if "velocity_m_s_std" not in vel:
-        vel["velocity_m_s_std"] = np.nan
+def walk_figure(velocity: pd.DataFrame, energy: pd.DataFrame, colours: dict[str, str],
+                labels: dict | None = None) -> Figure:
+    """Fig. 5: distance walked (commanded distance dotted), mean velocity and energy per metre.
+
+    The distance and velocity panels are drawn when walks were measured, the energy panel
+    when positive work was; a figure never holds an empty panel.
+    """
+    vel = velocity[velocity["trials"] > 0].copy() if not velocity.empty else velocity.copy()
+    en = energy[energy["trials"] > 0] if not energy.empty else energy
+    panels = (["distance", "velocity"] if not vel.empty else []) + (["energy"] if not en.empty else [])
+    panels = panels or ["velocity"]
+    room = legend_width_in(_series_names(pd.concat([t[["controller", "source"]] for t in (vel, en) if len(t)])
+                                         if len(vel) or len(en) else vel, labels))
+    width = 3.3 * len(panels) + 0.8 + room
+    right = 1 - room / width
+    fig, axes = plt.subplots(1, len(panels), figsize=(width, 3.4), squeeze=False)
+    fig.subplots_adjust(left=0.65 / width, right=right, bottom=0.17, top=0.88, wspace=0.4)
+    ax_of = dict(zip(panels, axes[0]))
 
     def fmt(c):
         return f"{c:g} m/s"
 
-    _grouped_bars(ax_dist, vel, "commanded_m_s", "distance_m_mean", "distance_m_std", colours, fmt)
-    _grouped_bars(ax_vel, vel, "commanded_m_s", "velocity_m_s_mean", "velocity_m_s_std", colours, fmt)
-    cats = sorted(vel["commanded_m_s"].dropna().unique())
-    for i, c in enumerate(cats):
-        dist = vel.loc[vel["commanded_m_s"] == c, "commanded_distance_m"].max()
-        ax_dist.hlines(dist, i - 0.45, i + 0.45, colors="black", linestyles=":", gid="commanded")
-        ax_vel.hlines(c, i - 0.45, i + 0.45, colors="black", linestyles=":", gid="commanded")
-    if not energy.empty:
-        _grouped_bars(ax_en, energy, "commanded_m_s", "energy_j_per_m_mean", "energy_j_per_m_std", colours, fmt)
-    ax_dist.set_ylabel("distance (m)")
-    ax_dist.set_title("distance walked (dotted: commanded)")
-    ax_vel.set_ylabel("mean velocity (m/s)")
-    ax_vel.set_title("velocity")
-    ax_en.set_ylabel("positive work per metre (J/m)")
-    ax_en.set_title("energy")
-    for ax in (ax_dist, ax_vel, ax_en):
+    if "distance" in ax_of:
+        ax_dist, ax_vel = ax_of["distance"], ax_of["velocity"]
+        _grouped_bars(ax_dist, vel, "commanded_m_s", "distance_m_mean", "distance_m_std", colours, fmt, labels)
+        _grouped_bars(ax_vel, vel, "commanded_m_s", "velocity_m_s_mean", "velocity_m_s_std", colours, fmt, labels)
+        cats = sorted(vel["commanded_m_s"].dropna().unique())
+        for i, c in enumerate(cats):
+            dist = vel.loc[vel["commanded_m_s"] == c, "commanded_distance_m"].max()
+            ax_dist.hlines(dist, i - 0.45, i + 0.45, colors="black", linestyles=":", gid="commanded")
+            ax_vel.hlines(c, i - 0.45, i + 0.45, colors="black", linestyles=":", gid="commanded")
+        ax_dist.set_ylim(0, max(ax_dist.get_ylim()[1], float(np.nanmax(vel["commanded_distance_m"])) * 1.12))
+        ax_vel.set_ylim(0, max(ax_vel.get_ylim()[1], max(cats) * 1.12))
+        ax_dist.set_ylabel("distance (m)")
+        ax_dist.set_title("distance walked (dotted: commanded)")
+        ax_vel.set_ylabel("mean velocity (m/s)")
+        ax_vel.set_title("velocity")
+    elif "velocity" in ax_of:
+        _no_data(ax_of["velocity"])
+    if "energy" in ax_of:
+        _grouped_bars(ax_of["energy"], en, "commanded_m_s", "energy_j_per_m_mean", "energy_j_per_m_std", colours,
+                      fmt, labels)
+        ax_of["energy"].set_ylabel("positive work per metre (J/m)")
+        ax_of["energy"].set_title("energy")
+    for ax in axes[0]:
         ax.set_xlabel("commanded velocity")
-    _legend_below(fig, ax_dist if vel.shape[0] else ax_en)
+    _legend_beside(fig, axes[0], right)
     return fig
 
 
-def _legend_below(fig: Figure, ax) -> None:
-    handles, labels = ax.get_legend_handles_labels()
-    if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=8, frameon=False)
+def save_figure(fig: Figure, directory: Path, name: str, formats=("png", "svg"), dpi: int = DPI) -> dict[str, Path]:
+    """Write ``fig`` as ``directory/name.<fmt>`` for each format and close it.
 
-
-def save_figure(fig: Figure, directory: Path, name: str, formats=("png", "svg"), dpi: int = 110) -> dict[str, Path]:
-    """Write ``fig`` as ``directory/name.<fmt>`` for each format and close it."""
+    SVG keeps its text as text (smaller, searchable, and about a third faster to write
+    than text as outlines).
+    """
     directory.mkdir(parents=True, exist_ok=True)
     paths = {}
     for fmt in formats:
         path = directory / f"{name}.{fmt}"
-        fig.savefig(path, dpi=dpi, format=fmt, metadata={"Date": None} if fmt == "svg" else None)
+        with matplotlib.rc_context({"svg.fonttype": "none"}):
+            fig.savefig(path, dpi=dpi, format=fmt, metadata={"Date": None} if fmt == "svg" else None)
         paths[fmt] = path
     plt.close(fig)
     return paths
@@ -246,6 +387,7 @@ __all__ = [
     "controller_colours",
     "push_grid_figure",
     "rotation_figure",
+    "series_labels",
     "safe_name",
     "save_figure",
     "success_impulse_figure",

@@ -11,20 +11,19 @@ import numpy as np
 import pandas as pd
 
 from sawbench.errors import ValidationError
-
-#: Trial statuses and what the report does with them.
-RUN = "done"  # run; counts in every metric
-NOT_RUN = "not_run"  # skipped by the stop rule; shown, never counted as a failure
-PENDING = "pending"  # planned, no record yet: the condition is incomplete
-EXCLUDED = ("aborted", "invalid")  # recorded but unusable; shown and excluded
+from sawbench.trials.trial import impulse_ns
+from sawbench.trials.fields import EXCLUDED, NOT_RUN, PENDING, REQUIRED_OUTCOMES, RUN  # noqa: F401 (re-exported)
 
 BASE_COLUMNS = ("campaign_id", "trial_id", "test", "controller", "source", "status")
-TEST_COLUMNS = {
-    "push": ("direction", "force_n", "duration_ms", "fell"),
-    "rotation": ("omega_rad_s", "duration_s", "angle_error_deg", "drift_m"),
-    "velocity": ("velocity_x_m_s", "velocity_y_m_s", "duration_s", "distance_m"),
-    "energy": ("velocity_x_m_s", "velocity_y_m_s", "duration_s", "distance_m", "positive_work_j"),
+#: The settings of each test's trials the report needs (from the schedule).
+SETTING_COLUMNS = {
+    "push": ("direction", "force_n", "duration_ms"),
+    "rotation": ("omega_rad_s", "duration_s"),
+    "velocity": ("velocity_x_m_s", "velocity_y_m_s", "duration_s"),
+    "energy": ("velocity_x_m_s", "velocity_y_m_s", "duration_s"),
 }
+#: Columns the report needs per test: the settings, then the outcomes a done record carries.
+TEST_COLUMNS = {t: SETTING_COLUMNS[t] + REQUIRED_OUTCOMES[t] for t in SETTING_COLUMNS}
 OPTIONAL_COLUMNS = (
     "impulse_ns", "measures_energy", "robot_mass_kg", "work_definition", "protocol",
     "protocol_hash", "recorded_at", "measured_force_n", "measured_duration_ms", "robot",
@@ -36,7 +35,10 @@ def _as_bool(series: pd.Series) -> pd.Series:
     """Map True/False/1/0/"true"/"false" to a nullable boolean; anything else is NA."""
     # 1/0 and 1.0/0.0 hash like True/False, so the bool keys cover them too.
     mapping = {True: True, False: False, "true": True, "false": False, "True": True, "False": False}
-    return series.map(lambda v: mapping.get(v, pd.NA) if not _isna(v) else pd.NA).astype("boolean")
+    try:
+        return series.map(mapping).astype("boolean")  # values not in the mapping become NA
+    except TypeError:  # an unhashable value somewhere: the slow path
+        return series.map(lambda v: mapping.get(v, pd.NA) if not _isna(v) else pd.NA).astype("boolean")
 
 
 def _isna(v) -> bool:
@@ -81,8 +83,8 @@ def prepare(records: pd.DataFrame, test: str | None = None) -> pd.DataFrame:
                 "measured_duration_ms"):
         df[col] = pd.to_numeric(df[col], errors="coerce")
     df["fell"] = _as_bool(df["fell"])
-    # The impulse is F * dt; recompute where the schedule did not carry it.
-    computed = df["force_n"] * df["duration_ms"] / 1000.0
+    # The impulse is F * dt (computed as the schedule computes it); recompute where the frame lacks it.
+    computed = impulse_ns(df["force_n"], df["duration_ms"])
     df["impulse_ns"] = df["impulse_ns"].where(df["impulse_ns"].notna(), computed)
     return df
 

@@ -11,6 +11,7 @@ import pandas as pd
 
 from sawbench.report.frame import RUN, prepare, status_counts
 from sawbench.report.stats import CONFIDENCE, wilson_interval
+from sawbench.trials.trial import impulse_ns
 
 PUSH_KEYS = ["controller", "source", "direction", "force_n", "duration_ms"]
 PUSH_COLUMNS = PUSH_KEYS + [
@@ -39,7 +40,7 @@ def push_success(records: pd.DataFrame, confidence: float = CONFIDENCE) -> pd.Da
     out = counts.merge(succ, on=PUSH_KEYS, how="left")
     out["successes"] = out["successes"].fillna(0).astype(int)
     out["trials"] = out.pop("run").astype(int)
-    out["impulse_ns"] = out["force_n"] * out["duration_ms"] / 1000.0
+    out["impulse_ns"] = impulse_ns(out["force_n"], out["duration_ms"])
     with np.errstate(invalid="ignore", divide="ignore"):
         out["success_rate"] = np.where(out["trials"] > 0, out["successes"] / out["trials"], np.nan)
     out["ci_low"], out["ci_high"] = wilson_interval(out["successes"], out["trials"], confidence)

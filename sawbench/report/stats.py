@@ -83,7 +83,10 @@ def continuous_test(a, b, kind: str = "welch") -> TestResult:
 
     Needs at least two values per group; otherwise the p-value is NaN and ``note``
     says why. Two constant, identical samples give p = 1 (no evidence of a difference)
-    rather than the NaN scipy would return.
+    rather than the NaN scipy would return. Two constant samples with different values
+    leave Welch's t undefined (a difference over a zero standard error): the statistic
+    and p-value are NaN and ``note`` says so; the difference itself is still reported by
+    the caller. (Mann-Whitney needs no variance and is computed as usual.)
     """
     if kind not in CONTINUOUS_TESTS:
         raise ValueError(f"unknown test {kind!r}; available: {', '.join(CONTINUOUS_TESTS)}")
@@ -97,7 +100,8 @@ def continuous_test(a, b, kind: str = "welch") -> TestResult:
         if np.ptp(x) == 0 and np.ptp(y) == 0:
             if x[0] == y[0]:
                 return TestResult(name, 0.0, 1.0, "both groups constant and equal")
-            return TestResult(name, math.inf, 0.0, "both groups constant, different values")
+            return TestResult(name, math.nan, math.nan,
+                              "both groups constant with different values: Welch's t is undefined (zero variance)")
         res = _st.ttest_ind(x, y, equal_var=False)
     else:
         res = _st.mannwhitneyu(x, y, alternative="two-sided")

@@ -1,7 +1,10 @@
 """``summary.json``: the versioned, documented output contract (docs/summary-json.md).
 
 Scripts read this file, so its names only change with ``SCHEMA_VERSION``. Numbers are
-written unrounded; NaN (undefined: no trials, std of one trial, no fit) is ``null``.
+written unrounded; NaN (undefined: no trials, std of one trial, no fit) is ``null``, and an
+infinite value (an odds ratio with a zero cell, a ratio over zero) is the string ``"inf"`` or
+``"-inf"``, the same value the CSV tables and the HTML show. The ``verdict`` rows carry a
+``reason`` for every undefined number they hold.
 """
 from __future__ import annotations
 
@@ -13,10 +16,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from sawbench.report import stats, tolerance
+from sawbench.report import stats, tolerance, verdict
 
 SCHEMA = "sawbench.summary"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+INF, NEG_INF = "inf", "-inf"
 
 #: The contract's row fields per table; extra columns of the metric tables follow them.
 CONTRACT_FIELDS = {
@@ -50,14 +54,28 @@ METHODS = {
               "transport = W / (m g d) with g = 9.80665 m/s^2 where the robot mass is known",
     "comparisons": f"{stats.FISHER} on success per condition and pooled over shared conditions; "
                    f"{stats.WELCH} or {stats.MANN_WHITNEY} on per-trial values (named per row); "
-                   "p_value_holm = Holm-adjusted over the rows of the same kind",
-    "sim_vs_hardware": "difference = hardware - sim; flagged when p < 0.05 or |difference| / |hardware| "
+                   "p_value_holm = Holm-adjusted over the rows of the same kind in the Holm family "
+                   "(in_holm_family); per-condition Fisher tests are descriptive, outside it (at most one "
+                   "failure per condition with stop-at-first-failure, so p >= 1/6 with 5 trials)",
+    "verdict": "per metric, group and pair of sides: both values, the effect (a - b, or a / b for impulse "
+               "tolerance) with its 95% interval, the named test and its Holm-adjusted p over the headline "
+               "tests of one kind; a side is named better only when the interval excludes no difference",
+    "sim_vs_hardware": "difference = hardware - sim; flagged when p_value_holm < 0.05 or |difference| / |hardware| "
                        ">= 0.10",
 }
 
 
+#: The fields of a ``verdict`` row, in order (docs/summary-json.md); defined with the rows, in verdict.py.
+VERDICT_FIELDS = verdict.VERDICT_FIELDS
+#: The metrics a verdict row may name (docs/summary-json.md).
+VERDICT_METRICS = tuple(verdict.METRICS)
+#: Verdict fields that hold numbers: each is a number, "inf"/"-inf", or null with a ``reason``.
+VERDICT_NUMBERS = ("value_a", "value_b", "estimate", "ci_low", "ci_high", "p_value", "p_value_holm")
+VERDICT_EFFECTS = ("difference", "ratio")
+
+
 def jsonable(value):
-    """Convert numpy/pandas scalars to JSON types; NaN/NA/inf become None."""
+    """Convert numpy/pandas scalars to JSON types: NaN/NA become None, +-inf the strings "inf"/"-inf"."""
     if value is None or value is pd.NA or value is pd.NaT:
         return None
     if isinstance(value, (bool, np.bool_)):
@@ -66,6 +84,8 @@ def jsonable(value):
         return int(value)
     if isinstance(value, (float, np.floating)):
         v = float(value)
+        if math.isinf(v):
+            return INF if v > 0 else NEG_INF
         return v if math.isfinite(v) else None
     if isinstance(value, (pd.Timestamp, datetime)):
         return value.isoformat()
@@ -83,9 +103,74 @@ def table_rows(name: str, table: pd.DataFrame) -> list[dict]:
     return [{c: jsonable(v) for c, v in zip(cols, row)} for row in table[cols].itertuples(index=False)]
 
 
+def _undefined(value) -> bool:
+    return value is None or (isinstance(value, float) and math.isnan(value))
+
+
+def verdict_rows(rows) -> list[dict]:
+    """The verdict rows as ``summary.json`` writes them: contract fields in order, JSON values.
+
+    ``rows`` is a list of dicts (or a DataFrame) with the fields of ``VERDICT_FIELDS``.
+    Infinite numbers become "inf"/"-inf"; undefined ones null. Every row gets a ``reason``
+    (null when all its numbers are defined); a row that leaves a number undefined without
+    saying why gets a reason naming the undefined fields, so no null is ever silent.
+    """
+    if isinstance(rows, pd.DataFrame):
+        rows = rows.to_dict("records")
+    fields = VERDICT_FIELDS
+    out = []
+    for row in rows or []:
+        row = dict(row)
+        doc = {f: jsonable(row.get(f)) for f in fields}
+        doc.update({k: jsonable(v) for k, v in row.items() if k not in doc})
+        missing = [f for f in VERDICT_NUMBERS if doc[f] is None]
+        if missing and not doc.get("reason"):
+            doc["reason"] = "undefined: " + ", ".join(missing)
+        out.append(doc)
+    return out
+
+
+def verdict_problems(rows: list[dict]) -> list[str]:
+    """Where serialised verdict rows break the documented contract (empty when they keep it).
+
+    Each problem names the row (index, metric, group) and the field.
+    """
+    fields = VERDICT_FIELDS
+    problems = []
+    for i, row in enumerate(rows):
+        where = f"verdict[{i}] ({row.get('metric')}, {row.get('group')})"
+        if list(row)[: len(fields)] != fields:
+            problems.append(f"{where}: fields must start with {', '.join(fields)}")
+        if row.get("metric") not in VERDICT_METRICS:
+            problems.append(f"{where}: metric {row.get('metric')!r} is not one of {', '.join(VERDICT_METRICS)}")
+        if row.get("effect") not in VERDICT_EFFECTS:
+            problems.append(f"{where}: effect {row.get('effect')!r} is not 'difference' or 'ratio'")
+        for f in ("group", "a", "b", "unit", "test", "statement"):
+            if not isinstance(row.get(f), str):
+                problems.append(f"{where}: {f} must be a string, got {row.get(f)!r}")
+        for f in VERDICT_NUMBERS:
+            v = row.get(f)
+            if v is None:
+                if not row.get("reason"):
+                    problems.append(f"{where}: {f} is null without a reason")
+            elif isinstance(v, str):
+                if v not in (INF, NEG_INF):
+                    problems.append(f"{where}: {f} is the string {v!r}; only 'inf' and '-inf' are allowed")
+            elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                problems.append(f"{where}: {f} must be a finite number, 'inf', '-inf' or null, got {v!r}")
+        better = row.get("better")
+        if better is not None and better not in (row.get("a"), row.get("b")):
+            problems.append(f"{where}: better {better!r} is neither a ({row.get('a')!r}) nor b ({row.get('b')!r})")
+        for f in ("p_value", "p_value_holm"):
+            v = row.get(f)
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and not 0.0 <= v <= 1.0:
+                problems.append(f"{where}: {f} = {v} is not a probability")
+    return problems
+
+
 def build_summary(tables: dict[str, pd.DataFrame], campaigns: list[dict], warnings: pd.DataFrame,
-                  sawbench_version: str, generated_at: datetime | None = None) -> dict:
-    """Assemble the summary document from the metric tables and campaign headers."""
+                  sawbench_version: str, generated_at: datetime | None = None, verdict=None) -> dict:
+    """Assemble the summary document from the metric tables, campaign headers and verdict rows."""
     doc = {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
@@ -93,6 +178,7 @@ def build_summary(tables: dict[str, pd.DataFrame], campaigns: list[dict], warnin
         "generated_at": (generated_at or datetime.now(timezone.utc)).isoformat(),
         "campaigns": jsonable(campaigns),
         "methods": METHODS,
+        "verdict": verdict_rows(verdict),
     }
     for name in ("push", "impulse_tolerance", "rotation", "velocity", "energy", "comparisons", "sim_vs_hardware"):
         doc[name] = table_rows(name, tables.get(name, pd.DataFrame()))

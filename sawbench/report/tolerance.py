@@ -14,6 +14,12 @@ splits all successes from all failures, so no finite maximum-likelihood estimate
 the bracketing impulses are given), ``slope_not_negative`` (success does not fall with
 impulse). An estimate outside the tested impulse range is kept but flagged
 (``extrapolated_50`` / ``extrapolated_90``).
+
+An impulse cannot be negative. A weak fit can put J_p below zero: then J_p is not given
+(NaN, with ``note``); when that is J50 the status is ``below_tested_range`` (the fit puts
+the success probability below 50 % at every tested impulse; ``bracket_high_ns`` is the
+lowest impulse tested). A Fieller lower bound below zero is clipped to 0 (the interval
+intersected with the impulses that exist, which keeps its coverage) and ``note`` says so.
 """
 from __future__ import annotations
 
@@ -31,7 +37,7 @@ TOLERANCE_COLUMNS = [
     "controller", "source", "direction", "duration_ms", "impulse_ns_50", "ci_low", "ci_high",
     "impulse_ns_90", "ci90_low", "ci90_high", "status", "levels", "trials", "successes",
     "impulse_min_ns", "impulse_max_ns", "bracket_low_ns", "bracket_high_ns",
-    "extrapolated_50", "extrapolated_90", "intercept", "slope_per_ns", "method",
+    "extrapolated_50", "extrapolated_90", "intercept", "slope_per_ns", "method", "note",
 ]
 
 
@@ -121,7 +127,7 @@ def tolerance_from_levels(levels: pd.DataFrame, confidence: float = CONFIDENCE) 
                ci90_high=nan, levels=len(levels), trials=int(levels["trials"].sum()),
                successes=int(levels["successes"].sum()), impulse_min_ns=nan, impulse_max_ns=nan,
                bracket_low_ns=nan, bracket_high_ns=nan, extrapolated_50=False,
-               extrapolated_90=False, intercept=nan, slope_per_ns=nan, method=METHOD)
+               extrapolated_90=False, intercept=nan, slope_per_ns=nan, method=METHOD, note="")
     if row["trials"] == 0:
         return {**row, "status": "no_trials"}
     x = levels["impulse_ns"].to_numpy(float)
@@ -148,12 +154,22 @@ def tolerance_from_levels(levels: pd.DataFrame, confidence: float = CONFIDENCE) 
     row["intercept"], row["slope_per_ns"] = b0, b1
     if b1 >= 0:
         return {**row, "status": "slope_not_negative"}
+    notes = []
     for p, key, lo_key, hi_key, ex_key in ((0.5, "impulse_ns_50", "ci_low", "ci_high", "extrapolated_50"),
                                            (0.9, "impulse_ns_90", "ci90_low", "ci90_high", "extrapolated_90")):
         jp = impulse_at(p, b0, b1)
-        row[key] = jp
-        row[lo_key], row[hi_key] = fieller_interval(p, b0, b1, cov, confidence)
+        if jp <= 0:
+            notes.append(f"fitted J{round(p * 100)} is {jp:.3g} N·s, below zero: not an impulse, not given")
+            continue
+        lo, hi = fieller_interval(p, b0, b1, cov, confidence)
+        if lo < 0:
+            notes.append(f"J{round(p * 100)} interval lower bound {lo:.3g} N·s clipped to 0")
+            lo = 0.0
+        row[key], row[lo_key], row[hi_key] = jp, lo, hi
         row[ex_key] = bool(jp < x.min() or jp > x.max())
+    row["note"] = "; ".join(notes)
+    if math.isnan(row["impulse_ns_50"]):
+        return {**row, "status": "below_tested_range", "bracket_high_ns": float(x.min())}
     return {**row, "status": "ok"}
 
 

@@ -12,6 +12,7 @@ shows what was recorded.
 from __future__ import annotations
 
 import secrets
+import tempfile
 import threading
 from collections import OrderedDict
 from pathlib import Path
@@ -25,7 +26,9 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from ..campaign import Campaign, load_campaign
 from ..errors import CampaignError, SawbenchError, StoreBusy, ValidationError
 from ..records import RecordConflict, Store, record_trial
+from ..records.outcome import parse_log_window
 from ..templating import environment
+from ..trials.trial import Trial
 from . import forms, views
 from .security import (
     CSRF_COOKIE, CSRF_FIELD, MAX_BODY_BYTES, MAX_FORM_FIELDS, SECURITY_HEADERS, SHEET_CSP, TOKEN_COOKIE, BodyLimit,
@@ -136,7 +139,7 @@ def create_app(campaign_dir: str | Path, *, require_token: bool, token: str | No
             return page(request, "message.html.j2", title="All trials recorded",
                         text="Every planned trial of the campaign has a record.", flash=flashes.get(done))
         query = "?" + urlencode({"done": done}) if done in flashes else ""
-        return RedirectResponse(f"/trial/{quote(nxt['trial_id'], safe='')}{query}", status_code=303)
+        return RedirectResponse(f"/trial/{quote(nxt.trial_id, safe='')}{query}", status_code=303)
 
     @app.get("/trials", response_class=HTMLResponse)
     def trials(request: Request):
@@ -151,39 +154,54 @@ def create_app(campaign_dir: str | Path, *, require_token: bool, token: str | No
         return trial_form(request, row, current, values, flash=flashes.get(done),
                           operator=unquote(request.cookies.get(OPERATOR_COOKIE, "")))
 
-    def trial_form(request: Request, row: dict, current, values: dict, *, status: int = 200,
+    def trial_form(request: Request, row: Trial, current, values: dict, *, status: int = 200,
                    errors: forms.FormErrors | None = None, conflict=None, flash=None, reason: str = "",
                    operator: str = "", submitted: dict | None = None) -> HTMLResponse:
         errors = errors or forms.FormErrors()
-        outcome = forms.outcome_fields(row["test"], values)
+        outcome = forms.outcome_fields(row.test, values)
         extra = forms.text_fields(values, default_operator=operator)
-        for f in outcome + extra:
+        log_inputs = forms.log_fields(row, values)
+        for f in outcome + extra + log_inputs:
             f.errors = errors.fields.get(f.name, [])
         _, n_pending = views.next_pending(campaign)
         return page(request, "trial.html.j2", status=status, row=row, settings=views.trial_settings(campaign, row),
                     procedure=views.procedure_text(campaign, row), stop_rule=views.stop_rule_of(campaign, row),
                     current=current, current_view=views.record_view(current) if current else [],
                     version=current.version if current else 0, primary=[f for f in outcome if f.primary],
-                    secondary=[f for f in outcome if not f.primary], extra=extra, errors=errors,
+                    secondary=[f for f in outcome if not f.primary], extra=extra, log_inputs=log_inputs, errors=errors,
                     reason_errors=errors.fields.get("reason", []), reason=reason, conflict=conflict,
                     submitted=submitted or {}, flash=flash, total=len(campaign.schedule), n_pending=n_pending)
 
     @app.post("/trial/{trial_id}", response_class=HTMLResponse)
     async def submit(request: Request, trial_id: str):
         row = _row(campaign, trial_id)
-        form = await request.form(max_files=0, max_fields=MAX_FORM_FIELDS, max_part_size=max_body_bytes)
+        form = await request.form(max_files=1, max_fields=MAX_FORM_FIELDS, max_part_size=max_body_bytes)
         fields: dict[str, str] = {}
+        upload = None
         for k, v in form.multi_items():
             if isinstance(v, str):
                 fields[k] = v  # a repeated field: the last one wins, as with a repeated --set
+            elif k != "log":
+                await form.close()
+                return message(request, 400, "Form refused", "Only a motor log can be uploaded with a trial's form.")
+            elif v.filename:
+                upload = v
         if not csrf.valid(request.state.csrf_cookie, fields.get(CSRF_FIELD)):
+            await form.close()
             return message(request, 403, "Form expired",
                            "This form could not be verified (it is old, or came from another site). "
                            "Open the trial again and re-enter the values.")
-        return await run_in_threadpool(_record, request, row, fields)
+        try:
+            with tempfile.TemporaryDirectory(prefix="sawbench-upload-") as tmp:
+                log = await _save_upload(upload, Path(tmp)) if upload is not None else None
+                return await run_in_threadpool(_record, request, row, fields, log,
+                                               Path(upload.filename).name if upload is not None else None)
+        finally:
+            await form.close()
 
-    def _record(request: Request, row: dict, fields: dict[str, str]) -> Response:
-        trial_id = row["trial_id"]
+    def _record(request: Request, row: Trial, fields: dict[str, str], log: Path | None = None,
+                log_name: str | None = None) -> Response:
+        trial_id = row.trial_id
         try:
             expected = int(fields.get("version", ""))
             if expected < 0:
@@ -193,7 +211,8 @@ def create_app(campaign_dir: str | Path, *, require_token: bool, token: str | No
                            "open the trial again.")
         reason = fields.get("reason", "")
         allow = fields.get("allow_suspicious", "") in ("1", "on", "yes", "true")
-        values = {k: v for k, v in fields.items() if k not in forms.META_FIELDS}
+        window_text = fields.get("log_window_s", "").strip()
+        values = {k: v for k, v in fields.items() if k not in forms.META_FIELDS and k != "log_window_s"}
         operator = values.get("operator", "")
 
         def conflict(current) -> HTMLResponse:
@@ -206,8 +225,11 @@ def create_app(campaign_dir: str | Path, *, require_token: bool, token: str | No
         if (current.version if current else 0) != expected:
             return conflict(current)
         try:
+            window = parse_log_window(window_text)
+            if window is not None and log is None:
+                raise ValidationError("log_window_s: a walking window goes with a motor log; choose the log file")
             stored = record_trial(campaign, trial_id, values, reason=reason or None, allow_suspicious=allow,
-                                  expected_version=expected)
+                                  expected_version=expected, log=log, window_s=window)
         except RecordConflict as exc:
             return conflict(exc.current)
         except ValidationError as exc:
@@ -215,7 +237,11 @@ def create_app(campaign_dir: str | Path, *, require_token: bool, token: str | No
                 now = store.latest(trial_id)
             if (now.version if now else 0) != expected:  # recorded between our check and the write
                 return conflict(now)
-            errors = forms.explain(row, values, exc, correction=current is not None, reason=reason)
+            if log is not None and str(log) in str(exc):  # the log itself: at its input, under its own name
+                errors = forms.FormErrors()
+                errors.add("log", str(exc).replace(str(log), str(log_name)).replace("\n  - ", "; "))
+            else:
+                errors = forms.explain(row, values, exc, correction=current is not None, reason=reason)
             return trial_form(request, row, current, values, status=422, errors=errors, reason=reason,
                               operator=operator)
         first = stored[0]
@@ -271,7 +297,18 @@ def create_app(campaign_dir: str | Path, *, require_token: bool, token: str | No
     return app
 
 
-def _row(campaign: Campaign, trial_id: str) -> dict:
+async def _save_upload(upload, folder: Path) -> Path:
+    """Write an uploaded log into ``folder`` under a safe name that keeps its suffixes (the format)."""
+    name = Path(upload.filename or "log").name
+    suffixes = "".join(s for s in Path(name).suffixes[-2:] if s.replace(".", "").isalnum())
+    dest = folder / f"upload{suffixes}"
+    with open(dest, "wb") as out:
+        while chunk := await upload.read(1 << 20):
+            out.write(chunk)
+    return dest
+
+
+def _row(campaign: Campaign, trial_id: str) -> Trial:
     try:
         return campaign.trial(trial_id)
     except CampaignError:

@@ -1,31 +1,26 @@
 """The outcome form of a trial, generated from the record models, and its error messages.
 
-The form adds no validation of its own: what it submits goes through
-:func:`sawbench.records.prepare_record`, the path of ``record --set``, the interactive
+The form adds no validation of its own: what it submits goes through the one write
+path (:func:`sawbench.records.write_entries`), like ``record --set``, the interactive
 walk and the CSV import, so all of them accept and refuse the same values. This module
-only (a) describes the inputs, from ``OUTCOME_FIELDS`` and the pydantic field types and
-bounds of the record models, and (b) places a refusal's messages next to the fields
-they concern, re-running the same parse and plausibility functions one field at a time
-(as the interactive walk does) to find out which field each message belongs to.
+only (a) describes the inputs, from the field registry (:mod:`sawbench.trials.fields`:
+types, labels, hints and limits declared on the record models), and (b) places a
+refusal's messages next to the fields they concern, re-running the same parse and
+plausibility functions one field at a time (as the interactive walk does) to find out
+which field each message belongs to.
 """
 from __future__ import annotations
 
-import types
-import typing
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from ..errors import ValidationError
-from ..records import OUTCOME_FIELDS, RECORD_TYPES
-from ..records.outcome import STATUSES, parse_outcome, screen_outcome
-from ..records.session import QUESTIONS
+from ..records.outcome import parse_outcome, screen_outcome
+from ..trials.fields import STATUSES, TEXT_FIELDS, entered_fields
+from ..trials.trial import Trial
 
 #: Form fields that are not outcome values (handled by the app itself).
 META_FIELDS = ("csrf", "version", "reason", "allow_suspicious")
-#: Free-text fields the form offers next to the outcome fields (accepted by parse_outcome).
-TEXT_FIELDS = ("status", "operator", "notes")
-
-_UNITS = {"_deg": "deg", "_m": "m", "_n": "N", "_ms": "ms", "_j": "J", "_s": "s"}
 
 
 @dataclass
@@ -41,6 +36,7 @@ class FormField:
     value: str = ""
     choices: list[str] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
+    accept: str = ""          # file types of a file input
 
     @property
     def input_mode(self) -> str:
@@ -48,54 +44,43 @@ class FormField:
         return {"integer": "numeric", "number": "decimal"}.get(self.kind, "text")
 
 
-def _base_type(annotation) -> type:
-    """``Optional[X]`` -> ``X`` (the record models wrap every outcome in Optional)."""
-    origin = typing.get_origin(annotation)
-    if origin in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(annotation) if a is not type(None)]
-        return args[0] if len(args) == 1 else str
-    return annotation
-
-
-def _bounds(info) -> tuple[float | None, float | None]:
-    lo = hi = None
-    for m in info.metadata:
-        lo = getattr(m, "ge", lo) if getattr(m, "ge", None) is not None else lo
-        hi = getattr(m, "le", hi) if getattr(m, "le", None) is not None else hi
-    return lo, hi
-
-
-def _humanize(name: str) -> str:
-    for suffix, unit in _UNITS.items():
-        if name.endswith(suffix):
-            return f"{name[: -len(suffix)].replace('_', ' ').capitalize()} ({unit})"
-    return name.replace("_", " ").capitalize()
-
-
 def outcome_fields(test: str, values: Mapping[str, str] | None = None) -> list[FormField]:
-    """The outcome inputs of a ``test`` trial, in the order the interactive walk asks them.
+    """The outcome inputs of a ``test`` trial: the ones the interactive walk asks first, in its order.
 
-    Types and bounds come from the record model (``RECORD_TYPES[test]``); labels from the
-    interactive walk's questions where it asks the field; every field of
-    ``OUTCOME_FIELDS[test]`` is offered (the CSV import accepts them all).
+    Every field people enter is offered (the CSV import accepts them all); kinds, labels,
+    hints and limits come from the field registry.
     """
     values = values or {}
-    model = RECORD_TYPES[test]
-    asked = {name: (text, optional) for name, text, optional in QUESTIONS.get(test, [])}
+    ordered = sorted(entered_fields(test), key=lambda f: f.ask is None)  # stable: declaration order within
     out = []
-    for name in sorted(OUTCOME_FIELDS[test], key=lambda n: (n not in asked, list(asked).index(n) if n in asked else 0)):
-        info = model.model_fields[name]
-        base = _base_type(info.annotation)
-        kind = "yesno" if base is bool else "integer" if base is int else "number" if base is float else "text"
-        lo, hi = _bounds(info)
-        hint = f"{lo:g} to {hi:g}" if lo is not None and hi is not None else ""
-        text, optional = asked.get(name, (None, True))
-        if text is None:
-            text = _humanize(name) + " (blank if not measured)"
-        out.append(FormField(name=name, label=text, kind=kind, required=not optional, primary=name in asked,
-                             hint=hint, value=str(values.get(name, "") or ""),
-                             choices=["yes", "no"] if kind == "yesno" else []))
+    for f in ordered:
+        hint = "; ".join(x for x in (f.hint, f.limits_text if f.kind in ("number", "integer") else "") if x)
+        out.append(FormField(name=f.name, label=f.title, kind=f.kind, required=f.ask == "required",
+                             primary=f.ask is not None, hint=hint, value=str(values.get(f.name, "") or ""),
+                             choices=["yes", "no"] if f.kind == "yesno" else []))
     return out
+
+
+#: The file types a motor log can have (see docs/logs.md).
+LOG_ACCEPT = ".csv,.csv.gz,.parquet,.pkl,.pickle"
+
+
+def log_fields(trial: Trial, values: Mapping[str, str] | None = None) -> list[FormField]:
+    """The motor-log upload and its walking window, for walks that measure energy (else none).
+
+    The write path computes the energy fields from the uploaded log, as it does for
+    ``record --log``.
+    """
+    if not trial.takes_energy:
+        return []
+    values = values or {}
+    return [
+        FormField("log", "Motor log of the walk (for the energy)", "file", False, False,
+                  hint="CSV, Parquet or a roadrunner pickle; the energy is computed from it", accept=LOG_ACCEPT),
+        FormField("log_window_s", "Walking window of the log (s)", "text", False, False,
+                  hint="START:END, e.g. 2.0:12.0; blank: from the log's command column",
+                  value=str(values.get("log_window_s") or "")),
+    ]
 
 
 def text_fields(values: Mapping[str, str] | None = None, default_operator: str = "") -> list[FormField]:
@@ -112,7 +97,7 @@ def text_fields(values: Mapping[str, str] | None = None, default_operator: str =
 def record_values(record) -> dict[str, str]:
     """A stored record's outcome as form text (to prefill a correction)."""
     out = {}
-    for name in OUTCOME_FIELDS[record.test] + ["status", "operator", "notes"]:
+    for name in [f.name for f in entered_fields(record.test)] + list(TEXT_FIELDS):
         v = getattr(record, name, None)
         if v is None:
             continue
@@ -152,14 +137,14 @@ def _owner(message: str, names: list[str]) -> tuple[str | None, str]:
     return None, message
 
 
-def explain(row: Mapping[str, Any], values: Mapping[str, str], exc: ValidationError, *,
+def explain(row: Trial, values: Mapping[str, str], exc: ValidationError, *,
             correction: bool, reason: str) -> FormErrors:
-    """Place the messages of a refusal by ``prepare_record`` next to their fields.
+    """Place the messages of a refusal by the write path next to their fields.
 
     ``values`` are the outcome texts that were submitted; ``exc`` is the refusal.
     """
-    test = row["test"]
-    names = list(OUTCOME_FIELDS[test]) + list(TEXT_FIELDS)
+    test = row.test
+    names = [f.name for f in entered_fields(test)] + list(TEXT_FIELDS) + ["log_window_s", "log"]
     errors = FormErrors()
     # 1. unparsable values, one field at a time (parse_outcome reports fields independently)
     for key, raw in values.items():
@@ -168,7 +153,7 @@ def explain(row: Mapping[str, Any], values: Mapping[str, str], exc: ValidationEr
         except ValueError as e:
             owner, msg = _owner(str(e), names)
             errors.add(owner if owner == key else None, msg if owner == key else str(e))
-    # 2. impossible or suspicious combinations, as prepare_record checks them
+    # 2. impossible or suspicious combinations, as the write path checks them
     if not errors:
         try:
             _, suspicions = screen_outcome(row, values)
@@ -180,7 +165,7 @@ def explain(row: Mapping[str, Any], values: Mapping[str, str], exc: ValidationEr
                 owner, _ = _owner(s, names)
                 errors.add(owner, s + " (check the units)")
             errors.suspicious = bool(suspicions)
-    # 3. a correction without a reason (prepare_record's rule, placed at the reason field)
+    # 3. a correction without a reason (the write path's rule, placed at the reason field)
     if not errors and correction and not reason.strip():
         errors.add("reason", "this trial already has a record: a correction needs a reason")
     # 4. the record model's own checks (ranges, required outcomes)

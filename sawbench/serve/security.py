@@ -16,6 +16,7 @@ import hashlib
 import hmac
 import ipaddress
 import secrets
+import tempfile
 from typing import Awaitable, Callable
 
 #: An ASGI application: ``await app(scope, receive, send)``.
@@ -26,6 +27,11 @@ CSRF_COOKIE = "sawbench_csrf"
 CSRF_FIELD = "csrf"
 #: Largest request body accepted (a trial form is well under 2 KiB).
 MAX_BODY_BYTES = 64 * 1024
+#: Largest body of a trial form that uploads a motor log (multipart POST to /trial/ID): a
+#: 10-minute walk logged at 1 kHz for 20 motors is about 100 MB of CSV. Bodies above
+#: MAX_BODY_BYTES are spooled to a temporary file, never held in memory whole.
+MAX_UPLOAD_BYTES = 256 * 1024 * 1024
+_SPOOL_BYTES = 1024 * 1024
 #: Most form fields accepted in one POST (a form has about a dozen).
 MAX_FORM_FIELDS = 64
 
@@ -108,46 +114,62 @@ class BodyLimit:
     buffered whole. A body within the limit is handed on unchanged.
     """
 
-    def __init__(self, app: ASGIApp, max_bytes: int = MAX_BODY_BYTES):
-        self.app, self.max_bytes = app, max_bytes
+    def __init__(self, app: ASGIApp, max_bytes: int = MAX_BODY_BYTES, upload_max_bytes: int = MAX_UPLOAD_BYTES):
+        self.app, self.max_bytes, self.upload_max_bytes = app, max_bytes, upload_max_bytes
+
+    def limit(self, scope) -> int:
+        """The limit for this request: the upload limit for a trial form's multipart POST."""
+        headers = dict(scope.get("headers", []))
+        if (scope.get("method") == "POST" and scope.get("path", "").startswith("/trial/")
+                and headers.get(b"content-type", b"").startswith(b"multipart/form-data")):
+            return max(self.max_bytes, self.upload_max_bytes)
+        return self.max_bytes
 
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
+        limit = self.limit(scope)
         for name, value in scope.get("headers", []):
             if name == b"content-length":
                 try:
-                    too_big = int(value) > self.max_bytes
+                    too_big = int(value) > limit
                 except ValueError:
                     await _plain(send, 400, b"bad Content-Length")
                     return
                 if too_big:
                     await _plain(send, 413, b"request too large")
                     return
-        chunks, size = [], 0
-        while True:
-            message = await receive()
-            if message["type"] != "http.request":  # the client went away
-                return
-            chunks.append(message.get("body", b""))
-            size += len(chunks[-1])
-            if size > self.max_bytes:
-                await _plain(send, 413, b"request too large")
-                return
-            if not message.get("more_body", False):
-                break
-        body = b"".join(chunks)
-        replayed = False
+        spool = tempfile.SpooledTemporaryFile(max_size=_SPOOL_BYTES)
+        try:
+            size = 0
+            while True:
+                message = await receive()
+                if message["type"] != "http.request":  # the client went away
+                    return
+                chunk = message.get("body", b"")
+                size += len(chunk)
+                if size > limit:
+                    await _plain(send, 413, b"request too large")
+                    return
+                spool.write(chunk)
+                if not message.get("more_body", False):
+                    break
+            spool.seek(0)
+            done = False
 
-        async def replay():
-            nonlocal replayed
-            if not replayed:
-                replayed = True
-                return {"type": "http.request", "body": body, "more_body": False}
-            return await receive()  # after the body: wait for the disconnect, as the server would
+            async def replay():
+                nonlocal done
+                if not done:
+                    chunk = spool.read(_SPOOL_BYTES)
+                    more = len(chunk) == _SPOOL_BYTES and spool.tell() < size
+                    done = not more
+                    return {"type": "http.request", "body": chunk, "more_body": more}
+                return await receive()  # after the body: wait for the disconnect, as the server would
 
-        await self.app(scope, replay, send)
+            await self.app(scope, replay, send)
+        finally:
+            spool.close()
 
 
 async def _plain(send, status: int, body: bytes) -> None:

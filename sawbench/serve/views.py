@@ -7,25 +7,24 @@ from typing import Any
 
 from ..campaign import Campaign
 from ..campaign.sheets import setting_texts, sheet_layout
-from ..records import OUTCOME_FIELDS, Store, load_records, pending_trials
+from ..records import Store, load_records, pending_trials
 from ..records.progress import progress_table
+from ..trials.fields import OUTCOME_FIELDS
+from ..trials.trial import Trial
 
 
-def trial_settings(campaign: Campaign, row: dict) -> list[tuple[str, str]]:
+def trial_settings(campaign: Campaign, row: Trial) -> list[tuple[str, str]]:
     """(heading, value) pairs of a trial's settings, worded as on the printed sheet."""
-    protocol = campaign.protocol_of(row)
-    energy = row.get("measures_energy") == "true" or row["test"] == "energy"
-    headers = sheet_layout(row["test"], protocol, energy)["setting_headers"]
+    headers = sheet_layout(row.test, campaign.protocol_of(row), row.takes_energy)["setting_headers"]
     return list(zip(headers, setting_texts(row)))
 
 
-def procedure_text(campaign: Campaign, row: dict) -> str:
+def procedure_text(campaign: Campaign, row: Trial) -> str:
     """The procedure paragraph of the trial's printed sheet."""
-    energy = row.get("measures_energy") == "true" or row["test"] == "energy"
-    return sheet_layout(row["test"], campaign.protocol_of(row), energy)["procedure"]
+    return sheet_layout(row.test, campaign.protocol_of(row), row.takes_energy)["procedure"]
 
 
-def next_pending(campaign: Campaign) -> tuple[dict | None, int]:
+def next_pending(campaign: Campaign) -> tuple[Trial | None, int]:
     """The first pending trial in schedule order (None when all are recorded), and how many are pending."""
     with Store.open(campaign.path) as store:
         pending = pending_trials(campaign, store)
@@ -105,9 +104,8 @@ def sheet_files(campaign: Campaign) -> dict[str, Path]:
     return {p.name: p for p in sorted(folder.glob("*.html")) if p.is_file()}
 
 
-def stop_rule_of(campaign: Campaign, row: dict) -> str:
+def stop_rule_of(campaign: Campaign, row: Trial) -> str:
     """The stop rule text of a push trial's protocol ('' for other tests)."""
     from ..campaign.sheets import STOP_RULE_TEXT
-    rule = row.get("stop_rule") or ""
-    return STOP_RULE_TEXT.get(rule, "") if row["test"] == "push" else ""
+    return STOP_RULE_TEXT.get(row.stop_rule, "") if row.test == "push" else ""
 

@@ -7,13 +7,15 @@ operator would write down (plus simulation-only ``details``):
   horizontally at the rope point with ``force_n`` for ``duration_ms`` along the robot's
   heading frame *at push onset*, then watch the recovery window; a fall is judged by the
   robot profile's fall criteria (:meth:`SimRobot.fall_reason`).
-- rotation: stand, command the yaw rate for the duration, stand again and wait; the
-  rotation is the unwrapped base yaw change, the drift the furthest sole point outside
-  the start circle (centred on the base's start position on the ground).
-- velocity: stand, command the velocity for the duration, stand again and wait; the
-  distance is the displacement of the base on the ground plane (the tape runs from the
-  base's start mark to its end position), projected on the commanded direction in the
-  heading frame at the start (signed), the lateral offset its perpendicular part.
+- rotation: stand for the protocol's ``settle_s``, command the yaw rate for the
+  duration, stand again and wait; the rotation is the unwrapped base yaw change, the
+  drift the furthest sole point outside the start circle (centred on the base's start
+  position on the ground).
+- velocity: stand for the protocol's ``settle_s``, command the velocity for the
+  duration, stand again and wait; the distance is the displacement of the base on the
+  ground plane (the tape runs from the base's start mark to its end position),
+  projected on the commanded direction in the heading frame at the start (signed), the
+  lateral offset its perpendicular part.
 - energy: the same walk; work is integrated over the walking window (walk command to
   stand command) from the drive torque and joint velocity sampled every physics step.
 
@@ -28,6 +30,8 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 import numpy as np
 
 from ..errors import SimulationError
+from ..logs import measure
+from ..trials.trial import Trial
 from .controller import STAND, Command, Controller
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -70,38 +74,10 @@ def heading_unit(yaw_rad: float, direction: str) -> np.ndarray:
     return np.array(axes[direction], dtype=float)
 
 
-def walk_displacement(start_xy: np.ndarray, end_xy: np.ndarray, start_yaw_rad: float,
-                      vx_m_s: float, vy_m_s: float) -> tuple[float, float]:
-    """(distance along the commanded direction, lateral offset to its left), in metres.
-
-    The commanded direction is (vx, vy) in the heading frame at the start; both results
-    are signed (walking backwards against a forward command gives a negative distance).
-    """
-    speed = math.hypot(vx_m_s, vy_m_s)
-    if speed == 0:
-        raise SimulationError("a walk needs a non-zero commanded velocity")
-    c, s = math.cos(start_yaw_rad), math.sin(start_yaw_rad)
-    ux, uy = vx_m_s / speed, vy_m_s / speed
-    along = np.array([c * ux - s * uy, s * ux + c * uy])   # commanded direction, world frame
-    left = np.array([-along[1], along[0]])
-    d = np.asarray(end_xy, dtype=float)[:2] - np.asarray(start_xy, dtype=float)[:2]
-    return float(d @ along), float(d @ left)
-
-
-def unwrapped_rotation_deg(yaw_samples_rad: np.ndarray) -> float:
-    """Total rotation (deg, CCW positive) of a sampled, wrapped yaw signal.
-
-    Samples must be dense enough that the true change between two is below 180°.
-    """
-    yaw = np.unwrap(np.asarray(yaw_samples_rad, dtype=float))
-    return float(np.degrees(yaw[-1] - yaw[0]))
-
-
-def drift_outside_circle(points_xy: np.ndarray, centre_xy: np.ndarray, radius_m: float) -> float:
-    """Distance of the furthest point outside the circle (0 when all are inside), metres."""
-    p = np.asarray(points_xy, dtype=float).reshape(-1, np.shape(points_xy)[-1])[:, :2]
-    dist = np.hypot(p[:, 0] - centre_xy[0], p[:, 1] - centre_xy[1])
-    return float(max(0.0, dist.max() - radius_m))
+# The distance, rotation and drift definitions are shared with the pose logs of real runs.
+walk_displacement = measure.walk_displacement
+unwrapped_rotation_deg = measure.unwrapped_rotation_deg
+drift_outside_circle = measure.drift_outside_circle
 
 
 def integrate_work(time_s, torque_nm, velocity_rad_s, definition: str) -> float:
@@ -220,14 +196,15 @@ class Episode:
 
 
 def _settle_s(protocol) -> float:
-    return float(protocol.sim.settle_s)
+    """Standing time before the trial's command: the protocol's ``settle_s`` (every test)."""
+    return float(protocol.settle_s)
 
 
 # ---------------------------------------------------------------------------------------
 # The procedures
 # ---------------------------------------------------------------------------------------
 
-def run_push_trial(robot: "SimRobot", controller: Controller, protocol, trial_row: Mapping[str, Any],
+def run_push_trial(robot: "SimRobot", controller: Controller, protocol, trial: Trial,
                    seed: int, variation: Mapping[str, Any] | None = None,
                    observer: Observer | None = None) -> dict:
     """One push trial; returns ``fell``, ``steps_taken``, ``measured_force_n``,
@@ -237,10 +214,8 @@ def run_push_trial(robot: "SimRobot", controller: Controller, protocol, trial_ro
     """
     variation = variation or {}
     ep = Episode(robot, controller, seed, observer)
-    force_n = float(trial_row["force_n"])
-    duration_ms = float(trial_row["duration_ms"])
-    direction = str(trial_row["direction"])
-    ep.stand_checked(float(protocol.settle_s) + float(variation.get("push_onset_jitter_s", 0.0)), "before the push")
+    force_n, duration_ms, direction = float(trial.force_n), float(trial.duration_ms), str(trial.direction)
+    ep.stand_checked(_settle_s(protocol) + float(variation.get("push_onset_jitter_s", 0.0)), "before the push")
 
     onset_s = ep.time_s
     yaw = robot.base_yaw()
@@ -284,14 +259,13 @@ def run_push_trial(robot: "SimRobot", controller: Controller, protocol, trial_ro
     }
 
 
-def run_rotation_trial(robot: "SimRobot", controller: Controller, protocol, trial_row: Mapping[str, Any],
+def run_rotation_trial(robot: "SimRobot", controller: Controller, protocol, trial: Trial,
                        seed: int, variation: Mapping[str, Any] | None = None,
                        observer: Observer | None = None) -> dict:
     """One in-place rotation; returns ``angle_error_deg``, ``actual_rotation_deg``,
     ``drift_m`` and ``details``."""
     ep = Episode(robot, controller, seed, observer)
-    omega = float(trial_row["omega_rad_s"])
-    duration_s = float(trial_row["duration_s"])
+    omega, duration_s = float(trial.omega_rad_s), float(trial.duration_s)
     radius = float(protocol.circle_diameter_m) / 2.0
     ep.stand_checked(_settle_s(protocol), "while standing before the rotation")
 
@@ -328,18 +302,16 @@ def run_rotation_trial(robot: "SimRobot", controller: Controller, protocol, tria
     }
 
 
-def run_walk_trial(robot: "SimRobot", controller: Controller, protocol, trial_row: Mapping[str, Any],
+def run_walk_trial(robot: "SimRobot", controller: Controller, protocol, trial: Trial,
                    seed: int, variation: Mapping[str, Any] | None = None,
                    observer: Observer | None = None, measure_energy: bool | None = None,
                    work_definition: str | None = None) -> dict:
     """One commanded walk: ``distance_m``, ``lateral_offset_m`` and, when energy is
     measured, ``positive_work_j``, ``work_definition`` and ``window_s``."""
     ep = Episode(robot, controller, seed, observer)
-    vx = float(trial_row["velocity_x_m_s"])
-    vy = float(trial_row["velocity_y_m_s"])
-    duration_s = float(trial_row["duration_s"])
+    vx, vy, duration_s = float(trial.velocity_x_m_s or 0.0), float(trial.velocity_y_m_s or 0.0), float(trial.duration_s)
     if measure_energy is None:
-        measure_energy = _truthy(trial_row.get("measures_energy"))
+        measure_energy = trial.takes_energy
     definition = work_definition or getattr(protocol, "work_definition", "positive_per_joint")
     ep.stand_checked(_settle_s(protocol), "while standing before the walk")
 
@@ -389,17 +361,17 @@ def run_walk_trial(robot: "SimRobot", controller: Controller, protocol, trial_ro
     return outcome
 
 
-def run_velocity_trial(robot, controller, protocol, trial_row, seed, variation=None, observer=None,
+def run_velocity_trial(robot, controller, protocol, trial, seed, variation=None, observer=None,
                        work_definition: str | None = None) -> dict:
     """A velocity trial; carries the energy too when the schedule row says ``measures_energy``
     (``work_definition`` then comes from the campaign's energy protocol)."""
-    return run_walk_trial(robot, controller, protocol, trial_row, seed, variation, observer,
+    return run_walk_trial(robot, controller, protocol, trial, seed, variation, observer,
                           work_definition=work_definition)
 
 
-def run_energy_trial(robot, controller, protocol, trial_row, seed, variation=None, observer=None) -> dict:
+def run_energy_trial(robot, controller, protocol, trial, seed, variation=None, observer=None) -> dict:
     """An energy trial: the walk with work over the walking window, by the protocol's definition."""
-    return run_walk_trial(robot, controller, protocol, trial_row, seed, variation, observer,
+    return run_walk_trial(robot, controller, protocol, trial, seed, variation, observer,
                           measure_energy=True, work_definition=protocol.work_definition)
 
 
@@ -410,16 +382,3 @@ PROCEDURES: dict[str, Callable[..., dict]] = {
     "velocity": run_velocity_trial,
     "energy": run_energy_trial,
 }
-
-
-def _truthy(value: Any) -> bool:
-    if isinstance(value, str):
-        return value.strip().lower() in ("1", "true", "yes")
-    if value is None:
-        return False
-    try:
-        if isinstance(value, float) and math.isnan(value):
-            return False
-    except TypeError:
-        pass
-    return bool(value)

@@ -31,7 +31,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from .. import __version__
-from ..errors import CampaignError, LookupFailed, SawbenchError
+from ..errors import CampaignError, LookupFailed, SawbenchError, ValidationError
+from ..trials.trial import Trial
 from .procedures import PROCEDURES, TrialError
 
 #: Used when neither the command line nor the campaign names a robot or a controller.
@@ -57,7 +58,7 @@ class TrialTask:
     """Everything a worker needs to run one trial (plain data, picklable)."""
 
     trial_id: str
-    row: dict
+    trial: Trial
     protocol: dict              # the resolved protocol (``model_dump(mode="json")``)
     robot: str                  # profile name or YAML path
     controller: str             # controller spec
@@ -133,7 +134,7 @@ def apply_variation(loaded: _Loaded, variation) -> None:
 
 def _protocol(task: TrialTask):
     from ..protocols import protocol_from_data
-    return protocol_from_data(task.protocol, f"protocol {task.row.get('protocol', '?')}")
+    return protocol_from_data(task.protocol, f"protocol {task.trial.protocol}")
 
 
 def run_task(task: TrialTask, observer: Callable | None = None) -> dict:
@@ -149,14 +150,14 @@ def run_task(task: TrialTask, observer: Callable | None = None) -> dict:
     variation = Variation.draw(protocol.sim, task.seed)
     apply_variation(loaded, variation)
     applied = variation.as_dict()
-    if task.row["test"] == "push":
+    if task.trial.test == "push":
         applied["push_onset_jitter_s"] = push_onset_jitter_s(task.seed, protocol.sim.push_onset_jitter_s)
     sim = {"seed": task.seed, "campaign_seed": task.campaign_seed, "variation": applied, **loaded.info,
            "robot_mass_kg": loaded.robot.mass_kg}
-    procedure = PROCEDURES[task.row["test"]]
-    kwargs = {"work_definition": task.work_definition} if task.row["test"] == "velocity" else {}
+    procedure = PROCEDURES[task.trial.test]
+    kwargs = {"work_definition": task.work_definition} if task.trial.test == "velocity" else {}
     try:
-        outcome = procedure(loaded.robot, loaded.controller, protocol, task.row, task.seed,
+        outcome = procedure(loaded.robot, loaded.controller, protocol, task.trial, task.seed,
                             variation=applied, observer=observer, **kwargs)
     except TrialError as exc:
         sim["error"] = {"kind": exc.kind, "time_s": exc.time_s}
@@ -187,23 +188,23 @@ def _plain(value):
 # Planning the run
 # ---------------------------------------------------------------------------------------
 
-def chain_key(row: Mapping[str, Any]) -> tuple:
+def chain_key(trial: Trial) -> tuple:
     """Trials with the same key must run one after another (the stop rule links them)."""
-    if row["test"] == "push":
-        if row.get("stop_rule") == "first_failure":
-            return ("push", row["controller"], row["condition_id"])
-        if row.get("stop_rule") == "escalation":
-            return ("push", row["controller"], row["direction"], float(row["duration_ms"]))
-    return ("trial", row["trial_id"])
+    if trial.test == "push":
+        if trial.stop_rule == "first_failure":
+            return ("push", trial.controller, trial.condition_id)
+        if trial.stop_rule == "escalation":
+            return ("push", trial.controller, trial.direction, trial.duration_ms)
+    return ("trial", trial.trial_id)
 
 
-def build_chains(rows: list[dict]) -> list[list[dict]]:
-    """Rows grouped into chains, each in schedule order (ascending impulse for pushes);
+def build_chains(trials: list[Trial]) -> list[list[Trial]]:
+    """Trials grouped into chains, each in schedule order (ascending impulse for pushes);
     chains are ordered by their first trial."""
-    groups: dict[tuple, list[dict]] = {}
-    for row in sorted(rows, key=lambda r: int(r["order"])):
-        groups.setdefault(chain_key(row), []).append(row)
-    return sorted(groups.values(), key=lambda g: int(g[0]["order"]))
+    groups: dict[tuple, list[Trial]] = {}
+    for t in sorted(trials, key=lambda t: t.order):
+        groups.setdefault(chain_key(t), []).append(t)
+    return sorted(groups.values(), key=lambda g: g[0].order)
 
 
 def controller_specs(campaign, controller: "str | Mapping[str, str] | None") -> dict[str, str]:
@@ -233,13 +234,13 @@ def controller_specs(campaign, controller: "str | Mapping[str, str] | None") -> 
     return dict(controller)
 
 
-def task_for(campaign, row: dict, robot_spec: str, controller_spec: str, campaign_seed: int) -> TrialTask:
-    """The task that runs schedule ``row`` of ``campaign`` (its seed from the trial id)."""
-    protocol = campaign.protocol_of(row)
-    return TrialTask(trial_id=row["trial_id"], row=dict(row), protocol=protocol.model_dump(mode="json"),
+def task_for(campaign, trial: Trial, robot_spec: str, controller_spec: str, campaign_seed: int) -> TrialTask:
+    """The task that runs ``trial`` of ``campaign`` (its seed from the trial id)."""
+    protocol = campaign.protocol_of(trial)
+    return TrialTask(trial_id=trial.trial_id, trial=trial, protocol=protocol.model_dump(mode="json"),
                      robot=str(robot_spec), controller=str(controller_spec),
-                     seed=trial_seed(campaign_seed, row["trial_id"]), campaign_seed=int(campaign_seed),
-                     work_definition=_work_definition(campaign) if row["test"] == "velocity" else None)
+                     seed=trial_seed(campaign_seed, trial.trial_id), campaign_seed=int(campaign_seed),
+                     work_definition=_work_definition(campaign) if trial.test == "velocity" else None)
 
 
 def _work_definition(campaign) -> str | None:
@@ -304,8 +305,7 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
     across several campaigns, instead of ``workers``/``scheduler``.
     """
     from ..campaign import load_campaign
-    from ..campaign.stoprules import trials_to_skip
-    from ..records import Store, make_record
+    from ..records import Entry, Store, write_entries
     from .executors import make_executor
 
     started = time.perf_counter()
@@ -315,13 +315,12 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
     campaign_seed = campaign.seed if seed is None else int(seed)
     robot_name = _robot_name(robot_spec)
 
-    rows = [r for r in campaign.schedule if r["controller"] in specs]
+    rows = [t for t in campaign.schedule if t.controller in specs]
     if trial_ids is not None:
         wanted = set(trial_ids)
         for tid in wanted:
             campaign.trial(tid)  # unknown ids raise with suggestions
-        rows = [r for r in rows if r["trial_id"] in wanted]
-    by_id = {r["trial_id"]: r for r in campaign.schedule}
+        rows = [t for t in rows if t.trial_id in wanted]
 
     summary = dict(campaign_dir=str(campaign.path), robot=robot_name, controllers=specs, workers=workers,
                    scheduler=scheduler, trials_planned=len(rows), trials_run=0, done=0, fell=0,
@@ -337,44 +336,47 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
                 "simulate into a campaign of its own (sawbench simulate PROTOCOL... --out DIR) and report "
                 "both folders together")
         recorded = set(current)
-        fell = {tid: bool(rec.fell) for tid, rec in current.items()
-                if getattr(rec, "fell", None) is not None and rec.status == "done"}
-        summary["trials_already_recorded"] = sum(1 for r in rows if r["trial_id"] in recorded)
-        chains = [[r for r in chain if r["trial_id"] not in recorded] for chain in build_chains(rows)]
+        summary["trials_already_recorded"] = sum(1 for t in rows if t.trial_id in recorded)
+        chains = [[t for t in chain if t.trial_id not in recorded] for chain in build_chains(rows)]
         chains = [c for c in chains if c]
         todo = sum(len(c) for c in chains)
 
-        def make_task(row: dict) -> TrialTask:
-            return task_for(campaign, row, robot_spec, specs[row["controller"]], campaign_seed)
+        def make_task(trial: Trial) -> TrialTask:
+            return task_for(campaign, trial, robot_spec, specs[trial.controller], campaign_seed)
 
-        def write(row: dict, outcome: dict, sim: dict) -> None:
-            store.append(make_record(campaign, row, outcome, source="sim", operator=operator, sim=sim,
-                                     robot=robot_name))
-            recorded.add(row["trial_id"])
-
-        def skip_stopped(bar) -> None:
-            # Trials the stop rule removed are recorded as not_run, with the reason.
-            skip = trials_to_skip(campaign.schedule, fell, recorded)
-            for tid, reason in sorted(skip.items(), key=lambda kv: int(by_id[kv[0]]["order"])):
-                if tid in pending_ids and tid not in in_flight_ids:
-                    write(by_id[tid], {"status": "not_run", "notes": reason},
-                          {"seed": trial_seed(campaign_seed, tid), "campaign_seed": campaign_seed,
-                           "sawbench_version": __version__, "stop_rule": reason})
-                    pending_ids.discard(tid)
+        def write(entries: list[Entry], bar) -> None:
+            # the one write path: screened like every other source, the stop rule applied in the same
+            # transaction; trials still running keep their own result
+            # a simulated value that looks like a unit slip is kept, flagged in the notes: it was measured
+            try:
+                result = write_entries(campaign, entries, source="sim", operator=operator, robot=robot_name,
+                                       allow_suspicious=True, running=in_flight_ids, store=store)
+            except ValidationError as exc:  # an impossible simulated value: keep the trial, marked invalid
+                (e,) = entries
+                summary["errors"].append(f"{e.trial_id}: {exc}")
+                bad = Entry(e.trial_id, measured={"status": "invalid", "notes": f"refused by screening: {exc}"},
+                            sim=e.sim)
+                result = write_entries(campaign, [bad], source="sim", operator=operator, robot=robot_name,
+                                       running=in_flight_ids, store=store)
+            for rec in result.stored:
+                recorded.add(rec.trial_id)
+            for rec in result.not_run:
+                if rec.trial_id in pending_ids:
+                    pending_ids.discard(rec.trial_id)
                     summary["not_run"] += 1
                     bar.advance()
 
-        pending_ids = {r["trial_id"] for c in chains for r in c}
+        pending_ids = {t.trial_id for c in chains for t in c}
         in_flight_ids: set[str] = set()
         pool = contextlib.nullcontext(executor) if executor is not None else make_executor(workers, scheduler)
         with pool as (executor, slots), _progress(progress, todo) as bar:
             summary["workers"] = slots
-            skip_stopped(bar)  # a resumed run may have falls whose consequences are unrecorded
+            write([], bar)  # a resumed run may have falls whose consequences are unrecorded
             queues = [list(c) for c in chains]
-            running: dict[Future, tuple[int, dict]] = {}
+            running: dict[Future, tuple[int, Trial]] = {}
 
-            def next_row(q: list[dict]) -> dict | None:
-                while q and q[0]["trial_id"] not in pending_ids:
+            def next_row(q: list[Trial]) -> Trial | None:
+                while q and q[0].trial_id not in pending_ids:
                     q.pop(0)
                 return q.pop(0) if q else None
 
@@ -392,19 +394,18 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
                         fut = executor.submit(execute_trial, make_task(row))
                         running[fut] = (i, row)
                         busy.add(i)
-                        in_flight_ids.add(row["trial_id"])
+                        in_flight_ids.add(row.trial_id)
                     if not running:
                         break
                     finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
                     for fut in finished:
                         i, row = running.pop(fut)
                         busy.discard(i)
-                        tid = row["trial_id"]
-                        in_flight_ids.discard(tid)
-                        pending_ids.discard(tid)
-                        _collect(fut, row, write, fell, summary)
+                        in_flight_ids.discard(row.trial_id)
+                        pending_ids.discard(row.trial_id)
+                        entry = _collect(fut, row, summary)
                         bar.advance()
-                    skip_stopped(bar)
+                        write([entry], bar)
             except BaseException:
                 for fut in running:
                     fut.cancel()
@@ -413,9 +414,10 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
     return SimulationSummary(**summary)
 
 
-def _collect(fut: Future, row: dict, write, fell: dict, summary: dict) -> None:
-    """Turn one finished future into a record (or an error line in the summary)."""
-    tid = row["trial_id"]
+def _collect(fut: Future, trial: Trial, summary: dict) -> "Entry":
+    """Turn one finished future into the entry to record (and count it in the summary)."""
+    from ..records import Entry
+    tid = trial.trial_id
     summary["trials_run"] += 1
     try:
         result = fut.result()
@@ -429,13 +431,11 @@ def _collect(fut: Future, row: dict, write, fell: dict, summary: dict) -> None:
         summary["errors"].append(f"{tid}: {result['notes']}")
     else:
         summary["done"] += 1
-        if outcome.get("fell") is not None:
-            fell[tid] = bool(outcome["fell"])
-            summary["fell"] += int(bool(outcome["fell"]))
+        summary["fell"] += int(bool(outcome.get("fell")))
     details = result["sim"].get("details", {})
     summary["simulated_time_s"] += float(details.get("sim_time_s", 0.0))
     summary["physics_steps"] += int(details.get("physics_steps", 0))
-    write(row, outcome, result["sim"])
+    return Entry(tid, measured=outcome, sim=result["sim"])
 
 
 class _NoBar:

@@ -89,10 +89,10 @@ def _render_here(campaign_dir: Path, trial_id: str, out: Path, robot: str | None
 
     campaign = load_campaign(campaign_dir)
     row = campaign.trial(trial_id)
-    spec = controller_specs(campaign, controller).get(row["controller"])
+    spec = controller_specs(campaign, controller).get(row.controller)
     if spec is None:
-        raise SimulationError(f"trial {trial_id} is run by controller {row['controller']!r}; "
-                              f"give --controller {row['controller']}=SPEC")
+        raise SimulationError(f"trial {trial_id} is run by controller {row.controller!r}; "
+                              f"give --controller {row.controller}=SPEC")
     task = task_for(campaign, row, robot or campaign.robot or DEFAULT_ROBOT, spec,
                     campaign.seed if seed is None else seed)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -34,25 +34,25 @@ def test_paper_push_campaign_counts(tmp_path):
 
 
 def test_ascending_impulse_within_each_direction(small_campaign):
-    rows = [r for r in small_campaign.schedule if r["controller"] == "a"]
-    dirs = [r["direction"] for r in rows]
+    rows = [r for r in small_campaign.schedule if r.controller == "a"]
+    dirs = [r.direction for r in rows]
     # directions in protocol order, each as one contiguous run
     assert dirs == sorted(dirs, key=["+x", "-y"].index)
     for d in ("+x", "-y"):
-        impulses = [float(r["impulse_ns"]) for r in rows if r["direction"] == d]
+        impulses = [r.impulse_ns for r in rows if r.direction == d]
         assert impulses == sorted(impulses)
     # 79 N x 200 ms = 15.8 N·s is first; 12 kg = 117.68 N x 400 ms = 47.07 N·s is last
-    first = [r for r in rows if r["direction"] == "+x"][0]
-    last = [r for r in rows if r["direction"] == "+x"][-1]
-    assert float(first["impulse_ns"]) == pytest.approx(15.8)
-    assert float(last["impulse_ns"]) == pytest.approx(12 * 9.80665 * 0.4, abs=1e-3)
-    assert last["mass_kg"] == "12.0"
+    first = [r for r in rows if r.direction == "+x"][0]
+    last = [r for r in rows if r.direction == "+x"][-1]
+    assert first.impulse_ns == pytest.approx(15.8)
+    assert last.impulse_ns == pytest.approx(12 * 9.80665 * 0.4, abs=1e-3)
+    assert last.mass_kg == 12.0
 
 
 def test_abba_counterbalancing(small_campaign):
     order = []
-    for r in sorted(small_campaign.schedule, key=lambda r: r["order"]):
-        block = (r["condition_id"], r["controller"])
+    for r in sorted(small_campaign.schedule, key=lambda r: r.order):
+        block = (r.condition_id, r.controller)
         if not order or order[-1] != block:
             order.append(block)
     controllers_by_condition = {}
@@ -61,8 +61,8 @@ def test_abba_counterbalancing(small_campaign):
     sequence = list(controllers_by_condition.values())
     assert sequence[0] == ["a", "b"] and sequence[1] == ["b", "a"] and sequence[2] == ["a", "b"]
     # repeats of a condition are consecutive for each controller
-    rows = sorted(small_campaign.schedule, key=lambda r: r["order"])
-    reps = [r["repeat"] for r in rows[:3]]
+    rows = sorted(small_campaign.schedule, key=lambda r: r.order)
+    reps = [r.repeat for r in rows[:3]]
     assert reps == [1, 2, 3]
 
 
@@ -80,7 +80,7 @@ def test_random_order_is_seeded(tmp_path, small_push):
     for seed in (1, 1, 2):
         out = tmp_path / f"s{seed}-{len(orders)}"
         c = plan_campaign([small_push], ["a"], out, seed=seed)
-        orders.setdefault(seed, []).append([r["trial_id"] for r in c.schedule])
+        orders.setdefault(seed, []).append([r.trial_id for r in c.schedule])
     assert orders[1][0] == orders[1][1]
     assert orders[1][0] != orders[2][0]
     assert sorted(orders[1][0]) == sorted(orders[2][0])
@@ -88,24 +88,24 @@ def test_random_order_is_seeded(tmp_path, small_push):
 
 def test_energy_shares_the_velocity_walk(tmp_path):
     c = plan_campaign([PROTOCOLS / "velocity.yaml", PROTOCOLS / "energy.yaml"], ["a"], tmp_path / "c")
-    tests = [r["test"] for r in c.schedule]
+    tests = [r.test for r in c.schedule]
     assert tests == ["velocity"] * 5
-    assert all(r["measures_energy"] == "true" for r in c.schedule)
+    assert all(r.measures_energy is True for r in c.schedule)
 
 
 def test_energy_with_another_walk_has_its_own_trials(tmp_path):
     e = tmp_path / "energy.yaml"
     e.write_text("test: energy\nvelocity_x_m_s: 0.5\ntrials: 2\n")
     c = plan_campaign([PROTOCOLS / "velocity.yaml", e], ["a"], tmp_path / "c")
-    assert [r["test"] for r in c.schedule].count("energy") == 2
-    assert [r["measures_energy"] for r in c.schedule if r["test"] == "velocity"] == ["false"] * 5
+    assert [r.test for r in c.schedule].count("energy") == 2
+    assert [r.measures_energy for r in c.schedule if r.test == "velocity"] == [False] * 5
 
 
 def test_rotation_schedule(tmp_path):
     c = plan_campaign([PROTOCOLS / "rotation.yaml"], ["a"], tmp_path / "c")
-    assert [r["trial_id"] for r in c.schedule][:2] == ["rotation-a-0.5rads-1s-r1", "rotation-a-0.5rads-1s-r2"]
+    assert [r.trial_id for r in c.schedule][:2] == ["rotation-a-0.5rads-1s-r1", "rotation-a-0.5rads-1s-r2"]
     r = c.trial("rotation-a-0.5rads-30s-r5")
-    assert float(r["commanded_rotation_deg"]) == pytest.approx(0.5 * 30 * 180 / 3.141592653589793, abs=1e-3)
+    assert float(r.commanded_rotation_deg) == pytest.approx(0.5 * 30 * 180 / 3.141592653589793, abs=1e-3)
 
 
 def test_refuses_to_overwrite_without_force(tmp_path, small_push):
@@ -137,8 +137,8 @@ def test_sheets_match_the_schedule(small_campaign):
     for ctrl in ("a", "b"):
         soup = BeautifulSoup((sheets / f"push-{ctrl}.html").read_text(), "html.parser")
         ids = [tr["data-trial-id"] for tr in soup.select("#trials tbody tr")]
-        expected = [r["trial_id"] for r in sorted(small_campaign.schedule, key=lambda r: r["order"])
-                    if r["controller"] == ctrl]
+        expected = [r.trial_id for r in sorted(small_campaign.schedule, key=lambda r: r.order)
+                    if r.controller == ctrl]
         assert ids == expected
         assert soup.select_one("#campaign-id").text == small_campaign.campaign_id
         assert "first failure" in soup.select_one("#stop-rule").text
@@ -150,5 +150,5 @@ def test_sheets_match_the_schedule(small_campaign):
 
 def test_results_template_lists_every_trial(small_campaign):
     rows = _rows(small_campaign.path / "results.csv")
-    assert [r["trial_id"] for r in rows] == [r["trial_id"] for r in small_campaign.schedule]
+    assert [r["trial_id"] for r in rows] == [r.trial_id for r in small_campaign.schedule]
     assert all(r["fell"] == "" for r in rows)

@@ -1,11 +1,10 @@
 """The stop rules on hand-made schedules."""
-from sawbench.campaign import trials_to_skip
+from sawbench.campaign import Trial, trials_to_skip
 
 
 def _row(order, cond, rep, force, rule, direction="+x", dur=200, ctrl="a"):
-    return {"order": order, "trial_id": f"{ctrl}-{cond}-r{rep}", "test": "push", "controller": ctrl,
-            "condition_id": cond, "direction": direction, "force_n": force, "duration_ms": dur,
-            "impulse_ns": force * dur / 1000, "stop_rule": rule}
+    return Trial(order=order, trial_id=f"{ctrl}-{cond}-r{rep}", test="push", protocol="p", controller=ctrl,
+                 repeat=rep, condition_id=cond, direction=direction, force_n=force, duration_ms=dur, stop_rule=rule)
 
 
 def _sched(rule):

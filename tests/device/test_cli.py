@@ -30,14 +30,16 @@ def test_fire_with_arm(emulated_device):
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)
     # exactly 300 timer ticks; the edge-to-edge time has the timer's 4 us resolution
-    assert data["ticks"] == 300 and abs(data["duration_ms_measured"] - 300.0) <= 0.02 and data["abort"] is None
+    assert data["ticks"] == 300 and abs(data["edge_interval_ms"] - 300.0) <= 0.02 and data["abort"] is None
+    assert data["measured_duration_ms"] is None and "load cell" in data["not_measured_reason"]
 
 
 def test_fire_text_and_status(emulated_device):
     result = runner.invoke(device.app, ["fire", "-p", emulated_device, "-d", "200", "--arm"])
     assert result.exit_code == 0, result.output
-    found = re.search(r"requested 200 ms, measured (\d+\.\d+) ms \(200 ticks\)", result.output)
+    found = re.search(r"requested 200 ms, MCU edge interval (\d+\.\d+) ms \(200 ticks\)", result.output)
     assert found and abs(float(found.group(1)) - 200.0) <= 0.02, result.output
+    assert "not measured: no live load cell" in result.output
     status = runner.invoke(device.app, ["status", "-p", emulated_device, "--json"])
     assert json.loads(status.output)["fires"] == 1
 

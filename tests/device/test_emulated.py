@@ -5,6 +5,7 @@ import time
 
 import pytest
 
+from sawbench.device.protocol import crc16, parse_line
 from sawbench.device import (
     CommandRefused,
     DeviceDisconnected,
@@ -13,6 +14,13 @@ from sawbench.device import (
     ImpulseApplicator,
     ProtocolError,
 )
+
+
+def key_cycle(emulator):
+    emulator.key(False)
+    emulator.wait_sim(40)
+    emulator.key(True)
+    emulator.wait_sim(40)
 
 
 def test_hello_and_status(emulated_device):
@@ -32,12 +40,15 @@ def test_fire_300ms_is_exact_in_ticks_and_wall_time(emulator):
         wall = time.monotonic() - t0
     assert result.abort is None and result.requested_ms == 300
     assert abs(result.ticks - 300) <= 1
-    assert abs(result.duration_ms_measured - 300) <= 1.0
     assert result.decouple_ms - result.release_ms == result.ticks
+    assert result.readback_ok
     fields = result.record_fields()
-    assert result.peak_force_n is None and set(fields) == {"measured_duration_ms"}
-    # the µs measurement of the output edges, at the timer's 4 µs resolution
-    assert fields["measured_duration_ms"] == pytest.approx(300.0, abs=0.02)
+    # without a load cell nothing is "measured": commanded and MCU values only, and why
+    assert result.peak_force_n is None and result.measured_duration_ms is None
+    assert set(fields) == {"commanded_duration_ms", "mcu_edge_interval_ms", "not_measured_reason"}
+    assert "load cell" in fields["not_measured_reason"]
+    # the MCU's timing of its own output edges, at the timer's 4 µs resolution
+    assert fields["mcu_edge_interval_ms"] == pytest.approx(300.0, abs=0.02)
     edges = emulator.wait_edges(4)
     hold_on = next(e for e in edges if e.channel == "HOLD" and e.value == 1)
     couple_off = next(e for e in edges if e.channel == "COUPLE" and e.value == 0)
@@ -92,7 +103,9 @@ def test_estop_during_fire_aborts_and_latches(emulator):
         assert info.value.code == 423
         emulator.estop(False)
         emulator.wait_sim(200)
-        dev.disarm()
+        with pytest.raises(CommandRefused):
+            dev.disarm()  # DISARM does not leave ESTOP ...
+        key_cycle(emulator)  # ... turning the key OFF and ON does
         assert dev.status().state == "SAFE"
     edges = emulator.edges()
     assert edges[-1].channel in ("HOLD", "COUPLE") and edges[-1].value == 0
@@ -122,7 +135,7 @@ def test_fire_aborted_raises_fire_aborted(emulator):
         assert info.value.code == 423
         emulator.estop(False)
         emulator.wait_sim(150)
-        dev.disarm()
+        key_cycle(emulator)
         dev.arm()
         import threading
 
@@ -132,7 +145,7 @@ def test_fire_aborted_raises_fire_aborted(emulator):
             dev.fire(900)
         stopper.join()
         assert aborted.value.result.abort == "ESTOP"
-        assert aborted.value.result.duration_ms_measured < 900
+        assert aborted.value.result.edge_interval_ms < 900
 
 
 def test_timeout_when_device_hangs(emulator):
@@ -163,18 +176,20 @@ def test_unplugged_device(emulator):
         ImpulseApplicator.open(emulator.port)
 
 
-def test_garbled_line(emulator):
+def test_garbled_line_is_skipped(emulator):
     with ImpulseApplicator.open(emulator.port) as dev:
         emulator.inject("ZZ garbage without checksum")
-        with pytest.raises(ProtocolError, match="garbled"):
-            dev.status()
+        assert dev.status().state == "SAFE"
+        assert dev.corrupt_lines == 1
 
 
-def test_bad_checksum(emulator):
+def test_bad_checksum_reply_is_skipped_and_asked_again(emulator):
     with ImpulseApplicator.open(emulator.port) as dev:
         emulator.corrupt_next_line()
+        assert dev.status().state == "SAFE"  # the corrupted reply was dropped, STATUS sent again
+        assert dev.corrupt_lines == 1
         with pytest.raises(ProtocolError, match="bad checksum"):
-            dev.status()
+            parse_line(b"200 OK state=SAFF*" + b"%04X" % crc16(b"200 OK state=SAFE"))
 
 
 def test_device_rejects_bad_host_checksum(emulated_device):
@@ -216,12 +231,18 @@ def test_load_cell_measures_force(emulator_hx711):
     emulator_hx711.load(98.1)
     with ImpulseApplicator.open(emulator_hx711.port) as dev:
         emulator_hx711.wait_sim(100)
+        dev.set_load_cell_calibration(1000)  # the bridge's HX711 gives 1000 counts per newton
         dev.tare()
         emulator_hx711.wait_sim(200)
         assert dev.status().force_n == pytest.approx(0.0, abs=0.05)
-        result = dev.fire(300, arm=True)
+        result = dev.fire(300, arm=True)  # tares again right before the fire
+    assert result.measured and result.tared and result.calibrated and result.load_cell_live
     assert result.peak_force_n == pytest.approx(98.1, abs=0.05)
-    assert result.force_onset_ms is not None and result.force_onset_ms <= 13  # 80 Hz sampling
-    assert 287 <= result.force_end_ms <= 300
+    assert result.mean_force_n == pytest.approx(98.1, abs=0.05)
+    assert result.load_onset_ms is not None and result.load_onset_ms <= 13  # 80 Hz sampling
+    assert 287 <= result.load_end_ms <= 300
+    # onset .. end plus one sample period: the pull's length within the 12.5 ms sampling
+    assert result.measured_duration_ms == pytest.approx(300, abs=12.5)
     assert result.impulse_ns == pytest.approx(98.1 * 0.3, rel=0.06)
-    assert result.record_fields()["measured_force_n"] == pytest.approx(98.1, abs=0.05)
+    fields = result.record_fields()
+    assert fields["measured_force_n"] == pytest.approx(98.1, abs=0.05) and "not_measured_reason" not in fields

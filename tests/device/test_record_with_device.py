@@ -29,14 +29,18 @@ def test_interactive_session_fires_and_stores_the_measured_duration(push_campaig
     assert [r.fell for r in recs] == [False, False]
     assert [r.steps_taken for r in recs] == [None, 2]
     for r in recs:
-        # timed by the firmware's 1 kHz timer: exactly the set duration, within its 1 ms resolution
-        assert r.measured_duration_ms == pytest.approx(300, abs=1.0)
+        # no load cell: commanded and MCU values are kept as such, nothing is "measured"
+        assert r.commanded_duration_ms == 300
+        assert r.mcu_edge_interval_ms == pytest.approx(300, abs=0.02)
+        assert r.measured_duration_ms is None and r.measured_force_n is None
+        assert "load cell" in r.not_measured_reason
 
 
 def test_measured_fields_from_a_direct_fire_validate_like_typed_ones(push_campaign, emulated_device):
     with ImpulseApplicator.open(emulated_device) as dev:
         result = dev.fire(300, arm=True)
-    stored = record_trial(push_campaign, "push-a-+x-78.45N-300ms-r1", {"fell": "yes"}, extra=result.record_fields())
-    assert stored[0].measured_duration_ms == pytest.approx(300, abs=1.0)
+    stored = record_trial(push_campaign, "push-a-+x-78.45N-300ms-r1", {"fell": "yes"}, measured=result.record_fields())
+    assert stored[0].mcu_edge_interval_ms == pytest.approx(300, abs=0.02)
+    assert stored[0].measured_duration_ms is None
     # the fall stops the condition: the second repeat is not run
     assert [r.status for r in stored] == ["done", "not_run"]

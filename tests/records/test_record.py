@@ -30,30 +30,30 @@ def _paper_push(tmp_path, name="c"):
 
 def falls(row) -> bool:
     """A made-up robot: falls for impulses above 40 N·s, and on the 2nd repeat of 150 N x 200 ms."""
-    return float(row["impulse_ns"]) > 40 or row["condition_id"] == "+x-150N-200ms" and row["repeat"] == 2
+    return float(row.impulse_ns) > 40 or row.condition_id == "+x-150N-200ms" and row.repeat == 2
 
 
 def _expected_not_run(campaign):
     skipped = set()
     for r in campaign.schedule:
-        first_fail = min((q["repeat"] for q in campaign.schedule
-                          if q["condition_id"] == r["condition_id"] and falls(q)), default=None)
-        if first_fail is not None and r["repeat"] > first_fail:
-            skipped.add(r["trial_id"])
+        first_fail = min((q.repeat for q in campaign.schedule
+                          if q.condition_id == r.condition_id and falls(q)), default=None)
+        if first_fail is not None and r.repeat > first_fail:
+            skipped.add(r.trial_id)
     return skipped
 
 
 def test_whole_paper_push_campaign_trial_by_trial_and_by_import_agree(tmp_path):
     one = _paper_push(tmp_path, "one")
-    for row in sorted(one.schedule, key=lambda r: r["order"]):
+    for row in sorted(one.schedule, key=lambda r: r.order):
         with Store.open(one.path) as st:
-            if st.latest(row["trial_id"]) is not None:
+            if st.latest(row.trial_id) is not None:
                 continue
-        record_trial(one, row["trial_id"], {"fell": "yes" if falls(row) else "no"})
+        record_trial(one, row.trial_id, {"fell": "yes" if falls(row) else "no"})
     two = _paper_push(tmp_path, "two")
     expected_skip = _expected_not_run(two)
-    _fill(two.path / "results.csv", {r["trial_id"]: {"fell": "yes" if falls(r) else "no"}
-                                     for r in two.schedule if r["trial_id"] not in expected_skip})
+    _fill(two.path / "results.csv", {r.trial_id: {"fell": "yes" if falls(r) else "no"}
+                                     for r in two.schedule if r.trial_id not in expected_skip})
     import_results(two, two.path / "results.csv")
     a, b = load_records(one.path), load_records(two.path)
     assert (a.status == "pending").sum() == 0 and (b.status == "pending").sum() == 0
@@ -127,7 +127,7 @@ def test_rotation_error_is_derived_from_actual(walk_campaign):
 
 def test_import_is_all_or_nothing_and_lists_every_bad_row(small_campaign):
     path = small_campaign.path / "results.csv"
-    ids = [r["trial_id"] for r in small_campaign.schedule]
+    ids = [r.trial_id for r in small_campaign.schedule]
     _fill(path, {ids[0]: {"fell": "no"}, ids[1]: {"fell": "perhaps"}, ids[2]: {"fell": "no"},
                  ids[4]: {"fell": "no", "drift_m": "0.2"}})
     with pytest.raises(ValidationError) as exc:
@@ -177,7 +177,7 @@ def test_folder_alone_rebuilds(small_campaign, tmp_path):
 
 def test_reimporting_a_growing_sheet_adds_only_new_rows(small_campaign):
     path = small_campaign.path / "results.csv"
-    ids = [r["trial_id"] for r in small_campaign.schedule]
+    ids = [r.trial_id for r in small_campaign.schedule]
     _fill(path, {ids[0]: {"fell": "no"}})
     assert import_results(small_campaign, path).imported == [ids[0]]
     _fill(path, {ids[1]: {"fell": "no"}})
@@ -210,12 +210,11 @@ def test_a_refused_energy_record_leaves_no_log_copy(tmp_path):
     t = np.linspace(0, 4, 401)
     pd.DataFrame({"time_s": t, "m.torque_nm": np.sin(t), "m.velocity_rad_s": np.cos(t)}).to_csv(tmp_path / "l.csv",
                                                                                                 index=False)
-    from sawbench.records.energy import energy_fields
-    extra = energy_fields(c, "velocity-a-1mps-0mps-10s-r1", tmp_path / "l.csv", (0.5, 3.5))
     with pytest.raises(ValidationError, match="negative"):
-        record_trial(c, "velocity-a-1mps-0mps-10s-r1", {"distance_m": "-7"}, extra=extra, log=tmp_path / "l.csv")
+        record_trial(c, "velocity-a-1mps-0mps-10s-r1", {"distance_m": "-7"}, log=tmp_path / "l.csv",
+                     window_s=(0.5, 3.5))
     assert not (c.path / "logs").exists() or not any((c.path / "logs").iterdir())
-    record_trial(c, "velocity-a-1mps-0mps-10s-r1", {"distance_m": "7"}, extra=extra, log=tmp_path / "l.csv")
+    record_trial(c, "velocity-a-1mps-0mps-10s-r1", {"distance_m": "7"}, log=tmp_path / "l.csv", window_s=(0.5, 3.5))
     assert len(list((c.path / "logs").iterdir())) == 1
 
 

@@ -62,29 +62,100 @@ def test_kill_during_interactive_session_loses_nothing_accepted(small_campaign):
     assert sorted(done.trial_id) == sorted(accepted)
     assert set(done.notes) == {"checked"}
     # the next pending trial in schedule order is the fifth, and a new session resumes there
-    order = [r["trial_id"] for r in sorted(small_campaign.schedule, key=lambda r: r["order"])]
+    order = [r.trial_id for r in sorted(small_campaign.schedule, key=lambda r: r.order)]
     assert accepted == order[:4]
 
 
-def _big_import_csv(campaign, path):
-    rows = [{"trial_id": r["trial_id"], "fell": "no"} for r in campaign.schedule]
+def _import_csv(trial_ids, path):
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=["trial_id", "fell"])
         w.writeheader()
-        w.writerows(rows)
-    return len(rows)
+        w.writerows({"trial_id": t, "fell": "no"} for t in trial_ids)
+    return path
 
 
-@pytest.mark.parametrize("delay_s", [0.6, 1.0, 1.4])
-def test_kill_during_import_is_all_or_nothing(tmp_path, delay_s):
-    campaign = plan_campaign([PROTOCOLS / "push.yaml"], ["a", "b"], tmp_path / "c")
-    n = _big_import_csv(campaign, tmp_path / "r.csv")
-    proc = subprocess.Popen([PY, "-m", "sawbench.cli.main", "record", str(campaign.path), "--import",
-                             str(tmp_path / "r.csv")], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    time.sleep(delay_s)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    assert _integrity(campaign.path) in (0, n)
+#: Runs ``sawbench record DIR --import CSV`` with the store's connection wrapped so that,
+#: inside the write transaction, it writes a marker file and blocks until it is killed:
+#: after the first INSERT of a record (``first``), after half of them (``half``), or with
+#: every INSERT done and the COMMIT not yet sent (``commit``).
+_PAUSED_IMPORT = """
+import sys, time
+from pathlib import Path
+import sawbench.store as store_module
+
+marker, stage, n = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
+pause_after = {"first": 1, "half": n // 2}.get(stage)
+
+
+def pause(inserts):
+    part = marker.with_name(marker.name + ".part")
+    part.write_text(str(inserts))
+    part.replace(marker)   # the parent sees the marker only once its content is complete
+    time.sleep(3600)
+
+
+class PausingConnection:
+    def __init__(self, conn):
+        self._conn, self.inserts = conn, 0
+
+    def execute(self, sql, *args):
+        if stage == "commit" and sql.strip().upper() == "COMMIT" and self.inserts:
+            pause(self.inserts)
+        result = self._conn.execute(sql, *args)
+        if sql.lstrip().upper().startswith("INSERT INTO RECORDS"):
+            self.inserts += 1
+            if self.inserts == pause_after:
+                pause(self.inserts)
+        return result
+
+    def __getattr__(self, name):
+        return getattr(self._conn, name)
+
+
+connect = store_module.Store._connect.__func__
+store_module.Store._connect = classmethod(lambda cls, path: PausingConnection(connect(cls, path)))
+from sawbench.cli.main import main
+main(sys.argv[4:])
+"""
+
+
+def _stored_ids(path):
+    with sqlite3.connect(path / "store.sqlite") as db:
+        return [t for (t,) in db.execute("SELECT trial_id FROM records")]
+
+
+@pytest.mark.parametrize("stage", ["first", "half", "commit"])
+def test_kill_during_import_is_all_or_nothing(small_campaign, tmp_path, stage):
+    folder = small_campaign.path
+    ids = [t.trial_id for t in sorted(small_campaign.schedule, key=lambda t: t.order)]
+    kept, imported = ids[0], ids[1:]
+    subprocess.run([PY, "-m", "sawbench.cli.main", "record", str(folder), "--trial", kept, "--set", "fell=false"],
+                   check=True, capture_output=True)
+    csv_path = _import_csv(imported, tmp_path / "r.csv")
+    marker = tmp_path / "inside-the-write"
+    proc = subprocess.Popen([PY, "-c", _PAUSED_IMPORT, str(marker), stage, str(len(imported)),
+                             "record", str(folder), "--import", str(csv_path)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120   # a safety net only: the kill waits for the marker
+        while not marker.exists():
+            assert proc.poll() is None, f"the import ended before its write: {proc.stderr.read()}"
+            assert time.monotonic() < deadline, "the import never reached its write transaction"
+            time.sleep(0.02)
+        inserted = int(marker.read_text())
+    finally:
+        proc.kill()
+        proc.wait()
+    # The kill landed inside the transaction, with rows inserted and not committed.
+    assert inserted == {"first": 1, "half": len(imported) // 2, "commit": len(imported)}[stage]
+    assert _integrity(folder) == 1
+    assert _stored_ids(folder) == [kept]        # none of the import's rows; the earlier record intact
+    # The same import, run again, stores every row.
+    done = subprocess.run([PY, "-m", "sawbench.cli.main", "record", str(folder), "--import", str(csv_path)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert _integrity(folder) == len(ids)
+    assert sorted(_stored_ids(folder)) == sorted(ids)
 
 
 _WRITER = """
@@ -101,8 +172,8 @@ print("ok")
 
 def test_two_writers_at_once_both_succeed(tmp_path):
     campaign = plan_campaign([PROTOCOLS / "push.yaml"], ["a", "b"], tmp_path / "c")
-    a = [r["trial_id"] for r in campaign.schedule if r["controller"] == "a"][:60]
-    b = [r["trial_id"] for r in campaign.schedule if r["controller"] == "b"][:60]
+    a = [r.trial_id for r in campaign.schedule if r.controller == "a"][:60]
+    b = [r.trial_id for r in campaign.schedule if r.controller == "b"][:60]
     procs = [subprocess.Popen([PY, "-c", _WRITER, str(campaign.path), *ids], stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True) for ids in (a, b)]
     outs = [p.communicate(timeout=120) for p in procs]

@@ -93,7 +93,8 @@ def test_html_has_every_section_and_is_self_contained(soup):
 
 def test_html_header_lists_protocols_controllers_sources_and_counts(soup):
     header = soup.find(id="header")
-    text = header.get_text(" ", strip=True)
+    # the campaign hashes sit below the verdict, in their own section
+    text = header.get_text(" ", strip=True) + " " + soup.find(id="campaigns").get_text(" ", strip=True)
     for needle in ("push aaaa1111", "rotation bbbb2222", "velocity cccc3333", "sawbench 0.", "hardware, sim",
                    "47 planned trials", "2025-03-01"):
         assert needle in text, needle
@@ -125,7 +126,7 @@ def test_nan_is_never_zero_in_html(result):
     soup = BeautifulSoup(result.html.read_text(), "html.parser")
     table = soup.find(id="rotation").find("table")
     header = [th.get_text() for th in table.find_all("th")]
-    col = header.index("angle error deg std")
+    col = header.index("|angular error| std (deg)")
     cells = [tr.find_all("td")[col].get_text() for tr in table.find_all("tr")[1:]]
     assert "–" in cells
     assert not math.isnan(float(cells[0]))

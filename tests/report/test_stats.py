@@ -55,3 +55,14 @@ def test_holm_adjust_by_hand():
     # sorted 0.01, 0.03, 0.04 with m = 3: 0.03, max(0.03, 0.06) = 0.06, max(0.06, 0.04) = 0.06
     assert adj[0] == pytest.approx(0.03) and adj[3] == pytest.approx(0.06) and adj[1] == pytest.approx(0.06)
     assert math.isnan(adj[2])
+
+
+def test_welch_two_constant_different_samples_is_undefined_not_zero():
+    # 0.10, 0.10 against 0.11, 0.11: a difference over a zero standard error; no p-value exists.
+    r = continuous_test([0.10, 0.10], [0.11, 0.11], "welch")
+    assert math.isnan(r.p_value) and math.isnan(r.statistic)
+    assert "constant" in r.note
+    # Mann-Whitney needs no variance: every value of a is below every value of b, U = 0,
+    # exact two-sided p = 2 / C(4, 2) = 1/3.
+    u = continuous_test([0.10, 0.10], [0.11, 0.11], "mannwhitney")
+    assert u.statistic == 0 and u.p_value == pytest.approx(st.mannwhitneyu([0.10, 0.10], [0.11, 0.11]).pvalue)

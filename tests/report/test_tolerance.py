@@ -94,3 +94,34 @@ def test_impulse_tolerance_pools_durations_and_splits_them():
     pooled = tol[tol.duration_ms.isna()].iloc[0]
     assert pooled.levels == 4 and pooled.trials == 15  # impulses 20, 30, 40 (x2: 200x200 and 100x400), 60
     assert set(tol.duration_ms.dropna()) == {200.0, 400.0}
+
+
+def test_negative_j50_is_not_an_estimate():
+    # Success 8/20, 7/20, 6/20: below 50 % everywhere and falling slowly; the fitted J50 is
+    # below zero impulse (the straight logistic extrapolated), which is no impulse at all.
+    lv = levels([10.0, 20.0, 30.0], [20] * 3, [8, 7, 6])
+    b0, b1, _ = fit_logistic(lv.impulse_ns, lv.trials, lv.successes)
+    assert -b0 / b1 < 0  # what the fit alone says
+    row = tolerance_from_levels(lv)
+    assert row["status"] == "below_tested_range"
+    assert math.isnan(row["impulse_ns_50"]) and math.isnan(row["ci_low"]) and math.isnan(row["impulse_ns_90"])
+    assert row["bracket_high_ns"] == 10.0 and "below zero" in row["note"]
+
+
+def test_negative_j90_is_dropped_and_j50_kept():
+    lv = levels([10.0, 20.0, 30.0], [20] * 3, [9, 8, 6])
+    b0, b1, _ = fit_logistic(lv.impulse_ns, lv.trials, lv.successes)
+    assert (math.log(9) - b0) / b1 < 0 < -b0 / b1
+    row = tolerance_from_levels(lv)
+    assert row["status"] == "ok" and row["impulse_ns_50"] == pytest.approx(-b0 / b1)
+    assert math.isnan(row["impulse_ns_90"]) and "J90" in row["note"]
+
+
+def test_negative_interval_bound_is_clipped_to_zero():
+    lv = levels([20.0, 40.0, 60.0, 80.0], [10] * 4, [9, 7, 6, 2])
+    b0, b1, cov = fit_logistic(lv.impulse_ns, lv.trials, lv.successes)
+    raw_lo, raw_hi = fieller_interval(0.9, b0, b1, cov)
+    assert raw_lo < 0 < raw_hi  # the unclipped Fieller set reaches below zero impulse
+    row = tolerance_from_levels(lv)
+    assert row["ci90_low"] == 0.0 and row["ci90_high"] == pytest.approx(raw_hi)
+    assert row["ci_low"] > 0 and "clipped" in row["note"]

@@ -155,8 +155,10 @@ def test_reduced_demo_campaign_plans_simulates_and_reports(tmp_path, monkeypatch
     import json
 
     import yaml
+    from typer.testing import CliRunner
 
     import sawbench.demo as demo
+    from sawbench.cli.main import app
 
     reduced = []
     for path in demo.demo_protocols():
@@ -165,6 +167,10 @@ def test_reduced_demo_campaign_plans_simulates_and_reports(tmp_path, monkeypatch
             data.update(durations_s=[1], trials=1, settle_after_s=1.0)
         elif data["test"] == "velocity":
             data.update(duration_s=3, trials=1, settle_after_s=2.0)
+        elif data["test"] == "push":
+            # far beyond what either variant withstands: the first trial falls and the stop
+            # rule (first_failure) skips the second, once per controller
+            data.update(directions=["+x"], forces=[{"force_n": 180}], durations_ms=[400], trials_per_condition=2)
         else:
             continue
         out = tmp_path / "protocols" / path.name
@@ -173,14 +179,33 @@ def test_reduced_demo_campaign_plans_simulates_and_reports(tmp_path, monkeypatch
         reduced.append(out)
     monkeypatch.setattr(demo, "demo_protocols", lambda: reduced)
 
-    result = demo.run_demo(tmp_path / "demo", workers=1, progress=False, tests=("rotation", "velocity"))
-    assert result.trials_run == 2
+    result = demo.run_demo(tmp_path / "demo", workers=1, progress=False, tests=("push", "rotation", "velocity"))
+    # two controllers x (rotation 1 + velocity 1 + the first push trial)
+    assert result.controllers == {"base": "default", "quick": "default-quick"}
+    assert result.trials_run == 6
+    assert result.trials_not_run == 2
     assert result.report_html.is_file()
     summary = json.loads((result.report_dir / "summary.json").read_text())
-    assert summary["campaigns"][0]["counts"]["done"] == 2
-    (rotation,) = summary["rotation"]
-    assert rotation["commanded_rotation_deg"] == pytest.approx(math.degrees(0.5 * 1.0))
-    assert rotation["angle_error_deg_mean_abs"] < 10.0
-    (velocity,) = summary["velocity"]
+    (campaign,) = summary["campaigns"]
+    assert campaign["controllers"] == ["base", "quick"]
+    assert campaign["counts"]["done"] == 6 and campaign["counts"]["not_run"] == 2
+    rotation = {r["controller"]: r for r in summary["rotation"]}
+    assert set(rotation) == {"base", "quick"}
+    for row in rotation.values():
+        assert row["commanded_rotation_deg"] == pytest.approx(math.degrees(0.5 * 1.0))
+        assert row["angle_error_deg_mean_abs"] < 10.0
+    velocity = {r["controller"]: r for r in summary["velocity"]}
     # the ramps are symmetric, so a 3 s walk at 1 m/s covers about 3 m
-    assert velocity["distance_m_mean"] == pytest.approx(3.0, rel=0.25)
+    for row in velocity.values():
+        assert row["distance_m_mean"] == pytest.approx(3.0, rel=0.25)
+    # the controllers are compared with each other
+    pairs = {(r["controller_a"], r["controller_b"]) for r in summary["comparisons"] if r["kind"] == "controllers"}
+    assert pairs == {("base", "quick")}
+
+    # the command resumes the campaign (nothing left to simulate) and says what the stop rule skipped
+    monkeypatch.setenv("COLUMNS", "160")
+    cli = CliRunner().invoke(app, ["demo", "--out", str(tmp_path / "demo"), "--workers", "1"])
+    assert cli.exit_code == 0, cli.output
+    assert "(0 trials simulated; controllers base = default, quick = default-quick)" in cli.output
+    assert "2 trials not run by the stop rule" in cli.output
+    assert str(result.report_html) in cli.output

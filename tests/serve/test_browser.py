@@ -56,7 +56,7 @@ def test_record_a_campaign_through_the_forms(browser, _template_campaigns, tmp_p
             tid = page.locator("#trial-id").inner_text()
             settings = page.locator("#settings dd").all_inner_texts()
             row = load_campaign(via_form).trial(tid)
-            assert settings[2] == f"set {float(row['duration_ms']):g} ms"
+            assert settings[2] == f"set {row.duration_ms:g} ms"
             fell = "yes" if tid in FELL else "no"
             page.locator(f"#field-fell label:has(input[value={fell}])").tap()
             if first:  # a typing slip first: refused, the message next to its field, nothing stored
@@ -80,8 +80,8 @@ def test_record_a_campaign_through_the_forms(browser, _template_campaigns, tmp_p
         assert page.locator("#push-rates tbody tr").all_inner_texts() == ["a\t+x\t4 / 5\t80 %", "a\t-y\t3 / 4\t75 %"]
         page.close()
     assert skipped_seen == {t: f"stop rule first_failure: {by} fell)" for t, by in SKIPPED.items()}
-    assert [t for t, _ in entered] == [r["trial_id"] for r in load_campaign(via_form).schedule
-                                       if r["trial_id"] not in SKIPPED]
+    assert [t for t, _ in entered] == [r.trial_id for r in load_campaign(via_form).schedule
+                                       if r.trial_id not in SKIPPED]
 
     # the same outcomes, entered at the terminal with `sawbench record`
     via_cli = copy_campaign(_template_campaigns["push"], tmp_path / "cli")

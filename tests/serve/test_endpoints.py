@@ -60,8 +60,8 @@ def test_next_is_the_first_pending_trial_in_schedule_order(push_campaign, client
     record_trial(c, T1, {"fell": "no"})
     assert client.get("/next", follow_redirects=False).headers["location"].endswith("%2Bx-79N-200ms-r2")
     for row in c.schedule:
-        if row["trial_id"] != T1:
-            record_trial(c, row["trial_id"], {"status": "aborted"})
+        if row.trial_id != T1:
+            record_trial(c, row.trial_id, {"status": "aborted"})
     r = client.get("/next", follow_redirects=False)
     assert r.status_code == 200 and "All trials recorded" in r.text
 
@@ -223,7 +223,7 @@ def test_post_unknown_trial_and_broken_forms(push_campaign, client_for):
 def test_rotation_form_in_a_mixed_campaign(mixed_campaign, client_for):
     client = client_for(mixed_campaign)
     c = load_campaign(mixed_campaign)
-    tid = next(r["trial_id"] for r in c.schedule if r["test"] == "rotation" and r["controller"] == "b")
+    tid = next(r.trial_id for r in c.schedule if r.test == "rotation" and r.controller == "b")
     page = client.get(f"/trial/{tid}")
     assert [i["name"] for i in soup(page).select("#outcome-form input[type=text]")][:3] == [
         "actual_rotation_deg", "angle_error_deg", "drift_m"]

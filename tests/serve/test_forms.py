@@ -5,7 +5,7 @@ import pytest
 
 from sawbench.campaign import load_campaign
 from sawbench.errors import ValidationError
-from sawbench.records import OUTCOME_FIELDS, prepare_record
+from sawbench.records import OUTCOME_FIELDS, Entry, prepare_entry
 from sawbench.serve.forms import explain, outcome_fields, record_values
 
 
@@ -16,11 +16,12 @@ def test_push_form_follows_the_record_model():
     assert fields["fell"].choices == ["yes", "no"]
     # PushRecord.steps_taken: Optional[int], ge=0, le=100
     assert fields["steps_taken"].kind == "integer" and not fields["steps_taken"].required
-    assert fields["steps_taken"].hint == "0 to 100" and fields["steps_taken"].input_mode == "numeric"
+    assert fields["steps_taken"].hint == "blank if not counted; 0 to 100"
+    assert fields["steps_taken"].input_mode == "numeric"
     # measured by the applicator, not asked by the walk: offered, but as secondary
     assert fields["measured_force_n"].kind == "number" and not fields["measured_force_n"].primary
-    assert fields["measured_force_n"].hint == "0 to 5000"
-    assert fields["measured_duration_ms"].label.startswith("Measured duration (ms)")
+    assert fields["measured_force_n"].hint.endswith("0 to 5000")
+    assert fields["measured_duration_ms"].label == "Measured pull duration (ms)"
 
 
 def test_rotation_and_walk_forms():
@@ -35,7 +36,7 @@ def test_rotation_and_walk_forms():
 
 def _refusal(campaign, tid, values, current=None):
     with pytest.raises(ValidationError) as exc:
-        prepare_record(campaign, tid, values, current=current)
+        prepare_entry(campaign, Entry(tid, values), current)
     row = campaign.trial(tid)
     return explain(row, values, exc.value, correction=current is not None,
                    reason=values.get("reason", ""))
@@ -63,8 +64,8 @@ def test_errors_are_placed_at_their_fields(push_campaign):
 
 def test_rotation_disagreement_is_placed(mixed_campaign):
     c = load_campaign(mixed_campaign)
-    tid = next(r["trial_id"] for r in c.schedule if r["test"] == "rotation")
-    commanded = float(c.trial(tid)["commanded_rotation_deg"])  # 0.5 rad/s * 5 s = 143.2 deg
+    tid = next(r.trial_id for r in c.schedule if r.test == "rotation")
+    commanded = c.trial(tid).commanded_rotation_deg  # 0.5 rad/s * 5 s = 143.2 deg
     assert commanded == pytest.approx(143.239, abs=0.01)
     e = _refusal(c, tid, {"actual_rotation_deg": "140", "angle_error_deg": "10", "drift_m": "0"})
     assert "angle_error_deg" in e.fields and "disagrees" in e.fields["angle_error_deg"][0]
@@ -74,7 +75,8 @@ def test_rotation_disagreement_is_placed(mixed_campaign):
 
 def test_record_values_round_trip(push_campaign):
     c = load_campaign(push_campaign)
-    rec = prepare_record(c, "push-a-+x-79N-200ms-r1", {"fell": "yes", "steps_taken": "3", "notes": "slipped"})
+    rec = prepare_entry(c, Entry("push-a-+x-79N-200ms-r1", {"fell": "yes", "steps_taken": "3", "notes": "slipped"}),
+                        None)
     assert record_values(rec) == {"fell": "yes", "steps_taken": "3", "status": "done", "notes": "slipped"}
-    again = prepare_record(c, "push-a-+x-79N-200ms-r1", record_values(rec))
+    again = prepare_entry(c, Entry("push-a-+x-79N-200ms-r1", record_values(rec)), None)
     assert (again.fell, again.steps_taken, again.notes) == (True, 3, "slipped")

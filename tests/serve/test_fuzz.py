@@ -63,7 +63,7 @@ def _comparable(records):
 
 def _all_versions(campaign_dir):
     with Store.open(campaign_dir) as s:
-        return {row["trial_id"]: s.history(row["trial_id"]) for row in load_campaign(campaign_dir).schedule}
+        return {row.trial_id: s.history(row.trial_id) for row in load_campaign(campaign_dir).schedule}
 
 
 @SETTINGS
@@ -72,7 +72,7 @@ def _all_versions(campaign_dir):
 def test_form_accepts_and_refuses_exactly_what_record_accepts(_template_campaigns, values, allow, trial_index,
                                                               first, reason):
     template = _template_campaigns["push"]
-    tid = load_campaign(template).schedule[trial_index]["trial_id"]
+    tid = load_campaign(template).schedule[trial_index].trial_id
     with tempfile.TemporaryDirectory() as tmp:
         via_form, via_cli = copy_campaign(template, Path(tmp) / "f"), copy_campaign(template, Path(tmp) / "c")
         if first is not None:  # an existing record: the entry is a correction
@@ -146,7 +146,13 @@ def test_multipart_files_are_refused(fuzz_target):
     page = client.get("/trial/push-a-+x-79N-200ms-r1")
     r = client.post("/trial/push-a-+x-79N-200ms-r1", data={"csrf": csrf_of(page.text), "version": "0"},
                     files={"fell": ("x.txt", b"yes")})
-    assert r.status_code == 400
+    assert r.status_code == 400 and "Only a motor log" in r.text
+    # a log is the one file a form takes, and only a walk that measures energy takes one
+    r = client.post("/trial/push-a-+x-79N-200ms-r1", data={"csrf": csrf_of(page.text), "version": "0", "fell": "no"},
+                    files={"log": ("walk.csv", b"time_s,m.torque_nm,m.velocity_rad_s\n0,1,1\n1,1,1\n")})
+    assert r.status_code == 422 and "energy is measured on walks" in r.text
+    with Store.open(campaign_dir) as s:
+        assert s.count() == 0
 
 
 @SETTINGS
@@ -163,7 +169,7 @@ def _check_store(campaign_dir):
     with Store.open(campaign_dir) as s:
         total = 0
         for row in load_campaign(campaign_dir).schedule:
-            versions = [r.version for r in s.history(row["trial_id"])]
+            versions = [r.version for r in s.history(row.trial_id)]
             assert versions == list(range(1, len(versions) + 1))
             total += len(versions)
         assert total == s.count()

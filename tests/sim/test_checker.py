@@ -16,17 +16,14 @@ from sawbench.sim.registry import iter_shipped_controllers, resolve_controller
 from sawbench.sim.robot import SimRobot
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_robot import PROFILE, XML  # noqa: E402  (the tiny hand-checkable model)
+import toy_robots as toys  # noqa: E402  (hopper2: the tiny hand-checkable model)
 
 DATA_DIRS = {"SAWBENCH_DIGIT_DIR": SHARED / "third_party" / "roadrunner-digit",
              "SAWBENCH_T1_DIR": SHARED / "third_party" / "booster-t1"}
 
 
 def write(tmp_path, rope="{site: rope}", actuation="{mode: pd, kp: [50, 60], kd: [2, 3]}", extra=""):
-    (tmp_path / "hopper2.xml").write_text(XML)
-    path = tmp_path / "hopper2.yaml"
-    path.write_text(PROFILE % {"rope": rope, "actuation": actuation, "yaw": 0.0} + extra)
-    return path
+    return toys.write_hopper2(tmp_path, rope=rope, actuation=actuation, extra=extra)
 
 
 class Hold:
@@ -70,20 +67,72 @@ def test_unknown_actuator_and_joint(tmp_path):
 
 
 def test_speed_limit_needs_user_rpm_and_pose_checked(tmp_path):
-    xml = XML.replace(' user="600"', "")
-    (tmp_path / "hopper2.xml").write_text(xml)
-    path = tmp_path / "p.yaml"
-    path.write_text(PROFILE % {"rope": "{site: rope}", "yaw": 0.0,
-                               "actuation": "{mode: pd, kp: 1, kd: 1, speed_torque_limit: true}"})
+    path = toys.write_hopper2(tmp_path, actuation="{mode: pd, kp: 1, kd: 1, speed_torque_limit: true}",
+                              xml=toys.HOPPER2_XML.replace(' user="600"', ""))
     assert any("speed_torque_limit" in p for p in check_profile(path))
-    path.write_text((PROFILE % {"rope": "{site: rope}", "yaw": 0.0, "actuation": "{mode: torque}"})
-                    .replace("[0, 0, 0.515]", "[0, 0, 0.3]"))
+    path = toys.write_hopper2(tmp_path)
+    path.write_text(path.read_text().replace("[0, 0, 0.515]", "[0, 0, 0.3]"))
     assert any("already counts as fallen" in p for p in check_profile(path))
 
 
-def test_check_controller_accepts_a_good_one(tmp_path):
+class Spy:
+    """Wraps a controller and records what the checker does with it."""
+
+    def __init__(self, inner):
+        self.inner, self.rate_hz = inner, inner.rate_hz
+        self.resets, self.commands, self.times = [], [], []
+        self.robot = None
+
+    def reset(self, model, seed):
+        self.resets.append(seed)
+        self.inner.reset(model, seed)
+
+    def act(self, obs, command):
+        self.commands.append(command)
+        if self.robot is not None:
+            self.times.append(float(self.robot.data.time))
+        return self.inner.act(obs, command)
+
+
+def test_check_controller_runs_a_good_one_twice_from_the_seed(tmp_path):
     robot = SimRobot.from_profile(write(tmp_path))
-    assert check_controller(Hold(), robot) == []
+    spy = Spy(Hold())
+    spy.robot = robot
+    command = Command(0.3, 0.0, 0.1)
+    check_controller(spy, robot, seconds=0.3, seed=11, command=command)   # raises on any problem
+    # 0.3 s at 100 Hz = 30 controller steps per run, two runs (determinism), each from reset(seed).
+    assert spy.resets == [11, 11]
+    assert len(spy.commands) == 60 and set(spy.commands) == {command}
+    # 1 kHz physics, 100 Hz controller: 10 physics steps between calls; each run starts at t = 0.
+    expected = [k * 0.01 for k in range(30)] * 2
+    assert spy.times == pytest.approx(expected, abs=1e-9)
+
+
+def test_check_controller_notices_a_difference_late_in_the_second_run(tmp_path):
+    class LateDrift(Hold):
+        calls = 0
+
+        def act(self, obs, command):
+            LateDrift.calls += 1
+            out = np.zeros(self.n)
+            if LateDrift.calls == 30 + 25:      # the 25th step of the second run
+                out[1] = 1e-3
+            return out
+
+    robot = SimRobot.from_profile(write(tmp_path))
+    with pytest.raises(ValidationError) as err:
+        check_controller(LateDrift(), robot, seconds=0.3, seed=1)
+    assert err.value.problems == ["not deterministic: two runs with seed 1 differ by up to 0.001"]
+
+
+def test_check_controller_refuses_non_finite_targets(tmp_path):
+    class NaN(Hold):
+        def act(self, obs, command):
+            return np.array([0.0, np.nan])
+
+    with pytest.raises(ValidationError) as err:
+        check_controller(NaN(), SimRobot.from_profile(write(tmp_path)))
+    assert err.value.problems == ["act returned non-finite targets"]
 
 
 @pytest.mark.parametrize("controller, message", [
@@ -157,4 +206,9 @@ def test_shipped_controller_honours_interface(robot_name, controller_name, monke
         controller = resolve_controller(controller_name, robot)
     except NotAvailable as exc:   # e.g. a TorchScript policy without torch
         pytest.skip(str(exc))
-    assert check_controller(controller, robot, seconds=0.2, command=Command(0.5, 0.0, 0.0)) == []
+    spy = Spy(controller)
+    command = Command(0.5, 0.0, 0.0)
+    check_controller(spy, robot, seconds=0.2, command=command)   # raises on any problem
+    steps = max(2, round(0.2 * controller.rate_hz))
+    assert spy.resets == [7, 7]                                   # the checker's default seed, both runs
+    assert len(spy.commands) == 2 * steps and set(spy.commands) == {command}

@@ -87,7 +87,7 @@ def _campaign(tmp_path, name):
     proto = tmp_path / "push.yaml"
     proto.write_text("test: push\ndirections: ['+x', '-y']\nforces: [{force_n: 5}, {force_n: 150}]\n"
                      "durations_ms: [300]\ntrials_per_condition: 1\nstop_rule: escalation\nsettle_s: 0.5\n"
-                     "recovery_window_s: 2\nsim: {settle_s: 0.5, push_onset_jitter_s: 0.2}\n")
+                     "recovery_window_s: 2\nsim: {push_onset_jitter_s: 0.2}\n")
     return plan_campaign([proto], ["zero"], tmp_path / name, seed=11)
 
 

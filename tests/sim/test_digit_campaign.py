@@ -26,7 +26,6 @@ pytestmark = pytest.mark.skipif(not (DIGIT.is_dir() and T1.is_dir()),
 #: No seeded variation: the nominal robot, as in the interface notes' measurements.
 NO_VARIATION = """\
 sim:
-  settle_s: 2.0
   init_qpos_noise: 0.0
   push_onset_jitter_s: 0.0
   friction_range: [1.0, 1.0]
@@ -53,6 +52,7 @@ name: velocity
 velocity_x_m_s: 1.0
 duration_s: {WALK_S}
 trials: 1
+settle_s: 2.0
 settle_after_s: 3.0
 """ + NO_VARIATION
 

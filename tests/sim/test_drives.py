@@ -8,7 +8,9 @@ and longer than the delay.
 """
 from __future__ import annotations
 
+import sys
 from collections import deque
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -18,56 +20,14 @@ from sawbench.errors import ValidationError
 from sawbench.sim.drives import PDDrive
 from sawbench.sim.robot import SimRobot
 
-# A leg hanging from a fixed base, swinging its foot along the floor: contacts, gravity,
-# and motor speeds high enough for the speed-torque limit to bite. The third actuator
-# drives a joint the profile may leave out.
-XML = """\
-<mujoco model="leg">
-  <option timestep="0.001"/>
-  <worldbody>
-    <geom name="floor" type="plane" size="5 5 0.1"/>
-    <body name="base" pos="0 0 0.62">
-      <geom type="box" size="0.05 0.05 0.05" mass="5"/>
-      <body name="thigh">
-        <joint name="hip" type="hinge" axis="0 1 0" damping="0.2"/>
-        <geom type="capsule" fromto="0 0 0 0 0 -0.3" size="0.02" mass="1"/>
-        <body name="shin" pos="0 0 -0.3">
-          <joint name="knee" type="hinge" axis="0 1 0" damping="0.2"/>
-          <geom type="capsule" fromto="0 0 0 0 0 -0.3" size="0.02" mass="0.7"/>
-          <body name="foot" pos="0 0 -0.31">
-            <joint name="ankle" type="hinge" axis="0 1 0"/>
-            <geom name="sole" type="box" size="0.06 0.03 0.01" mass="0.3"/>
-          </body>
-        </body>
-      </body>
-    </body>
-  </worldbody>
-  <actuator>
-    <motor name="hip" joint="hip" gear="10" ctrllimited="true" ctrlrange="-2 2" user="300"/>
-    <motor name="knee" joint="knee" gear="20" ctrllimited="true" ctrlrange="-1.5 1.5" user="200"/>
-    <motor name="ankle" joint="ankle" gear="5" ctrllimited="true" ctrlrange="-1 1" user="400"/>
-  </actuator>
-</mujoco>
-"""
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import toy_robots as toys  # noqa: E402  (the leg: see toy_robots.py)
 
-PROFILE = """\
-schema_version: 1
-name: leg
-model: {mjcf: leg.xml}
-base_body: base
-feet: [{name: foot, bodies: [foot]}]
-rope: {body: thigh, height_m: 0.5}
-actuation: %(actuation)s
-standing_pose: {qpos: [0.3, -0.6, 0.3]}
-fall: {non_foot_contact: false}
-"""
+XML = toys.LEG_XML
 
 
 def make(tmp_path, actuation: str) -> SimRobot:
-    (tmp_path / "leg.xml").write_text(XML)
-    path = tmp_path / "leg.yaml"
-    path.write_text(PROFILE % {"actuation": actuation})
-    return SimRobot.from_profile(path)
+    return SimRobot.from_profile(toys.write_leg(tmp_path, actuation))
 
 
 def reference_run(robot: SimRobot, targets_seq, substeps: int, *, mode: str, kp=None, kd=None,
@@ -229,9 +189,8 @@ def test_delay_carries_over_reset_and_set_delay(tmp_path):
 
 
 def test_speed_limit_needs_a_finite_torque_limit(tmp_path):
-    (tmp_path / "leg.xml").write_text(XML.replace('ctrllimited="true" ctrlrange="-2 2"', 'ctrllimited="false"'))
-    path = tmp_path / "leg.yaml"
-    path.write_text(PROFILE % {"actuation": "{mode: pd, kp: 1, kd: 0, speed_torque_limit: true}"})
+    path = toys.write_leg(tmp_path, "{mode: pd, kp: 1, kd: 0, speed_torque_limit: true}",
+                          xml=XML.replace('ctrllimited="true" ctrlrange="-2 2"', 'ctrllimited="false"'))
     with pytest.raises(ValidationError, match="finite torque limit"):
         SimRobot.from_profile(path)
 

@@ -12,6 +12,7 @@ import pytest
 from sawbench.protocols import parse_protocol
 from sawbench.sim import procedures as P
 from sawbench.sim.robot import SimRobot
+from sawbench.trials.trial import Trial
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # toy_robots, also for worker processes
 import toy_robots as toys  # noqa: E402
@@ -74,7 +75,9 @@ def test_step_counter_counts_lift_and_touchdown():
 
 # -- whole trials on the toy robots ------------------------------------------------------
 
-SIM = "sim: {settle_s: 0.5, init_qpos_noise: 0.0, push_onset_jitter_s: 0.0}"
+#: No variation; ``SIM`` also stands 0.5 s before the command (push strings set their own ``settle_s``).
+VARIATION = "sim: {init_qpos_noise: 0.0, push_onset_jitter_s: 0.0}"
+SIM = "settle_s: 0.5\n" + VARIATION
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +93,7 @@ def post(tmp_path_factory):
 def test_velocity_trial_distance_and_energy(glider):
     protocol = parse_protocol(f"test: energy\nvelocity_x_m_s: 0.5\nvelocity_y_m_s: 0.2\nduration_s: 4\n"
                               f"settle_after_s: 2\n{SIM}")
-    row = {"velocity_x_m_s": 0.5, "velocity_y_m_s": 0.2, "duration_s": 4}
+    row = Trial.standalone("energy", velocity_x_m_s=0.5, velocity_y_m_s=0.2, duration_s=4)
     out = P.run_energy_trial(glider, toys.GliderController(), protocol, row, seed=3)
     speed = math.hypot(0.5, 0.2)
     # First-order tracking: the start-up lag is recovered after the stop, d_r = v·Δt.
@@ -109,8 +112,8 @@ def test_velocity_trial_distance_and_energy(glider):
 def test_velocity_trial_without_energy_has_no_work(glider):
     protocol = parse_protocol(f"test: velocity\nvelocity_x_m_s: -0.4\nduration_s: 2\nsettle_after_s: 1\n{SIM}")
     out = P.run_velocity_trial(glider, toys.GliderController(), protocol,
-                               {"velocity_x_m_s": -0.4, "velocity_y_m_s": 0.0, "duration_s": 2,
-                                "measures_energy": "false"}, seed=1)
+                               Trial.standalone("velocity", {"velocity_x_m_s": -0.4, "velocity_y_m_s": 0.0, "duration_s": 2,
+                                "measures_energy": "false"}), seed=1)
     assert out["distance_m"] == pytest.approx(0.8, abs=3e-3)   # signed along the (backward) command
     assert "positive_work_j" not in out
 
@@ -118,7 +121,7 @@ def test_velocity_trial_without_energy_has_no_work(glider):
 def test_rotation_trial_error_and_drift(glider):
     protocol = parse_protocol(f"test: rotation\nomega_rad_s: 0.5\ndurations_s: [2]\nsettle_after_s: 2\n{SIM}")
     out = P.run_rotation_trial(glider, toys.GliderController(), protocol,
-                               {"omega_rad_s": 0.5, "duration_s": 2}, seed=1)
+                               Trial.standalone("rotation", {"omega_rad_s": 0.5, "duration_s": 2}), seed=1)
     assert out["actual_rotation_deg"] == pytest.approx(math.degrees(1.0), abs=0.1)
     assert out["angle_error_deg"] == pytest.approx(out["actual_rotation_deg"] - math.degrees(1.0))
     # The feet reach beyond the 0.3048 m circle by the same amount whatever the heading.
@@ -127,8 +130,8 @@ def test_rotation_trial_error_and_drift(glider):
 
 def test_push_trial_pulls_along_heading_frame_at_onset(glider):
     protocol = parse_protocol("test: push\ndirections: ['+y']\nforces: [{force_n: 60}]\ndurations_ms: [200]\n"
-                              "settle_s: 0.5\nrecovery_window_s: 1.0\n" + SIM)
-    row = {"direction": "+y", "force_n": 60, "duration_ms": 200}
+                              "settle_s: 0.5\nrecovery_window_s: 1.0\n" + VARIATION)
+    row = Trial.standalone("push", direction="+y", force_n=60, duration_ms=200)
     start = None
 
     def remember(robot):
@@ -149,13 +152,13 @@ def test_push_trial_pulls_along_heading_frame_at_onset(glider):
 
 def test_push_trial_fall_by_profile_criteria(post):
     protocol = parse_protocol("test: push\ndirections: ['-x']\nforces: [{force_n: 5}, {force_n: 200}]\n"
-                              "durations_ms: [300]\nsettle_s: 0.5\nrecovery_window_s: 3\n" + SIM)
+                              "durations_ms: [300]\nsettle_s: 0.5\nrecovery_window_s: 3\n" + VARIATION)
     weak = P.run_push_trial(post, toys.ZeroController(), protocol,
-                            {"direction": "-x", "force_n": 5, "duration_ms": 300}, seed=1)
+                            Trial.standalone("push", {"direction": "-x", "force_n": 5, "duration_ms": 300}), seed=1)
     # 5 N at 1 m is below the static tipping force m·g·a/h = 10·9.81·0.1/1.0 = 9.8 N.
     assert weak["fell"] is False and weak["details"]["fall_reason"] is None
     strong = P.run_push_trial(post, toys.ZeroController(), protocol,
-                              {"direction": "-x", "force_n": 200, "duration_ms": 300}, seed=1)
+                              Trial.standalone("push", {"direction": "-x", "force_n": 200, "duration_ms": 300}), seed=1)
     assert strong["fell"] is True
     assert "tilt" in strong["details"]["fall_reason"]
     # It tipped backwards (-x of a robot facing +x).
@@ -164,10 +167,10 @@ def test_push_trial_fall_by_profile_criteria(post):
 
 def test_numerical_blowup_is_a_trial_error_not_a_fall(glider):
     protocol = parse_protocol("test: push\ndirections: ['+x']\nforces: [{force_n: 50}]\ndurations_ms: [200]\n"
-                              "settle_s: 1\n" + SIM)
+                              "settle_s: 1\n" + VARIATION)
     with pytest.raises(P.TrialError) as info:
         P.run_push_trial(glider, toys.ExplodingController(), protocol,
-                         {"direction": "+x", "force_n": 50, "duration_ms": 200}, seed=1)
+                         Trial.standalone("push", {"direction": "+x", "force_n": 50, "duration_ms": 200}), seed=1)
     assert info.value.kind == "numerical"
 
 
@@ -181,7 +184,7 @@ def test_fall_outside_a_push_is_a_trial_error(post):
             return np.zeros(1)
 
     with pytest.raises(P.TrialError) as info:
-        P.run_rotation_trial(post, Shove(), protocol, {"omega_rad_s": 0.5, "duration_s": 1}, seed=1)
+        P.run_rotation_trial(post, Shove(), protocol, Trial.standalone("rotation", {"omega_rad_s": 0.5, "duration_s": 1}), seed=1)
     post.set_external_force(None)
     assert info.value.kind == "fell" and "before the rotation" in str(info.value)
 
@@ -194,9 +197,9 @@ def test_digit_single_contact_turns_as_commanded(shared, monkeypatch):
     from sawbench.sim.registry import resolve_controller
     robot = SimRobot.from_profile("digit")
     controller = resolve_controller("single-contact", robot)
-    protocol = parse_protocol("test: rotation\ndurations_s: [2]\nsettle_after_s: 1\n"
-                              "sim: {settle_s: 1, init_qpos_noise: 0}")
-    out = P.run_rotation_trial(robot, controller, protocol, {"omega_rad_s": 0.5, "duration_s": 2}, seed=0)
+    protocol = parse_protocol("test: rotation\ndurations_s: [2]\nsettle_s: 1\nsettle_after_s: 1\n"
+                              "sim: {init_qpos_noise: 0}")
+    out = P.run_rotation_trial(robot, controller, protocol, Trial.standalone("rotation", {"omega_rad_s": 0.5, "duration_s": 2}), seed=0)
     # The policy tracks a rotating heading: within a few degrees of the commanded 57.3 deg.
     assert abs(out["angle_error_deg"]) < 5.0
     assert 0.0 <= out["drift_m"] < 0.15

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -12,63 +14,14 @@ from sawbench.sim.drives import PDDrive, TorqueDrive
 from sawbench.sim.robot import SimRobot
 from sawbench.sim.variation import Variation
 
-XML = """\
-<mujoco model="hopper2">
-  <option timestep="0.001"/>
-  <worldbody>
-    <geom name="floor" type="plane" size="20 20 0.1"/>
-    <body name="base" pos="0 0 0.6">
-      <freejoint/>
-      <geom name="torso" type="box" size="0.1 0.15 0.1" mass="8"/>
-      <site name="rope" pos="0.05 0 0.2"/>
-      <body name="lleg" pos="0 0.1 -0.1">
-        <joint name="lhip" type="hinge" axis="0 1 0" damping="0.3"/>
-        <geom type="capsule" fromto="0 0 0 0 0 -0.38" size="0.02" mass="1"/>
-        <body name="lfoot" pos="0 0 -0.4">
-          <geom name="lsole" type="box" size="0.08 0.04 0.01" mass="0.5"/>
-        </body>
-      </body>
-      <body name="rleg" pos="0 -0.1 -0.1">
-        <joint name="rhip" type="hinge" axis="0 1 0" damping="0.3"/>
-        <geom type="capsule" fromto="0 0 0 0 0 -0.38" size="0.02" mass="1"/>
-        <body name="rfoot" pos="0 0 -0.4">
-          <geom name="rsole" type="box" size="0.08 0.04 0.01" mass="0.5"/>
-        </body>
-      </body>
-    </body>
-  </worldbody>
-  <actuator>
-    <motor name="lhip" joint="lhip" gear="10" ctrllimited="true" ctrlrange="-3 3" user="600"/>
-    <motor name="rhip" joint="rhip" gear="10" ctrllimited="true" ctrlrange="-3 3" user="600"/>
-  </actuator>
-</mujoco>
-"""
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import toy_robots as toys  # noqa: E402  (hopper2: the tiny hand-checkable model)
 
-PROFILE = """\
-schema_version: 1
-name: hopper2
-model: {mjcf: hopper2.xml}
-base_body: base
-feet:
-  - {name: left, bodies: [lfoot]}
-  - {name: right, bodies: [rfoot]}
-rope: %(rope)s
-actuation: %(actuation)s
-standing_pose:
-  base_position_m: [0, 0, 0.515]
-  base_yaw_rad: %(yaw)s
-fall:
-  base_height_min_m: 0.4
-  tilt_max_deg: 40
-  non_foot_contact: true
-"""
+XML = toys.HOPPER2_XML
 
 
 def make(tmp_path, rope="{site: rope}", actuation="{mode: torque}", yaw=0.0, variation=None, xml=XML) -> SimRobot:
-    (tmp_path / "hopper2.xml").write_text(xml)
-    path = tmp_path / "hopper2.yaml"
-    path.write_text(PROFILE % {"rope": rope, "actuation": actuation, "yaw": yaw})
-    return SimRobot.from_profile(path, variation)
+    return SimRobot.from_profile(toys.write_hopper2(tmp_path, rope, actuation, yaw, xml), variation)
 
 
 PD = "{mode: pd, kp: [50, 60], kd: [2, 3]}"

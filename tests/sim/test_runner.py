@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from sawbench.campaign import plan_campaign
+from sawbench.campaign import Trial, plan_campaign
 from sawbench.records import Store, load_records
 from sawbench.sim import runner
 
@@ -23,7 +23,7 @@ trials_per_condition: 3
 stop_rule: %s
 settle_s: 0.5
 recovery_window_s: 2
-sim: {settle_s: 0.5, push_onset_jitter_s: 0.2, init_qpos_noise: 0.001}
+sim: {push_onset_jitter_s: 0.2, init_qpos_noise: 0.001}
 """
 ZERO = "toy_robots:ZeroController"
 GLIDE = "toy_robots:GliderController"
@@ -58,19 +58,19 @@ def test_trial_seed_depends_on_campaign_seed_and_trial_only():
 
 def test_chains_follow_the_stop_rule():
     def row(order, rule, direction, force, dur, rep, test="push"):
-        return {"order": order, "trial_id": f"{test}-{direction}-{force}-{dur}-r{rep}", "test": test,
-                "controller": "c", "condition_id": f"{direction}-{force}-{dur}", "direction": direction,
-                "force_n": str(force), "duration_ms": str(dur), "stop_rule": rule}
+        return Trial(order=order, trial_id=f"{test}-{direction}-{force}-{dur}-r{rep}", test=test, protocol="p",
+                     controller="c", repeat=rep, condition_id=f"{direction}-{force}-{dur}", direction=direction,
+                     force_n=float(force), duration_ms=float(dur), stop_rule=rule)
 
     rows = [row(1, "escalation", "+x", 79, 200, 1), row(2, "escalation", "+x", 79, 200, 2),
             row(3, "escalation", "+x", 100, 200, 1), row(4, "escalation", "+x", 79, 400, 1),
             row(5, "escalation", "-x", 79, 200, 1)]
-    chains = [[r["order"] for r in c] for c in runner.build_chains(rows)]
+    chains = [[r.order for r in c] for c in runner.build_chains(rows)]
     assert chains == [[1, 2, 3], [4], [5]]   # one chain per direction x duration, ascending impulse
     rows = [row(1, "first_failure", "+x", 79, 200, 1), row(2, "first_failure", "+x", 79, 200, 2),
             row(3, "first_failure", "+x", 100, 200, 1), row(4, "none", "+y", 79, 200, 1),
             row(5, "none", "+y", 79, 200, 2)]
-    assert [[r["order"] for r in c] for c in runner.build_chains(rows)] == [[1, 2], [3], [4], [5]]
+    assert [[r.order for r in c] for c in runner.build_chains(rows)] == [[1, 2], [3], [4], [5]]
 
 
 # -- whole runs on the post ----------------------------------------------------------------
@@ -169,13 +169,13 @@ def test_two_workers_give_the_same_records_as_one(tmp_path, post_profile):
 
 def test_velocity_and_energy_share_the_walk(tmp_path):
     profile = toys.write_glider(tmp_path / "glider", yaw_rad=-0.4)
-    sim = "sim: {settle_s: 0.5, init_qpos_noise: 0.0, mass_scale_range: [0.9, 1.1]}\n"
+    sim = "settle_s: 0.5\nsim: {init_qpos_noise: 0.0, mass_scale_range: [0.9, 1.1]}\n"
     (tmp_path / "v.yaml").write_text("test: velocity\nvelocity_x_m_s: 0.6\nduration_s: 3\ntrials: 2\n"
                                      "settle_after_s: 1.5\n" + sim)
     (tmp_path / "e.yaml").write_text("test: energy\nvelocity_x_m_s: 0.6\nduration_s: 3\ntrials: 2\n"
                                      "settle_after_s: 1.5\n" + sim)
     c = plan_campaign([tmp_path / "v.yaml", tmp_path / "e.yaml"], ["glide"], tmp_path / "camp", seed=1)
-    assert {r["test"] for r in c.schedule} == {"velocity"}
+    assert {r.test for r in c.schedule} == {"velocity"}
     runner.simulate_campaign(c.path, robot=str(profile), controller=GLIDE, progress=False)
     df = load_records(c.path)
     assert list(df["status"]) == ["done", "done"]
@@ -191,7 +191,7 @@ def test_velocity_and_energy_share_the_walk(tmp_path):
 
 def test_blowup_is_recorded_as_aborted(tmp_path):
     profile = toys.write_glider(tmp_path / "glider")
-    (tmp_path / "r.yaml").write_text("test: rotation\ndurations_s: [1]\ntrials: 1\nsim: {settle_s: 1}\n")
+    (tmp_path / "r.yaml").write_text("test: rotation\ndurations_s: [1]\ntrials: 1\nsettle_s: 1\n")
     c = plan_campaign([tmp_path / "r.yaml"], ["boom"], tmp_path / "camp")
     s = runner.simulate_campaign(c.path, robot=str(profile), controller="toy_robots:ExplodingController",
                                  progress=False)

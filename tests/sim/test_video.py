@@ -23,14 +23,14 @@ def rotation_campaign(tmp_path, monkeypatch):
     # The child process that renders must import the toy controller too.
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")]))
     (tmp_path / "r.yaml").write_text("test: rotation\nomega_rad_s: 1.0\ndurations_s: [1]\ntrials: 1\n"
-                                     "settle_after_s: 0.5\nsim: {settle_s: 0.5}\n")
+                                     "settle_s: 0.5\nsettle_after_s: 0.5\n")
     c = plan_campaign([tmp_path / "r.yaml"], ["glide"], tmp_path / "camp")
     return c, str(toys.write_glider(tmp_path / "glider"))
 
 
 def _render(campaign, profile, out, **kw):
     try:
-        return video.render_trial_video(campaign.path, campaign.schedule[0]["trial_id"], out, robot=profile,
+        return video.render_trial_video(campaign.path, campaign.schedule[0].trial_id, out, robot=profile,
                                         controller=GLIDE, **kw)
     except video.RenderingUnavailable as exc:
         pytest.skip(f"no offscreen OpenGL here: {exc}")
@@ -62,7 +62,7 @@ def test_mp4_default_path(rotation_campaign):
     campaign, profile = rotation_campaign
     info = _render(campaign, profile, None, fps=10, width=160, height=128)
     path = Path(info["path"])
-    assert path == video.default_video_path(campaign.path, campaign.schedule[0]["trial_id"])
+    assert path == video.default_video_path(campaign.path, campaign.schedule[0].trial_id)
     reader = imageio.get_reader(str(path))
     n = sum(1 for _ in reader)
     reader.close()
@@ -75,7 +75,7 @@ def test_no_backend_says_what_to_install(rotation_campaign, tmp_path, monkeypatc
     monkeypatch.setattr(video, "OFFSCREEN_BACKENDS", ("no-such-gl",))
     monkeypatch.delenv("MUJOCO_GL", raising=False)
     with pytest.raises(video.RenderingUnavailable, match="EGL .* OSMesa"):
-        video.render_trial_video(campaign.path, campaign.schedule[0]["trial_id"], tmp_path / "x.gif",
+        video.render_trial_video(campaign.path, campaign.schedule[0].trial_id, tmp_path / "x.gif",
                                  robot=profile, controller=GLIDE)
 
 

@@ -6,17 +6,38 @@
  * The pty is created here with openpty() (not simavr's uart_pty part), so no
  * /tmp/simavr-uart0 symlink is made and several bridges can run at once.
  *
- * Usage:  simavr_bridge [--speed F] [--hx711] firmware.elf
- *   --speed F  run at F times real time (default 1.0; 0 = as fast as possible)
- *   --hx711    emulate an HX711 load-cell amplifier on D5 (DOUT) / D6 (SCK)
+ * Usage:  simavr_bridge [--speed F] [--hx711] [--dtr-reset MS] [--bootloader none|stock|r2]
+ *                        [--clock-ppm P] firmware.elf
+ *   --speed F        run at F times real time (default 1.0; 0 = as fast as possible)
+ *   --hx711          emulate an HX711 load-cell amplifier on D5 (DOUT) / D6 (SCK)
+ *   --dtr-reset MS   like an Uno's DTR auto-reset: every time a program opens the
+ *                    port the MCU is reset and a bootloader ignores all input for
+ *                    MS milliseconds before the firmware starts; output while the
+ *                    port is closed is lost
+ *   --bootloader B   how a bootloader hands over after every reset: "none" (default:
+ *                    MCUSR intact), "stock" (Optiboot 4.4 as shipped on the Uno:
+ *                    version word 4.4 at the end of flash, MCUSR cleared, r2 garbage),
+ *                    "r2" (Optiboot 8: MCUSR cleared and passed in r2)
+ *   --clock-ppm P    the resonator runs P ppm fast (negative: slow); the MCU cannot
+ *                    tell, true_us in EDGE/TIME lines is the real time
+ *   --efuse HEX      extended fuse the firmware reads (default: the ELF's .fuse section);
+ *                    simavr itself does not implement fuse reads (LPM after BLBSET),
+ *                    so the bridge does
+ *
+ * Power stage model: each MOSFET drain is read back on A0 (HOLD) / A1 (COUPLE):
+ * HIGH when the coil supply is on and the MOSFET is not conducting.
  *
  * stdout (one line each):
  *   PTY <path>                        the serial port to open
- *   EDGE <HOLD|COUPLE> <0|1> sim_us=<t> wall_us=<t>   channel output changed
+ *   EDGE <HOLD|COUPLE> <0|1> sim_us=<t> wall_us=<t> true_us=<t>   channel output changed
  *   ACK <command> sim_us=<t> wall_us=<t>             control command applied
- *   TIME sim_us=<t> wall_us=<t>
+ *   RESET DTR sim_us=<t> wall_us=<t>                 the port was opened: MCU reset
+ *   TIME sim_us=<t> wall_us=<t> true_us=<t>
  * stdin (control commands, one per line):
  *   SET ESTOP|KEY|FIRE 0|1   logical inputs (ESTOP 1 = stop pressed, KEY 1 = on)
+ *   SET SUPPLY 0|1           coil supply (0 = cut, e.g. by the e-stop's hardware channel)
+ *   SET HOLD_MOSFET|COUPLE_MOSFET 0|1   0 = the MOSFET stays open when driven
+ *   HX DROP 0|1              1 = the HX711 stops converting (DOUT stays high)
  *   LOAD <newtons>           force the load cell sees while the weight pulls
  *   PAUSE | RESUME           freeze / continue the simulated MCU
  *   MUTE 0|1                 drop the device's serial output
@@ -34,6 +55,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/inotify.h>
 #include <termios.h>
 #include <time.h>
 #include <unistd.h>
@@ -56,6 +78,9 @@
 #define PIN_HX_SCK 6  /* PD6 */
 #define PIN_HOLD 7    /* PD7 */
 #define PIN_COUPLE 0  /* PB0 */
+#define PIN_HOLD_FB 0   /* PC0 = A0 */
+#define PIN_COUPLE_FB 1 /* PC1 = A1 */
+#define MCUSR_ADDR 0x54
 
 static avr_t *avr;
 static FILE *ctl; /* our stdout; simavr's own prints go to stderr */
@@ -70,8 +95,24 @@ static avr_cycle_count_t cycle_start;
 
 static int hold_state = 0, couple_state = 0;
 
+/* power stage */
+static int supply_on = 1, hold_mosfet_ok = 1, couple_mosfet_ok = 1;
+
+/* DTR reset and bootloader */
+static int dtr_reset_ms = -1, port_open = 1, booting = 0, at_reset_vector = 0, open_watch = -1;
+static uint64_t boot_until_ns = 0;
+static enum { BL_NONE, BL_STOCK, BL_R2 } bootloader = BL_NONE;
+static double clock_ppm = 0.0;
+
+/* fuse reads: bytes at Z = 0 (low), 1 (lock), 2 (extended), 3 (high) */
+#define SPMCSR_ADDR 0x57
+static uint8_t fuses[4] = {0xFF, 0xFF, 0xFF, 0xFF};
+static int fuse_patch = -1, efuse_override = -1;
+static uint8_t fuse_saved = 0;
+static avr_cycle_count_t fuse_restore_at = 0;
+
 /* HX711 emulation */
-static int hx_enabled = 0, hx_ready = 0, hx_pulses = 0, hx_sck = 0;
+static int hx_enabled = 0, hx_ready = 0, hx_pulses = 0, hx_sck = 0, hx_dropped = 0;
 static uint32_t hx_word = 0;
 static double load_n = 0.0;
 static const int32_t HX_OFFSET = 12345;     /* counts with no load (tests TARE) */
@@ -84,6 +125,8 @@ static uint64_t mono_ns(void) {
 }
 
 static uint64_t sim_us(void) { return (uint64_t)((avr->cycle - cycle_start) / (FREQ / 1000000UL)); }
+/* real time: the resonator is clock_ppm fast, so each cycle is shorter than nominal */
+static uint64_t true_us(void) { return (uint64_t)((double)sim_us() / (1.0 + clock_ppm * 1e-6)); }
 static uint64_t wall_us(void) {
   uint64_t now = paused ? pause_began_ns : mono_ns();
   return (now - wall_start_ns - wall_paused_ns) / 1000ULL;
@@ -94,7 +137,18 @@ static uint64_t wall_us(void) {
 static uint8_t ext_value = 0;
 static const uint8_t EXT_MASK = (1u << PIN_ESTOP) | (1u << PIN_FIRE) | (1u << PIN_KEY) | (1u << PIN_HX_DOUT);
 
+static uint8_t ext_c = 0;
+static const uint8_t EXT_MASK_C = (1u << PIN_HOLD_FB) | (1u << PIN_COUPLE_FB);
+
 static void set_pin(char port, int pin, int value) {
+  if (port == 'C' && (EXT_MASK_C & (1u << pin))) {
+    ext_c = (uint8_t)(value ? (ext_c | (1u << pin)) : (ext_c & ~(1u << pin)));
+    avr_ioport_external_t e;
+    e.name = 'C';
+    e.mask = EXT_MASK_C;
+    e.value = ext_c;
+    avr_ioctl(avr, AVR_IOCTL_IOPORT_SET_EXTERNAL('C'), &e);
+  }
   if (port == 'D' && (EXT_MASK & (1u << pin))) {
     ext_value = (uint8_t)(value ? (ext_value | (1u << pin)) : (ext_value & ~(1u << pin)));
     avr_ioport_external_t e;
@@ -108,18 +162,56 @@ static void set_pin(char port, int pin, int value) {
 
 /* After an MCU reset simavr forgets the levels we drive; the outside world
  * does not, so re-drive any input pin that reads differently. */
-static void reassert_inputs(void) {
+static void reassert_port(char port, uint8_t ext, uint8_t mask) {
   avr_ioport_state_t st;
-  if (avr_ioctl(avr, AVR_IOCTL_IOPORT_GETSTATE('D'), &st) != 0) return;
-  uint8_t diff = (uint8_t)((st.pin ^ ext_value) & EXT_MASK & (uint8_t)~st.ddr);
-  if (getenv("IA_BRIDGE_DEBUG") && diff) fprintf(stderr, "reassert pin=%02x ddr=%02x port=%02x ext=%02x\n", st.pin, st.ddr, st.port, ext_value);
+  if (avr_ioctl(avr, AVR_IOCTL_IOPORT_GETSTATE(port), &st) != 0) return;
+  uint8_t diff = (uint8_t)((st.pin ^ ext) & mask & (uint8_t)~st.ddr);
+  if (getenv("IA_BRIDGE_DEBUG") && diff) fprintf(stderr, "reassert %c pin=%02x ddr=%02x port=%02x ext=%02x\n", port, st.pin, st.ddr, st.port, ext);
   for (int pin = 0; pin < 8; ++pin) {
     if (!(diff & (1u << pin))) continue;
     /* the IRQ still holds the old level, so a plain raise would be filtered */
-    avr_irq_t *irq = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('D'), pin);
-    int v = (ext_value >> pin) & 1u;
+    avr_irq_t *irq = avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ(port), pin);
+    int v = (ext >> pin) & 1u;
     avr_raise_irq(irq, !v);
     avr_raise_irq(irq, v);
+  }
+}
+
+static void reassert_inputs(void) {
+  reassert_port('D', ext_value, EXT_MASK);
+  reassert_port('C', ext_c, EXT_MASK_C);
+}
+
+/* MOSFET drains as the read-back dividers see them. */
+static void update_drains(void) {
+  set_pin('C', PIN_HOLD_FB, supply_on && !(hold_state && hold_mosfet_ok));
+  set_pin('C', PIN_COUPLE_FB, supply_on && !(couple_state && couple_mosfet_ok));
+}
+
+/* SPMCSR = BLBSET|SPMEN makes the next LPM (within 3 cycles) read a fuse or the lock
+ * byte instead of flash: patch that flash byte for those few cycles. */
+static void spmcsr_write(avr_t *a, avr_io_addr_t addr, uint8_t v, void *param) {
+  (void)param;
+  a->data[addr] = v;
+  if ((v & 0x09) != 0x09) return;
+  uint16_t z = (uint16_t)(a->data[30] | (a->data[31] << 8));
+  if (z > 3) return;
+  if (fuse_patch >= 0) a->flash[fuse_patch] = fuse_saved;
+  fuse_patch = z;
+  fuse_saved = a->flash[z];
+  a->flash[z] = fuses[z];
+  fuse_restore_at = a->cycle + 4;
+}
+
+/* What a bootloader leaves behind when it starts the firmware (called at every reset). */
+static void bootloader_handoff(void) {
+  uint8_t mcusr = avr->data[MCUSR_ADDR];
+  if (bootloader == BL_STOCK) {
+    avr->data[MCUSR_ADDR] = 0;
+    avr->data[2] = 0x0C; /* whatever r2 held: reads as WDRF|BORF to a firmware that trusts it */
+  } else if (bootloader == BL_R2) {
+    avr->data[MCUSR_ADDR] = 0;
+    avr->data[2] = mcusr;
   }
 }
 
@@ -128,6 +220,7 @@ static void uart_out_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
   (void)irq;
   (void)param;
   uint8_t b = (uint8_t)value;
+  if (!port_open) return; /* nobody listening: lost, like a closed USB port */
   if (b == '\n') {
     line_pos = 0;
   } else {
@@ -165,9 +258,10 @@ static void edge(const char *name, int *state, uint32_t value) {
   int v = value ? 1 : 0;
   if (v == *state) return;
   *state = v;
-  fprintf(ctl, "EDGE %s %d sim_us=%llu wall_us=%llu\n", name, v, (unsigned long long)sim_us(),
-         (unsigned long long)wall_us());
+  fprintf(ctl, "EDGE %s %d sim_us=%llu wall_us=%llu true_us=%llu\n", name, v, (unsigned long long)sim_us(),
+         (unsigned long long)wall_us(), (unsigned long long)true_us());
   fflush(ctl);
+  update_drains();
 }
 static void hold_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
   (void)irq; (void)param;
@@ -181,8 +275,10 @@ static void couple_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
 /* ---- HX711: 80 samples/s, DOUT low when ready, MSB first on SCK rising edges ---- */
 static avr_cycle_count_t hx_convert(avr_t *a, avr_cycle_count_t when, void *param) {
   (void)a; (void)param;
-  if (hx_enabled && !hx_ready) {
-    double f = (hold_state && couple_state) ? load_n : 0.0; /* weight pulls the rope */
+  if (hx_enabled && !hx_ready && !hx_dropped) {
+    /* the weight pulls the rope only while it is released and coupled, which needs the coils powered */
+    int pulling = hold_state && couple_state && supply_on && hold_mosfet_ok && couple_mosfet_ok;
+    double f = pulling ? load_n : 0.0;
     int32_t counts = HX_OFFSET + (int32_t)(f * HX_COUNTS_PER_N);
     hx_word = (uint32_t)counts & 0xFFFFFFu;
     hx_ready = 1;
@@ -221,7 +317,13 @@ static void control(char *line) {
     if (!strcmp(name, "ESTOP")) set_pin('D', PIN_ESTOP, v);       /* NC contact opens: HIGH */
     else if (!strcmp(name, "KEY")) set_pin('D', PIN_KEY, !v);     /* key closes to GND */
     else if (!strcmp(name, "FIRE")) set_pin('D', PIN_FIRE, !v);   /* button closes to GND */
+    else if (!strcmp(name, "SUPPLY")) { supply_on = v; update_drains(); }
+    else if (!strcmp(name, "HOLD_MOSFET")) { hold_mosfet_ok = v; update_drains(); }
+    else if (!strcmp(name, "COUPLE_MOSFET")) { couple_mosfet_ok = v; update_drains(); }
     else { fprintf(ctl, "ERR unknown input %s\n", name); fflush(ctl); return; }
+  } else if (sscanf(line, "HX DROP %d", &v) == 1) {
+    hx_dropped = v;
+    if (v) { hx_ready = 0; set_pin('D', PIN_HX_DOUT, 1); }
   } else if (!strncmp(line, "LOAD ", 5)) {
     load_n = atof(line + 5);
     hx_enabled = 1;
@@ -238,7 +340,8 @@ static void control(char *line) {
   } else if (!strcmp(line, "CORRUPT")) {
     corrupt_next = 1;
   } else if (!strcmp(line, "TIME")) {
-    fprintf(ctl, "TIME sim_us=%llu wall_us=%llu\n", (unsigned long long)sim_us(), (unsigned long long)wall_us());
+    fprintf(ctl, "TIME sim_us=%llu wall_us=%llu true_us=%llu\n", (unsigned long long)sim_us(),
+            (unsigned long long)wall_us(), (unsigned long long)true_us());
     fflush(ctl);
     return;
   } else if (!strcmp(line, "QUIT")) {
@@ -274,9 +377,54 @@ static void read_control(void) {
 }
 
 static void read_host(void) {
+  if (booting) { /* the bootloader swallows whatever arrives */
+    uint8_t junk[256];
+    while (read(master_fd, junk, sizeof junk) > 0) {}
+    return;
+  }
   if (in_len >= sizeof in_buf) return;
   ssize_t n = read(master_fd, in_buf + in_len, sizeof in_buf - in_len);
   if (n > 0) in_len += (size_t)n;
+}
+
+/* The host opened the port: DTR pulses, the MCU resets, the bootloader runs. */
+static void dtr_reset(void) {
+  fprintf(ctl, "RESET DTR sim_us=%llu wall_us=%llu\n", (unsigned long long)sim_us(), (unsigned long long)wall_us());
+  fflush(ctl);
+  tcflush(master_fd, TCIOFLUSH);
+  in_len = 0;
+  avr_reset(avr);
+  hold_state = couple_state = 0; /* pins float, gate pull-downs turn the MOSFETs off */
+  update_drains();
+  if (!paused) { paused = 1; pause_began_ns = mono_ns(); }
+  booting = 1;
+  boot_until_ns = mono_ns() + (uint64_t)((double)dtr_reset_ms * 1e6 / (speed > 0 ? speed : 1.0));
+}
+
+/* Every open() of the port is a DTR edge, however soon after a close: watched with
+ * inotify (IN_OPEN), which cannot miss a quick close/open pair. A closed port shows as
+ * POLLHUP on the master. */
+static void check_port(void) {
+  char evbuf[4096] __attribute__((aligned(__alignof__(struct inotify_event))));
+  ssize_t n;
+  int opened = 0;
+  while ((n = read(open_watch, evbuf, sizeof evbuf)) > 0) {
+    for (char *p = evbuf; p < evbuf + n;) {
+      struct inotify_event *ev = (struct inotify_event *)p;
+      if (ev->mask & IN_OPEN) opened = 1;
+      p += sizeof *ev + ev->len;
+    }
+  }
+  if (opened) { port_open = 1; dtr_reset(); }
+  else if (port_open) {
+    struct pollfd q = {master_fd, POLLIN, 0};
+    if (poll(&q, 1, 0) >= 0 && (q.revents & POLLHUP)) port_open = 0;
+  }
+  if (booting && mono_ns() >= boot_until_ns) {
+    booting = 0;
+    wall_paused_ns += mono_ns() - pause_began_ns;
+    paused = 0;
+  }
 }
 
 static void no_sleep(avr_t *a, avr_cycle_count_t how_long) { (void)a; (void)how_long; }
@@ -286,10 +434,20 @@ int main(int argc, char **argv) {
   for (int i = 1; i < argc; ++i) {
     if (!strcmp(argv[i], "--speed") && i + 1 < argc) speed = atof(argv[++i]);
     else if (!strcmp(argv[i], "--hx711")) hx_enabled = 1;
+    else if (!strcmp(argv[i], "--dtr-reset") && i + 1 < argc) dtr_reset_ms = atoi(argv[++i]);
+    else if (!strcmp(argv[i], "--clock-ppm") && i + 1 < argc) clock_ppm = atof(argv[++i]);
+    else if (!strcmp(argv[i], "--efuse") && i + 1 < argc) efuse_override = (int)strtol(argv[++i], NULL, 16);
+    else if (!strcmp(argv[i], "--bootloader") && i + 1 < argc) {
+      const char *b = argv[++i];
+      if (!strcmp(b, "stock")) bootloader = BL_STOCK;
+      else if (!strcmp(b, "r2")) bootloader = BL_R2;
+      else if (!strcmp(b, "none")) bootloader = BL_NONE;
+      else { fprintf(stderr, "unknown bootloader %s\n", b); return 2; }
+    }
     else elf = argv[i];
   }
   if (!elf) {
-    fprintf(stderr, "usage: %s [--speed F] [--hx711] firmware.elf\n", argv[0]);
+    fprintf(stderr, "usage: %s [--speed F] [--hx711] [--dtr-reset MS] [--bootloader none|stock|r2] [--clock-ppm P] [--efuse HEX] firmware.elf\n", argv[0]);
     return 2;
   }
   signal(SIGPIPE, SIG_IGN);
@@ -308,6 +466,12 @@ int main(int argc, char **argv) {
   avr->frequency = FREQ;
   avr->sleep = no_sleep;
   avr_load_firmware(avr, &fw);
+  if (fw.fuse && fw.fusesize >= 3) { fuses[0] = fw.fuse[0]; fuses[3] = fw.fuse[1]; fuses[2] = fw.fuse[2]; }
+  if (efuse_override >= 0) fuses[2] = (uint8_t)efuse_override;
+  avr_register_io_write(avr, SPMCSR_ADDR, spmcsr_write, NULL);
+  /* the bootloader's version word, last word of flash (minor, major) */
+  if (bootloader == BL_STOCK) { avr->flash[avr->flashend - 1] = 4; avr->flash[avr->flashend] = 4; }
+  else if (bootloader == BL_R2) { avr->flash[avr->flashend - 1] = 0; avr->flash[avr->flashend] = 8; }
 
   uint32_t flags = 0;
   avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
@@ -326,7 +490,18 @@ int main(int argc, char **argv) {
   tcsetattr(slave_fd, TCSANOW, &tio);
   fcntl(master_fd, F_SETFL, fcntl(master_fd, F_GETFL) | O_NONBLOCK);
   fcntl(STDIN_FILENO, F_SETFL, fcntl(STDIN_FILENO, F_GETFL) | O_NONBLOCK);
-  /* slave_fd stays open: the pty survives clients opening and closing it */
+  /* Without --dtr-reset slave_fd stays open: the pty survives clients opening and
+   * closing it. With it, we close our end so that a client's open() can be seen
+   * (the master stops reporting POLLHUP). */
+  if (dtr_reset_ms >= 0) {
+    close(slave_fd);
+    port_open = 0;
+    open_watch = inotify_init1(IN_NONBLOCK);
+    if (open_watch < 0 || inotify_add_watch(open_watch, slave_name, IN_OPEN) < 0) {
+      perror("inotify");
+      return 2;
+    }
+  }
 
   avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), uart_out_cb, NULL);
   avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON), uart_xon_cb, NULL);
@@ -341,6 +516,7 @@ int main(int argc, char **argv) {
   set_pin('D', PIN_KEY, 1);
   set_pin('D', PIN_FIRE, 1);
   set_pin('D', PIN_HX_DOUT, 1);
+  update_drains();
 
   fprintf(ctl, "PTY %s\n", slave_name);
   fflush(ctl);
@@ -349,12 +525,19 @@ int main(int argc, char **argv) {
   cycle_start = avr->cycle;
   const avr_cycle_count_t slice = FREQ / 4000; /* 250 us of simulated time */
   for (;;) {
+    if (dtr_reset_ms >= 0) check_port();
     if (!paused) {
       reassert_inputs();
       feed_uart();
       avr_cycle_count_t target = avr->cycle + slice;
       while (avr->cycle < target) {
+        if (avr->pc == 0) {
+          if (!at_reset_vector) { at_reset_vector = 1; bootloader_handoff(); }
+        } else {
+          at_reset_vector = 0;
+        }
         int st = avr_run(avr);
+        if (fuse_patch >= 0 && avr->cycle >= fuse_restore_at) { avr->flash[fuse_patch] = fuse_saved; fuse_patch = -1; }
         if (st == cpu_Done || st == cpu_Crashed) {
           fprintf(ctl, "HALT state=%d sim_us=%llu\n", st, (unsigned long long)sim_us());
           fflush(ctl);
@@ -364,12 +547,14 @@ int main(int argc, char **argv) {
     }
     /* Wait until wall time catches up with simulated time, serving I/O meanwhile. */
     int64_t ahead_us = 0;
-    if (!paused && speed > 0) ahead_us = (int64_t)((double)sim_us() / speed) - (int64_t)wall_us();
-    if (paused) ahead_us = 5000;
-    struct pollfd pfd[2] = {{master_fd, POLLIN, 0}, {STDIN_FILENO, POLLIN, 0}};
+    if (!paused && speed > 0) ahead_us = (int64_t)((double)true_us() / speed) - (int64_t)wall_us();
+    if (paused) ahead_us = booting ? 1000 : 5000;
+    if (!port_open) ahead_us = ahead_us > 2000 ? 2000 : ahead_us; /* notice an open() soon */
+    /* a closed port polls as POLLHUP all the time: leave it out then */
+    struct pollfd pfd[3] = {{port_open ? master_fd : -1, POLLIN, 0}, {STDIN_FILENO, POLLIN, 0}, {open_watch, POLLIN, 0}};
     struct timespec ts = {0, ahead_us > 0 ? (long)ahead_us * 1000L : 0};
     if (ahead_us > 900000) ts.tv_nsec = 900000000L;
-    int n = ppoll(pfd, 2, &ts, NULL);
+    int n = ppoll(pfd, 3, &ts, NULL);
     if (n > 0) {
       if (pfd[0].revents & POLLIN) read_host();
       if (pfd[1].revents & (POLLIN | POLLHUP)) read_control();

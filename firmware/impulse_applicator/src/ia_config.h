@@ -8,7 +8,7 @@
 #ifndef IA_CONFIG_H
 #define IA_CONFIG_H
 
-#define IA_FW_VERSION "1.0.0"
+#define IA_FW_VERSION "1.1.0"
 
 /* Constant strings live in flash on AVR (2 KB RAM); plain pointers elsewhere.
  * Every string handed to LineWriter::str()/kv() must come from IA_PSTR. */
@@ -59,8 +59,26 @@
 #ifndef IA_LC_THRESH_CN
 #define IA_LC_THRESH_CN 200        /**< load-cell force threshold for onset/end, centinewton */
 #endif
+#ifndef IA_SERIAL_ARM_TIMEOUT_MS
+#define IA_SERIAL_ARM_TIMEOUT_MS 15000UL  /**< ARM over serial falls back to SAFE after this (host may die) */
+#endif
+#ifndef IA_READBACK_MS
+#define IA_READBACK_MS 5           /**< a MOSFET drain must follow its gate within this many ticks */
+#endif
+#ifndef IA_LC_STALE_MS
+#define IA_LC_STALE_MS 50          /**< no HX711 sample for this long: the load cell is not live */
+#endif
+#ifndef IA_LC_MAX_CN
+#define IA_LC_MAX_CN 1000000L      /**< force clamp (10 kN), keeps the integrals in range */
+#endif
+#ifndef IA_RX_BUDGET
+#define IA_RX_BUDGET 16            /**< at most this many received bytes are parsed per loop() */
+#endif
 #ifndef IA_LC_COUNTS_PER_N
-#define IA_LC_COUNTS_PER_N 1000    /**< HX711 counts per newton until calibrated (SET LC_CAL) */
+#define IA_LC_COUNTS_PER_N 1000    /**< placeholder scale until calibrated; records say cal=0 meanwhile */
+#endif
+#ifndef IA_BOD_MIN_MV
+#define IA_BOD_MIN_MV 4300         /**< ARM is refused unless the brown-out fuse is set at least this high */
 #endif
 
 #endif

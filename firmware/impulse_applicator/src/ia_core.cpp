@@ -23,6 +23,7 @@ const char* fault_name(Fault f) {
     case F_NONE: return IA_PSTR("NONE");
     case F_HOLD_MAX: return IA_PSTR("HOLD_MAX");
     case F_COUPLE_MAX: return IA_PSTR("COUPLE_MAX");
+    case F_READBACK: return IA_PSTR("READBACK");
   }
   return IA_PSTR("?");
 }
@@ -38,6 +39,7 @@ const char* cause_name(Cause c) {
     case C_TIMEOUT: return IA_PSTR("TIMEOUT");
     case C_DONE: return IA_PSTR("DONE");
     case C_GUARD: return IA_PSTR("GUARD");
+    case C_READBACK: return IA_PSTR("READBACK");
   }
   return IA_PSTR("?");
 }
@@ -66,14 +68,18 @@ const char* code_name(uint16_t code) {
     case E_KEY_OFF: return IA_PSTR("KEY_OFF");
     case E_NOT_ARMED: return IA_PSTR("NOT_ARMED");
     case E_NO_LOAD_CELL: return IA_PSTR("NO_LOAD_CELL");
+    case E_READBACK: return IA_PSTR("READBACK");
+    case E_BOD_FUSE: return IA_PSTR("BOD_FUSE");
+    case E_BUSY: return IA_PSTR("BUSY");
   }
   return IA_PSTR("ERROR");
 }
 
 Core::Core(Hal& hal, const Config& cfg) : hal_(hal), cfg_(cfg), duration_ms_(cfg.default_duration_ms) {}
 
-void Core::begin(Boot boot) {
+void Core::begin(Boot boot, uint16_t boot_id) {
   boot_ = boot;
+  boot_id_ = boot_id;
   // A button stuck or held at power-up never arms: treat it as pressed until
   // it has read released for the debounce time.
   button_ = true;
@@ -84,6 +90,15 @@ void Core::begin(Boot boot) {
   enter(ST_SAFE, C_BOOT);
 }
 
+void Core::set_lc_cal_restored(int32_t counts_per_n, bool valid) {
+  if (valid && counts_per_n != 0) {
+    lc_counts_per_n_ = counts_per_n;
+    lc_cal_valid_ = true;
+  } else {
+    lc_cal_valid_ = false;
+  }
+}
+
 void Core::set_outputs(bool hold, bool couple) {
   if (hold == hold_ && couple == couple_) return;
   hal_.write_outputs(hold, couple);
@@ -91,11 +106,13 @@ void Core::set_outputs(bool hold, bool couple) {
   if (couple && !couple_) couple_on_ms_ = ms_;
   hold_ = hold;
   couple_ = couple;
+  switched_ms_ = ms_;
 }
 
 void Core::enter(State s, Cause c) {
   state_ = s;
   state_ms_ = ms_;
+  if (s == ST_ESTOP || s == ST_FAULT) key_cycle_off_ = false;
   if (ev_count_ == kEvents) {  // full: drop the oldest
     ev_head_ = (uint8_t)((ev_head_ + 1) % kEvents);
     --ev_count_;
@@ -104,15 +121,38 @@ void Core::enter(State s, Cause c) {
   ++ev_count_;
 }
 
+void Core::enter_armed(Cause c, uint32_t timeout_ms) {
+  set_outputs(false, true);
+  armed_ms_ = ms_;
+  arm_timeout_ms_ = timeout_ms;
+  enter(ST_ARMED, c);
+}
+
+void Core::start_fire(Cause c) {
+  rec_ = FireRecord();
+  rec_.seq = ++fires_;
+  rec_.requested_ms = duration_ms_;
+  rec_open_ = true;
+  released_ = false;
+  rb_on_ok_ = false;
+  enter(ST_FIRING, c);
+}
+
 void Core::release_weight() {
   set_outputs(true, true);
   release_us_ = hal_.now_us();
   release_tick_ = ms_;
   released_ = true;
   rec_.release_ms = ms_;
+  rec_.tare = tared_ && !tare_left_;
+  rec_.cal = lc_cal_valid_;
   lc_window_ = true;
   lc_last_ms_ = ms_;
+  // a load cell that was already silent at release is not live for this fire
+  lc_max_gap_ = lc_present_ ? ms_ - lc_sample_ms_ : 0xFFFFFFFFUL;
   lc_impulse_acc_ = 0;
+  lc_above_sum_ = 0;
+  lc_above_n_ = 0;
   rec_.peak_cn = 0;
   rec_.onset_ms = rec_.end_ms = -1;
   rec_.samples = 0;
@@ -134,14 +174,26 @@ void Core::decouple(Cause abort_cause) {
 }
 
 void Core::finish_record() {
-  rec_.lc = lc_present_ && released_;
-  rec_.impulse_mns = lc_impulse_acc_ / 100;  // cN*ms -> mN*s
+  if (!rec_open_) return;
+  rec_open_ = false;
+  // Live: samples kept arriving through the whole window (release .. now).
+  uint32_t gap = ms_ - lc_sample_ms_;
+  if (gap > lc_max_gap_) lc_max_gap_ = gap;
+  rec_.lc = lc_present_ && released_ && rec_.samples > 0 && lc_max_gap_ <= cfg_.lc_stale_ms;
+  // Read-back: both drains went LOW while on and came back HIGH after the pull.
+  rec_.rb = released_ && rb_on_ok_ && hold_fb_ && couple_fb_;
+  int64_t imp = lc_impulse_acc_ / 100;  // cN*ms -> mN*s
+  rec_.impulse_mns = imp > 2000000000LL ? 2000000000L : (imp < -2000000000LL ? -2000000000L : (int32_t)imp);
+  rec_.mean_cn = lc_above_n_ ? (int32_t)(lc_above_sum_ / lc_above_n_) : -1;
   if (!rec_.lc) {
-    rec_.peak_cn = rec_.onset_ms = rec_.end_ms = rec_.impulse_mns = -1;
+    rec_.peak_cn = rec_.onset_ms = rec_.end_ms = rec_.impulse_mns = rec_.mean_cn = -1;
     rec_.samples = 0;
   }
   lc_window_ = false;
-  rec_pending_ = true;
+  tared_ = false;  // every fire needs its own TARE
+  done_ = rec_;  // FIRE is refused while done_ is pending, so nothing is overwritten
+  done_pending_ = true;
+  have_last_ = true;
 }
 
 void Core::go_safe_from_active(State target, Cause c) {
@@ -164,8 +216,32 @@ void Core::guard() {
   go_safe_from_active(ST_FAULT, C_GUARD);
 }
 
+void Core::check_readback() {
+  // Drains settle readback_ms after a switch; SAFE/ESTOP/FAULT are not checked
+  // (ARM checks them before energising anything).
+  if (ms_ - switched_ms_ < cfg_.readback_ms) return;
+  bool ok_hold = hold_fb_ == !hold_;
+  bool ok_couple = couple_fb_ == !couple_;
+  switch (state_) {
+    case ST_ARMED:
+    case ST_FIRING:
+      if (state_ == ST_FIRING && released_ && ok_hold && ok_couple) rb_on_ok_ = true;
+      if (ok_hold && ok_couple) return;
+      break;
+    case ST_RELEASED:
+      if (ok_hold && ok_couple) return;
+      break;
+    default:
+      return;
+  }
+  fault_ = F_READBACK;
+  go_safe_from_active(ST_FAULT, C_READBACK);
+}
+
 void Core::tick(const Inputs& in) {
   ++ms_;
+  hold_fb_ = in.hold_fb;
+  couple_fb_ = in.couple_fb;
 
   // Emergency stop: acts on the first sample, from every state.
   estop_in_ = in.estop;
@@ -177,11 +253,15 @@ void Core::tick(const Inputs& in) {
   }
 
   // Debounce key switch and fire button.
+  bool key_was = key_;
   if (in.key_on != key_) {
     if (++key_cnt_ >= cfg_.debounce_ms) { key_ = in.key_on; key_cnt_ = 0; }
   } else {
     key_cnt_ = 0;
   }
+  bool key_on_edge = key_ && !key_was;
+  if (key_on_edge) key_on_ms_ = ms_;
+  if (!key_) key_cycle_off_ = true;
   bool was_pressed = button_;
   if (in.button != button_) {
     if (++button_cnt_ >= cfg_.debounce_ms) { button_ = in.button; button_cnt_ = 0; }
@@ -193,25 +273,20 @@ void Core::tick(const Inputs& in) {
   if (!button_) button_needs_release_ = false;
 
   switch (state_) {
-    case ST_SAFE:
-      if (button_ && !button_needs_release_ && key_ && !estop_in_ &&
-          ms_ - button_down_ms_ >= cfg_.longpress_arm_ms) {
-        set_outputs(false, true);
-        armed_ms_ = ms_;
+    case ST_SAFE: {
+      // The long press counts from whichever came last: button down or key ON.
+      uint32_t since = (int32_t)(key_on_ms_ - button_down_ms_) > 0 ? key_on_ms_ : button_down_ms_;
+      if (button_ && !button_needs_release_ && key_ && !estop_in_ && ms_ - since >= cfg_.longpress_arm_ms &&
+          hold_fb_ && couple_fb_ && bod_mv_ >= IA_BOD_MIN_MV) {
         button_needs_release_ = true;  // this press must not also fire
-        enter(ST_ARMED, C_BUTTON);
+        enter_armed(C_BUTTON, cfg_.arm_timeout_ms);
       }
       break;
+    }
     case ST_ARMED:
       if (!key_) go_safe_from_active(ST_SAFE, C_KEY);
-      else if (ms_ - armed_ms_ >= cfg_.arm_timeout_ms) go_safe_from_active(ST_SAFE, C_TIMEOUT);
-      else if (pressed_edge && !button_needs_release_) {
-        rec_ = FireRecord();
-        rec_.seq = ++fires_;
-        rec_.requested_ms = duration_ms_;
-        released_ = false;
-        enter(ST_FIRING, C_BUTTON);
-      }
+      else if (ms_ - armed_ms_ >= arm_timeout_ms_) go_safe_from_active(ST_SAFE, C_TIMEOUT);
+      else if (pressed_edge && !button_needs_release_ && !done_pending_) start_fire(C_BUTTON);
       break;
     case ST_FIRING:
       if (!key_) {
@@ -232,8 +307,14 @@ void Core::tick(const Inputs& in) {
     case ST_ESTOP:
     case ST_FAULT:
       set_outputs(false, false);
+      // Leave only by turning the key OFF and ON again, with the e-stop released long enough.
+      if (key_on_edge && key_cycle_off_ && !estop_in_ && estop_clear_cnt_ >= cfg_.estop_clear_ms) {
+        fault_ = F_NONE;
+        enter(ST_SAFE, C_KEY);
+      }
       break;
   }
+  if (state_ != ST_ESTOP && state_ != ST_FAULT) check_readback();
   guard();
 }
 
@@ -242,9 +323,12 @@ uint16_t Core::cmd_arm() {
   if (state_ == ST_ARMED) return OK;
   if (state_ != ST_SAFE) return E_WRONG_STATE;
   if (!key_) return E_KEY_OFF;
-  set_outputs(false, true);
-  armed_ms_ = ms_;
-  enter(ST_ARMED, C_CMD);
+  if (bod_mv_ < IA_BOD_MIN_MV) return E_BOD_FUSE;
+  // Both drains HIGH with both channels off: coil supply present, no MOSFET shorted.
+  // Right after a switch the drains are still settling: check_readback() in ARMED
+  // then catches a missing supply readback_ms later.
+  if (ms_ - switched_ms_ >= cfg_.readback_ms && (!hold_fb_ || !couple_fb_)) return E_READBACK;
+  enter_armed(C_CMD, cfg_.serial_arm_timeout_ms);
   return OK;
 }
 
@@ -253,13 +337,9 @@ uint16_t Core::cmd_disarm() {
     case ST_SAFE:
       return OK;
     case ST_ESTOP:
-      if (estop_in_ || estop_clear_cnt_ < cfg_.estop_clear_ms) return E_ESTOP_ACTIVE;
-      enter(ST_SAFE, C_CMD);
-      return OK;
+      return E_ESTOP_ACTIVE;  // key OFF -> ON leaves ESTOP
     case ST_FAULT:
-      fault_ = F_NONE;
-      enter(ST_SAFE, C_CMD);
-      return OK;
+      return E_WRONG_STATE;   // key OFF -> ON leaves FAULT
     default:
       go_safe_from_active(ST_SAFE, C_CMD);
       return OK;
@@ -271,11 +351,8 @@ uint16_t Core::cmd_fire() {
   if (state_ == ST_FIRING) return E_WRONG_STATE;
   if (state_ != ST_ARMED) return E_NOT_ARMED;
   if (!key_) return E_KEY_OFF;
-  rec_ = FireRecord();
-  rec_.seq = ++fires_;
-  rec_.requested_ms = duration_ms_;
-  released_ = false;
-  enter(ST_FIRING, C_CMD);
+  if (done_pending_) return E_BUSY;  // the previous record is not reported yet
+  start_fire(C_CMD);
   return OK;
 }
 
@@ -287,16 +364,19 @@ uint16_t Core::cmd_set_duration(uint32_t ms) {
 }
 
 uint16_t Core::cmd_tare() {
-  if (!lc_present_) return E_NO_LOAD_CELL;
+  if (!lc_live()) return E_NO_LOAD_CELL;
   if (state_ == ST_FIRING || state_ == ST_RELEASED) return E_WRONG_STATE;
   tare_left_ = 8;
   tare_sum_ = 0;
+  tared_ = false;
   return OK;
 }
 
 uint16_t Core::cmd_set_lc_cal(int32_t counts_per_n) {
+  if (state_ == ST_FIRING || state_ == ST_RELEASED) return E_WRONG_STATE;
   if (counts_per_n == 0 || counts_per_n > 10000000L || counts_per_n < -10000000L) return E_OUT_OF_RANGE;
   lc_counts_per_n_ = counts_per_n;
+  lc_cal_valid_ = true;
   return OK;
 }
 
@@ -307,25 +387,36 @@ uint16_t Core::cmd_set_lc_thresh(int32_t cn) {
 }
 
 void Core::force_sample(int32_t raw) {
+  if (lc_present_) {
+    uint32_t gap = ms_ - lc_sample_ms_;
+    if (lc_window_ && gap > lc_max_gap_) lc_max_gap_ = gap;
+  }
   lc_present_ = true;
+  lc_sample_ms_ = ms_;
   if (tare_left_) {
     tare_sum_ += raw / 8;
-    if (--tare_left_ == 0) lc_offset_ = tare_sum_;
+    if (--tare_left_ == 0) { lc_offset_ = tare_sum_; tared_ = true; }
   }
   int32_t delta = raw - lc_offset_;
   if (delta > 20000000L) delta = 20000000L;
   if (delta < -20000000L) delta = -20000000L;
-  force_cn_ = delta * 100 / lc_counts_per_n_;
+  // 64-bit product: |delta| * 100 overflows 32 bits for no input, but keep the
+  // quotient in range for any calibration (|cal| >= 1).
+  int64_t f = (int64_t)delta * 100 / lc_counts_per_n_;
+  if (f > IA_LC_MAX_CN) f = IA_LC_MAX_CN;
+  if (f < -IA_LC_MAX_CN) f = -IA_LC_MAX_CN;
+  force_cn_ = (int32_t)f;
   if (!lc_window_) return;
   uint32_t dt = ms_ - lc_last_ms_;
   lc_last_ms_ = ms_;
-  lc_impulse_acc_ += force_cn_ * (int32_t)dt;
+  lc_impulse_acc_ += (int64_t)force_cn_ * (int64_t)dt;
   if (rec_.samples < 0xFFFF) ++rec_.samples;
   if (force_cn_ > rec_.peak_cn) rec_.peak_cn = force_cn_;
   if (force_cn_ >= lc_thresh_cn_) {
     int32_t t = (int32_t)(ms_ - release_tick_);
     if (rec_.onset_ms < 0) rec_.onset_ms = t;
     rec_.end_ms = t;
+    if (lc_above_n_ < 0xFFFF) { lc_above_sum_ += force_cn_; ++lc_above_n_; }
   }
 }
 
@@ -338,9 +429,15 @@ bool Core::take_state_event(StateEvent& out) {
 }
 
 bool Core::take_fire_record(FireRecord& out) {
-  if (!rec_pending_) return false;
-  out = rec_;
-  rec_pending_ = false;
+  if (!done_pending_) return false;
+  out = done_;
+  done_pending_ = false;
+  return true;
+}
+
+bool Core::last_fire_record(FireRecord& out) const {
+  if (!have_last_) return false;
+  out = done_;
   return true;
 }
 

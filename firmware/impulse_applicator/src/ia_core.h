@@ -28,9 +28,9 @@
 namespace ia {
 
 enum State : uint8_t { ST_SAFE, ST_ARMED, ST_FIRING, ST_RELEASED, ST_ESTOP, ST_FAULT };
-enum Fault : uint8_t { F_NONE, F_HOLD_MAX, F_COUPLE_MAX };
+enum Fault : uint8_t { F_NONE, F_HOLD_MAX, F_COUPLE_MAX, F_READBACK };
 /** Why a state change or an abort happened. */
-enum Cause : uint8_t { C_NONE, C_BOOT, C_CMD, C_BUTTON, C_KEY, C_ESTOP, C_TIMEOUT, C_DONE, C_GUARD };
+enum Cause : uint8_t { C_NONE, C_BOOT, C_CMD, C_BUTTON, C_KEY, C_ESTOP, C_TIMEOUT, C_DONE, C_GUARD, C_READBACK };
 /** Reset causes as reported by the pin layer. */
 enum Boot : uint8_t { B_UNKNOWN, B_POWER, B_EXTERNAL, B_BROWNOUT, B_WATCHDOG };
 
@@ -47,6 +47,9 @@ enum Code : uint16_t {
   E_KEY_OFF = 424,
   E_NOT_ARMED = 425,
   E_NO_LOAD_CELL = 426,
+  E_READBACK = 427,
+  E_BOD_FUSE = 428,
+  E_BUSY = 429,
 };
 
 const char* state_name(State s);
@@ -61,7 +64,10 @@ struct Config {
   uint16_t max_duration_ms = IA_MAX_DURATION_MS;
   uint16_t default_duration_ms = IA_DEFAULT_DURATION_MS;
   uint16_t couple_settle_ms = IA_COUPLE_SETTLE_MS;
-  uint32_t arm_timeout_ms = IA_ARM_TIMEOUT_MS;
+  uint32_t arm_timeout_ms = IA_ARM_TIMEOUT_MS;                ///< armed with the button
+  uint32_t serial_arm_timeout_ms = IA_SERIAL_ARM_TIMEOUT_MS;  ///< armed over serial
+  uint16_t readback_ms = IA_READBACK_MS;
+  uint16_t lc_stale_ms = IA_LC_STALE_MS;
   uint16_t released_ms = IA_RELEASED_MS;
   uint32_t hold_max_ms = IA_HOLD_MAX_MS;
   uint32_t couple_max_ms = IA_COUPLE_MAX_MS;
@@ -75,6 +81,11 @@ struct Inputs {
   bool estop;   ///< true = stop requested (button pressed OR wire broken)
   bool key_on;  ///< arm key switch in the ON position
   bool button;  ///< fire button pressed
+  /** Read-back of each MOSFET drain (through a divider): true = drain HIGH, i.e.
+   *  coil supply present and the MOSFET not conducting. A healthy channel reads
+   *  HIGH when off and LOW when on. */
+  bool hold_fb;
+  bool couple_fb;
 };
 
 /** Hardware the core drives; implemented by the pin layer or the test fakes. */
@@ -94,8 +105,12 @@ struct FireRecord {
   uint32_t release_ms;    ///< uptime at which HOLD released the weight (0 if never)
   uint32_t decouple_ms;   ///< uptime at which COUPLE let go of the rope
   Cause abort_cause;      ///< C_NONE for a complete fire
-  bool lc;                ///< load-cell fields valid
+  bool rb;                ///< output read-back confirmed both channels switched (on, then off)
+  bool lc;                ///< load cell live (samples throughout the window): force fields valid
+  bool cal;               ///< calibration valid (from EEPROM with a good CRC, or set this boot)
+  bool tare;              ///< a TARE completed after the previous fire and before this release
   int32_t peak_cn;        ///< peak force, centinewton
+  int32_t mean_cn;        ///< mean of the samples at or above the threshold, centinewton (-1: none)
   int32_t onset_ms;       ///< first sample >= threshold, ms after release (-1: none)
   int32_t end_ms;         ///< last sample >= threshold, ms after release (-1: none)
   int32_t impulse_mns;    ///< integral of force, millinewton-seconds
@@ -112,8 +127,12 @@ class Core {
  public:
   Core(Hal& hal, const Config& cfg);
 
-  /** Power-up: outputs off, state SAFE, remember the reset cause. */
-  void begin(Boot boot);
+  /** Power-up: outputs off, state SAFE, remember the reset cause and this boot's nonce. */
+  void begin(Boot boot, uint16_t boot_id = 0);
+  /** Brown-out detection level set by the fuses, in mV (0 = disabled); ARM needs >= IA_BOD_MIN_MV. */
+  void set_bod_mv(uint16_t mv) { bod_mv_ = mv; }
+  /** Calibration restored at boot (valid = EEPROM record with a good CRC). */
+  void set_lc_cal_restored(int32_t counts_per_n, bool valid);
   /** One 1 ms timer tick. Runs in the timer interrupt. */
   void tick(const Inputs& in);
 
@@ -133,7 +152,12 @@ class Core {
 
   // Event queue, drained by the main loop (interrupt masked).
   bool take_state_event(StateEvent& out);
+  /** The completed fire record not yet reported (a new fire is refused until it is, never overwrites it). */
   bool take_fire_record(FireRecord& out);
+  /** A completed record waits to be reported. */
+  bool fire_record_pending() const { return done_pending_; }
+  /** The most recent completed fire record (for LAST); false if none since boot. */
+  bool last_fire_record(FireRecord& out) const;
 
   // Queries.
   State state() const { return state_; }
@@ -146,9 +170,18 @@ class Core {
   bool couple() const { return couple_; }
   bool key_on() const { return key_; }
   bool estop_input() const { return estop_in_; }
+  uint16_t boot_id() const { return boot_id_; }
+  uint16_t bod_mv() const { return bod_mv_; }
   bool lc_present() const { return lc_present_; }
+  /** A sample arrived within lc_stale_ms. */
+  bool lc_live() const { return lc_present_ && ms_ - lc_sample_ms_ <= cfg_.lc_stale_ms; }
+  bool lc_cal_valid() const { return lc_cal_valid_; }
+  bool tared() const { return tared_; }
+  bool taring() const { return tare_left_ != 0; }
   int32_t force_cn() const { return force_cn_; }
   int32_t lc_cal() const { return lc_counts_per_n_; }
+  bool hold_fb() const { return hold_fb_; }
+  bool couple_fb() const { return couple_fb_; }
   /** Indicator outputs for the current tick. */
   bool led() const;
   bool buzzer() const;
@@ -162,45 +195,65 @@ class Core {
   void go_safe_from_active(State target, Cause c);
   void guard();
   void finish_record();
+  void check_readback();
+  void start_fire(Cause c);
+  void enter_armed(Cause c, uint32_t timeout_ms);
 
   Hal& hal_;
   Config cfg_;
   State state_ = ST_SAFE;
   Fault fault_ = F_NONE;
   Boot boot_ = B_UNKNOWN;
+  uint16_t boot_id_ = 0;
+  uint16_t bod_mv_ = 0;
   uint32_t ms_ = 0;
   uint16_t duration_ms_;
   uint16_t fires_ = 0;
 
   bool hold_ = false, couple_ = false;
   uint32_t hold_on_ms_ = 0, couple_on_ms_ = 0;
+  uint32_t switched_ms_ = 0;             ///< last output change (read-back settles after it)
+  bool hold_fb_ = false, couple_fb_ = false;
+  bool rb_on_ok_ = false;                ///< both drains went LOW during the current pull
 
   // inputs (debounced)
   bool key_ = false, button_ = false, estop_in_ = false;
   uint16_t key_cnt_ = 0, button_cnt_ = 0, estop_clear_cnt_ = 0;
   bool button_needs_release_ = false;
   uint32_t button_down_ms_ = 0;
+  uint32_t key_on_ms_ = 0;               ///< when the key was (debounced) turned ON
+  bool key_cycle_off_ = false;           ///< key seen OFF since entering ESTOP/FAULT
 
   // current fire
   uint32_t armed_ms_ = 0;
+  uint32_t arm_timeout_ms_ = 0;
   uint32_t state_ms_ = 0;
   bool released_ = false;
   uint32_t release_tick_ = 0;
   uint32_t release_us_ = 0;
-  FireRecord rec_ = {};
-  bool rec_pending_ = false;
+  FireRecord rec_ = {};                  ///< the fire in progress
+  FireRecord done_ = {};                 ///< the last completed fire (kept for LAST)
+  bool done_pending_ = false;            ///< done_ not yet reported; FIRE waits (429) until it is
+  bool have_last_ = false;
+  bool rec_open_ = false;                ///< rec_ belongs to a fire not yet finished
 
   // load cell
   bool lc_present_ = false;
+  uint32_t lc_sample_ms_ = 0;
+  uint32_t lc_max_gap_ = 0;
+  bool tared_ = false;
+  bool lc_cal_valid_ = false;
   int32_t lc_offset_ = 0;
   int32_t lc_counts_per_n_ = IA_LC_COUNTS_PER_N;
+  int64_t lc_above_sum_ = 0;
+  uint16_t lc_above_n_ = 0;
   int32_t lc_thresh_cn_ = IA_LC_THRESH_CN;
   int32_t force_cn_ = 0;
   uint8_t tare_left_ = 0;
   int32_t tare_sum_ = 0;
   bool lc_window_ = false;
   uint32_t lc_last_ms_ = 0;
-  int32_t lc_impulse_acc_ = 0;
+  int64_t lc_impulse_acc_ = 0;
 
   // state event ring
   static const uint8_t kEvents = 8;

@@ -48,15 +48,47 @@ LineWriter& LineWriter::kvi(const char* key, int32_t value) {
   return str(key).str(IA_PSTR("=")).i32(value);
 }
 
-void LineWriter::send(Platform& p) {
+LineWriter& LineWriter::hex16(uint16_t v) {
+  static const char hex[] = "0123456789ABCDEF";
+  for (int8_t shift = 12; shift >= 0; shift -= 4) put(hex[(v >> shift) & 0xF]);
+  return *this;
+}
+
+void LineWriter::finish() {
   static const char hex[] = "0123456789ABCDEF";
   uint16_t crc = crc16(buf_, n_);
   buf_[n_++] = '*';
   for (int8_t shift = 12; shift >= 0; shift -= 4) buf_[n_++] = hex[(crc >> shift) & 0xF];
   buf_[n_++] = '\r';
   buf_[n_++] = '\n';
+}
+
+void LineWriter::send(Platform& p) {
+  finish();
   p.write(buf_, n_);
   n_ -= 7;  // allow reuse of the payload in tests
+}
+
+bool load_calibration(Platform& p, int32_t& counts_per_n) {
+  uint8_t b[kCalSize];
+  p.eeprom_read(kCalAddr, b, kCalSize);
+  if (b[0] != 'I' || b[1] != 'C' || b[2] != 1) return false;
+  uint16_t crc = (uint16_t)(b[7] | ((uint16_t)b[8] << 8));
+  if (crc16((const char*)b, 7) != crc) return false;
+  uint32_t v = (uint32_t)b[3] | ((uint32_t)b[4] << 8) | ((uint32_t)b[5] << 16) | ((uint32_t)b[6] << 24);
+  counts_per_n = (int32_t)v;
+  return counts_per_n != 0;
+}
+
+void save_calibration(Platform& p, int32_t counts_per_n) {
+  uint8_t b[kCalSize];
+  uint32_t v = (uint32_t)counts_per_n;
+  b[0] = 'I'; b[1] = 'C'; b[2] = 1;
+  for (uint8_t i = 0; i < 4; ++i) b[3 + i] = (uint8_t)(v >> (8 * i));
+  uint16_t crc = crc16((const char*)b, 7);
+  b[7] = (uint8_t)crc;
+  b[8] = (uint8_t)(crc >> 8);
+  p.eeprom_write(kCalAddr, b, kCalSize);
 }
 
 bool parse_i32(const char* s, int32_t& out) {
@@ -86,25 +118,60 @@ static bool same(const char* a, const char* b) {
   return *a == IA_STR_BYTE(b);
 }
 
+void Protocol::end_line() {
+  out_.finish();
+  out_sent_ = 0;
+  out_busy_ = true;
+  flush();
+}
+
+bool Protocol::flush() {
+  if (!out_busy_) return true;
+  uint16_t left = (uint16_t)(out_.size() - out_sent_);
+  uint16_t room = p_.write_room();
+  uint16_t n = left < room ? left : room;
+  if (n) {
+    p_.write(out_.data() + out_sent_, n);
+    out_sent_ = (uint16_t)(out_sent_ + n);
+  }
+  if (out_sent_ < out_.size()) return false;
+  out_busy_ = false;
+  out_.clear();
+  out_sent_ = 0;
+  return true;
+}
+
 void Protocol::banner() {
-  LineWriter w;
-  w.str(IA_PSTR("!BOOT")).kv(IA_PSTR("proto"), (uint32_t)IA_PROTO_VERSION).kv(IA_PSTR("fw"), IA_PSTR(IA_FW_VERSION)).kv(IA_PSTR("reset"), boot_name(core_.boot()));
-  w.send(p_);
+  p_.lock();
+  Boot b = core_.boot();
+  uint16_t id = core_.boot_id();
+  p_.unlock();
+  LineWriter& w = begin_line();
+  w.str(IA_PSTR("!BOOT")).kv(IA_PSTR("proto"), (uint32_t)IA_PROTO_VERSION).kv(IA_PSTR("fw"), IA_PSTR(IA_FW_VERSION));
+  w.kv(IA_PSTR("reset"), boot_name(b)).str(IA_PSTR(" boot=")).hex16(id);
+  end_line();
 }
 
 void Protocol::feed(char c) {
+  if (line_ready_) { ++dropped_; return; }
   if (c == '\r') return;
   if (c == '\n') {
     if (overflow_) {
       overflow_ = false;
       len_ = 0;
+      bool echo = (line_[0] >= '0' && line_[0] <= '9') || line_[0] == '!';
+      if (out_busy_ || echo) return;  // dropped without an answer
       reply_code(E_LINE_TOO_LONG);
       return;
     }
     line_[len_] = 0;
-    uint8_t n = len_;
-    len_ = 0;
-    handle(line_, n);
+    line_ready_ = true;
+    if (!out_busy_) {
+      uint8_t n = len_;
+      len_ = 0;
+      line_ready_ = false;
+      handle(line_, n);
+    }
     return;
   }
   if (len_ >= kLineMax) { overflow_ = true; return; }
@@ -115,24 +182,25 @@ void Protocol::reply_code(uint16_t code) {
   p_.lock();
   State s = core_.state();
   p_.unlock();
-  LineWriter w;
+  LineWriter& w = begin_line();
   w.u32(code).str(IA_PSTR(" ")).str(code_name(code)).kv(IA_PSTR("state"), state_name(s));
   if (code == E_OUT_OF_RANGE) {
     w.kv(IA_PSTR("min_ms"), (uint32_t)core_.config().min_duration_ms).kv(IA_PSTR("max_ms"), (uint32_t)core_.config().max_duration_ms);
   }
-  w.send(p_);
+  end_line();
 }
 
 void Protocol::reply_hello() {
   p_.lock();
   Boot b = core_.boot();
-  bool lc = core_.lc_present();
+  bool lc = core_.lc_live(), cal = core_.lc_cal_valid();
+  uint16_t id = core_.boot_id(), bod = core_.bod_mv();
   p_.unlock();
-  LineWriter w;
+  LineWriter& w = begin_line();
   w.str(IA_PSTR("200 OK")).kv(IA_PSTR("proto"), (uint32_t)IA_PROTO_VERSION).kv(IA_PSTR("fw"), IA_PSTR(IA_FW_VERSION)).kv(IA_PSTR("dev"), IA_PSTR("impulse-applicator"));
   w.kv(IA_PSTR("min_ms"), (uint32_t)core_.config().min_duration_ms).kv(IA_PSTR("max_ms"), (uint32_t)core_.config().max_duration_ms);
   w.kv(IA_PSTR("tick_us"), (uint32_t)1000).kv(IA_PSTR("reset"), boot_name(b)).kv(IA_PSTR("lc"), (uint32_t)lc);
-  w.send(p_);
+  w.kv(IA_PSTR("cal"), (uint32_t)cal).kv(IA_PSTR("bod_mv"), (uint32_t)bod).str(IA_PSTR(" boot=")).hex16(id);
 }
 
 void Protocol::reply_status() {
@@ -142,16 +210,21 @@ void Protocol::reply_status() {
   uint32_t up = core_.uptime_ms();
   uint16_t dur = core_.duration_ms(), fires = core_.fires();
   bool key = core_.key_on(), estop = core_.estop_input(), hold = core_.hold(), couple = core_.couple();
-  bool lc = core_.lc_present();
+  bool lc = core_.lc_live(), cal = core_.lc_cal_valid(), tare = core_.tared(), taring = core_.taring();
+  bool hfb = core_.hold_fb(), cfb = core_.couple_fb();
   int32_t force = core_.force_cn();
   Boot b = core_.boot();
+  uint16_t id = core_.boot_id(), bod = core_.bod_mv();
   p_.unlock();
-  LineWriter w;
+  LineWriter& w = begin_line();
   w.str(IA_PSTR("200 OK")).kv(IA_PSTR("state"), state_name(s)).kv(IA_PSTR("dur_ms"), (uint32_t)dur).kv(IA_PSTR("key"), (uint32_t)key);
   w.kv(IA_PSTR("estop"), (uint32_t)estop).kv(IA_PSTR("hold"), (uint32_t)hold).kv(IA_PSTR("couple"), (uint32_t)couple);
   w.kv(IA_PSTR("fault"), fault_name(f)).kv(IA_PSTR("fires"), (uint32_t)fires).kv(IA_PSTR("uptime_ms"), up).kv(IA_PSTR("reset"), boot_name(b));
-  w.kv(IA_PSTR("lc"), (uint32_t)lc).kvi(IA_PSTR("force_cn"), lc ? force : -1);
-  w.send(p_);
+  w.kv(IA_PSTR("lc"), (uint32_t)lc).kvi(IA_PSTR("force_cn"), lc ? force : -1).kv(IA_PSTR("cal"), (uint32_t)cal);
+  w.kv(IA_PSTR("tare"), (uint32_t)tare).kv(IA_PSTR("taring"), (uint32_t)taring);
+  w.kv(IA_PSTR("hold_fb"), (uint32_t)hfb).kv(IA_PSTR("couple_fb"), (uint32_t)cfb).kv(IA_PSTR("bod_mv"), (uint32_t)bod);
+  w.str(IA_PSTR(" boot=")).hex16(id);
+  end_line();
 }
 
 void Protocol::handle_set(char* key, char* value) {
@@ -159,22 +232,37 @@ void Protocol::handle_set(char* key, char* value) {
   if (!value || !parse_i32(value, v)) { reply_code(E_BAD_ARGUMENT); return; }
   uint16_t code;
   const char* name;
+  bool save = false;
   p_.lock();
   if (same(key, IA_PSTR("DURATION_MS"))) { code = v < 0 ? (uint16_t)E_OUT_OF_RANGE : core_.cmd_set_duration((uint32_t)v); name = IA_PSTR("dur_ms"); }
-  else if (same(key, IA_PSTR("LC_CAL"))) { code = core_.cmd_set_lc_cal(v); name = IA_PSTR("lc_cal"); }
+  else if (same(key, IA_PSTR("LC_CAL"))) { code = core_.cmd_set_lc_cal(v); name = IA_PSTR("lc_cal"); save = true; }
   else if (same(key, IA_PSTR("LC_THRESH_CN"))) { code = core_.cmd_set_lc_thresh(v); name = IA_PSTR("lc_thresh_cn"); }
   else { code = E_BAD_ARGUMENT; name = 0; }
   p_.unlock();
   if (code != OK) { reply_code(code); return; }
-  LineWriter w;
+  if (save) save_calibration(p_, v);  // stored with its CRC; restored at every boot
+  LineWriter& w = begin_line();
   w.str(IA_PSTR("200 OK")).kvi(name, v);
-  w.send(p_);
+  end_line();
+}
+
+void Protocol::fired_fields(LineWriter& w, const FireRecord& r) {
+  w.str(IA_PSTR(" boot=")).hex16(core_.boot_id());
+  w.kv(IA_PSTR("seq"), (uint32_t)r.seq).kv(IA_PSTR("dur_ms"), (uint32_t)r.requested_ms).kv(IA_PSTR("ticks"), r.ticks);
+  w.kv(IA_PSTR("applied_us"), r.applied_us).kv(IA_PSTR("release_ms"), r.release_ms).kv(IA_PSTR("decouple_ms"), r.decouple_ms);
+  w.kv(IA_PSTR("abort"), cause_name(r.abort_cause)).kv(IA_PSTR("rb"), (uint32_t)r.rb).kv(IA_PSTR("lc"), (uint32_t)r.lc);
+  w.kv(IA_PSTR("cal"), (uint32_t)r.cal).kv(IA_PSTR("tare"), (uint32_t)r.tare).kvi(IA_PSTR("peak_cn"), r.peak_cn);
+  w.kvi(IA_PSTR("mean_cn"), r.mean_cn).kvi(IA_PSTR("onset_ms"), r.onset_ms).kvi(IA_PSTR("end_ms"), r.end_ms);
+  w.kvi(IA_PSTR("impulse_mns"), r.impulse_mns).kv(IA_PSTR("n"), (uint32_t)r.samples);
 }
 
 void Protocol::handle(char* line, uint8_t n) {
   while (n && line[n - 1] == ' ') line[--n] = 0;
   if (!n) return;
+  // Our own output echoed back (a terminal in echo mode): never answer it.
+  if ((line[0] >= '0' && line[0] <= '9') || line[0] == '!') return;
   // Optional "*XXXX" checksum suffix.
+  bool checked = false;
   for (int16_t i = (int16_t)n - 1; i >= 0; --i) {
     if (line[i] != '*') continue;
     if (n - i != 5) { reply_code(E_BAD_CHECKSUM); return; }
@@ -187,6 +275,7 @@ void Protocol::handle(char* line, uint8_t n) {
     if (crc16(line, (uint16_t)i) != want) { reply_code(E_BAD_CHECKSUM); return; }
     n = (uint8_t)i;
     line[n] = 0;
+    checked = true;
     break;
   }
   // Upper-case and split into at most 4 tokens.
@@ -207,8 +296,32 @@ void Protocol::handle(char* line, uint8_t n) {
   if (!nt) return;
   const char* cmd = tok[0];
   uint16_t code;
-  if (same(cmd, IA_PSTR("HELLO"))) { reply_hello(); return; }
+  if (same(cmd, IA_PSTR("HELLO"))) {
+    // optional token, echoed so the host can tell this answer from one to an earlier HELLO
+    if (nt > 2) { reply_code(E_BAD_ARGUMENT); return; }
+    reply_hello();
+    if (nt == 2) out_.str(IA_PSTR(" echo=")).str_ram(tok[1]);
+    end_line();
+    return;
+  }
   if (same(cmd, IA_PSTR("STATUS"))) { reply_status(); return; }
+  if (same(cmd, IA_PSTR("LAST"))) {
+    FireRecord r;
+    p_.lock();
+    bool have = core_.last_fire_record(r);
+    p_.unlock();
+    LineWriter& w = begin_line();
+    w.str(IA_PSTR("200 OK"));
+    if (have) fired_fields(w, r);
+    else w.str(IA_PSTR(" boot=")).hex16(core_.boot_id()).str(IA_PSTR(" seq=0"));
+    end_line();
+    return;
+  }
+  // Commands that change the state need the checksum: line noise or a typing
+  // slip must never arm or fire. DISARM only makes things safer and stays free.
+  bool needs_crc = same(cmd, IA_PSTR("ARM")) || same(cmd, IA_PSTR("FIRE")) || same(cmd, IA_PSTR("SET")) ||
+                   same(cmd, IA_PSTR("TARE")) || same(cmd, IA_PSTR("SELFTEST"));
+  if (needs_crc && !checked) { reply_code(E_BAD_CHECKSUM); return; }
   if (same(cmd, IA_PSTR("SET"))) {
     if (nt != 3) { reply_code(E_BAD_ARGUMENT); return; }
     handle_set(tok[1], tok[2]);
@@ -227,15 +340,16 @@ void Protocol::handle(char* line, uint8_t n) {
   p_.unlock();
   if (code != OK) { reply_code(code); return; }
   if (same(cmd, IA_PSTR("FIRE"))) {
-    LineWriter w;
+    LineWriter& w = begin_line();
     w.str(IA_PSTR("200 OK")).kv(IA_PSTR("state"), IA_PSTR("FIRING")).kv(IA_PSTR("dur_ms"), (uint32_t)dur).kv(IA_PSTR("seq"), (uint32_t)seq);
-    w.send(p_);
+    w.str(IA_PSTR(" boot=")).hex16(core_.boot_id());
+    end_line();
     return;
   }
   if (same(cmd, IA_PSTR("SELFTEST"))) {
-    LineWriter w;
+    LineWriter& w = begin_line();
     w.str(IA_PSTR("200 OK")).kv(IA_PSTR("selftest"), IA_PSTR("WDT"));
-    w.send(p_);
+    end_line();
     p_.selftest_watchdog();
     return;
   }
@@ -244,26 +358,34 @@ void Protocol::handle(char* line, uint8_t n) {
 
 void Protocol::poll_events() {
   for (;;) {
+    if (!flush()) return;
+    if (line_ready_) {
+      uint8_t n = len_;
+      len_ = 0;
+      line_ready_ = false;
+      handle(line_, n);
+      continue;
+    }
     StateEvent ev;
     p_.lock();
     bool got = core_.take_state_event(ev);
     p_.unlock();
-    if (!got) break;
-    LineWriter w;
-    w.str(IA_PSTR("!STATE")).kv(IA_PSTR("state"), state_name(ev.state)).kv(IA_PSTR("cause"), cause_name(ev.cause));
-    w.send(p_);
+    if (got) {
+      LineWriter& w = begin_line();
+      w.str(IA_PSTR("!STATE")).kv(IA_PSTR("state"), state_name(ev.state)).kv(IA_PSTR("cause"), cause_name(ev.cause));
+      end_line();
+      continue;
+    }
+    FireRecord r;
+    p_.lock();
+    got = core_.take_fire_record(r);
+    p_.unlock();
+    if (!got) return;
+    LineWriter& w = begin_line();
+    w.str(IA_PSTR("!FIRED"));
+    fired_fields(w, r);
+    end_line();
   }
-  FireRecord r;
-  p_.lock();
-  bool got = core_.take_fire_record(r);
-  p_.unlock();
-  if (!got) return;
-  LineWriter w;
-  w.str(IA_PSTR("!FIRED")).kv(IA_PSTR("seq"), (uint32_t)r.seq).kv(IA_PSTR("dur_ms"), (uint32_t)r.requested_ms).kv(IA_PSTR("ticks"), r.ticks);
-  w.kv(IA_PSTR("applied_us"), r.applied_us).kv(IA_PSTR("release_ms"), r.release_ms).kv(IA_PSTR("decouple_ms"), r.decouple_ms);
-  w.kv(IA_PSTR("abort"), cause_name(r.abort_cause)).kv(IA_PSTR("lc"), (uint32_t)r.lc).kvi(IA_PSTR("peak_cn"), r.peak_cn);
-  w.kvi(IA_PSTR("onset_ms"), r.onset_ms).kvi(IA_PSTR("end_ms"), r.end_ms).kvi(IA_PSTR("impulse_mns"), r.impulse_mns).kv(IA_PSTR("n"), (uint32_t)r.samples);
-  w.send(p_);
 }
 
 }  // namespace ia

@@ -170,22 +170,48 @@ TEST(estop_wins_in_every_state) {
   }
 }
 
-TEST(estop_latches_until_released_and_acknowledged) {
+/** Turn the key OFF and ON again (each debounced). */
+static void key_cycle(Rig& r) {
+  r.in.key_on = false;
+  r.tick(r.cfg.debounce_ms + 1);
+  r.in.key_on = true;
+  r.tick(r.cfg.debounce_ms + 1);
+}
+
+TEST(estop_latches_until_released_and_key_cycled) {
   Rig r;
   arm_settled(r);
   r.in.estop = true;
   r.tick(50);
   r.in.estop = false;
   r.tick(r.cfg.estop_clear_ms - 1);
-  CHECK_EQ(r.core.cmd_disarm(), E_ESTOP_ACTIVE);  // not clear long enough
   CHECK_EQ(r.core.cmd_arm(), E_ESTOP_ACTIVE);
-  r.tick(1);
   r.tick(1000);
   CHECK_EQ(r.core.state(), ST_ESTOP);  // latched, even with the input released
-  CHECK_EQ(r.core.cmd_disarm(), OK);
+  CHECK_EQ(r.core.cmd_disarm(), E_ESTOP_ACTIVE);  // DISARM (the client sends one on exit) does not leave it
+  CHECK_EQ(r.core.state(), ST_ESTOP);
+  key_cycle(r);
   CHECK_EQ(r.core.state(), ST_SAFE);
   CHECK(!r.hal.couple);
   CHECK_EQ(r.core.cmd_arm(), OK);
+}
+
+TEST(estop_key_cycle_needs_estop_released_long_enough) {
+  Rig r;
+  arm_settled(r);
+  r.in.estop = true;
+  r.tick(10);
+  r.in.key_on = false;
+  r.tick(r.cfg.debounce_ms + 1);
+  r.in.estop = false;  // released while the key is off, key back on at once
+  r.in.key_on = true;
+  r.tick(r.cfg.debounce_ms + 1);
+  CHECK(r.cfg.debounce_ms + 1 < r.cfg.estop_clear_ms);
+  CHECK_EQ(r.core.state(), ST_ESTOP);  // e-stop not clear long enough at the key-on edge
+  r.tick(500);
+  CHECK_EQ(r.core.state(), ST_ESTOP);  // no key edge: stays latched
+  key_cycle(r);
+  CHECK_EQ(r.core.state(), ST_SAFE);
 }
 
 TEST(estop_glitch_of_one_tick_still_stops) {
@@ -231,6 +257,7 @@ TEST(disarm_from_every_state) {
     Rig r;
     reach(r, where);
     State before = r.core.state();
+    r.drain();
     CHECK_EQ(r.core.cmd_disarm(), OK);
     CHECK_EQ(r.core.state(), ST_SAFE);
     CHECK(!r.hal.hold && !r.hal.couple);
@@ -242,18 +269,31 @@ TEST(disarm_from_every_state) {
   }
 }
 
-TEST(arm_times_out) {
+TEST(serial_arm_times_out_sooner) {
   Rig r;
+  CHECK(r.cfg.serial_arm_timeout_ms < r.cfg.arm_timeout_ms);
   arm_settled(r);
   r.drain();
-  r.tick(r.cfg.arm_timeout_ms - r.cfg.couple_settle_ms - 1);
+  r.tick(r.cfg.serial_arm_timeout_ms - r.cfg.couple_settle_ms - 1);
   CHECK_EQ(r.core.state(), ST_ARMED);
   r.tick(1);
-  CHECK_EQ(r.core.state(), ST_SAFE);
+  CHECK_EQ(r.core.state(), ST_SAFE);  // a host that died after ARM leaves COUPLE on 15 s, not 60 s
   CHECK(!r.hal.couple);
   StateEvent e;
   CHECK(r.core.take_state_event(e));
   CHECK_EQ(e.cause, C_TIMEOUT);
+}
+
+TEST(button_arm_times_out_after_the_long_timeout) {
+  Rig r;
+  r.key_on();
+  r.in.button = true;
+  r.tick(r.cfg.debounce_ms + r.cfg.longpress_arm_ms + 1);
+  CHECK_EQ(r.core.state(), ST_ARMED);
+  r.in.button = false;
+  uint32_t n = r.until_not(ST_ARMED, 100000);
+  CHECK_EQ(n, r.cfg.arm_timeout_ms - 1);  // the tick that armed counted as the first
+  CHECK_EQ(r.core.state(), ST_SAFE);
 }
 
 TEST(guard_hold_max_faults) {
@@ -277,7 +317,9 @@ TEST(guard_hold_max_faults) {
   CHECK_EQ(r.core.cmd_fire(), E_NOT_ARMED);
   r.tick(3000);
   CHECK_EQ(r.core.state(), ST_FAULT);
-  CHECK_EQ(r.core.cmd_disarm(), OK);
+  CHECK_EQ(r.core.cmd_disarm(), E_WRONG_STATE);  // only the key OFF -> ON leaves FAULT
+  CHECK_EQ(r.core.fault(), F_HOLD_MAX);
+  key_cycle(r);
   CHECK_EQ(r.core.fault(), F_NONE);
   CHECK_EQ(r.core.state(), ST_SAFE);
 }
@@ -371,37 +413,101 @@ TEST(second_fire_counts_seq) {
   CHECK_EQ(r.core.fires(), 3);
 }
 
+/** Run n ticks feeding an HX711 sample every 12 ticks (~80 Hz) with raw(t), t = ms since release. */
+template <class F>
+static void run_with_samples(Rig& r, uint32_t n, F raw) {
+  for (uint32_t i = 0; i < n; ++i) {
+    r.tick();
+    if (r.core.uptime_ms() % 12 == 0) r.core.force_sample(raw());
+  }
+}
+
 TEST(load_cell_profile_statistics) {
   Rig r;
   CHECK_EQ(r.core.cmd_tare(), E_NO_LOAD_CELL);
-  r.core.force_sample(5000);  // present now
+  r.core.force_sample(5000);  // live now
   CHECK_EQ(r.core.cmd_tare(), OK);
+  CHECK(r.core.taring());
   for (int i = 0; i < 8; ++i) r.core.force_sample(5000);
+  CHECK(r.core.tared() && !r.core.taring());
   r.core.force_sample(5000);
   CHECK_EQ(r.core.force_cn(), 0);
+  CHECK(!r.core.lc_cal_valid());
   CHECK_EQ(r.core.cmd_set_lc_cal(1000), OK);  // 1000 counts per newton
+  CHECK(r.core.lc_cal_valid());
   CHECK_EQ(r.core.cmd_set_lc_cal(0), E_OUT_OF_RANGE);
-  arm_settled(r);
+  r.key_on();
+  CHECK_EQ(r.core.cmd_arm(), OK);
+  uint32_t release = 0;
+  bool firing = false;
+  // force 98.1 N from 20 ms to 310 ms after release, sampled every 12 ms
+  auto raw = [&]() {
+    if (!firing) return (int32_t)5000;
+    int32_t t = (int32_t)(r.core.uptime_ms() - release);
+    return (int32_t)(5000 + ((t >= 20 && t <= 310) ? 98100 : 0));
+  };
+  run_with_samples(r, r.cfg.couple_settle_ms, raw);
   r.core.cmd_set_duration(300);
-  r.core.cmd_fire();
+  CHECK_EQ(r.core.cmd_fire(), OK);
   r.tick();
-  // 10 ms sampling: force 98.1 N from 20 ms to 310 ms after release.
-  for (int t = 0; t < 800; t += 10) {
-    r.tick(10);
-    int32_t now = t + 10;
-    int32_t f_n100 = (now >= 20 && now <= 310) ? 9810 : 0;
-    r.core.force_sample(5000 + f_n100 * 10);  // counts = N*1000
-  }
-  r.until_not(ST_RELEASED, 2000);
+  release = r.core.uptime_ms();
+  firing = true;
+  CHECK(r.hal.hold);
+  run_with_samples(r, 300 + r.cfg.released_ms + 10, raw);
+  CHECK_EQ(r.core.state(), ST_SAFE);
   FireRecord rec;
   CHECK(r.core.take_fire_record(rec));
-  CHECK(rec.lc);
+  CHECK(rec.lc && rec.cal && rec.tare && rec.rb);
   CHECK_EQ(rec.peak_cn, 9810);
-  CHECK_EQ(rec.onset_ms, 20);
-  CHECK_EQ(rec.end_ms, 310);
-  CHECK(rec.samples >= 70);
-  // 98.1 N for ~300 ms = ~29.4 N*s = 29430 mN*s
-  CHECK(rec.impulse_mns > 28000 && rec.impulse_mns < 31000);
+  CHECK_EQ(rec.mean_cn, 9810);
+  // first/last 12 ms sample inside [20, 310] ms after release
+  int32_t first = -1, last = -1;
+  for (int32_t t = 0; t < 900; ++t)
+    if ((release + (uint32_t)t) % 12 == 0 && t >= 20 && t <= 310) { if (first < 0) first = t; last = t; }
+  CHECK_EQ(rec.onset_ms, first);
+  CHECK_EQ(rec.end_ms, last);
+  // 98.1 N over the samples above threshold, each weighted by its 12 ms interval
+  int32_t above = (last - first) / 12 + 1;
+  CHECK_EQ(rec.impulse_mns, above * 9810 * 12 / 100);
+  CHECK(rec.samples >= 800 / 12 - 1);
+  CHECK(!r.core.tared());  // the next fire needs its own TARE
+}
+
+TEST(load_cell_dropout_is_not_live) {
+  Rig r;
+  r.core.cmd_set_lc_cal(1000);
+  r.key_on();
+  CHECK_EQ(r.core.cmd_arm(), OK);
+  bool dead = false;
+  auto raw = [&]() { return (int32_t)5000; };
+  run_with_samples(r, r.cfg.couple_settle_ms, raw);
+  CHECK(r.core.lc_live());
+  CHECK_EQ(r.core.cmd_fire(), OK);
+  r.tick();
+  run_with_samples(r, 100, raw);
+  dead = true;  // the HX711 stops answering mid-pull (DOUT stays high)
+  r.tick(200 + r.cfg.released_ms + 10);
+  (void)dead;
+  CHECK(!r.core.lc_live());
+  FireRecord rec;
+  CHECK(r.core.take_fire_record(rec));
+  CHECK_EQ(rec.abort_cause, C_NONE);
+  CHECK(!rec.lc);
+  CHECK_EQ(rec.peak_cn, -1);
+  CHECK_EQ(rec.samples, 0);
+  CHECK_EQ(r.core.cmd_tare(), E_NO_LOAD_CELL);
+}
+
+TEST(load_cell_scaling_has_no_overflow) {
+  Rig r;
+  CHECK_EQ(r.core.cmd_set_lc_cal(1), OK);
+  r.core.force_sample(8388607);  // HX711 full scale with 1 count per newton
+  CHECK_EQ(r.core.force_cn(), IA_LC_MAX_CN);
+  r.core.force_sample(-8388608);
+  CHECK_EQ(r.core.force_cn(), -IA_LC_MAX_CN);
+  CHECK_EQ(r.core.cmd_set_lc_cal(-3), OK);
+  r.core.force_sample(300);
+  CHECK_EQ(r.core.force_cn(), -10000);
 }
 
 TEST(indicators_follow_state) {
@@ -435,11 +541,13 @@ TEST(event_ring_drops_oldest) {
 TEST(random_walk_keeps_invariants) {
   uint32_t seed = 12345;
   auto rnd = [&seed](uint32_t n) { seed = seed * 1103515245u + 12345u; return (seed >> 16) % n; };
+  int taken = 0, fires = 0;
   for (int run = 0; run < 40; ++run) {
     Config c;
     c.arm_timeout_ms = 3000;
     Rig r(c);
     bool armed_ok_since_safe = false;
+    uint16_t last_seq = 0;
     for (int t = 0; t < 20000; ++t) {
       uint32_t k = rnd(1000);
       if (k < 3) r.in.estop = !r.in.estop;
@@ -464,12 +572,149 @@ TEST(random_walk_keeps_invariants) {
       }
       if (s == ST_SAFE || s == ST_ESTOP || s == ST_FAULT) armed_ok_since_safe = false;
       CHECK(r.hal.hold == r.core.hold() && r.hal.couple == r.core.couple());
+      // Reported only now and then (a busy serial line): pending records must
+      // neither be lost nor overwritten by the next fire.
       FireRecord rec;
-      if (r.core.take_fire_record(rec)) {
+      if (rnd(500) == 0 && r.core.take_fire_record(rec)) {
         CHECK(rec.ticks <= r.cfg.max_duration_ms);
         if (rec.abort_cause == C_NONE) CHECK_EQ(rec.ticks, rec.requested_ms);
+        if (rec.abort_cause == C_NONE) CHECK(rec.rb);
+        CHECK(rec.seq > last_seq);
+        last_seq = rec.seq;
+        ++taken;
       }
       if (g_failures) return;
     }
+    fires += r.core.fires();
+    FireRecord rec;
+    if (r.core.take_fire_record(rec)) { CHECK(rec.seq > last_seq); ++taken; }
   }
+  CHECK(fires > 40);
+  CHECK(taken > 0);
+}
+
+TEST(edge_interval_uses_the_timer_reads_at_the_edges) {
+  // ISR entry latency differs per edge: 2 us at release, 23 us at decouple.
+  Rig r;
+  r.hal.latency_us = {2, 23};
+  arm_settled(r);
+  CHECK_EQ(r.core.cmd_fire(), OK);
+  r.until_not(ST_FIRING, 2000);
+  r.until_not(ST_RELEASED, 2000);
+  FireRecord rec;
+  CHECK(r.core.take_fire_record(rec));
+  CHECK_EQ(rec.ticks, 300u);
+  CHECK_EQ(rec.applied_us, 300u * 1000u + 21u);
+}
+
+TEST(readback_refuses_arm_without_coil_supply) {
+  Rig r;
+  r.key_on();
+  r.supply = false;
+  r.tick(2);
+  CHECK_EQ(r.core.cmd_arm(), E_READBACK);
+  CHECK_EQ(r.core.state(), ST_SAFE);
+  CHECK(!r.hal.couple);
+  r.supply = true;
+  r.tick(2);
+  CHECK_EQ(r.core.cmd_arm(), OK);
+}
+
+TEST(readback_faults_when_couple_does_not_switch) {
+  Rig r;
+  r.key_on();
+  r.couple_mosfet_ok = false;  // open MOSFET: the drain stays HIGH although driven
+  CHECK_EQ(r.core.cmd_arm(), OK);
+  uint32_t n = r.until_not(ST_ARMED, 1000);
+  CHECK_EQ(n, r.cfg.readback_ms);
+  CHECK_EQ(r.core.state(), ST_FAULT);
+  CHECK_EQ(r.core.fault(), F_READBACK);
+  CHECK(!r.hal.couple && !r.hal.hold);
+}
+
+TEST(readback_aborts_a_fire_whose_hold_does_not_switch) {
+  Rig r;
+  arm_settled(r);
+  r.hold_mosfet_ok = false;
+  CHECK_EQ(r.core.cmd_fire(), OK);
+  r.until_not(ST_FIRING, 2000);
+  CHECK_EQ(r.core.state(), ST_FAULT);
+  FireRecord rec;
+  CHECK(r.core.take_fire_record(rec));
+  CHECK_EQ(rec.abort_cause, C_READBACK);
+  CHECK(!rec.rb);
+  CHECK(rec.ticks <= r.cfg.readback_ms + 1u);
+}
+
+TEST(readback_flags_a_pull_whose_coil_supply_was_cut) {
+  // The e-stop's hardware channel (or a blown fuse) cuts the coil supply mid-pull:
+  // invisible while the MOSFETs conduct, seen when the drains stay LOW after decouple.
+  Rig r;
+  arm_settled(r);
+  CHECK_EQ(r.core.cmd_fire(), OK);
+  r.tick(100);
+  r.supply = false;
+  r.until_not(ST_FIRING, 2000);
+  r.until_not(ST_RELEASED, 2000);
+  CHECK_EQ(r.core.state(), ST_FAULT);
+  CHECK_EQ(r.core.fault(), F_READBACK);
+  FireRecord rec;
+  CHECK(r.core.take_fire_record(rec));
+  CHECK_EQ(rec.abort_cause, C_NONE);  // the MCU did time the pull ...
+  CHECK_EQ(rec.ticks, 300u);
+  CHECK(!rec.rb);                     // ... but it is not a pull that reached the robot
+}
+
+TEST(brownout_fuse_below_4v3_refuses_arm) {
+  Rig r;
+  r.core.set_bod_mv(2700);  // the Arduino default, too low for 16 MHz
+  r.key_on();
+  CHECK_EQ(r.core.cmd_arm(), E_BOD_FUSE);
+  r.in.button = true;
+  r.tick(r.cfg.debounce_ms + r.cfg.longpress_arm_ms + 10);
+  CHECK_EQ(r.core.state(), ST_SAFE);
+  r.core.set_bod_mv(0);  // disabled
+  CHECK_EQ(r.core.cmd_arm(), E_BOD_FUSE);
+  r.core.set_bod_mv(4300);
+  CHECK_EQ(r.core.cmd_arm(), OK);
+}
+
+TEST(long_press_counts_from_key_on) {
+  Rig r;
+  r.in.button = true;  // button held first, key turned on later
+  r.tick(100);
+  r.in.button = false;
+  r.tick(100);
+  r.in.button = true;
+  r.tick(5000);
+  CHECK_EQ(r.core.state(), ST_SAFE);
+  r.in.key_on = true;
+  r.tick(r.cfg.debounce_ms + r.cfg.longpress_arm_ms - 5);
+  CHECK_EQ(r.core.state(), ST_SAFE);  // the 2 s start when the key is ON
+  r.tick(10);
+  CHECK_EQ(r.core.state(), ST_ARMED);
+}
+
+TEST(pending_record_is_never_overwritten) {
+  Rig r;
+  arm_settled(r);
+  CHECK_EQ(r.core.cmd_fire(), OK);
+  r.tick(150);
+  // DISARM, ARM, FIRE before the aborted record of fire 1 was reported
+  CHECK_EQ(r.core.cmd_disarm(), OK);
+  CHECK_EQ(r.core.cmd_arm(), OK);
+  r.tick(r.cfg.couple_settle_ms);
+  CHECK_EQ(r.core.cmd_fire(), E_BUSY);
+  FireRecord rec;
+  CHECK(r.core.take_fire_record(rec));
+  CHECK_EQ(rec.seq, 1);
+  CHECK_EQ(rec.abort_cause, C_CMD);
+  CHECK_EQ(rec.ticks, 149u);
+  CHECK(!r.core.take_fire_record(rec));
+  CHECK_EQ(r.core.cmd_fire(), OK);
+  r.until_not(ST_FIRING, 2000);
+  r.until_not(ST_RELEASED, 2000);
+  CHECK(r.core.take_fire_record(rec));
+  CHECK_EQ(rec.seq, 2);
+  CHECK_EQ(rec.ticks, 300u);
 }

@@ -35,6 +35,8 @@ struct PRig {
     std::snprintf(buf, sizeof buf, "*%04X", ia::crc16(s.data(), (uint16_t)s.size()));
     return s + buf;
   }
+  /** Send a line with its checksum (as the client does). */
+  std::string cmd(const std::string& line) { return one(with_crc(line)); }
   std::vector<std::string> events() {
     proto.poll_events();
     std::vector<std::string> out;
@@ -76,20 +78,20 @@ TEST(checksum_optional_but_verified) {
 TEST(errors_have_codes) {
   PRig t;
   CHECK(t.one("JUMP").rfind("400 UNKNOWN_COMMAND", 0) == 0);
-  CHECK(t.one("SET DURATION_MS abc").rfind("401 BAD_ARGUMENT", 0) == 0);
-  CHECK(t.one("SET DURATION_MS").rfind("401 ", 0) == 0);
-  CHECK(t.one("SET COLOUR 3").rfind("401 ", 0) == 0);
-  CHECK(t.one("ARM NOW").rfind("401 ", 0) == 0);
-  CHECK(t.one("SET DURATION_MS 12345678901").rfind("401 ", 0) == 0);
-  std::string r = t.one("SET DURATION_MS 5000");
+  CHECK(t.cmd("SET DURATION_MS abc").rfind("401 BAD_ARGUMENT", 0) == 0);
+  CHECK(t.cmd("SET DURATION_MS").rfind("401 ", 0) == 0);
+  CHECK(t.cmd("SET COLOUR 3").rfind("401 ", 0) == 0);
+  CHECK(t.cmd("ARM NOW").rfind("401 ", 0) == 0);
+  CHECK(t.cmd("SET DURATION_MS 12345678901").rfind("401 ", 0) == 0);
+  std::string r = t.cmd("SET DURATION_MS 5000");
   CHECK(r.rfind("422 OUT_OF_RANGE", 0) == 0);
   CHECK_EQ(field(r, "min_ms"), "50");
   CHECK_EQ(field(r, "max_ms"), "1000");
-  CHECK(t.one("SET DURATION_MS -300").rfind("422 ", 0) == 0);
-  CHECK(t.one("FIRE").rfind("425 NOT_ARMED", 0) == 0);
-  CHECK(t.one("ARM").rfind("424 KEY_OFF", 0) == 0);
-  CHECK(t.one("TARE").rfind("426 NO_LOAD_CELL", 0) == 0);
-  CHECK(t.one("SET DURATION_MS 300").rfind("200 OK dur_ms=300", 0) == 0);
+  CHECK(t.cmd("SET DURATION_MS -300").rfind("422 ", 0) == 0);
+  CHECK(t.cmd("FIRE").rfind("425 NOT_ARMED", 0) == 0);
+  CHECK(t.cmd("ARM").rfind("424 KEY_OFF", 0) == 0);
+  CHECK(t.cmd("TARE").rfind("426 NO_LOAD_CELL", 0) == 0);
+  CHECK(t.cmd("SET DURATION_MS 300").rfind("200 OK dur_ms=300", 0) == 0);
   CHECK(t.send("").empty());
   CHECK(t.send("   ").empty());
 }
@@ -101,6 +103,30 @@ TEST(long_line_is_refused_then_recovers) {
   CHECK(t.one(std::string(Protocol::kLineMax, 'B')).rfind("400 ", 0) == 0);
 }
 
+TEST(state_changing_commands_need_the_checksum) {
+  PRig t;
+  t.r.key_on();
+  for (const char* c : {"ARM", "FIRE", "SET DURATION_MS 300", "TARE", "SELFTEST WDT"})
+    CHECK(t.one(c).rfind("402 BAD_CHECKSUM", 0) == 0);
+  CHECK_EQ(t.r.core.state(), ST_SAFE);
+  CHECK(!t.p.watchdog_stopped);
+  CHECK(t.one("STATUS").rfind("200 OK", 0) == 0);  // queries and DISARM stay typeable
+  CHECK(t.one("DISARM").rfind("200 OK", 0) == 0);
+  CHECK(t.cmd("ARM").rfind("200 OK state=ARMED", 0) == 0);
+}
+
+TEST(echoed_device_lines_are_ignored) {
+  PRig t;
+  t.r.key_on();
+  t.events();
+  // a terminal that echoes the device's own output back must not cause replies
+  std::string status = t.one("STATUS");
+  CHECK(t.send(status).empty());
+  CHECK(t.send("!STATE state=SAFE cause=BOOT*1234").empty());
+  CHECK(t.send("200 OK").empty());
+  CHECK_EQ(t.r.core.state(), ST_SAFE);
+}
+
 TEST(binary_garbage_is_refused) {
   PRig t;
   CHECK(t.one(std::string("\x01\x02\xff", 3)).rfind("401 ", 0) == 0);
@@ -110,9 +136,9 @@ TEST(full_fire_over_protocol) {
   PRig t;
   t.r.key_on();
   t.events();
-  CHECK(t.one("SET DURATION_MS 300").rfind("200 ", 0) == 0);
-  CHECK(t.one("ARM").rfind("200 OK state=ARMED", 0) == 0);
-  std::string f = t.one("FIRE");
+  CHECK(t.cmd("SET DURATION_MS 300").rfind("200 ", 0) == 0);
+  CHECK(t.cmd("ARM").rfind("200 OK state=ARMED", 0) == 0);
+  std::string f = t.cmd("FIRE");
   CHECK(f.rfind("200 OK state=FIRING", 0) == 0);
   CHECK_EQ(field(f, "dur_ms"), "300");
   CHECK_EQ(field(f, "seq"), "1");
@@ -133,37 +159,48 @@ TEST(full_fire_over_protocol) {
   CHECK_EQ(field(fired, "abort"), "NONE");
   CHECK_EQ(field(fired, "lc"), "0");
   CHECK_EQ(field(fired, "peak_cn"), "-1");
+  CHECK_EQ(field(fired, "rb"), "1");
+  CHECK_EQ(field(fired, "boot"), "1234");
   CHECK_EQ(field(t.one("STATUS"), "fires"), "1");
+  // LAST re-reads the same record, with this boot's nonce
+  std::string last = t.one("LAST");
+  CHECK_EQ(last.substr(0, 7), "200 OK ");
+  CHECK_EQ(last.substr(7), fired.substr(7));
 }
 
 TEST(estop_over_protocol) {
   PRig t;
   t.r.key_on();
-  t.one("ARM");
+  t.cmd("ARM");
   t.r.in.estop = true;
   t.r.tick();
   std::string st = t.one("STATUS");
   CHECK_EQ(field(st, "state"), "ESTOP");
   CHECK_EQ(field(st, "estop"), "1");
   CHECK_EQ(field(st, "couple"), "0");
-  CHECK(t.one("ARM").rfind("423 ESTOP_ACTIVE", 0) == 0);
+  CHECK(t.cmd("ARM").rfind("423 ESTOP_ACTIVE", 0) == 0);
   CHECK(t.one("DISARM").rfind("423 ", 0) == 0);
   t.r.in.estop = false;
   t.r.tick(200);
-  CHECK(t.one("DISARM").rfind("200 OK state=SAFE", 0) == 0);
+  CHECK(t.one("DISARM").rfind("423 ", 0) == 0);  // latched until the key is turned OFF and ON
+  t.r.in.key_on = false;
+  t.r.tick(30);
+  t.r.in.key_on = true;
+  t.r.tick(30);
+  CHECK_EQ(field(t.one("STATUS"), "state"), "SAFE");
 }
 
 TEST(selftest_watchdog_only_when_idle) {
   PRig t;
-  CHECK(t.one("SELFTEST").rfind("401 ", 0) == 0);
-  CHECK(t.one("SELFTEST WDT").rfind("200 OK selftest=WDT", 0) == 0);
+  CHECK(t.cmd("SELFTEST").rfind("401 ", 0) == 0);
+  CHECK(t.cmd("SELFTEST WDT").rfind("200 OK selftest=WDT", 0) == 0);
   CHECK(t.p.watchdog_stopped);
   PRig u;
   u.r.key_on();
-  u.one("ARM");
+  u.cmd("ARM");
   u.r.tick(200);
-  u.one("FIRE");
-  CHECK(u.one("SELFTEST WDT").rfind("409 WRONG_STATE", 0) == 0);
+  u.cmd("FIRE");
+  CHECK(u.cmd("SELFTEST WDT").rfind("409 WRONG_STATE", 0) == 0);
   CHECK(!u.p.watchdog_stopped);
 }
 
@@ -212,4 +249,94 @@ TEST(hx711_reads_signed_24_bit) {
   pins.pulses = 0;
   pins.word = 0x012345;
   CHECK_EQ(hx.read(), 0x012345);
+}
+
+TEST(calibration_is_stored_with_a_crc) {
+  FakePlatform p;
+  int32_t v = 0;
+  CHECK(!load_calibration(p, v));  // erased EEPROM
+  save_calibration(p, -123456);
+  CHECK(load_calibration(p, v));
+  CHECK_EQ(v, -123456);
+  // layout: "IC", 1, int32 LE, CRC-16/CCITT-FALSE of the first 7 bytes, LE
+  CHECK_EQ(p.eeprom[0], 'I');
+  CHECK_EQ(p.eeprom[2], 1);
+  uint32_t u = (uint32_t)-123456;
+  CHECK_EQ(p.eeprom[3], u & 0xFF);
+  CHECK_EQ(p.eeprom[6], (u >> 24) & 0xFF);
+  uint16_t crc = crc16((const char*)p.eeprom, 7);
+  CHECK_EQ(p.eeprom[7] | (p.eeprom[8] << 8), crc);
+  p.eeprom[4] ^= 0x10;  // one flipped bit
+  CHECK(!load_calibration(p, v));
+}
+
+TEST(set_lc_cal_persists_and_is_reported) {
+  PRig t;
+  CHECK_EQ(field(t.one("HELLO"), "cal"), "0");
+  CHECK(t.cmd("SET LC_CAL 2000").rfind("200 OK lc_cal=2000", 0) == 0);
+  CHECK_EQ(t.p.eeprom_writes, 1);
+  CHECK_EQ(field(t.one("STATUS"), "cal"), "1");
+  int32_t v = 0;
+  CHECK(load_calibration(t.p, v));
+  CHECK_EQ(v, 2000);
+  CHECK(t.cmd("SET LC_CAL 0").rfind("422 ", 0) == 0);
+  CHECK_EQ(t.p.eeprom_writes, 1);
+}
+
+TEST(hello_echoes_its_token) {
+  PRig t;
+  std::string r = t.one("HELLO 17");
+  CHECK_EQ(field(r, "echo"), "17");
+  CHECK_EQ(field(r, "boot"), "1234");
+  CHECK(t.one("HELLO 1 2").rfind("401 ", 0) == 0);
+}
+
+TEST(output_never_blocks_and_input_waits_for_it) {
+  PRig t;
+  t.r.key_on();
+  t.events();
+  t.p.room = 10;  // a nearly full transmit buffer
+  for (char c : t.with_crc("ARM")) t.proto.feed(c);
+  t.proto.feed('\n');
+  CHECK(!t.proto.accepting());          // the reply is still being sent
+  CHECK_EQ(t.p.out.size(), 10u);        // only what fitted was written
+  for (char c : std::string("STATUS\n")) t.proto.feed(c);  // a second line arrives meanwhile
+  int loops = 0;
+  while (loops < 100) {
+    t.proto.poll_events();
+    ++loops;
+    if (t.proto.accepting()) break;
+  }
+  std::vector<std::string> lines = t.p.lines();
+  CHECK(loops > 5);
+  CHECK_EQ(lines.size(), 3u);  // ARM reply, STATUS reply, !STATE ARMED
+  CHECK(verified_payload(lines[0]).rfind("200 OK state=ARMED", 0) == 0);
+  CHECK_EQ(field(verified_payload(lines[1]), "state"), "ARMED");
+  CHECK(verified_payload(lines[2]).rfind("!STATE state=ARMED", 0) == 0);
+}
+
+TEST(disarm_arm_fire_in_one_write_keeps_the_first_record) {
+  PRig t;
+  t.r.key_on();
+  t.cmd("SET DURATION_MS 1000");
+  t.cmd("ARM");
+  t.r.tick(200);
+  t.cmd("FIRE");
+  t.r.tick(300);
+  t.events();
+  std::string burst = std::string("DISARM\n") + t.with_crc("ARM") + "\n" + t.with_crc("FIRE") + "\n";
+  for (char c : burst) t.proto.feed(c);
+  t.r.tick(2000);
+  std::vector<std::string> out;
+  for (const std::string& l : t.p.lines()) out.push_back(verified_payload(l));
+  for (const std::string& l : t.events()) out.push_back(l);
+  std::vector<std::string> fired;
+  for (const std::string& l : out) if (l.rfind("!FIRED", 0) == 0) fired.push_back(l);
+  CHECK_EQ(fired.size(), 1u);
+  if (!fired.empty()) {
+    CHECK_EQ(field(fired[0], "seq"), "1");
+    CHECK_EQ(field(fired[0], "abort"), "CMD");
+    CHECK(std::atoi(field(fired[0], "ticks").c_str()) > 200);
+  }
+  CHECK(out.size() >= 3 && out[2].rfind("429 BUSY", 0) == 0);
 }

@@ -58,10 +58,16 @@ struct PinWrite {
   bool hold, couple;
 };
 
-/** Fake clock + fake pins: the clock advances 1000 us per tick. */
+/** Fake clock + fake pins. The timer's microsecond clock advances by the real
+ *  tick period (tick_us, 1000 by default; set it to model a resonator error as
+ *  the timer sees it) and each now_us() read lands a varying latency into the
+ *  tick (latency_us[] cycled), like an interrupt entered late. */
 class FakeHal : public ia::Hal {
  public:
-  uint32_t us = 0;
+  uint32_t us = 0;                 ///< timer time at the start of the current tick
+  uint32_t tick_us = 1000;
+  std::vector<uint32_t> latency_us = {7};
+  size_t reads = 0;
   std::vector<PinWrite> writes;
   bool hold = false, couple = false;
   void write_outputs(bool h, bool c) override {
@@ -69,7 +75,7 @@ class FakeHal : public ia::Hal {
     couple = c;
     writes.push_back(PinWrite{us, h, c});
   }
-  uint32_t now_us() override { return us + 7; }  // edges happen 7 us into the tick
+  uint32_t now_us() override { return us + latency_us[reads++ % latency_us.size()]; }
 };
 
 /** A core wired to fakes, with helpers to run ticks. */
@@ -78,15 +84,22 @@ struct Rig {
   ia::Config cfg;
   ia::Core core;
   ia::Inputs in;
+  // The power stage: coil supply, and whether each MOSFET conducts when driven.
+  bool supply = true, hold_mosfet_ok = true, couple_mosfet_ok = true;
   explicit Rig(const ia::Config& c = ia::Config()) : cfg(c), core(hal, cfg) {
     in.estop = false;
     in.key_on = false;
     in.button = false;
-    core.begin(ia::B_POWER);
+    in.hold_fb = in.couple_fb = true;
+    core.begin(ia::B_POWER, 0x1234);
+    core.set_bod_mv(4300);
   }
   void tick(uint32_t n = 1) {
     for (uint32_t i = 0; i < n; ++i) {
-      hal.us += 1000;
+      hal.us += hal.tick_us;
+      // drains as the pin layer samples them: HIGH unless the coil has no supply or the MOSFET pulls it down
+      in.hold_fb = supply && !(hal.hold && hold_mosfet_ok);
+      in.couple_fb = supply && !(hal.couple && couple_mosfet_ok);
       core.tick(in);
     }
   }
@@ -111,7 +124,20 @@ class FakePlatform : public ia::Platform {
   int locks = 0;
   bool locked = false;
   bool watchdog_stopped = false;
-  void write(const char* d, uint16_t n) override { out.append(d, n); }
+  uint16_t room = 0xFFFF;          ///< free transmit buffer reported to the protocol
+  uint8_t eeprom[64];
+  int eeprom_writes = 0;
+  FakePlatform() { for (uint8_t& b : eeprom) b = 0xFF; }
+  void write(const char* d, uint16_t n) override {
+    if (n > room) std::printf("  FAIL write of %u bytes with %u free\n", n, room), ++g_failures;
+    out.append(d, n);
+  }
+  uint16_t write_room() override { return room; }
+  void eeprom_read(uint16_t a, uint8_t* d, uint8_t n) override { for (uint8_t i = 0; i < n; ++i) d[i] = eeprom[a + i]; }
+  void eeprom_write(uint16_t a, const uint8_t* d, uint8_t n) override {
+    ++eeprom_writes;
+    for (uint8_t i = 0; i < n; ++i) eeprom[a + i] = d[i];
+  }
   void lock() override {
     if (locked) std::printf("  FAIL nested lock\n"), ++g_failures;
     locked = true;

@@ -64,7 +64,9 @@ def run(controller, model_path: str | Path, command_schedule: Sequence[tuple[flo
     command is stand. ``init_qpos_noise`` adds seeded uniform noise (rad) to the joint
     angles of the ``stand`` keyframe. Returned keys: ``time_s``, ``base_xy``, ``yaw``
     (unwrapped), ``com`` (at the controller rate), ``fell``, ``fall_time_s``,
-    ``fall_reason``, ``foot_corners_xy`` (8 sole corners at the end), ``wall_s``, ``wall_per_sim_s``, ``max_abs_torque``.
+    ``fall_reason``, ``foot_corners_xy`` (8 sole corners at the end), ``wall_s``, ``wall_per_sim_s``, ``max_abs_torque``,
+    ``positive_work_j`` (Σ over motors of ∫ max(τ·q̇, 0) dt, the paper's positive motor work),
+    ``touch_n`` (left and right sole touch sensors, N, at the controller rate).
     """
     model = mujoco.MjModel.from_xml_path(str(model_path))
     data = mujoco.MjData(model)
@@ -85,6 +87,10 @@ def run(controller, model_path: str | Path, command_schedule: Sequence[tuple[flo
     times, base_xy, yaw, com = [], [], [], []
     fell, fall_time, reason = False, None, None
     max_tau = np.zeros(model.nu)
+    act_dof = model.jnt_dofadr[model.actuator_trnid[:, 0]]
+    touch_adr = [int(model.sensor_adr[model.sensor(f"{side}_foot_touch").id]) for side in ("left", "right")]
+    touch = []
+    positive_work = 0.0
     t0 = time.perf_counter()
     for k in range(n_steps):
         t = data.time
@@ -98,6 +104,7 @@ def run(controller, model_path: str | Path, command_schedule: Sequence[tuple[flo
             r = data.xmat[pelvis].reshape(3, 3)
             yaw.append(np.arctan2(r[1, 0], r[0, 0]))
             com.append(data.subtree_com[pelvis].copy())
+            touch.append(data.sensordata[touch_adr].copy())
             tilt = np.degrees(np.arccos(np.clip(r[2, 2], -1, 1)))
             if not fell:
                 if data.qpos[2] < FALL_PELVIS_HEIGHT_M:
@@ -117,6 +124,9 @@ def run(controller, model_path: str | Path, command_schedule: Sequence[tuple[flo
             data.xfrc_applied[pelvis, :3] = f
             data.xfrc_applied[pelvis, 3:] = np.cross(arm, f)
         mujoco.mj_step(model, data)
+        # motor power after the step (the torque acting on the joint velocity it produced)
+        power = data.actuator_force * data.qvel[act_dof]
+        positive_work += float(np.sum(np.maximum(power, 0.0))) * model.opt.timestep
         if not np.all(np.isfinite(data.qpos)):
             fell, fall_time, reason = True, data.time, "numerical"
             break
@@ -133,4 +143,5 @@ def run(controller, model_path: str | Path, command_schedule: Sequence[tuple[flo
         "time_s": np.array(times), "base_xy": np.array(base_xy), "yaw": np.unwrap(np.array(yaw)),
         "com": np.array(com), "fell": fell, "fall_time_s": fall_time, "fall_reason": reason,
         "foot_corners_xy": np.array(corners), "wall_s": wall, "wall_per_sim_s": wall / sim_s, "max_abs_torque": max_tau,
+        "positive_work_j": positive_work, "touch_n": np.array(touch),
     }

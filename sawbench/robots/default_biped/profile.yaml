@@ -19,5 +19,8 @@ fall:
   base_height_min_m: 0.55
   tilt_max_deg: 50
   non_foot_contact: true
-controllers: {default: "sawbench.robots.default_biped.controller:make_controller"}
+# two gait timings of the same controller (docs/default-biped.md, "Controller variants")
+controllers:
+  default: "sawbench.robots.default_biped.controller:make_controller"              # 0.40 s steps
+  default-quick: "sawbench.robots.default_biped.controller:make_quick_controller"  # 0.36 s steps
 default_controller: default

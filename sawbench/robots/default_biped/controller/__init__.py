@@ -3,9 +3,11 @@
 Modules: :mod:`.wbc` whole-body inverse dynamics (weighted least squares with
 non-negative contact forces), :mod:`.dcm` foot placement from the divergent component
 of motion, :mod:`.gait` phase machine and swing trajectories, :mod:`.controller` the
-:class:`DefaultBipedController` that joins them.
+:class:`DefaultBipedController` that joins them, :mod:`.variants` its named configurations
+(``default`` and ``default-quick``).
 """
 from .controller import DefaultBipedController
+from .variants import VARIANTS, make_quick_controller, make_variant
 
 
 def make_controller() -> DefaultBipedController:
@@ -13,4 +15,4 @@ def make_controller() -> DefaultBipedController:
     return DefaultBipedController()
 
 
-__all__ = ["DefaultBipedController", "make_controller"]
+__all__ = ["DefaultBipedController", "VARIANTS", "make_controller", "make_quick_controller", "make_variant"]

@@ -101,11 +101,21 @@ class DefaultBipedController:
     """Standing, walking, turning and push recovery for the sawbench default biped.
 
     Implements :class:`sawbench.sim.controller.Controller` with torque targets.
+    The keyword arguments select a configuration (named ones are in :mod:`.variants`):
+    ``step_s`` single-support time of a walking step, ``recovery_step_s`` that of the first
+    push-recovery step, ``recovery_stepping`` whether a push that moves the DCM out of the
+    feet is answered with a step (otherwise ankles and hips alone), ``walk_pelvis_m`` the
+    pelvis height while stepping.
     """
 
     rate_hz = 500.0
 
-    def __init__(self) -> None:
+    def __init__(self, *, step_s: float = STEP_S, recovery_step_s: float = RECOVERY_STEP_S,
+                 recovery_stepping: bool = True, walk_pelvis_m: float = WALK_PELVIS_M) -> None:
+        self.step_s = float(step_s)
+        self.recovery_step_s = float(recovery_step_s)
+        self.recovery_stepping = bool(recovery_stepping)
+        self.walk_pelvis_m = float(walk_pelvis_m)
         self.wbc: WholeBodyController | None = None
 
     # ------------------------------------------------------------------ setup
@@ -143,7 +153,7 @@ class DefaultBipedController:
         self.omega = dcm.natural_frequency(PENDULUM_HEIGHT_M)
         self._pelvis_z_jac = np.zeros((1, self.nv))
         self._pelvis_z_jac[0, 2] = 1.0
-        self.gait = GaitState()
+        self.gait = GaitState(step_s=self.step_s)
         self.cmd = np.zeros(3)  # ramped vx, vy, yaw rate
         self.heading: float | None = None
         self.pelvis_ref = STAND_PELVIS_M
@@ -191,9 +201,9 @@ class DefaultBipedController:
         xi_t = dcm.predict_dcm(xi, p_st, self.omega, t_left)
         yaw_t = self.heading + self.cmd[2] * max(t_left, 0.0)
         vel = np.array([self.cmd[0] * (1.0 + g.speed_correction[0]), self.cmd[1] + g.speed_correction[1]])
-        d1, d2 = dcm.step_vectors(g.swing_side, vel, STEP_S, STEP_WIDTH_M)
+        d1, d2 = dcm.step_vectors(g.swing_side, vel, self.step_s, STEP_WIDTH_M)
         rot = dcm.rot2(yaw_t)
-        beta = rot @ dcm.periodic_offset(d1, d2, self.omega, STEP_S)
+        beta = rot @ dcm.periodic_offset(d1, d2, self.omega, self.step_s)
         step_h = rot.T @ (xi_t - beta - p_st)
         limits_x = RECOVERY_X_M if g.recovering else WALK_X_M
         step_h = dcm.clamp_step(step_h, g.swing_side, limits_x, LATERAL_M)
@@ -235,7 +245,7 @@ class DefaultBipedController:
             return
         if g.recovering and g.step_count >= 1:
             g.recovering = False  # later steps follow the normal walking limits
-        self._start_swing(other(landed), now, STEP_S)
+        self._start_swing(other(landed), now, self.step_s)
 
     # ------------------------------------------------------------------ main
     def act(self, obs: Observation, command: Command) -> np.ndarray:
@@ -258,7 +268,7 @@ class DefaultBipedController:
         mid = 0.5 * (st.sole_pos["left"][:2] + st.sole_pos["right"][:2])
         if g.phase == STAND:
             xi = dcm.dcm(st.com[:2], st.com_vel[:2], self.omega)
-            if inside_margin(xi, self._support_hull()) < CAPTURE_MARGIN_M:
+            if self.recovery_stepping and inside_margin(xi, self._support_hull()) < CAPTURE_MARGIN_M:
                 rot = dcm.rot2(self.heading)
                 err = rot.T @ (xi - mid)
                 g.swing_side = "left" if err[1] > 0 else "right"
@@ -274,7 +284,7 @@ class DefaultBipedController:
                 g.phase, g.phase_start_s, g.shift_s, g.recovering = SHIFT, now, WALK_SHIFT_S, False
                 g.step_count = 0
         if g.phase == SHIFT and now - g.phase_start_s >= g.shift_s:
-            self._start_swing(g.swing_side, now, RECOVERY_STEP_S if g.recovering else STEP_S)
+            self._start_swing(g.swing_side, now, self.recovery_step_s if g.recovering else self.step_s)
 
         if g.phase == SWING:
             t_in = now - g.phase_start_s
@@ -286,7 +296,7 @@ class DefaultBipedController:
 
         # ---------------------------------------------------------------- tasks
         walking = g.phase != STAND
-        self.pelvis_ref = _ramp(self.pelvis_ref, WALK_PELVIS_M if walking else STAND_PELVIS_M, PELVIS_RATE_M_S, dt)
+        self.pelvis_ref = _ramp(self.pelvis_ref, self.walk_pelvis_m if walking else STAND_PELVIS_M, PELVIS_RATE_M_S, dt)
         tasks: list[Task] = []
         if g.phase == SWING:
             stance = (g.stance_side,)
@@ -352,8 +362,8 @@ class DefaultBipedController:
             xi_ref = p_st
         else:
             # the stance foot's own periodic offset: it was "placed" by the step d2 before the swing step d1
-            d1, d2 = dcm.step_vectors(g.swing_side, self.cmd[:2], STEP_S, STEP_WIDTH_M)
-            xi_ref = p_st + rot @ dcm.periodic_offset(d2, d1, self.omega, STEP_S)
+            d1, d2 = dcm.step_vectors(g.swing_side, self.cmd[:2], self.step_s, STEP_WIDTH_M)
+            xi_ref = p_st + rot @ dcm.periodic_offset(d2, d1, self.omega, self.step_s)
         xi = dcm.dcm(st.com[:2], st.com_vel[:2], self.omega)
         remaining = max(g.shift_s - (self.last_time - g.phase_start_s), 0.05)
         cop = xi + (xi - xi_ref) / (self.omega * remaining)

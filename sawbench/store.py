@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import shutil
 import sqlite3
 from pathlib import Path
@@ -20,12 +21,16 @@ from typing import Callable, Iterable, Iterator
 
 import pydantic
 
-from ..errors import StoreBusy, StoreError
-from .models import Record
+from .errors import StoreBusy, StoreError
+from .trials.models import Record
 
 STORE_FILE = "store.sqlite"
 STORE_SCHEMA_VERSION = 1
 _ADAPTER = pydantic.TypeAdapter(Record)
+#: The current version of every trial, in the order the trials were first stored.
+_CURRENT_SQL = ("SELECT {cols} FROM records r JOIN (SELECT trial_id, MAX(version) v FROM records GROUP BY trial_id) m"
+                " ON r.trial_id = m.trial_id AND r.version = m.v ORDER BY r.seq")
+_FIELD_PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -222,11 +227,28 @@ class Store:
             yield _ADAPTER.validate_json(payload)
 
     def current_payloads(self) -> list[dict]:
-        """Current records as plain dicts (fast path for reports)."""
-        rows = self._conn.execute(
-            "SELECT r.payload FROM records r JOIN (SELECT trial_id, MAX(version) v FROM records GROUP BY trial_id) m"
-            " ON r.trial_id = m.trial_id AND r.version = m.v ORDER BY r.seq")
-        return [json.loads(p) for (p,) in rows]
+        """Current records as plain dicts, unvalidated (they were validated when stored)."""
+        return [json.loads(p) for (p,) in self._conn.execute(_CURRENT_SQL.format(cols="r.payload"))]
+
+    def current_fields(self, fields: Iterable[str]) -> list[tuple]:
+        """Selected fields of every current record, as tuples in ``fields`` order (oldest first).
+
+        A field is a record attribute (``"fell"``) or a dotted path into a nested one
+        (``"sim.robot_mass_kg"``); absent fields are None. SQLite extracts the values, so
+        no payload is parsed in Python: the fast path for reports. JSON booleans come back
+        as 1 and 0; nested objects and arrays as JSON text.
+        """
+        fields = list(fields)
+        for f in fields:
+            if not _FIELD_PATH.fullmatch(f):
+                raise ValueError(f"not a record field path: {f!r}")
+        cols = ", ".join("json_extract(r.payload, ?)" for _ in fields) or "NULL"
+        rows = self._conn.execute(_CURRENT_SQL.format(cols=cols), [f"$.{f}" for f in fields])
+        return rows.fetchall()
+
+    def recorded_ids(self) -> set[str]:
+        """Ids of the trials that have a record (any version), without reading the records."""
+        return {tid for (tid,) in self._conn.execute("SELECT DISTINCT trial_id FROM records")}
 
     def count(self) -> int:
         """Number of stored record versions (all versions)."""

@@ -1,0 +1,265 @@
+"""The trade-off figure: one small panel per metric, the controllers side by side.
+
+Each panel shows one metric of the verdict (impulse tolerance per direction, push success
+per direction, |angular error| and drift per rotation condition, velocity, energy per
+metre, cost of transport) for every controller and source, with the 95 % interval the
+report's own metric tables give:
+
+- impulse tolerance: J50 with its Fieller interval (``impulse_tolerance``, pooled over
+  durations); where no fit exists the bracket is drawn instead (``no_failures``: an
+  upward triangle at the largest impulse survived, J50 is at least that; ``no_successes``:
+  a downward triangle; ``separated``: a bar between the bracketing impulses);
+- push success: successes / trials per direction, pooled over the conditions every
+  controller and source that pushed in that direction ran there, Wilson interval;
+- the continuous metrics: the mean with the t-interval mean ± t(0.975, n-1)·s/√n from
+  the table's mean, sample std and trial count.
+
+A single trial gets no interval: the point is labelled "n = 1". The better direction is
+written on every panel ("better ↑", "better ↓"; velocity: on the commanded speed, dotted).
+A metric without data has no panel, and the figure is left out when no metric has data.
+Colours are :func:`sawbench.report.figures.controller_colours`; hardware is filled,
+simulation hollow, as in the report's other figures.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from sawbench.report import figures, html
+from sawbench.report.compare import mean_t_interval
+from sawbench.report.push import pooled_push
+from sawbench.report.stats import wilson_interval
+from sawbench.report.verdict_format import metric_label
+
+#: Panel order, y-axis label and better direction ("up", "down", or "target": the command).
+PANELS = {
+    "push_impulse_tolerance": ("J50 (N·s)", "up"),
+    "push_success": ("success rate", "up"),
+    "rotation_abs_error_deg": ("|angular error| (deg)", "down"),
+    "rotation_drift_m": ("drift (m)", "down"),
+    "velocity_m_s": ("velocity (m/s)", "target"),
+    "energy_j_per_m": ("energy (J/m)", "down"),
+    "cost_of_transport": ("cost of transport", "down"),
+}
+BETTER_TEXT = {"up": "better ↑", "down": "better ↓", "target": "better: on the command (dotted)"}
+#: Columns of :func:`panel_data` rows.
+POINT_COLUMNS = ["metric", "group", "controller", "source", "kind", "value", "low", "high", "n", "target"]
+PANEL_SIZE = (4.2, 2.8)  # inches: readable at phone width with one panel per row
+
+
+def _g(v) -> str:
+    return f"{float(v):g}"
+
+
+def _label(row, parts: list[tuple[str, str]], varying: set[str]) -> str:
+    """A group label from the columns that vary in the table (the first one always)."""
+    shown = [(c, unit) for i, (c, unit) in enumerate(parts) if i == 0 or c in varying]
+    return ", ".join(f"{_g(row[c])} {unit}".strip() if unit != "str" else str(row[c]) for c, unit in shown)
+
+
+def _varying(table: pd.DataFrame, cols: list[str]) -> set[str]:
+    return {c for c in cols if c in table and table[c].nunique(dropna=False) > 1}
+
+
+def _point(metric, group, ctrl, src, kind, value, low=math.nan, high=math.nan, n=0, target=math.nan) -> dict:
+    return {"metric": metric, "group": group, "controller": str(ctrl), "source": str(src), "kind": kind,
+            "value": float(value), "low": float(low), "high": float(high), "n": int(n), "target": float(target)}
+
+
+def _tolerance_points(tol: pd.DataFrame) -> list[dict]:
+    out = []
+    if tol.empty:
+        return out
+    pooled = tol[tol["duration_ms"].isna()]
+    for r in pooled.itertuples(index=False):
+        m = "push_impulse_tolerance"
+        if r.status == "ok" and not pd.isna(r.impulse_ns_50):
+            out.append(_point(m, r.direction, r.controller, r.source, "estimate", r.impulse_ns_50, r.ci_low,
+                              r.ci_high, r.trials))
+        elif r.status == "no_failures" and not pd.isna(r.bracket_low_ns):
+            out.append(_point(m, r.direction, r.controller, r.source, "at_least", r.bracket_low_ns, n=r.trials))
+        elif r.status == "no_successes" and not pd.isna(r.bracket_high_ns):
+            out.append(_point(m, r.direction, r.controller, r.source, "at_most", r.bracket_high_ns, n=r.trials))
+        elif r.status == "separated" and not (pd.isna(r.bracket_low_ns) or pd.isna(r.bracket_high_ns)):
+            mid = (r.bracket_low_ns + r.bracket_high_ns) / 2.0
+            out.append(_point(m, r.direction, r.controller, r.source, "between", mid, r.bracket_low_ns,
+                              r.bracket_high_ns, r.trials))
+    return out
+
+
+def _success_points(push: pd.DataFrame) -> list[dict]:
+    if push.empty:
+        return []
+    run = push[push["trials"] > 0]
+    # pool over the conditions every series that pushed in a direction ran there, so the
+    # panel compares like with like (a harder condition run by one side only would bias it)
+    series = run["controller"].astype(str) + "\0" + run["source"].astype(str)
+    in_direction = series.groupby(run["direction"]).transform("nunique")
+    in_condition = series.groupby([run["direction"], run["force_n"], run["duration_ms"]]).transform("nunique")
+    g = pooled_push(run[in_condition == in_direction], ["controller", "source", "direction"])
+    out = []
+    for r in g.itertuples(index=False):
+        low, high = wilson_interval(int(r.successes), int(r.trials))
+        out.append(_point("push_success", r.direction, r.controller, r.source, "estimate", r.success_rate, low,
+                          high, r.trials))
+    return out
+
+
+def _mean_points(metric: str, table: pd.DataFrame, mean_col: str, std_col: str, parts, target_col=None,
+                 n_col: str = "trials") -> list[dict]:
+    if table.empty or mean_col not in table:
+        return []
+    rows = table[(table[n_col] > 0) & table[mean_col].notna()]
+    varying = _varying(rows, [c for c, _ in parts])
+    out = []
+    for _, r in rows.iterrows():
+        low, high = mean_t_interval(r[mean_col], r[std_col], r[n_col])
+        target = r[target_col] if target_col else math.nan
+        out.append(_point(metric, _label(r, parts, varying), r["controller"], r["source"], "estimate",
+                          r[mean_col], low, high, r[n_col], target))
+    return out
+
+
+def panel_data(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
+    """The points of every panel: one row per metric x group x controller x source.
+
+    ``kind`` is ``estimate`` (value with interval ``low``-``high``, NaN when undefined),
+    ``at_least`` / ``at_most`` (a one-sided bracket of J50) or ``between`` (J50 inside
+    ``low``-``high``, a separated fit); ``n`` is the number of trials; ``target`` the
+    commanded speed of a velocity point.
+    """
+    empty = pd.DataFrame()
+    get = lambda name: tables.get(name, empty)  # noqa: E731
+    rot_parts = [("duration_s", "s"), ("omega_rad_s", "rad/s")]
+    walk_parts = [("commanded_m_s", "m/s"), ("duration_s", "s")]
+    energy = get("energy")
+    energy_parts = walk_parts + [("work_definition", "str")]
+    points = (
+        _tolerance_points(get("impulse_tolerance"))
+        + _success_points(get("push"))
+        + _mean_points("rotation_abs_error_deg", get("rotation"), "angle_error_deg_mean_abs",
+                       "angle_error_deg_std", rot_parts)
+        + _mean_points("rotation_drift_m", get("rotation"), "drift_m_mean", "drift_m_std", rot_parts)
+        + _mean_points("velocity_m_s", get("velocity"), "velocity_m_s_mean", "velocity_m_s_std", walk_parts,
+                       target_col="commanded_m_s")
+        + _mean_points("energy_j_per_m", energy, "energy_j_per_m_mean", "energy_j_per_m_std", energy_parts)
+    )
+    if not energy.empty and "cost_of_transport_mean" in energy:
+        cot = energy[energy["cost_of_transport_mean"].notna()]
+        points += _mean_points("cost_of_transport", cot, "cost_of_transport_mean", "cost_of_transport_std",
+                               energy_parts)
+    return pd.DataFrame(points, columns=POINT_COLUMNS)
+
+
+def _groups(points: pd.DataFrame) -> list[str]:
+    present = list(dict.fromkeys(points["group"]))
+    dirs = [d for d in figures.DIRECTION_ORDER if d in present]
+    return dirs + [g for g in present if g not in dirs]
+
+
+def panel_figure(points: pd.DataFrame, metric: str, colours: dict[str, str]) -> Figure:
+    """One panel: ``metric``'s points per group, the series side by side, intervals as bars."""
+    ylabel, better = PANELS.get(metric, (metric_label(metric), "up"))
+    mine = points[points["metric"] == metric]
+    groups = _groups(mine)
+    series = sorted(mine[["controller", "source"]].drop_duplicates().itertuples(index=False),
+                    key=lambda p: (p[0], p[1] != "hardware", p[1]))
+    fig, ax = plt.subplots(figsize=PANEL_SIZE)
+    fig.subplots_adjust(left=0.17, right=0.64, bottom=0.14, top=0.76)
+    width = 0.8 / max(1, len(series))
+    for k, (ctrl, src) in enumerate(series):
+        colour = colours.get(ctrl, "black")
+        face = colour if src == "hardware" else "white"
+        label = f"{ctrl} ({src})"
+        sub = mine[(mine["controller"] == ctrl) & (mine["source"] == src)]
+        for r in sub.itertuples(index=False):
+            x = groups.index(r.group) - 0.4 + width * (k + 0.5)
+            gid = f"{metric}:{ctrl}:{src}:{r.group}"
+            if r.kind == "at_least" or r.kind == "at_most":
+                ax.plot([x], [r.value], marker="^" if r.kind == "at_least" else "v", markersize=8, color=colour,
+                        markerfacecolor=face, linestyle="none", label=label, gid=gid)
+                ax.annotate(("≥ " if r.kind == "at_least" else "< ") + f"{r.value:.3g}", (x, r.value),
+                            xytext=(7, 0),
+                            textcoords="offset points", va="center", fontsize=8, color="#333333")
+            elif r.kind == "between":
+                ax.errorbar([x], [r.value], yerr=[[r.value - r.low], [r.high - r.value]], fmt="none",
+                            ecolor=colour, elinewidth=3, capsize=4, label=label, gid=gid)
+            else:
+                has_ci = not (math.isnan(r.low) or math.isnan(r.high))
+                yerr = [[r.value - r.low], [r.high - r.value]] if has_ci else None
+                ax.errorbar([x], [r.value], yerr=yerr, fmt="o", color=colour, markerfacecolor=face,
+                            markeredgecolor=colour, ecolor=colour, capsize=3, markersize=6, label=label, gid=gid)
+                note = "n = 1" if r.n == 1 else ("interval unbounded" if not has_ci and r.n > 1 else "")
+                if note:
+                    ax.annotate(note, (x, r.value), xytext=(5, 4), textcoords="offset points", fontsize=8,
+                                color="#333333", gid="note")
+            if not math.isnan(r.target):
+                ax.hlines(r.target, x - width / 2, x + width / 2, colors="black", linestyles=":", gid="commanded")
+    ax.set_xticks(range(len(groups)), groups, fontsize=9)
+    ax.set_xlim(-0.6, len(groups) - 0.4)
+    ax.tick_params(axis="y", labelsize=9)
+    ax.set_ylabel(ylabel, fontsize=10)
+    if metric == "push_success":
+        ax.set_ylim(-0.03, 1.05)
+    elif metric != "velocity_m_s":
+        values = np.concatenate([mine["value"].to_numpy(), mine["low"].to_numpy(), mine["high"].to_numpy()])
+        top, bottom = np.nanmax(values), min(0.0, float(np.nanmin(values)))
+        span = top - bottom if np.isfinite(top) and top > bottom else 1.0
+        ax.set_ylim(bottom - (0.05 * span if bottom < 0 else 0.0), bottom + span * 1.15)
+    # a plain text, not set_title: the title's automatic placement measures every tick label
+    ax.text(0.0, 1.11, metric_label(metric), transform=ax.transAxes, ha="left", va="bottom", fontsize=11,
+            gid="title")
+    ax.text(0.0, 1.03, BETTER_TEXT[better], transform=ax.transAxes, ha="left", va="bottom", fontsize=9,
+            fontweight="bold", color="#006b4f", gid="better")
+    ax.grid(axis="y", color="#e6e6e6", linewidth=0.6)
+    ax.set_axisbelow(True)
+    handles, labels = ax.get_legend_handles_labels()
+    seen = dict(zip(labels, handles))
+    ax.legend(list(seen.values()), list(seen.keys()), loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8,
+              frameon=False, handletextpad=0.3, borderaxespad=0.2)
+    return fig
+
+
+def tradeoff_panels(tables: dict[str, pd.DataFrame], colours: dict[str, str]) -> list[tuple[str, Figure]]:
+    """The figure's panels, ``(metric, Figure)`` in ``PANELS`` order; metrics without data are left out."""
+    points = panel_data(tables)
+    metrics = [m for m in PANELS if (points["metric"] == m).any()]
+    return [(m, panel_figure(points, m, colours)) for m in metrics]
+
+
+CAPTION = ("Trade-offs: each panel one metric, the controllers (filled: hardware, hollow: simulation) side by side "
+           "with 95 % intervals (J50: Fieller; triangles: J50 at least / below the tested impulse; a bar "
+           "without a point: successes and failures separated, J50 lies between the two impulses; success: "
+           "Wilson, pooled over the conditions all ran; means: t-interval); the better direction is marked")
+
+
+def render_tradeoff(tables: dict[str, pd.DataFrame], fig_dir: Path, colours: dict[str, str],
+                    formats=("png", "svg")) -> tuple[list[dict], list[Path]]:
+    """Draw the panels into ``fig_dir`` as ``tradeoff-<metric>.<fmt>`` (one file per panel and format).
+
+    Returns the panel entries for report.html (``name``, ``metric``, ``title``, ``src``: the PNG
+    as a data URI, ``alt``) and the files written in ``formats``. The PNG is drawn for the HTML
+    in any case and removed again when ``formats`` does not ask for it.
+    """
+    fmts = tuple(dict.fromkeys(("png",) + tuple(formats)))
+    entries, written = [], []
+    for metric, fig in tradeoff_panels(tables, colours):
+        name = f"tradeoff-{metric}"
+        paths = figures.save_figure(fig, Path(fig_dir), name, fmts)
+        entries.append({"name": name, "metric": metric, "title": metric_label(metric),
+                        "src": html.embed_png(paths["png"]),
+                        "alt": f"{metric_label(metric)} per controller with 95 % intervals"})
+        for f, path in paths.items():
+            if f in formats:
+                written.append(path)
+            else:
+                path.unlink()
+    return entries, written

@@ -1,0 +1,176 @@
+"""A planned trial: one row of ``schedule.csv``, typed once.
+
+The schedule is parsed into :class:`Trial` objects when a campaign is loaded, and every
+consumer (sheets, entry paths, forms, report, simulation) reads their typed attributes;
+nobody re-parses the CSV text. Quantities derived from the settings (the impulse F·Δt,
+the commanded rotation and distance) are computed here and nowhere else.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any, Mapping
+
+TESTS = ("push", "rotation", "velocity", "energy")
+
+#: Columns of schedule.csv, in order. Parameters not used by a test are left empty.
+SCHEDULE_COLUMNS = [
+    "order", "trial_id", "test", "protocol", "controller", "repeat", "condition_id",
+    "direction", "force_n", "mass_kg", "duration_ms", "impulse_ns",
+    "omega_rad_s", "duration_s", "commanded_rotation_deg",
+    "velocity_x_m_s", "velocity_y_m_s", "commanded_distance_m", "measures_energy",
+    "stop_rule",
+]
+#: schedule.csv columns computed from the others (written for people and other tools, never read back).
+DERIVED_COLUMNS = ("impulse_ns", "commanded_rotation_deg", "commanded_distance_m")
+
+
+def impulse_ns(force_n: float, duration_ms: float) -> float:
+    """The impulse J = F·Δt in N·s of a push of ``force_n`` newtons for ``duration_ms`` milliseconds.
+
+    Rounded to 0.1 mN·s, as written in schedule.csv, so every consumer sees the same number.
+    """
+    return round(force_n * duration_ms / 1000.0, 4)
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One planned trial. Settings that do not apply to the test are None."""
+
+    order: int
+    trial_id: str
+    test: str
+    protocol: str
+    controller: str
+    repeat: int
+    condition_id: str
+    stop_rule: str = "none"
+    direction: str | None = None
+    force_n: float | None = None
+    mass_kg: float | None = None
+    duration_ms: float | None = None
+    omega_rad_s: float | None = None
+    duration_s: float | None = None
+    velocity_x_m_s: float | None = None
+    velocity_y_m_s: float | None = None
+    measures_energy: bool = False
+
+    # -- derived quantities (the one place each is computed) -----------------------------
+    @property
+    def impulse_ns(self) -> float | None:
+        """J = F·Δt (N·s) of a push trial; None for other tests."""
+        if self.force_n is None or self.duration_ms is None:
+            return None
+        return impulse_ns(self.force_n, self.duration_ms)
+
+    @property
+    def commanded_rotation_deg(self) -> float | None:
+        """θc = ω·Δt in degrees of a rotation trial; None for other tests."""
+        if self.omega_rad_s is None or self.duration_s is None:
+            return None
+        return round(math.degrees(self.omega_rad_s * self.duration_s), 9)
+
+    @property
+    def speed_m_s(self) -> float | None:
+        """Commanded walking speed |v| of a walk trial; None for other tests."""
+        if self.velocity_x_m_s is None and self.velocity_y_m_s is None:
+            return None
+        return math.hypot(self.velocity_x_m_s or 0.0, self.velocity_y_m_s or 0.0)
+
+    @property
+    def commanded_distance_m(self) -> float | None:
+        """d_c = |v|·Δt of a walk trial; None for other tests."""
+        if self.speed_m_s is None or self.duration_s is None:
+            return None
+        return round(self.speed_m_s * self.duration_s, 4)
+
+    @property
+    def is_walk(self) -> bool:
+        """A velocity or energy trial (both are walks)."""
+        return self.test in ("velocity", "energy")
+
+    @property
+    def takes_energy(self) -> bool:
+        """True when the trial's walk measures energy (an energy trial, or a shared velocity walk)."""
+        return self.test == "energy" or (self.test == "velocity" and self.measures_energy)
+
+    @classmethod
+    def standalone(cls, test: str, settings: Mapping[str, Any] | None = None, **more: Any) -> "Trial":
+        """A trial outside any campaign, from its settings alone (to run one simulation procedure).
+
+        ``Trial.standalone("push", direction="+x", force_n=100, duration_ms=200)``. Settings
+        are parsed as schedule.csv cells are, so text, numbers and bools all work.
+        """
+        cells = {k: ("true" if v is True else "false" if v is False else v)
+                 for k, v in {**(settings or {}), **more}.items()}
+        return cls.from_row({"order": 1, "trial_id": f"{test}-standalone", "test": test, "protocol": test,
+                             "controller": "standalone", "repeat": 1, "condition_id": "standalone", **cells},
+                            "trial settings")
+
+    # -- schedule.csv --------------------------------------------------------------------
+    def row(self) -> dict[str, Any]:
+        """The trial as a schedule.csv row (text cells; empty where a setting does not apply)."""
+        values = {**asdict(self), **{c: getattr(self, c) for c in DERIVED_COLUMNS}}
+        return {c: _cell(values[c]) for c in SCHEDULE_COLUMNS}
+
+    @classmethod
+    def from_row(cls, row: Mapping[str, Any], where: str = "schedule.csv") -> "Trial":
+        """Parse a schedule.csv row (text cells); raises ``ValueError`` naming ``where`` and the column."""
+        kwargs: dict[str, Any] = {}
+        for f in fields(cls):
+            raw = row.get(f.name, "")
+            text = "" if raw is None else str(raw).strip()
+            try:
+                kwargs[f.name] = _parse(f.name, text)
+            except ValueError as exc:
+                raise ValueError(f"{where}: column {f.name}: {exc}") from None
+        if kwargs["test"] not in TESTS:
+            raise ValueError(f"{where}: column test: expected one of {', '.join(TESTS)}, got {kwargs['test']!r}")
+        for name in ("order", "trial_id", "protocol", "controller", "repeat", "condition_id"):
+            if kwargs[name] in (None, ""):
+                raise ValueError(f"{where}: column {name}: empty")
+        return cls(**kwargs)
+
+
+_INTS = {"order", "repeat"}
+_FLOATS = {"force_n", "mass_kg", "duration_ms", "omega_rad_s", "duration_s", "velocity_x_m_s", "velocity_y_m_s"}
+_OPTIONAL_TEXT = {"direction"}
+
+
+def _parse(name: str, text: str) -> Any:
+    if name in _INTS:
+        try:
+            return int(text)
+        except ValueError:
+            raise ValueError(f"expected a whole number, got {text!r}") from None
+    if name in _FLOATS:
+        if text == "":
+            return None
+        try:
+            v = float(text)
+        except ValueError:
+            raise ValueError(f"expected a number, got {text!r}") from None
+        if not math.isfinite(v):
+            raise ValueError(f"expected a finite number, got {text!r}")
+        return v
+    if name == "measures_energy":
+        if text in ("", "false"):
+            return False
+        if text == "true":
+            return True
+        raise ValueError(f"expected true or false, got {text!r}")
+    if name in _OPTIONAL_TEXT:
+        return text or None
+    if name == "stop_rule":
+        return text or "none"
+    return text
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float) and v == int(v) and abs(v) < 1e15:
+        return str(int(v))
+    return str(v)

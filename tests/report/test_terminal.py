@@ -1,0 +1,150 @@
+"""The verdict table printed by ``sawbench report`` and ``sawbench demo``."""
+import io
+import json
+import re
+
+from rich.console import Console
+
+from sawbench.report.summary import verdict_rows
+from sawbench.report.terminal import NO_VERDICT, print_verdict, print_verdict_from_summary, verdict_table
+
+from .verdict_fixture import ROWS
+
+
+def _render(rows, width):
+    console = Console(width=width, file=io.StringIO(), color_system=None, record=True)
+    print_verdict(rows, console)
+    return console.export_text()
+
+
+def test_table_has_the_promised_columns():
+    table = verdict_table(verdict_rows(ROWS))
+    assert [c.header for c in table.columns] == ["metric", "group", "a vs b", "effect (95 % CI)", "Holm p",
+                                                 "statement"]
+    assert table.row_count == len(ROWS)
+
+
+def test_fits_100_characters_and_holds_every_statement_word():
+    text = _render(verdict_rows(ROWS), 100)
+    lines = text.splitlines()
+    assert max(len(line) for line in lines) <= 100
+    words = re.findall(r"\S+", text)
+    for row in ROWS:
+        for word in row["statement"].split():
+            # a word may be folded across lines only if it is longer than the column
+            assert word in words or len(word) > 20, word
+
+
+def test_wide_terminal_shows_each_statement_on_one_line():
+    text = _render(verdict_rows(ROWS), 400)
+    for row in ROWS:
+        assert row["statement"] in text, row["statement"]
+    assert "single_contact (sim)" in text and "vs clock (sim)" in text
+    # the effect on one line, its interval on the next
+    first = next(line for line in text.splitlines() if "1.82×" in line)
+    assert "(1.6–2)" not in first and "(1.6–2)" in text
+    assert "(1.1–∞)" in text  # the unbounded upper end of the interval
+    assert "-0.01 m/s" in text and "(-0.04 to 0.02)" in text
+    assert "both groups constant: Welch's test and interval undefined" in text  # the reason of the null p
+    holm = [line.split()[-1] for line in text.splitlines() if "< 0.001" in line]
+    assert holm  # Holm p 4e-5 printed as "< 0.001"
+
+
+def test_rows_from_the_computation_and_from_summary_json_print_alike(tmp_path):
+    path = tmp_path / "summary.json"
+    path.write_text(json.dumps({"verdict": verdict_rows(ROWS)}))
+    console = Console(width=120, file=io.StringIO(), color_system=None, record=True)
+    print_verdict_from_summary(path, console)
+    assert console.export_text() == _render(ROWS, 120)
+
+
+def test_no_rows_prints_why():
+    assert _render([], 300).strip() == NO_VERDICT
+
+
+VELOCITY = """schema_version: 1
+test: velocity
+name: velocity
+velocity_x_m_s: 1.0
+velocity_y_m_s: 0.0
+duration_s: 10
+trials: 2
+settle_after_s: 3.0
+"""
+
+
+def test_report_command_ends_with_the_verdict(tmp_path, monkeypatch):
+    from typer.testing import CliRunner
+
+    from sawbench.campaign import load_campaign, plan_campaign
+    from sawbench.cli.main import app
+    from sawbench.records import record_trial
+    from sawbench.report import build
+
+    (tmp_path / "velocity.yaml").write_text(VELOCITY)
+    camp = tmp_path / "camp"
+    plan_campaign([tmp_path / "velocity.yaml"], ["a", "b"], camp, robot="digit")
+    for ctrl, distances in (("a", ("10.1", "10.3")), ("b", ("9.6", "9.9"))):
+        for r, d in enumerate(distances, start=1):
+            record_trial(load_campaign(camp), f"velocity-{ctrl}-1mps-0mps-10s-r{r}", {"distance_m": d})
+    monkeypatch.setattr(build, "compute_verdict", lambda records, continuous_test="welch": ROWS)
+    result = CliRunner().invoke(app, ["report", str(camp), "--out", str(tmp_path / "rep")], env={"COLUMNS": "100"})
+    assert result.exit_code == 0, result.output
+    out = result.output
+    assert out.index("summary:") < out.index("Verdict")
+    words = re.findall(r"\S+", out[out.index("Verdict"):])
+    for row in ROWS:
+        assert all(w in words or len(w) > 20 for w in row["statement"].split()), row["statement"]
+    assert max(len(line) for line in out.splitlines()) <= 100
+    assert json.loads((tmp_path / "rep" / "summary.json").read_text())["verdict"][0]["statement"] == ROWS[0]["statement"]
+
+
+def test_computed_verdict_of_the_golden_campaign_prints_every_statement():
+    from sawbench.report.build import compute_verdict
+
+    from .conftest import load_golden
+
+    rows = verdict_rows(compute_verdict(load_golden()))
+    assert rows
+    text = _render(rows, 100)
+    assert max(len(line) for line in text.splitlines()) <= 100
+    words = re.findall(r"\S+", text)
+    for row in rows:
+        missing = [w for w in row["statement"].split() if w not in words and len(w) <= 20]
+        assert not missing, (row["statement"], missing)
+    wide = _render(rows, 500)
+    for row in rows:
+        assert row["statement"] in wide
+
+
+def test_demo_command_ends_with_the_verdict(tmp_path, monkeypatch):
+    """The demo's own simulation is replaced by a written report; what is checked is the printing."""
+    from types import SimpleNamespace
+
+    from typer.testing import CliRunner
+
+    import sawbench.demo
+    from sawbench.cli.main import app
+
+    report = tmp_path / "report"
+    report.mkdir()
+    (report / "summary.json").write_text(json.dumps({"verdict": verdict_rows(ROWS)}))
+    fake = SimpleNamespace(campaign_dir=tmp_path / "campaign", report_dir=report, report_html=report / "report.html",
+                           trials_run=3, trials_not_run=2, controllers={"base": "default", "quick": "default"})
+    monkeypatch.setattr(sawbench.demo, "run_demo", lambda *a, **k: fake)
+    result = CliRunner().invoke(app, ["demo", "--out", str(tmp_path)], env={"COLUMNS": "100"})
+    assert result.exit_code == 0, result.output
+    out = result.output
+    assert out.index("report:") < out.index("Verdict")
+    words = re.findall(r"\S+", out[out.index("Verdict"):])
+    for row in ROWS:
+        assert all(w in words or len(w) > 20 for w in row["statement"].split()), row["statement"]
+
+
+def test_repeated_reason_parts_are_said_once():
+    from sawbench.report.verdict_format import reason_text
+
+    row = {"reason": "J50 interval unbounded (Fieller: slope; not below zero); extrapolated; "
+                     "J50 interval unbounded (Fieller: slope; not below zero)"}
+    assert reason_text(row) == "J50 interval unbounded (Fieller: slope; not below zero); extrapolated"
+    assert reason_text({"reason": None}) == ""
