@@ -1,6 +1,6 @@
 """Benchmark: the full report of about 100 000 trial records read from real stores.
 
-Run: python benchmarks/bench_report.py [--records 100000] [--stores DIR] [--profile FILE]
+Run: python benchmarks/bench_report.py [--records 100000] [--stores DIR] [--profile FILE] [--serial]
 
 Plans two campaign folders (hardware and simulation, five controllers, all four tests),
 fills their record stores with synthetic outcomes of a known shape (fixed seed), then
@@ -11,7 +11,8 @@ times, in the same run:
 - the full report: ``build_report`` on the two folders (load, metrics, warnings, CSVs,
   summary.json, figures as PNG and SVG, report.html).
 
-It prints both times, their ratio and the load average (the machine is shared, so a
+It prints both times, their ratio, the CPU time of the report (this process and the
+forked process that draws the figures; ``--serial`` draws them here) and the load average (the machine is shared, so a
 time means little without it). The target is 3 s or less for the full report on a
 2-core machine. ``--stores DIR`` keeps the campaign folders there and reuses them on
 the next run (building them takes a minute); ``--profile FILE`` writes a cProfile of
@@ -23,6 +24,7 @@ import argparse
 import cProfile
 import json
 import os
+import resource
 import sqlite3
 import sys
 import tempfile
@@ -124,6 +126,12 @@ def baseline_read(dirs: list[Path]) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
+def _cpu() -> tuple[float, float]:
+    """CPU seconds (user + system) used so far by this process and by its finished children."""
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime, kids.ru_utime + kids.ru_stime
+
+
 def main(argv: list[str] | None = None) -> int:
     """Build (or reuse) the stores, time baseline and full report, print times, ratio and load."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -132,6 +140,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="keep the campaign folders here and reuse them (default: a temporary folder)")
     ap.add_argument("--out", type=Path, default=None, help="keep the report here (default: a temporary folder)")
     ap.add_argument("--profile", type=Path, default=None, help="write a cProfile of the full report here")
+    ap.add_argument("--serial", action="store_true",
+                    help="draw the figures in this process (default: in a forked process, beside the verdict)")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
@@ -146,14 +156,16 @@ def main(argv: list[str] | None = None) -> int:
         load_before = os.getloadavg()
         prof = cProfile.Profile() if args.profile else None
         marks: list[tuple[str, float]] = []
+        cpu0 = _cpu()
         t0 = time.perf_counter()
         if prof:
             prof.enable()
-        result = build_report(dirs, out, robot_mass_kg=ROBOT_MASS_KG,
+        result = build_report(dirs, out, robot_mass_kg=ROBOT_MASS_KG, parallel=not args.serial,
                               progress=lambda step: marks.append((step, time.perf_counter())))
         if prof:
             prof.disable()
         t_full = time.perf_counter() - t0
+        cpu = [b - a for a, b in zip(cpu0, _cpu())]
         load_after = os.getloadavg()
         if prof:
             prof.dump_stats(str(args.profile))
@@ -162,6 +174,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"full report:  {t_full:.2f} s  (report.html {size / 1e6:.1f} MB, {len(result.figures)} figure files)"
           + ("" if t_full <= 3.0 else "  [over the 3 s target]"))
     print(f"ratio full / baseline: {t_full / t_base:.2f}")
+    print(f"CPU time of the full report: {cpu[0]:.2f} s in this process, {cpu[1]:.2f} s in the figure process"
+          + (" (figures drawn here: --serial)" if args.serial else ""))
     stages = [(name, end - start) for (name, start), (_, end) in zip(marks, marks[1:])]
     print("stages: " + ", ".join(f"{name} {dt:.2f} s" for name, dt in stages))
     print("load average (1, 5, 15 min): before {:.2f} {:.2f} {:.2f}, after {:.2f} {:.2f} {:.2f} on {} cores".format(

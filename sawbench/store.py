@@ -6,6 +6,11 @@
 - Append-only: a correction is a new version of the trial's record; the latest version
   is current; the history stays readable.
 - ``meta.schema_version`` guards against an older sawbench opening a newer store.
+- The ``current`` table keeps, per trial, the fields of its current version that reports
+  read (``FRAME_FIELDS``), written in the same transaction as the record, so a report reads
+  one short row per trial instead of parsing every payload. It is derived data: the
+  payloads stay the truth, and the table is rebuilt from them when a store of schema 1 or
+  with another field list is opened (a read-only store is read from the payloads instead).
 - Logs (energy) are copied into ``logs/`` under their sha256, so a report can be rebuilt
   from the folder alone.
 """
@@ -17,15 +22,21 @@ import re
 import shutil
 import sqlite3
 from pathlib import Path
-from typing import Callable, Iterable, Iterator
+from typing import Callable, Iterable, Iterator, NamedTuple
 
 import pydantic
 
 from .errors import StoreBusy, StoreError
+from .trials.fields import OUTCOME_COLUMNS
 from .trials.models import Record
 
 STORE_FILE = "store.sqlite"
-STORE_SCHEMA_VERSION = 1
+STORE_SCHEMA_VERSION = 2
+#: Record fields (dotted paths into nested ones) kept per trial in the ``current`` table.
+FRAME_FIELDS: list[str] = list(dict.fromkeys(
+    ["trial_id", "source", "status", "version", "recorded_at", "operator", "notes", "robot", "test"]
+    + OUTCOME_COLUMNS + ["log_file", "sim.robot_mass_kg"]))
+_CURRENT_TABLE = "CREATE TABLE IF NOT EXISTS current (trial_id TEXT PRIMARY KEY, seq INTEGER NOT NULL, fields TEXT NOT NULL)"
 _ADAPTER = pydantic.TypeAdapter(Record)
 #: The current version of every trial, in the order the trials were first stored.
 _CURRENT_SQL = ("SELECT {cols} FROM records r JOIN (SELECT trial_id, MAX(version) v FROM records GROUP BY trial_id) m"
@@ -44,7 +55,37 @@ CREATE TABLE IF NOT EXISTS records (
     UNIQUE (trial_id, version)
 );
 CREATE INDEX IF NOT EXISTS records_trial ON records (trial_id, version);
-"""
+""" + _CURRENT_TABLE + ";\n"
+
+
+def frame_values(payload: dict, paths: list[str] = FRAME_FIELDS) -> list:
+    """The values of ``paths`` in a record's JSON payload (None where absent)."""
+    out = []
+    for path in paths:
+        v = payload
+        for part in path.split("."):
+            v = v.get(part) if isinstance(v, dict) else None
+        out.append(v)
+    return out
+
+
+class RecordState(NamedTuple):
+    """The part of a trial's current record the stop rule reads."""
+
+    trial_id: str
+    test: str
+    status: str
+    version: int
+    fell: bool | None
+
+    @classmethod
+    def of(cls, rec: Record) -> "RecordState":
+        """The state of a record."""
+        return cls(rec.trial_id, rec.test, rec.status, rec.version, getattr(rec, "fell", None))
+
+
+def _compact(values: list) -> str:
+    return json.dumps(values, separators=(",", ":"))
 
 
 class RecordConflict(StoreError):
@@ -81,6 +122,7 @@ class Store:
     def __init__(self, conn: sqlite3.Connection, folder: Path):
         self._conn = conn
         self.folder = folder
+        self._indexed = False  # whether the current table matches FRAME_FIELDS
 
     # -- opening -------------------------------------------------------------------
     @classmethod
@@ -91,7 +133,10 @@ class Store:
         with conn:
             conn.executescript(_SCHEMA)
             conn.execute("INSERT OR REPLACE INTO meta VALUES ('schema_version', ?)", (str(STORE_SCHEMA_VERSION),))
-        return cls(conn, folder)
+            conn.execute("INSERT OR REPLACE INTO meta VALUES ('current_fields', ?)", (json.dumps(FRAME_FIELDS),))
+        store = cls(conn, folder)
+        store._indexed = True
+        return store
 
     @classmethod
     def open(cls, campaign_dir: str | Path) -> "Store":
@@ -111,7 +156,42 @@ class Store:
                              f"({STORE_SCHEMA_VERSION}); upgrade sawbench to read it")
         if version < 1:
             raise StoreError(f"{path}: store has no schema version; it was not made by sawbench")
-        return cls(conn, folder)
+        store = cls(conn, folder)
+        store._indexed = store._index_is_current()
+        if not store._indexed:
+            store._try_reindex()
+        return store
+
+    # -- the current table ---------------------------------------------------------
+    def _index_is_current(self) -> bool:
+        try:
+            row = self._conn.execute("SELECT value FROM meta WHERE key='current_fields'").fetchone()
+        except sqlite3.DatabaseError:
+            return False
+        return row is not None and row[0] == json.dumps(FRAME_FIELDS)
+
+    def _try_reindex(self) -> None:
+        """Build the ``current`` table (a store of schema 1, or of another field list); skip if read-only or busy."""
+        try:
+            self._conn.execute("BEGIN IMMEDIATE")
+        except sqlite3.OperationalError:
+            return  # busy or read-only: read from the payloads; the next writer rebuilds it
+        try:
+            self._reindex()
+            self._conn.execute("COMMIT")
+            self._indexed = True
+        except sqlite3.OperationalError:
+            self._conn.execute("ROLLBACK")
+
+    def _reindex(self) -> None:
+        """Rebuild the ``current`` table from the payloads (inside the caller's transaction)."""
+        self._conn.execute(_CURRENT_TABLE)
+        self._conn.execute("DELETE FROM current")
+        rows = self._conn.execute(_CURRENT_SQL.format(cols="r.trial_id, r.seq, r.payload")).fetchall()
+        self._conn.executemany("INSERT INTO current VALUES (?, ?, ?)",
+                               ((tid, seq, _compact(frame_values(json.loads(p)))) for tid, seq, p in rows))
+        self._conn.execute("INSERT OR REPLACE INTO meta VALUES ('current_fields', ?)", (json.dumps(FRAME_FIELDS),))
+        self._conn.execute("INSERT OR REPLACE INTO meta VALUES ('schema_version', ?)", (str(STORE_SCHEMA_VERSION),))
 
     @classmethod
     def _connect(cls, path: Path) -> sqlite3.Connection:
@@ -151,9 +231,10 @@ class Store:
         Each record's ``version`` must be one more than the trial's current version
         (1 for a first record). ``expected_version`` maps trial ids to the version the
         caller saw; a mismatch raises :class:`RecordConflict` and stores nothing.
-        ``derive(current)`` is called inside the transaction with the current records
-        (the new ones included) and returns more records to store with them (the stop
-        rule's ``not_run`` records), so no other writer can slip in between.
+        ``derive(current)`` is called inside the transaction with the :class:`RecordState`
+        of every current record (the new ones included) and returns more records to store
+        with them (the stop rule's ``not_run`` records), so no other writer can slip in
+        between.
         """
         records = list(records)
         try:
@@ -161,9 +242,12 @@ class Store:
         except sqlite3.OperationalError as exc:
             raise StoreBusy(f"{self.folder / STORE_FILE}: store busy, retry ({exc})") from None
         try:
+            if not self._indexed:  # holding the write lock: bring the current table up to date first
+                self._reindex()
+                self._indexed = True
             if derive is not None:
-                current = self.current()
-                current.update({r.trial_id: r for r in records})
+                current = self.current_states()
+                current.update({r.trial_id: RecordState.of(r) for r in records})
                 records += derive(current)
             for rec in records:
                 cur = self._latest_version(rec.trial_id)
@@ -172,12 +256,16 @@ class Store:
                 if rec.version != cur + 1:
                     raise StoreError(f"trial {rec.trial_id}: record version {rec.version} does not follow "
                                      f"the current version {cur}")
-                self._conn.execute(
+                payload = rec.model_dump_json()
+                cursor = self._conn.execute(
                     "INSERT INTO records (trial_id, version, status, recorded_at, payload) VALUES (?,?,?,?,?)",
-                    (rec.trial_id, rec.version, rec.status, rec.recorded_at.isoformat(), rec.model_dump_json()))
+                    (rec.trial_id, rec.version, rec.status, rec.recorded_at.isoformat(), payload))
+                self._conn.execute("INSERT OR REPLACE INTO current VALUES (?, ?, ?)",
+                                   (rec.trial_id, cursor.lastrowid, _compact(frame_values(json.loads(payload)))))
             self._conn.execute("COMMIT")
         except BaseException:
             self._conn.execute("ROLLBACK")
+            self._indexed = self._index_is_current()
             raise
         return records
 
@@ -245,6 +333,25 @@ class Store:
         cols = ", ".join("json_extract(r.payload, ?)" for _ in fields) or "NULL"
         rows = self._conn.execute(_CURRENT_SQL.format(cols=cols), [f"$.{f}" for f in fields])
         return rows.fetchall()
+
+    def current_rows(self) -> list[list]:
+        """``FRAME_FIELDS`` of every trial's current record, as lists in that order (oldest first).
+
+        Read from the ``current`` table (one short JSON row per trial, parsed in one call);
+        a store whose table could not be brought up to date (read-only) is read from the
+        payloads instead, with the same result.
+        """
+        if self._indexed:
+            texts = self._conn.execute("SELECT fields FROM current ORDER BY seq").fetchall()
+            return json.loads("[" + ",".join(t for (t,) in texts) + "]")
+        rows = self._conn.execute(_CURRENT_SQL.format(cols="r.payload"))
+        return [frame_values(json.loads(p)) for (p,) in rows]
+
+    def current_states(self) -> dict[str, "RecordState"]:
+        """Trial id -> (test, status, version, fell) of every current record: what the stop rule needs."""
+        i = {f: FRAME_FIELDS.index(f) for f in ("trial_id", "test", "status", "version", "fell")}
+        return {r[i["trial_id"]]: RecordState(r[i["trial_id"]], r[i["test"]], r[i["status"]], r[i["version"]],
+                                              r[i["fell"]]) for r in self.current_rows()}
 
     def recorded_ids(self) -> set[str]:
         """Ids of the trials that have a record (any version), without reading the records."""

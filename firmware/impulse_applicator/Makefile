@@ -46,7 +46,7 @@ HEX := $(AVR_OUT)/$(NAME).hex
 
 HOST_OUT  := $(BUILD)/host
 HOST_TEST := $(HOST_OUT)/test_core
-HOST_CXXFLAGS := -std=c++11 -O1 -g -Wall -Wextra -Werror -Isrc -Itest
+HOST_CXXFLAGS := -std=c++11 -O1 -g -Wall -Wextra -Werror -fsanitize=undefined -fno-sanitize-recover=undefined -DIA_HOST_TEST=1 -Isrc -Itest
 TEST_SRCS := $(wildcard test/*.cpp)
 
 BRIDGE    := $(BUILD)/simavr_bridge

@@ -88,11 +88,9 @@ static uint16_t next_boot_id() {
   return c;
 }
 
-// The fuses this firmware expects (an Uno's defaults except BODLEVEL): low 0xFF (16 MHz
-// crystal/resonator), high 0xDE (Optiboot, 512 B boot section), extended 0xFC (brown-out
-// at 4.3 V: 16 MHz needs at least 3.78 V; the Uno ships with 0xFD = 2.7 V). Not in the
-// .hex (avrdude writes fuses separately: `make fuses` prints the command).
-FUSES = {0xFF, 0xDE, 0xFC};
+// The fuses this firmware expects: README "Fuses" (extended 0xFC, brown-out at 4.3 V).
+// They are deliberately not declared with FUSES: the Arduino IDE would copy that section
+// (address 0x820000) into the .hex, which must hold flash only.
 
 /** Brown-out level from the extended fuse (BODLEVEL2:0), mV; 0 = disabled. */
 static uint16_t bod_mv_from_fuse() {
@@ -252,9 +250,9 @@ void loop() {
     g_proto.feed((char)Serial.read());
 
   if (g_hx.ready()) {
-    int32_t raw = g_hx.read();
+    int32_t cn = g_core.scale_sample(g_hx.read());  // the division runs with interrupts on
     g_platform.lock();
-    g_core.force_sample(raw);
+    g_core.record_force(cn);
     g_platform.unlock();
   }
   g_proto.poll_events();

@@ -17,6 +17,7 @@ import shutil
 import tempfile
 import uuid
 from dataclasses import dataclass, field
+from functools import cached_property
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -31,7 +32,7 @@ from ..store import STORE_FILE, Store
 from ..trials.fields import RESULT_COLUMNS
 from ..trials.trial import SCHEDULE_COLUMNS, Trial
 from . import ids
-from .schedule import build_schedule
+from .schedule import build_schedule, read_schedule, schedule_frame, trials_of
 
 CAMPAIGN_SCHEMA_VERSION = 1
 
@@ -50,11 +51,16 @@ class Campaign:
     operator: str | None
     created_at: str
     sawbench_version: str
-    schedule: list[Trial] = field(default_factory=list)
-    _by_id: dict[str, Trial] = field(default_factory=dict, init=False, repr=False, compare=False)
+    columns: dict = field(default_factory=dict, repr=False)  # the schedule, typed, column by column
 
-    def __post_init__(self) -> None:
-        self._by_id = {t.trial_id: t for t in self.schedule}
+    @cached_property
+    def schedule(self) -> list[Trial]:
+        """The planned trials in run order (built from the typed columns on first use)."""
+        return trials_of(self.columns)
+
+    @cached_property
+    def _by_id(self) -> dict[str, Trial]:
+        return {t.trial_id: t for t in self.schedule}
 
     def trial(self, trial_id: str) -> Trial:
         """The planned trial with this id; unknown ids list close matches."""
@@ -71,9 +77,13 @@ class Campaign:
         return self.protocols[trial.protocol]
 
     def schedule_frame(self):
-        """The schedule as a pandas DataFrame: ids and names as text, parameters as numbers."""
-        from .schedule import schedule_frame
-        return schedule_frame(self.schedule)
+        """The schedule as a pandas DataFrame: ids and names as text, settings as numbers."""
+        return schedule_frame(self.columns)
+
+    @property
+    def n_trials(self) -> int:
+        """How many trials are planned (without building them)."""
+        return len(self.columns.get("trial_id", ()))
 
 
 def _schedule_csv(trials: list[Trial]) -> str:
@@ -209,14 +219,12 @@ def load_campaign(path: str | Path) -> Campaign:
             raise CampaignError(f"{meta_file}: protocol {entry['name']} is newer than this sawbench")
         protocols[entry["name"]] = p
         hashes[entry["name"]] = entry["hash"]
-    schedule_file = path / "schedule.csv"
-    with open(schedule_file, newline="", encoding="utf-8") as fh:
-        reader = csv.DictReader(fh)
-        try:
-            schedule = [Trial.from_row(r, f"{schedule_file}:{reader.line_num}") for r in reader]
-        except ValueError as exc:
-            raise CampaignError(str(exc)) from None
+    try:
+        columns = read_schedule(path / "schedule.csv")
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise CampaignError(f"{path / 'schedule.csv'}: unreadable: {exc}" if not str(exc).startswith(str(path))
+                            else str(exc)) from None
     return Campaign(path=path, campaign_id=meta["campaign_id"], protocols=protocols, protocol_hashes=hashes,
                     controllers=list(meta["controllers"]), seed=int(meta.get("seed", 0)), robot=meta.get("robot"),
                     operator=meta.get("operator"), created_at=meta["created_at"],
-                    sawbench_version=meta.get("sawbench_version", ""), schedule=schedule)
+                    sawbench_version=meta.get("sawbench_version", ""), columns=columns)

@@ -15,10 +15,16 @@ from __future__ import annotations
 
 import random
 from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
 
 from ..errors import ValidationError
 from ..protocols import EnergyProtocol, Protocol, PushProtocol, RotationProtocol, VelocityProtocol
-from ..trials.trial import SCHEDULE_COLUMNS, Trial, impulse_ns
+from ..trials.trial import (
+    SCHEDULE_COLUMNS, TESTS, Trial, column_kinds, commanded_distance_m, commanded_rotation_deg, impulse_ns,
+    trials_from_columns,
+)
 from . import ids
 
 
@@ -112,19 +118,90 @@ def build_schedule(protocols: list[Protocol], controllers: list[str], seed: int 
     return rows
 
 
-NUMERIC_COLUMNS = ["order", "repeat", "force_n", "mass_kg", "duration_ms", "impulse_ns", "omega_rad_s", "duration_s",
-                   "commanded_rotation_deg", "velocity_x_m_s", "velocity_y_m_s", "commanded_distance_m"]
+def read_schedule(path: Path) -> dict[str, np.ndarray]:
+    """schedule.csv as typed columns, read in one pass by pyarrow's CSV reader.
+
+    The columns and their kinds are those of :class:`~sawbench.trials.trial.Trial`; derived
+    columns (impulse, commanded rotation and distance) are not read back. Text columns are
+    object arrays ('' where empty), numbers float64 (NaN where empty), ``order`` and ``repeat``
+    int64, ``measures_energy`` bool. A bad cell raises ``ValueError`` naming its line and
+    column (found by reading the rows one by one, only when the fast read fails).
+    """
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    kinds = column_kinds()
+    arrow = {"int": pa.int64(), "float": pa.float64(), "bool": pa.string(), "text": pa.string()}
+    try:
+        table = pacsv.read_csv(path, convert_options=pacsv.ConvertOptions(
+            column_types={c: arrow[k] for c, k in kinds.items()}, include_columns=list(kinds),
+            null_values=[""], strings_can_be_null=False, quoted_strings_can_be_null=False))
+        cols = {c: table.column(c).to_numpy(zero_copy_only=False) for c in kinds}
+        for c in ("order", "repeat"):
+            if table.column(c).null_count:
+                raise ValueError(c)
+        energy = cols["measures_energy"]
+        if not np.isin(energy, ["", "true", "false"]).all() or not np.isin(cols["test"], TESTS).all():
+            raise ValueError("values")
+        if any((cols[c] == "").any() for c in ("trial_id", "protocol", "controller", "condition_id")):
+            raise ValueError("empty")
+    except (pa.ArrowInvalid, KeyError, ValueError):
+        _locate_bad_cell(path)  # raises with the line and column
+        raise
+    cols["measures_energy"] = energy == "true"
+    cols["stop_rule"] = np.where(cols["stop_rule"] == "", "none", cols["stop_rule"]).astype(object)
+    return cols
 
 
-def schedule_frame(trials: list[Trial]):
-    """The trials as a DataFrame with the schedule.csv columns: ids and names as text, settings as numbers."""
+def _locate_bad_cell(path: Path) -> None:
+    """Parse schedule.csv row by row to name the first bad cell (raises ``ValueError``)."""
+    import csv
+    with open(path, newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        missing = [c for c in column_kinds() if c not in (reader.fieldnames or [])]
+        if missing:
+            raise ValueError(f"{path}:1: missing column(s) {', '.join(missing)}")
+        for row in reader:
+            Trial.from_row(row, f"{path}:{reader.line_num}")
+
+
+def trials_of(columns: dict[str, np.ndarray]) -> list[Trial]:
+    """The :class:`Trial` objects of typed schedule columns (see :func:`read_schedule`)."""
+    kinds = column_kinds()
+    lists = {}
+    for c, kind in kinds.items():
+        values = columns[c].tolist()
+        if kind == "float":
+            values = [None if v != v else v for v in values]  # NaN -> None
+        elif c == "direction":
+            values = [v or None for v in values]
+        lists[c] = values
+    return trials_from_columns(lists)
+
+
+def schedule_frame(columns: dict[str, np.ndarray]):
+    """Typed schedule columns as a DataFrame with the schedule.csv columns, derived ones computed."""
     import pandas as pd
-    data = {c: [getattr(t, c) for t in trials] for c in SCHEDULE_COLUMNS}
-    df = pd.DataFrame(data, columns=SCHEDULE_COLUMNS)
-    for c in NUMERIC_COLUMNS:
-        df[c] = pd.to_numeric(df[c], errors="coerce")
-    df["measures_energy"] = df["measures_energy"].astype(bool)
-    for c in ("trial_id", "test", "protocol", "controller", "condition_id", "stop_rule"):
-        df[c] = df[c].astype(str)
-    df["direction"] = df["direction"].fillna("").astype(str)
-    return df
+    df = pd.DataFrame({c: columns[c] for c in column_kinds()})
+    df["impulse_ns"] = impulse_ns(df["force_n"], df["duration_ms"])
+    df["commanded_rotation_deg"] = commanded_rotation_deg(df["omega_rad_s"], df["duration_s"])
+    walk = df["test"].isin(["velocity", "energy"]).to_numpy()
+    df["commanded_distance_m"] = np.where(walk, commanded_distance_m(df["velocity_x_m_s"], df["velocity_y_m_s"],
+                                                                     df["duration_s"]), np.nan)
+    return df[SCHEDULE_COLUMNS]
+
+
+def columns_of(trials: list[Trial]) -> dict[str, np.ndarray]:
+    """Typed columns (as :func:`read_schedule` gives them) of Trial objects."""
+    out = {}
+    for c, kind in column_kinds().items():
+        values = [getattr(t, c) for t in trials]
+        if kind == "float":
+            out[c] = np.array([np.nan if v is None else v for v in values], dtype=float)
+        elif kind == "int":
+            out[c] = np.array(values, dtype=np.int64)
+        elif kind == "bool":
+            out[c] = np.array(values, dtype=bool)
+        else:
+            out[c] = np.array(["" if v is None else v for v in values], dtype=object)
+    return out

@@ -6,6 +6,7 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.prompt import Prompt
 
 from ..campaign import load_campaign
@@ -106,7 +107,7 @@ def register(app: typer.Typer) -> None:
             if device:
                 from ..device.record_hook import device_hook
                 hook = device_hook(device, console=console)
-            n = run_session(campaign, lambda q: Prompt.ask(q, console=console), console,
+            n = run_session(campaign, lambda q: Prompt.ask(escape(q), console=console), console,
                             operator=operator, device_hook=hook)
             typer.echo(f"recorded {n} trial(s)")
             return

@@ -1,7 +1,8 @@
 """Client for the sawbench impulse applicator (firmware/impulse_applicator).
 
 ``ImpulseApplicator`` speaks the versioned line protocol over a serial port;
-``FireResult`` is what one fire measured; ``list_ports()`` finds boards;
+``FireResult`` is one fire's record (commanded and MCU values, and load-cell values only when
+measured); ``list_ports()`` finds boards;
 ``emulator.EmulatedApplicator`` runs the real firmware under simavr.
 """
 from sawbench.device.client import ImpulseApplicator

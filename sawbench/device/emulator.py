@@ -46,13 +46,20 @@ def toolchain_missing() -> str | None:
     return None
 
 
-def build(targets: tuple[str, ...] = ("all", "simavr-bridge")) -> None:
-    """Build the firmware and the bridge (serialised across processes with a lock file)."""
+ACTIVE_LOW_BUILD = "build/active_low"
+
+
+def build(targets: tuple[str, ...] = ("all", "simavr-bridge"), *, make_vars: tuple[str, ...] = ()) -> None:
+    """Build the firmware and the bridge (serialised across processes with a lock file).
+
+    ``make_vars`` (e.g. ``("BUILD=build/active_low", "EXTRA_DEFS=-DIA_OUTPUT_ACTIVE_LOW=1")``)
+    builds a variant of the firmware in its own folder.
+    """
     fw = firmware_dir()
     (fw / "build").mkdir(exist_ok=True)
     with open(fw / "build" / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        proc = subprocess.run(["make", "-C", str(fw), *targets], capture_output=True, text=True)
+        proc = subprocess.run(["make", "-C", str(fw), *make_vars, *targets], capture_output=True, text=True)
     if proc.returncode:
         raise DeviceError(f"building the firmware failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
 
@@ -73,18 +80,22 @@ class EmulatedApplicator:
 
     def __init__(self, *, speed: float = 1.0, hx711: bool = False, key_on: bool = True, build_first: bool = True,
                  dtr_reset_ms: int | None = None, bootloader: str = "none", clock_ppm: float = 0.0,
-                 efuse: int | None = None):
+                 efuse: int | None = None, active_low: bool = False):
         """``dtr_reset_ms``: reset the MCU whenever the port is opened, with a bootloader that
         ignores input for that long (a stock Uno); ``bootloader``: "none", "stock" (Optiboot
         4.4, passes no reset cause) or "r2" (Optiboot 8); ``clock_ppm``: resonator error;
-        ``efuse``: the extended fuse the firmware reads (default: the one the ELF declares)."""
+        ``efuse``: the extended fuse the firmware reads (default 0xFC, brown-out at 4.3 V);
+        ``active_low``: the firmware built with ``IA_OUTPUT_ACTIVE_LOW=1`` driving a power
+        stage that energises on LOW (built in ``build/active_low``)."""
         self.speed, self.hx711, self.key_on_at_start, self.build_first = speed, hx711, key_on, build_first
         self.dtr_reset_ms, self.bootloader, self.clock_ppm, self.efuse = dtr_reset_ms, bootloader, clock_ppm, efuse
+        self.active_low = active_low
         self.resets = 0
         self.port = ""
         self._proc: subprocess.Popen[str] | None = None
         self._acks: queue.Queue[str] = queue.Queue()
         self._times: queue.Queue[tuple[int, int]] = queue.Queue()
+        self._latency: queue.Queue[dict[str, float]] = queue.Queue()
         self._edges: list[Edge] = []
         self._lock = threading.Lock()
 
@@ -92,13 +103,19 @@ class EmulatedApplicator:
         fw = firmware_dir()
         if self.build_first:
             build()
+        elf = fw / ELF
+        if self.active_low:
+            build(("all",), make_vars=(f"BUILD={ACTIVE_LOW_BUILD}", "EXTRA_DEFS=-DIA_OUTPUT_ACTIVE_LOW=1"))
+            elf = fw / ACTIVE_LOW_BUILD / "avr" / "impulse_applicator.elf"
         cmd = [str(fw / BRIDGE), "--speed", str(self.speed), "--bootloader", self.bootloader,
                "--clock-ppm", str(self.clock_ppm)] + (["--hx711"] if self.hx711 else [])
+        if self.active_low:
+            cmd.append("--active-low")
         if self.efuse is not None:
             cmd += ["--efuse", f"{self.efuse:02X}"]
         if self.dtr_reset_ms is not None:
             cmd += ["--dtr-reset", str(int(self.dtr_reset_ms))]
-        cmd.append(str(fw / ELF))
+        cmd.append(str(elf))
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                                       text=True, bufsize=1)
         first = self._proc.stdout.readline() if self._proc.stdout else ""
@@ -131,6 +148,8 @@ class EmulatedApplicator:
             elif parts[0] == "RESET":
                 with self._lock:
                     self.resets += 1
+            elif parts[0] == "LATENCY":
+                self._latency.put({k: float(v) for k, v in kv.items()})
             elif parts[0] == "TIME":
                 self._times.put((int(kv["sim_us"]), int(kv["wall_us"])))
 
@@ -186,8 +205,9 @@ class EmulatedApplicator:
         """Send ``text`` + CRLF to the host as if the device had sent it."""
         self._control(f"INJECT {text}")
 
-    def corrupt_next_line(self) -> None:
-        self._control("CORRUPT")
+    def corrupt_next_line(self, starting_with: str = "") -> None:
+        """Flip one bit in the next line the device sends (that starts with ``starting_with``, two characters)."""
+        self._control(f"CORRUPT {starting_with[:2]}".rstrip())
 
     def unplug(self) -> None:
         """Kill the board: the pty vanishes, like pulling the USB cable."""
@@ -210,6 +230,18 @@ class EmulatedApplicator:
             return self._times.get(timeout=5)
         except queue.Empty:
             raise DeviceError("simavr bridge did not report its clock") from None
+
+    def latency(self) -> dict[str, float]:
+        """Tick-interrupt entry latency since the last call: ``n``, ``p50_us``, ``p99_us``,
+        ``p999_us``, ``max_us`` (Timer1 compare to its vector, in simulated µs)."""
+        if not self._proc or not self._proc.stdin:
+            raise DeviceError("simavr bridge is not running")
+        self._proc.stdin.write("LATENCY\n")
+        self._proc.stdin.flush()
+        try:
+            return self._latency.get(timeout=5)
+        except queue.Empty:
+            raise DeviceError("simavr bridge did not report the latency") from None
 
     def wait_sim(self, ms: float, timeout: float = 30.0) -> None:
         """Sleep until the simulated board has run ``ms`` more milliseconds (robust on a busy host)."""

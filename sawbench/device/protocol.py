@@ -1,4 +1,4 @@
-"""Framing of the impulse-applicator serial protocol, version 1 (see docs/device.md).
+"""Framing of the impulse-applicator serial protocol, version 2 (see docs/device.md).
 
 Every device line is ``<payload>*XXXX`` where XXXX is the CRC-16/CCITT-FALSE of the
 payload in upper-case hex. A reply payload is ``<code> <REASON> key=value ...``; an
@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 from sawbench.device.errors import ProtocolError
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 
 
 def crc16(data: bytes) -> int:

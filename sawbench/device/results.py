@@ -26,6 +26,10 @@ def _int(fields: dict[str, str], key: str) -> int:
         raise ProtocolError(f"device line lacks integer field {key!r}: {fields}") from None
 
 
+def _opt_int(fields: dict[str, str], key: str, default: int = 0) -> int:
+    return _int(fields, key) if key in fields else default
+
+
 def _flag(fields: dict[str, str], key: str) -> bool:
     return fields.get(key) == "1"
 
@@ -50,7 +54,7 @@ class DeviceInfo:
     def from_fields(cls, f: dict[str, str]) -> "DeviceInfo":
         return cls(_int(f, "proto"), f.get("fw", "?"), f.get("dev", "?"), _int(f, "min_ms"), _int(f, "max_ms"),
                    _int(f, "tick_us"), f.get("reset", "UNKNOWN"), _flag(f, "lc"), _flag(f, "cal"),
-                   int(f.get("bod_mv", "0") or 0), f.get("boot", ""))
+                   _opt_int(f, "bod_mv"), f.get("boot", ""))
 
 
 @dataclass(frozen=True)
@@ -84,7 +88,7 @@ class Status:
                    _flag(f, "hold"), _flag(f, "couple"), f.get("fault", "?"), _int(f, "fires"),
                    _int(f, "uptime_ms"), f.get("reset", "UNKNOWN"), lc, _int(f, "force_cn") / 100.0 if lc else None,
                    _flag(f, "cal"), _flag(f, "tare"), _flag(f, "taring"), _flag(f, "hold_fb"), _flag(f, "couple_fb"),
-                   int(f.get("bod_mv", "0") or 0), f.get("boot", ""))
+                   _opt_int(f, "bod_mv"), f.get("boot", ""))
 
 
 @dataclass(frozen=True)
@@ -147,7 +151,7 @@ class FireResult:
         rb, lc, cal, tare = _flag(f, "rb"), _flag(f, "lc"), _flag(f, "cal"), _flag(f, "tare")
         n = _int(f, "n")
         onset, end = _int(f, "onset_ms"), _int(f, "end_ms")
-        peak_cn, mean_cn = _int(f, "peak_cn"), _int(f, "mean_cn")
+        peak_cn, mean_cn = _int(f, "peak_cn"), _opt_int(f, "mean_cn", -1)
         window_ms = (_int(f, "decouple_ms") - _int(f, "release_ms"))
         reason = None
         if abort != "NONE":
@@ -189,7 +193,7 @@ class FireResult:
             for key, value in (("measured_duration_ms", self.measured_duration_ms),
                                ("measured_force_n", self.peak_force_n), ("mean_force_n", self.mean_force_n),
                                ("load_onset_ms", self.load_onset_ms), ("load_end_ms", self.load_end_ms),
-                               ("impulse_ns", self.impulse_ns)):
+                               ("measured_impulse_ns", self.impulse_ns)):
                 if value is not None:
                     out[key] = float(value)
         else:

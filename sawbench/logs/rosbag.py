@@ -76,6 +76,8 @@ def resolve_bag(path: str | Path) -> Path:
 # ---------------------------------------------------------------------------------------
 
 def _reader_errors() -> tuple[type[BaseException], ...]:
+    """What the library raises on a bad file: its own errors, and on a corrupt payload whatever
+    the generated deserialiser hits (a short buffer, a bad length or string)."""
     import apsw
     from rosbags.highlevel import AnyReaderError
     from rosbags.rosbag1 import ReaderError as Reader1Error
@@ -117,32 +119,72 @@ def _typestore_from(connections):
     return store
 
 
+class _Unreadable(Exception):
+    """The bag library could not read the file (wraps its error, whatever its type)."""
+
+
+def _guarded(fn):
+    """``fn`` with the bag library's errors turned into :class:`_Unreadable`."""
+    errors = _reader_errors()
+
+    def call(*args):
+        try:
+            return fn(*args)
+        except errors as exc:
+            raise _Unreadable(" ".join(str(a) for a in exc.args) or type(exc).__name__) from None
+    return call
+
+
+def _guarded_messages(messages):
+    errors = _reader_errors()
+
+    def iterate(conns):
+        try:
+            yield from messages(conns)
+        except errors as exc:
+            raise _Unreadable(" ".join(str(a) for a in exc.args) or type(exc).__name__) from None
+    return iterate
+
+
+def _index(connections) -> dict[str, tuple[str, list]]:
+    topics: dict[str, tuple[str, list]] = {}
+    for c in connections:
+        topics.setdefault(c.topic, (c.msgtype, []))[1].append(c)
+    return topics
+
+
 @contextmanager
 def _open(path: Path) -> Iterator[_Opened]:
+    """Open a ``.bag``, ``.mcap`` or ``.db3`` file; every library error becomes :class:`_Unreadable`."""
     name = path.name.lower()
     if name.endswith(".bag"):
         from rosbags.highlevel import AnyReader
 
-        with AnyReader([path]) as reader:
-            topics: dict[str, tuple[str, list]] = {}
-            for c in reader.connections:
-                topics.setdefault(c.topic, (c.msgtype, []))[1].append(c)
-            yield _Opened(topics, int(reader.start_time), lambda conns: reader.messages(connections=conns),
-                          reader.deserialize)
+        def start():
+            r = AnyReader([path])
+            r.open()
+            return r
+        reader = _guarded(start)()
+        try:
+            yield _Opened(_index(reader.connections), int(reader.start_time),
+                          _guarded_messages(lambda conns: reader.messages(connections=conns)),
+                          _guarded(reader.deserialize))
+        finally:
+            reader.close()
         return
     if name.endswith(".mcap"):
         from rosbags.rosbag2.storage_mcap import McapReader as Storage
     else:
         from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader as Storage
-    storage = Storage(path)
-    storage.open()
+
+    def start():
+        st = Storage(path)
+        st.open()
+        return st, _typestore_from(st.connections)
+    storage, store = _guarded(start)()
     try:
-        store = _typestore_from(storage.connections)
-        topics = {}
-        for c in storage.connections:
-            topics.setdefault(c.topic, (c.msgtype, []))[1].append(c)
-        yield _Opened(topics, int(storage.metadata.start_time), lambda conns: storage.messages(conns),
-                      store.deserialize_cdr)
+        yield _Opened(_index(storage.connections), int(storage.metadata.start_time),
+                      _guarded_messages(storage.messages), _guarded(store.deserialize_cdr))
     finally:
         storage.close()
 
@@ -220,20 +262,29 @@ def _joint_groups(source: str, opened: _Opened, ros: RosSpec, notes: list[str]) 
     conns = _check_topic(opened, source, topic, JOINT_STATE, "energy")
     if conns is None:
         return []
-    samples: dict[str, list[tuple[float, float, float]]] = {}
-    scale_tau, scale_omega = ros.effort.scale_to_si, ros.velocity_scale_to_si
+    # Messages by their list of joint names (usually one list): times, efforts, velocities.
+    by_names: dict[tuple[str, ...], tuple[list, list, list]] = {}
     for _, t_ns, raw in opened.messages(conns):
         msg = opened.deserialize(raw, opened.topics[topic][0])
         t = _stamp(msg, t_ns, opened.start_ns, ros)
-        names, eff, vel = list(msg.name), np.asarray(msg.effort, float), np.asarray(msg.velocity, float)
+        names, eff, vel = tuple(msg.name), msg.effort, msg.velocity
         for arr, label in ((eff, "effort"), (vel, "velocity")):
-            if arr.size and arr.size != len(names):
+            if len(arr) and len(arr) != len(names):
                 raise ValidationError(f"{source}: {topic}: the message at t = {t:.6f} s names {len(names)} joints "
-                                      f"but has {arr.size} {label} values")
-        if not (eff.size and vel.size):
+                                      f"but has {len(arr)} {label} values")
+        if not (len(eff) and len(vel)):
             continue  # a position-only message: no power in it
+        times, efforts, velocities = by_names.setdefault(names, ([], [], []))
+        times.append(t)
+        efforts.append(eff)
+        velocities.append(vel)
+    samples: dict[str, list[np.ndarray]] = {}   # joint -> blocks of rows (t, τ, ω)
+    for names, (times, efforts, velocities) in by_names.items():
+        t = np.asarray(times, dtype=float)
+        tau = np.asarray(efforts, dtype=float) * ros.effort.scale_to_si
+        omega = np.asarray(velocities, dtype=float) * ros.velocity_scale_to_si
         for j, name in enumerate(names):
-            samples.setdefault(name, []).append((t, eff[j] * scale_tau, vel[j] * scale_omega))
+            samples.setdefault(name, []).append(np.column_stack([t, tau[:, j], omega[:, j]]))
     if not samples:
         raise ValidationError(f"{source}: {topic}: no message carries both effort and velocity")
     joints = list(samples)
@@ -247,7 +298,7 @@ def _joint_groups(source: str, opened: _Opened, ros: RosSpec, notes: list[str]) 
         joints = chosen
     groups: dict[bytes, list[tuple[str, np.ndarray, np.ndarray]]] = {}
     for name in joints:
-        arr = np.array(samples[name], dtype=float)
+        arr = np.concatenate(samples[name])
         t, values = _dedupe(source, f"{topic} joint {name}", arr[:, 0], arr[:, 1:], notes)
         groups.setdefault(t.tobytes(), []).append((name, t, values))
     out = []
@@ -352,11 +403,12 @@ def _pose_from_tf(source: str, opened: _Opened, spec: PoseSpec, ros: RosSpec, no
                      feet_at, list(spec.feet))
 
 
-def read_bag(path: str | Path, fmt: LogFormat | None = None, *, need_joints: bool = True) -> BagLog:
+def read_bag(path: str | Path, fmt: LogFormat | None = None, *, need_joints: bool = True,
+             joints: bool = True) -> BagLog:
     """Read the topics of ``fmt``'s topic map from a ROS 1 bag, a rosbag2 file or folder, or an MCAP file.
 
     ``need_joints``: a missing joint-states topic is an error (else the log has no motor
-    part). Any problem with the file (not a bag, truncated, corrupt messages, a topic of
+    part); ``joints=False`` does not read the joint states at all (a rotation needs none). Any problem with the file (not a bag, truncated, corrupt messages, a topic of
     the wrong type) is a :class:`ValidationError` naming the file.
     """
     fmt = fmt or LogFormat()
@@ -374,7 +426,7 @@ def read_bag(path: str | Path, fmt: LogFormat | None = None, *, need_joints: boo
     out = BagLog(path=file, joint_topic=ros.joint_states)
     try:
         with _open(file) as opened:
-            if ros.joint_states is not None:
+            if ros.joint_states is not None and joints:
                 out.motor_groups = _joint_groups(source, opened, ros, out.notes)
                 if not out.motor_groups and need_joints:
                     raise _missing_topic(source, opened, ros.joint_states, "joint states (energy)",
@@ -388,13 +440,10 @@ def read_bag(path: str | Path, fmt: LogFormat | None = None, *, need_joints: boo
                 else:
                     raise ValidationError(f"{source}: pose source 'mocap' is a CSV file, not a bag topic; "
                                           "use odometry or tf for a bag")
-    except ValidationError:
-        raise
-    except _reader_errors() as exc:
+    except _Unreadable as exc:
         kind = {".bag": "ROS 1 bag", ".mcap": "MCAP file", ".db3": "rosbag2 sqlite3 file"}.get(
             file.suffix.lower(), "bag")
-        detail = " ".join(str(a) for a in exc.args) or type(exc).__name__
-        raise ValidationError(f"{source}: not a readable {kind} (truncated or corrupt?): {detail}") from None
+        raise ValidationError(f"{source}: not a readable {kind} (truncated or corrupt?): {exc}") from None
     for group in out.motor_groups:
         group.files = [file]
     return out

@@ -83,17 +83,18 @@ def _is_mocap(fmt: LogFormat | None) -> bool:
 
 
 def read_log_data(path: str | Path, fmt: LogFormat | str | Path | None = None, *,
-                  need_motors: bool = True) -> LogData:
+                  need_motors: bool = True, motors: bool = True) -> LogData:
     """Read any supported log (see the module docstring) into a :class:`LogData`.
 
     ``fmt``: a :class:`LogFormat` or the path of its YAML. ``need_motors``: for a bag, a
-    missing joint-states topic is an error (False: the bag may hold only poses).
+    missing joint-states topic is an error (False: the bag may hold only poses);
+    ``motors=False`` skips a bag's joint states (nothing to measure from them).
     """
     if fmt is not None and not isinstance(fmt, LogFormat):
         fmt = load_log_format(fmt)
     path = Path(path)
     if is_bag(path):
-        bag = read_bag(path, fmt, need_joints=need_motors)
+        bag = read_bag(path, fmt, need_joints=need_motors and motors, joints=motors)
         spec = (fmt or LogFormat()).ros
         return LogData(path=bag.path, source=str(path), kind="bag", sha256=files_sha256([bag.path]),
                        motor_groups=bag.motor_groups, command=bag.command, pose=bag.pose, notes=bag.notes,

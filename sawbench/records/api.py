@@ -38,7 +38,8 @@ class Entry:
     status, operator, notes). ``measured``: what an instrument or the simulation produced
     (the applicator's timing, a simulated outcome); screened exactly like ``values``.
     ``log`` (with ``window_s`` and ``log_format``): a log (motor log, bag, MCAP, pose log)
-    the trial's energy, rotation, distance or drift are measured from. ``reason``: why an already recorded trial is corrected. ``expected_version``: the
+    the trial's energy, rotation, distance or drift are measured from. ``reason``: why an
+    already recorded trial is corrected. ``expected_version``: the
     version the caller saw (a form), so a concurrent write is refused rather than
     overwritten. ``sim``: the simulation's provenance. ``where``: how to name the entry in
     error messages (e.g. ``results.csv:7``).

@@ -57,7 +57,7 @@ def log_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tupl
         if energy is None:
             raise ValidationError(f"log: trial {trial.trial_id} does not measure energy (the campaign has no energy "
                                   "protocol with this walk) and the log format names no pose source")
-    data = read_log_data(log, fmt, need_motors=energy is not None and not has_pose)
+    data = read_log_data(log, fmt, need_motors=energy is not None and not has_pose, motors=energy is not None)
     window, origin = data.window(window_s)
     fields: dict = {}
     methods = [f"window {window[0]:.3f}-{window[1]:.3f} s "

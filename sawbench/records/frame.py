@@ -6,17 +6,10 @@ from pathlib import Path
 import pandas as pd
 
 from ..campaign import Campaign, load_campaign
-from ..store import Store
+from ..store import FRAME_FIELDS, Store
 
-from ..trials.fields import OUTCOME_COLUMNS
-
-RECORD_COLUMNS = ["source", "status", "version", "recorded_at", "operator", "notes", "robot"]
-
-
-#: Record fields read from the store besides the outcomes (where the trial's motor log copy is).
-LOG_COLUMNS = ["log_file", "window_s"]
-#: Frame column -> record field path, for values nested in the record.
-NESTED_COLUMNS = {"sim_robot_mass_kg": "sim.robot_mass_kg"}
+#: Frame column of a record field nested in the record (the others keep their names).
+NESTED_NAMES = {"sim.robot_mass_kg": "sim_robot_mass_kg"}
 
 
 def load_records(campaign_dir: str | Path, robot_mass_kg: float | None = None, *,
@@ -31,12 +24,11 @@ def load_records(campaign_dir: str | Path, robot_mass_kg: float | None = None, *
     """
     campaign = campaign if campaign is not None else load_campaign(campaign_dir)
     sched = campaign.schedule_frame()
-    cols = ["trial_id"] + RECORD_COLUMNS + list(dict.fromkeys(OUTCOME_COLUMNS + LOG_COLUMNS))
     with Store.open(campaign_dir) as store:
-        rows = store.current_fields(cols + list(NESTED_COLUMNS.values()))
-    recs = pd.DataFrame.from_records(rows, columns=cols + list(NESTED_COLUMNS), coerce_float=False)
-    # SQLite hands JSON booleans back as 1/0
-    recs["fell"] = recs["fell"].map({1: True, 0: False, True: True, False: False}).astype("object")
+        rows = store.current_rows()
+    names = [NESTED_NAMES.get(f, f) for f in FRAME_FIELDS]
+    recs = pd.DataFrame(rows, columns=names).drop(columns=["test"])
+    recs["fell"] = recs["fell"].astype("object")
     df = sched.merge(recs, on="trial_id", how="left", suffixes=("", "_record"))
     df["status"] = df["status"].fillna("pending")
     df.insert(0, "campaign_id", campaign.campaign_id)

@@ -173,6 +173,10 @@ def screen_outcome(trial: Trial, values: Mapping[str, Any], measured: Mapping[st
     agree: list[str] = []
     if measured:
         got = parse_outcome(trial.test, measured, derived=True)
+        if (trial.test == "rotation" and "angle_error_deg" in typed and "actual_rotation_deg" in got
+                and "actual_rotation_deg" not in typed and "angle_error_deg" not in got):
+            # a typed angle error meets a measured rotation: compare them as angle errors
+            got["angle_error_deg"] = round(got.pop("actual_rotation_deg") - trial.commanded_rotation_deg, 6)
         tolerance = {f.name: f.tolerance for f in fields_of(trial.test)}
         clash = []
         for k in got:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Callable, Optional
 
 from rich.console import Console
+from rich.markup import escape
 from rich.panel import Panel
 
 from ..campaign import Campaign
@@ -50,7 +51,7 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
             break
         row = pending[0]
         total = len(campaign.schedule)
-        console.print(Panel("\n".join(setting_texts(row)), title=f"[bold]{row.trial_id}[/]  "
+        console.print(Panel("\n".join(setting_texts(row)), title=f"[bold]{escape(row.trial_id)}[/]  "
                             f"(trial {row.order} of {total}, {len(pending)} pending)", expand=False))
         measured = device_hook(row) if (device_hook and row.test == "push") else None
         values: dict[str, str] = {}
@@ -78,7 +79,7 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
                     values[field] = answer
                     break
                 except ValidationError as exc:
-                    console.print(f"[red]{exc}[/]")
+                    console.print(f"[red]{escape(str(exc))}[/]")
             if quit_now or skip or values.get("status") == "aborted":
                 break
         if quit_now:
@@ -100,11 +101,11 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
             entry = Entry(row.trial_id, values, measured=measured, log=log, window_s=window)
             result = write_entries(campaign, [entry], operator=operator)
         except SawbenchError as exc:
-            console.print(f"[red]{exc}[/]\nlet us take this trial again")
+            console.print(f"[red]{escape(str(exc))}[/]\nlet us take this trial again")
             continue
         recorded += 1
         stopped = [r.trial_id for r in result.not_run]
-        console.print(f"[green]recorded {row.trial_id}[/]" + (
+        console.print(f"[green]recorded {escape(row.trial_id)}[/]" + (
             f"; stop rule: {len(stopped)} trial(s) not run" if stopped else ""))
     return recorded
 

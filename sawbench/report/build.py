@@ -15,6 +15,7 @@ import pandas as pd
 import sawbench
 from sawbench.errors import CampaignError
 from sawbench.report import (
+    background,
     checks,
     compare,
     continuous,
@@ -160,7 +161,7 @@ def load_campaign_records(campaign_dirs: list[Path], robot_mass_kg: float | None
 
 def build_report(campaign_dirs, out_dir: Path, *, continuous_test: str = "welch", pool_campaigns: bool = False,
                  robot_mass_kg: float | None = None, template_dir: Path | None = None, formats=("png", "svg"),
-                 progress: Callable[[str], None] | None = None) -> ReportResult:
+                 progress: Callable[[str], None] | None = None, parallel: bool = True) -> ReportResult:
     """Report on one or more campaign folders into ``out_dir``.
 
     Writes ``report.html``, ``summary.json``, ``figures/`` and ``tables/<table>.csv``.
@@ -174,7 +175,7 @@ def build_report(campaign_dirs, out_dir: Path, *, continuous_test: str = "welch"
     records, metas = load_campaign_records(dirs, robot_mass_kg)
     return build_report_from_records(records, out_dir, campaigns=metas, continuous_test=continuous_test,
                                      pool_campaigns=pool_campaigns, template_dir=template_dir, formats=formats,
-                                     progress=progress)
+                                     progress=progress, parallel=parallel)
 
 
 def _warning_groups(warn: pd.DataFrame) -> list[dict]:
@@ -249,20 +250,9 @@ def _columns(names: list[str]) -> list[tuple[str, str]]:
     return html.column_labels(names)
 
 
-def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns: dict | None = None,
-                              continuous_test: str = "welch", pool_campaigns: bool = False,
-                              template_dir: Path | None = None, formats=("png", "svg"),
-                              progress: Callable[[str], None] | None = None,
-                              generated_at: datetime | None = None) -> ReportResult:
-    """Report on an already loaded records DataFrame (see :func:`build_report`)."""
-    step = progress or (lambda _msg: None)
-    out_dir = Path(out_dir)
-    (out_dir / "tables").mkdir(parents=True, exist_ok=True)
-    records = label_campaigns(records, pool_campaigns)
-    step("computing metrics")
-    tables = compute_metrics(records, continuous_test)
+def _write_tables_and_summary(records, tables, out_dir, campaigns, continuous_test, generated_at, step):
+    """Warnings, campaign headers, the CSV tables, the verdict and ``summary.json``."""
     warn = checks.report_warnings(records)
-    generated_at = generated_at or datetime.now(timezone.utc)
     heads = campaign_headers(records, campaigns)
 
     step("writing tables")
@@ -280,14 +270,51 @@ def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns
     verdict_path = out_dir / "tables" / "verdict.csv"
     pd.DataFrame(doc["verdict"], columns=summary.VERDICT_FIELDS).to_csv(verdict_path, index=False)
     table_paths["verdict"] = verdict_path
+    return warn, heads, table_paths, doc, summary_path
+
+
+def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns: dict | None = None,
+                              continuous_test: str = "welch", pool_campaigns: bool = False,
+                              template_dir: Path | None = None, formats=("png", "svg"),
+                              progress: Callable[[str], None] | None = None,
+                              generated_at: datetime | None = None, parallel: bool = True) -> ReportResult:
+    """Report on an already loaded records DataFrame (see :func:`build_report`).
+
+    With ``parallel`` (the default) the metric figures are drawn in a forked process while the
+    warnings, tables, verdict and ``summary.json`` are computed here
+    (:mod:`sawbench.report.background`); the files and numbers are the same either way.
+    """
+    step = progress or (lambda _msg: None)
+    out_dir = Path(out_dir)
+    (out_dir / "tables").mkdir(parents=True, exist_ok=True)
+    records = label_campaigns(records, pool_campaigns)
+    step("computing metrics")
+    tables = compute_metrics(records, continuous_test)
+    colours = figures.controller_colours(records["controller"].astype(str).unique()) if len(records) else {}
+    labels = figures.series_labels(records)
+    dirs = {str(k): Path(m.path) for k, m in (campaigns or {}).items() if getattr(m, "path", None) is not None}
+
+    def draw():
+        return _render_figures(tables, out_dir / "figures", colours, formats, labels, records, dirs)
+
+    generated_at = generated_at or datetime.now(timezone.utc)
+    # the metric figures are drawn in a child while the verdict is computed here, then the
+    # trade-off panels (about a quarter of the drawing) here while the child finishes
+    drawing = background.start(draw, parallel)
+    try:
+        warn, heads, table_paths, doc, summary_path = _write_tables_and_summary(
+            records, tables, out_dir, campaigns, continuous_test, generated_at, step)
+    except BaseException:
+        drawing.cancel()
+        raise
 
     step("drawing figures")
-    colours = figures.controller_colours(records["controller"].astype(str).unique()) if len(records) else {}
-    figs, fig_paths = _render_figures(tables, out_dir / "figures", colours, formats,
-                                      figures.series_labels(records), records,
-                                      {str(k): Path(m.path) for k, m in (campaigns or {}).items()
-                                       if getattr(m, "path", None) is not None})
-    panels, panel_paths = tradeoff.render_tradeoff(tables, out_dir / "figures", colours, formats)
+    try:
+        panels, panel_paths = tradeoff.render_tradeoff(tables, out_dir / "figures", colours, formats, labels=labels)
+    except BaseException:
+        drawing.cancel()
+        raise
+    figs, fig_paths = drawing.result()
     fig_paths += panel_paths
 
     step("rendering HTML")
@@ -303,6 +330,7 @@ def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns
         "warnings": _warning_groups(warn),
         "warnings_total": len(warn),
         "verdict": {"rows": verdict_format.display_rows(doc["verdict"]), "panels": panels,
+                    "headline": verdict_format.headline(doc["verdict"]),
                     "caption": tradeoff.CAPTION, "note": verdict_format.VERDICT_NOTE,
                     "empty": verdict_format.NO_VERDICT},
         "push": {

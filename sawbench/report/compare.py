@@ -28,7 +28,7 @@ from scipy import stats as _st
 
 from sawbench.report.continuous import energy_trials
 from sawbench.report.frame import RUN, prepare
-from sawbench.report.stats import FISHER, continuous_test, fisher_exact, holm_adjust
+from sawbench.report.stats import FISHER, continuous_test, fisher_exact_many, holm_adjust
 
 ALPHA = 0.05
 GAP_THRESHOLD = 0.10
@@ -104,16 +104,33 @@ def _walk_condition(df: pd.DataFrame) -> pd.Series:
 
 def _compare(a: np.ndarray, b: np.ndarray, metric: str, kind: str) -> dict:
     if metric == "push_success":
-        ka, kb = int(a.sum()), int(b.sum())
-        r = fisher_exact(ka, a.size, kb, b.size)
-        stat_name = "odds ratio"
-    else:
-        r = continuous_test(a, b, kind)
-        stat_name = "t" if kind == "welch" else "U"
+        return _success_row(int(a.sum()), int(a.size), int(b.sum()), int(b.size))
+    r = continuous_test(a, b, kind)
     va, vb = float(np.mean(a)), float(np.mean(b))
     return dict(n_a=int(a.size), n_b=int(b.size), value_a=va, value_b=vb, difference=va - vb,
-                statistic_name=stat_name, statistic=r.statistic, p_value=r.p_value, test=r.test,
-                note=r.note)
+                statistic_name="t" if kind == "welch" else "U", statistic=r.statistic, p_value=r.p_value,
+                test=r.test, note=r.note)
+
+
+def _success_row(ka: int, na: int, kb: int, nb: int) -> dict:
+    """A success comparison from its counts; its Fisher test is filled in by :func:`_fill_fisher`.
+
+    The success rates are ``k / n`` (the mean of the 0/1 values, exactly).
+    """
+    va, vb = ka / na, kb / nb
+    return dict(n_a=na, n_b=nb, value_a=va, value_b=vb, difference=va - vb, statistic_name="odds ratio",
+                _table=(ka, na, kb, nb))
+
+
+def _fill_fisher(rows: list[dict]) -> list[dict]:
+    """Fisher's exact test for every success row at once (:func:`fisher_exact_many`)."""
+    todo = [r for r in rows if "_table" in r]
+    if todo:
+        odds, p = fisher_exact_many(*np.array([r["_table"] for r in todo]).T)
+        for r, o, pv in zip(todo, odds, p):
+            del r["_table"]
+            r.update(statistic=float(o), p_value=float(pv), test=FISHER, note="")
+    return rows
 
 
 def _pairs_in(values: pd.DataFrame, pair_key: str, fixed_key: str, kind: str, pairs=None) -> list[dict]:
@@ -135,25 +152,36 @@ def _pairs_in(values: pd.DataFrame, pair_key: str, fixed_key: str, kind: str, pa
 
 
 def _pooled_push(values: pd.DataFrame, pair_key: str, fixed_key: str, pairs=None) -> list[dict]:
-    """Fisher's test on push success pooled over the conditions both groups ran."""
+    """Fisher's test on push success pooled over the conditions both groups ran.
+
+    Per pair, over all shared conditions and over the shared conditions of each direction.
+    Only the successes and trials per condition matter, so they are counted once.
+    """
     push = values[values["metric"] == "push_success"]
     rows = []
-    for fixed, grp in push.groupby(fixed_key, sort=True):
-        members = sorted(grp[pair_key].unique())
+    if push.empty:
+        return rows
+    counts = push.groupby([fixed_key, pair_key, "condition"], sort=True, observed=True).agg(
+        k=("value", "sum"), n=("value", "size"), direction=("direction", "first"))
+    for fixed, grp in counts.groupby(level=0, sort=True):
+        by_member = {m: g.droplevel([0, 1]) for m, g in grp.groupby(level=1, sort=True)}
+        members = sorted(by_member)
         candidate = pairs if pairs is not None else combinations(members, 2)
         for a, b in candidate:
-            if a not in members or b not in members:
+            if a not in by_member or b not in by_member:
                 continue
-            ga, gb = grp[grp[pair_key] == a], grp[grp[pair_key] == b]
-            shared = set(ga["condition"]) & set(gb["condition"])
-            ga, gb = ga[ga["condition"].isin(shared)], gb[gb["condition"].isin(shared)]
-            scopes = [("all shared conditions", ga, gb)]
-            for d in sorted(set(ga["direction"])):
-                scopes.append((f"{d}, all shared conditions", ga[ga["direction"] == d], gb[gb["direction"] == d]))
-            for label, sa, sb in scopes:
-                if sa.empty or sb.empty:
-                    continue
-                res = _compare(sa["value"].to_numpy(float), sb["value"].to_numpy(float), "push_success", "welch")
+            ga, gb = by_member[a], by_member[b]
+            shared = ga.index.intersection(gb.index)
+            if shared.empty:
+                continue
+            ga, gb = ga.loc[shared], gb.loc[shared]
+            scopes = [("all shared conditions", np.ones(len(shared), bool))]
+            dirs = ga["direction"].to_numpy()
+            for d in sorted(set(dirs)):
+                scopes.append((f"{d}, all shared conditions", dirs == d))
+            ka, na, kb, nb = (g[c].to_numpy() for g in (ga, gb) for c in ("k", "n"))
+            for label, sel in scopes:
+                res = _success_row(int(ka[sel].sum()), int(na[sel].sum()), int(kb[sel].sum()), int(nb[sel].sum()))
                 rows.append(dict(metric="push_success_pooled", condition=label, a=a, b=b, fixed=fixed, **res))
     return rows
 
@@ -165,7 +193,8 @@ def compare_controllers(records: pd.DataFrame, continuous: str = "welch",
     ``values`` (from :func:`trial_values`) may be passed to avoid recomputing them.
     """
     values = trial_values(records) if values is None else values
-    rows = _pairs_in(values, "controller", "source", continuous) + _pooled_push(values, "controller", "source")
+    rows = _fill_fisher(_pairs_in(values, "controller", "source", continuous)
+                        + _pooled_push(values, "controller", "source"))
     out = pd.DataFrame([{**r, "kind": "controllers", "controller_a": r["a"], "controller_b": r["b"],
                          "source_a": r["fixed"], "source_b": r["fixed"]} for r in rows],
                        columns=COMPARISON_COLUMNS)
@@ -197,8 +226,8 @@ def compare_sources(records: pd.DataFrame, continuous: str = "welch",
     """Hardware against simulation for each controller that has both, as comparison rows."""
     values = trial_values(records) if values is None else values
     pairs = [("hardware", "sim")]
-    rows = _pairs_in(values, "source", "controller", continuous, pairs) + \
-        _pooled_push(values, "source", "controller", pairs)
+    rows = _fill_fisher(_pairs_in(values, "source", "controller", continuous, pairs)
+                        + _pooled_push(values, "source", "controller", pairs))
     out = pd.DataFrame([{**r, "kind": "sim_vs_hardware", "source_a": r["a"], "source_b": r["b"],
                          "controller_a": r["fixed"], "controller_b": r["fixed"]} for r in rows],
                        columns=COMPARISON_COLUMNS)

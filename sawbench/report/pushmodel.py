@@ -87,17 +87,22 @@ class _Fit:
 class _Data:
     """Trials grouped by impulse, duration and side, with standardised covariates."""
 
-    def __init__(self, df: pd.DataFrame, side_col: str, a: str, b: str):
-        ok = (~df["fell"].astype(bool)).astype(int)
-        side_b = (df[side_col] == b).astype(int)
-        g = pd.DataFrame({"J": df["impulse_ns"].round(9).to_numpy(float),
-                          "T": df["duration_ms"].to_numpy(float), "s": side_b.to_numpy(), "ok": ok.to_numpy()})
-        grp = g.groupby(["J", "T", "s"], sort=True)["ok"].agg(["size", "sum"]).reset_index()
-        self.J = grp["J"].to_numpy(float)
-        self.T = grp["T"].to_numpy(float)
-        self.s = grp["s"].to_numpy(float)
-        self.n = grp["size"].to_numpy(float)
-        self.k = grp["sum"].to_numpy(float)
+    def __init__(self, impulse: np.ndarray, duration: np.ndarray, side_b: np.ndarray, ok: np.ndarray):
+        """Group trials (impulse N·s, duration ms, 1 for side b, 1 if survived), sorted by the three keys."""
+        J, T = np.round(np.asarray(impulse, float), 9), np.asarray(duration, float)
+        s, ok = np.asarray(side_b, np.int64), np.asarray(ok, np.int64)
+        keep = ~(np.isnan(J) | np.isnan(T))  # a trial with an unknown key is in no group
+        J, T, s, ok = J[keep], T[keep], s[keep], ok[keep]
+        order = np.lexsort((s, T, J))
+        J, T, s, ok = J[order], T[order], s[order], ok[order]
+        new = np.ones(J.size, bool)
+        new[1:] = (J[1:] != J[:-1]) | (T[1:] != T[:-1]) | (s[1:] != s[:-1])
+        starts = np.flatnonzero(new)
+        self.J = J[starts]
+        self.T = T[starts]
+        self.s = s[starts].astype(float)
+        self.n = np.diff(np.append(starts, J.size)).astype(float)
+        self.k = np.add.reduceat(ok, starts).astype(float) if J.size else np.zeros(0)
         self.mu = float(np.average(self.J, weights=self.n))
         sd = float(np.sqrt(np.average((self.J - self.mu) ** 2, weights=self.n)))
         self.sd = sd if sd > 0 else 1.0
@@ -106,6 +111,7 @@ class _Data:
         self.tsd = tsd if tsd > 0 else 1.0
         self.z = (self.J - self.mu) / self.sd
         self.t = (self.T - self.t_ref) / self.tsd if np.isfinite(self.t_ref) else np.zeros_like(self.J)
+        self.ml_fits: dict = {}  # maximum-likelihood fits by design (see _fit_ml)
 
     def design(self, duration: bool, interaction: bool) -> np.ndarray:
         cols = [np.ones_like(self.z), self.z, self.s]
@@ -127,7 +133,18 @@ class _Data:
 
 
 def _fit_ml(data: _Data, X: np.ndarray) -> _Fit | None:
-    """Maximum-likelihood fit; None when it does not converge or signals separation."""
+    """Maximum-likelihood fit; None when it does not converge or signals separation.
+
+    A design fitted before on the same data returns the same fit (the reduced model of one
+    likelihood-ratio test is often the full model of another).
+    """
+    key = (X.shape, X.tobytes())
+    if key not in data.ml_fits:
+        data.ml_fits[key] = _fit_ml_once(data, X)
+    return data.ml_fits[key]
+
+
+def _fit_ml_once(data: _Data, X: np.ndarray) -> _Fit | None:
     endog = np.column_stack([data.k, data.n - data.k])
     with warnings.catch_warnings():
         warnings.simplefilter("error", PerfectSeparationWarning)
@@ -139,7 +156,14 @@ def _fit_ml(data: _Data, X: np.ndarray) -> _Fit | None:
             return None
     if not res.converged or not np.all(np.isfinite(res.params)):
         return None
-    return _Fit(np.asarray(res.params, float), np.asarray(res.cov_params(), float), float(res.llf), False)
+    beta = np.asarray(res.params, float)
+    try:
+        # the inverse information at the estimate (statsmodels' cov_params() takes the weights of
+        # the last iteration, one step behind the estimate: off by up to ~1e-4 relative)
+        cov = _fisher_cov(X, data.n, beta)
+    except np.linalg.LinAlgError:
+        return None
+    return _Fit(beta, cov, float(res.llf), False)
 
 
 def _fisher_cov(X: np.ndarray, w: np.ndarray, beta: np.ndarray) -> np.ndarray:
@@ -193,6 +217,12 @@ def _lr_test(data: _Data, X: np.ndarray, fit: _Fit, idx: int) -> tuple[float, fl
 
 
 def _separated(data: _Data, X: np.ndarray) -> bool:
+    # No linear program needed when the groups with both outcomes span the design: any
+    # direction keeping every survival on one side and every fall on the other is then 0
+    # on all of them, so it is 0 (Konis' program has the single solution 0: not separated).
+    mixed = (data.k > 0) & (data.k < data.n)
+    if mixed.sum() >= X.shape[1] and np.linalg.matrix_rank(X[mixed]) == X.shape[1]:
+        return False
     Xr, yr, _ = data.rows(X)
     try:
         return bool(detect_separation(Xr, yr, fit_intercept=False).separation)
@@ -269,14 +299,17 @@ def compare_pair(df: pd.DataFrame, side_col: str, a: str, b: str, *, kind: str =
     (see the module docstring); ``ratio`` is J50_a / J50_b.
     """
     row = _empty_row(kind, fixed, direction, a, b)
-    df = df[df[side_col].isin([a, b]) & df["fell"].notna() & df["impulse_ns"].notna()]
-    for side, name in (("a", a), ("b", b)):
-        sub = df[df[side_col] == name]
-        row[f"n_{side}"] = int(len(sub))
-        row[f"successes_{side}"] = int((~sub["fell"].astype(bool)).sum())
-        if len(sub):
-            row[f"impulse_min_{side}"] = float(sub["impulse_ns"].min())
-            row[f"impulse_max_{side}"] = float(sub["impulse_ns"].max())
+    keep = (df[side_col].isin([a, b]) & df["fell"].notna() & df["impulse_ns"].notna()).to_numpy()
+    is_b = df[side_col].to_numpy(object)[keep] == b
+    impulse = df["impulse_ns"].to_numpy(float)[keep]
+    duration = df["duration_ms"].to_numpy(float)[keep]
+    ok = ~df["fell"].to_numpy(object)[keep].astype(bool)
+    for side, mine in (("a", ~is_b), ("b", is_b)):
+        row[f"n_{side}"] = int(mine.sum())
+        row[f"successes_{side}"] = int(ok[mine].sum())
+        if mine.any():
+            row[f"impulse_min_{side}"] = float(impulse[mine].min())
+            row[f"impulse_max_{side}"] = float(impulse[mine].max())
     if row["n_a"] == 0 or row["n_b"] == 0:
         row["reason"] = "a side has no push trials run in this direction"
         return row
@@ -288,7 +321,7 @@ def compare_pair(df: pd.DataFrame, side_col: str, a: str, b: str, *, kind: str =
         row["reason"] = ("no push was survived" if total_k == 0 else "no fall in either side") + \
             ": no survival curve to compare"
         return row
-    data = _Data(df, side_col, a, b)
+    data = _Data(impulse, duration, is_b, ok)
     if np.unique(data.J).size < 2:
         row["reason"] = "fewer than two impulses tested: survival cannot be related to impulse"
         return row
@@ -381,7 +414,9 @@ def push_model_comparisons(records: pd.DataFrame, confidence: float = CONFIDENCE
     Only run trials (status done) enter; trials the stop rule skipped are not failures.
     """
     df = prepare(records, "push")
-    run = df[(df["status"] == RUN) & df["fell"].notna() & df["impulse_ns"].notna()]
+    # only the columns the model reads: every group below copies what it keeps
+    run = df.loc[(df["status"] == RUN) & df["fell"].notna() & df["impulse_ns"].notna(),
+                 ["controller", "source", "direction", "impulse_ns", "duration_ms", "fell"]]
     rows = []
     for (src, direction), grp in run.groupby(["source", "direction"], sort=True):
         for a, b in combinations(sorted(grp["controller"].unique()), 2):

@@ -78,6 +78,89 @@ def fisher_exact(successes_a: int, trials_a: int, successes_b: int, trials_b: in
     return TestResult(FISHER, float(res.statistic), float(res.pvalue))
 
 
+def fisher_exact_many(successes_a, trials_a, successes_b, trials_b) -> tuple[np.ndarray, np.ndarray]:
+    """Fisher's exact test (two-sided) on many 2x2 tables at once: (odds ratios, p-values).
+
+    The same tables and the same numbers as :func:`fisher_exact` on each table (scipy's
+    algorithm: the tables no more probable than the observed one, found by a binary search
+    on the other side of the mode), with the hypergeometric probabilities of all tables
+    computed in a few vectorised calls instead of some twenty scalar calls per table. A
+    table with an empty group gives NaN for both.
+    """
+    ka, na, kb, nb = (np.asarray(v, dtype=np.int64).ravel() for v in (successes_a, trials_a, successes_b, trials_b))
+    odds = np.full(ka.shape, math.nan)
+    p = np.full(ka.shape, math.nan)
+    ok = (na > 0) & (nb > 0)
+    c00, c01, c10, c11 = ka[ok], na[ok] - ka[ok], kb[ok], nb[ok] - kb[ok]
+    if c00.size == 0:
+        return odds, p
+    hyper = _st.hypergeom
+    n1, n2, n = c00 + c01, c10 + c11, c00 + c10
+    total = n1 + n2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        o = np.where((c10 > 0) & (c01 > 0), (c00 * c11) / np.where(c10 * c01 > 0, c10 * c01, 1), np.inf)
+    pv = np.full(c00.shape, math.nan)
+    # a row or column of zeros: p = 1 and the odds ratio undefined
+    degenerate = (n == 0) | (n == total) | (n1 == 0) | (n2 == 0)
+    o[degenerate] = math.nan
+    pv[degenerate] = 1.0
+    live = ~degenerate
+    # int((n + 1) * (n1 + 1) / (n1 + n2 + 2)) as scipy computes it, in floating point
+    mode = np.trunc((n + 1) * (n1 + 1) / (total + 2)).astype(np.int64)
+    args = (total, n1, n)
+    pexact = np.where(live, hyper.pmf(c00, *args), 1.0)
+    pmode = np.where(live, hyper.pmf(mode, *args), 1.0)
+    eps = 1e-14
+    gamma = 1 + eps
+    with np.errstate(divide="ignore", invalid="ignore"):
+        at_mode = np.abs(pexact - pmode) / np.maximum(pexact, pmode) <= eps
+    pv[live & at_mode] = 1.0
+    todo = live & ~at_mode
+    d = pexact * gamma
+    lower = todo & (c00 < mode)
+    upper = todo & ~(c00 < mode)
+    plower = hyper.cdf(c00, *args)
+    pupper = hyper.sf(c00 - 1, *args)
+    lower_tail_only = lower & (hyper.pmf(n, *args) > d)
+    upper_tail_only = upper & (hyper.pmf(0, *args) > d)
+    pv[lower_tail_only] = plower[lower_tail_only]
+    pv[upper_tail_only] = pupper[upper_tail_only]
+    search_low = lower & ~lower_tail_only   # search the upper side [mode, n] of -pmf for -d
+    search_up = upper & ~upper_tail_only    # search the lower side [0, mode] of pmf for d
+    sign = np.where(search_low, -1.0, 1.0)
+    lo = np.where(search_low, mode, 0)
+    hi = np.where(search_low, n, mode)
+    guess = _binary_search_many(lambda x: sign * hyper.pmf(x, *args), sign * d, lo, hi, search_low | search_up)
+    pv[search_low] = (plower + hyper.sf(guess, *args))[search_low]
+    pv[search_up] = (pupper + hyper.cdf(guess, *args))[search_up]
+    pv = np.minimum(pv, 1.0)
+    odds[ok], p[ok] = o, pv
+    return odds, p
+
+
+def _binary_search_many(a, d, lo, hi, active) -> np.ndarray:
+    """scipy's binary search (the index i in [lo, hi] with a(i) <= d < a(i + 1)) for many searches.
+
+    ``a`` maps an integer array to the values of every search at those indices; the
+    searches not ``active`` are left alone (their result is meaningless).
+    """
+    lo, hi = lo.copy(), hi.copy()
+    found = np.full(lo.shape, -1, dtype=np.int64)
+    running = active & (lo < hi)
+    while running.any():
+        mid = lo + (hi - lo) // 2
+        val = a(np.where(running, mid, 0))
+        less, more = running & (val < d), running & (val > d)
+        same = running & ~less & ~more
+        lo = np.where(less, mid + 1, lo)
+        hi = np.where(more, mid - 1, hi)
+        found = np.where(same, mid, found)
+        running = running & ~same & (lo < hi)
+    val = a(np.where(active, lo, 0))
+    end = np.where(val <= d, lo, lo - 1)
+    return np.where(found >= 0, found, end)
+
+
 def continuous_test(a, b, kind: str = "welch") -> TestResult:
     """Compare two samples with Welch's t-test (``kind="welch"``) or Mann-Whitney U.
 

@@ -180,7 +180,9 @@ def impulse_tolerance(records: pd.DataFrame, confidence: float = CONFIDENCE) -> 
     trials enter the fit. See the module docstring for the method and status values.
     """
     df = prepare(records, "push")
-    run = df[(df["status"] == RUN) & df["fell"].notna() & df["impulse_ns"].notna()]
+    # only the columns the fits read: every group below copies what it keeps
+    run = df.loc[(df["status"] == RUN) & df["fell"].notna() & df["impulse_ns"].notna(),
+                 ["controller", "source", "direction", "duration_ms", "impulse_ns", "fell"]]
     rows = []
     for (ctrl, src, direction), grp in run.groupby(["controller", "source", "direction"], sort=True):
         rows.append({"controller": ctrl, "source": src, "direction": direction, "duration_ms": math.nan,

@@ -53,6 +53,22 @@ BETTER_TEXT = {"up": "better ↑", "down": "better ↓", "target": "better: on t
 #: Columns of :func:`panel_data` rows.
 POINT_COLUMNS = ["metric", "group", "controller", "source", "kind", "value", "low", "high", "n", "target"]
 PANEL_SIZE = (4.2, 2.8)  # inches: readable at phone width with one panel per row
+#: Axes edges of a panel (fractions of PANEL_SIZE); the legend sits right of the axes when it fits.
+PANEL_LEFT, PANEL_RIGHT, PANEL_BOTTOM, PANEL_TOP = 0.17, 0.64, 0.14, 0.76
+LEGEND_ROW_IN = 0.19  # one legend entry at 8 pt, with its spacing
+
+
+def legend_layout(names) -> tuple[str, int, float]:
+    """Where a panel's legend of ``names`` goes: ("beside", 1, 0.0) when it fits right of the
+    axes, else ("below", columns, height in inches added under the axes) so that no label is
+    cut (a long controller name would run off the figure beside the axes)."""
+    names = list(dict.fromkeys(names))
+    room = figures.legend_width_in(names)
+    beside = PANEL_SIZE[0] * (1 - PANEL_RIGHT)
+    if room <= beside + 0.05 and len(names) * LEGEND_ROW_IN <= PANEL_SIZE[1] * 0.9:
+        return "beside", 1, 0.0
+    columns = max(1, min(len(names), int((PANEL_SIZE[0] - 0.2) // room)))
+    return "below", columns, math.ceil(len(names) / columns) * LEGEND_ROW_IN + 0.1
 
 
 def _g(v) -> str:
@@ -165,20 +181,30 @@ def _groups(points: pd.DataFrame) -> list[str]:
     return dirs + [g for g in present if g not in dirs]
 
 
-def panel_figure(points: pd.DataFrame, metric: str, colours: dict[str, str]) -> Figure:
-    """One panel: ``metric``'s points per group, the series side by side, intervals as bars."""
+def panel_figure(points: pd.DataFrame, metric: str, colours: dict[str, str],
+                 labels: dict[tuple[str, str], str] | None = None) -> Figure:
+    """One panel: ``metric``'s points per group, the series side by side, intervals as bars.
+
+    ``labels``: legend label per (controller, source), as :func:`figures.series_labels`
+    gives them (default "controller (source)").
+    """
     ylabel, better = PANELS.get(metric, (metric_label(metric), "up"))
     mine = points[points["metric"] == metric]
     groups = _groups(mine)
     series = sorted(mine[["controller", "source"]].drop_duplicates().itertuples(index=False),
                     key=lambda p: (p[0], p[1] != "hardware", p[1]))
-    fig, ax = plt.subplots(figsize=PANEL_SIZE)
-    fig.subplots_adjust(left=0.17, right=0.64, bottom=0.14, top=0.76)
+    names = [(labels or {}).get((ctrl, src), f"{ctrl} ({src})") for ctrl, src in series]
+    place, columns, extra = legend_layout(names)
+    height = PANEL_SIZE[1] + extra
+    fig, ax = plt.subplots(figsize=(PANEL_SIZE[0], height))
+    fig.subplots_adjust(left=PANEL_LEFT, right=PANEL_RIGHT if place == "beside" else 0.95,
+                        bottom=(PANEL_BOTTOM * PANEL_SIZE[1] + extra) / height,
+                        top=1 - (1 - PANEL_TOP) * PANEL_SIZE[1] / height)
     width = 0.8 / max(1, len(series))
     for k, (ctrl, src) in enumerate(series):
         colour = colours.get(ctrl, "black")
         face = colour if src == "hardware" else "white"
-        label = f"{ctrl} ({src})"
+        label = names[k]
         sub = mine[(mine["controller"] == ctrl) & (mine["source"] == src)]
         for r in sub.itertuples(index=False):
             x = groups.index(r.group) - 0.4 + width * (k + 0.5)
@@ -223,16 +249,21 @@ def panel_figure(points: pd.DataFrame, metric: str, colours: dict[str, str]) -> 
     ax.set_axisbelow(True)
     handles, labels = ax.get_legend_handles_labels()
     seen = dict(zip(labels, handles))
-    ax.legend(list(seen.values()), list(seen.keys()), loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8,
-              frameon=False, handletextpad=0.3, borderaxespad=0.2)
+    if place == "beside":
+        ax.legend(list(seen.values()), list(seen.keys()), loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8,
+                  frameon=False, handletextpad=0.3, borderaxespad=0.2)
+    else:
+        fig.legend(list(seen.values()), list(seen.keys()), loc="upper left", bbox_to_anchor=(0.02, extra / height),
+                   ncol=columns, fontsize=8, frameon=False, handletextpad=0.3, borderaxespad=0.0, columnspacing=1.0)
     return fig
 
 
-def tradeoff_panels(tables: dict[str, pd.DataFrame], colours: dict[str, str]) -> list[tuple[str, Figure]]:
+def tradeoff_panels(tables: dict[str, pd.DataFrame], colours: dict[str, str],
+                    labels: dict[tuple[str, str], str] | None = None) -> list[tuple[str, Figure]]:
     """The figure's panels, ``(metric, Figure)`` in ``PANELS`` order; metrics without data are left out."""
     points = panel_data(tables)
     metrics = [m for m in PANELS if (points["metric"] == m).any()]
-    return [(m, panel_figure(points, m, colours)) for m in metrics]
+    return [(m, panel_figure(points, m, colours, labels)) for m in metrics]
 
 
 CAPTION = ("Trade-offs: each panel one metric, the controllers (filled: hardware, hollow: simulation) side by side "
@@ -242,7 +273,8 @@ CAPTION = ("Trade-offs: each panel one metric, the controllers (filled: hardware
 
 
 def render_tradeoff(tables: dict[str, pd.DataFrame], fig_dir: Path, colours: dict[str, str],
-                    formats=("png", "svg")) -> tuple[list[dict], list[Path]]:
+                    formats=("png", "svg"), labels: dict[tuple[str, str], str] | None = None
+                    ) -> tuple[list[dict], list[Path]]:
     """Draw the panels into ``fig_dir`` as ``tradeoff-<metric>.<fmt>`` (one file per panel and format).
 
     Returns the panel entries for report.html (``name``, ``metric``, ``title``, ``src``: the PNG
@@ -251,7 +283,7 @@ def render_tradeoff(tables: dict[str, pd.DataFrame], fig_dir: Path, colours: dic
     """
     fmts = tuple(dict.fromkeys(("png",) + tuple(formats)))
     entries, written = [], []
-    for metric, fig in tradeoff_panels(tables, colours):
+    for metric, fig in tradeoff_panels(tables, colours, labels):
         name = f"tradeoff-{metric}"
         paths = figures.save_figure(fig, Path(fig_dir), name, fmts)
         entries.append({"name": name, "metric": metric, "title": metric_label(metric),

@@ -47,6 +47,7 @@ from sawbench.report.continuous import energy_trials
 from sawbench.report.effects import Effect, hodges_lehmann, mean_difference, rate_difference
 from sawbench.report.frame import RUN, prepare
 from sawbench.report.pushmodel import push_model_comparisons
+from sawbench.report.reasons import join_side_notes
 from sawbench.report.stats import CONFIDENCE, CONTINUOUS_TESTS, continuous_test as run_test, fisher_exact, holm_adjust
 
 VERDICT_FIELDS = ["metric", "group", "a", "b", "value_a", "value_b", "unit", "effect", "estimate", "ci_low",
@@ -135,7 +136,7 @@ def _push_tolerance_rows(records: pd.DataFrame, confidence: float) -> list[dict]
                          ci_high=m["ratio_high"], test=m["test"] or "likelihood-ratio test of the side term",
                          p_value=m["p_value"], n_a=m["n_a"], n_b=m["n_b"],
                          method=f"{m['model']}; {m['method']}; {m['ratio_method']}" if m["method"] else "",
-                         reason=_reason(m["reason"], m["reason_a"], m["reason_b"])))
+                         reason=_reason(m["reason"], join_side_notes(m["reason_a"], m["reason_b"], sides=(m["a"], m["b"])))))
     return rows
 
 
@@ -145,14 +146,16 @@ def _push_success_rows(records: pd.DataFrame, confidence: float) -> list[dict]:
     if run.empty:
         return []
     run["ok"] = (~run["fell"].astype(bool)).astype(int)
-    run["cond"] = list(zip(run["direction"], run["force_n"], run["duration_ms"]))
+    # successes and trials per side and condition: all a pooled comparison needs
+    counts = run.groupby(["controller", "source", "direction", "force_n", "duration_ms"], sort=True,
+                         observed=True)["ok"].agg(["sum", "size"])
+    by_side = {side: g.droplevel([0, 1]) for side, g in counts.groupby(level=[0, 1], sort=True)}
     rows = []
     for kind, a, b in _pairs(run):
-        ga = run[(run["controller"] == a[0]) & (run["source"] == a[1])]
-        gb = run[(run["controller"] == b[0]) & (run["source"] == b[1])]
-        shared = set(ga["cond"]) & set(gb["cond"])
-        ga, gb = ga[ga["cond"].isin(shared)], gb[gb["cond"].isin(shared)]
-        ka, na, kb, nb = int(ga["ok"].sum()), len(ga), int(gb["ok"].sum()), len(gb)
+        ga, gb = by_side[a], by_side[b]
+        shared = ga.index.intersection(gb.index)
+        ka, na = int(ga.loc[shared, "sum"].sum()), int(ga.loc[shared, "size"].sum())
+        kb, nb = int(gb.loc[shared, "sum"].sum()), int(gb.loc[shared, "size"].sum())
         eff = rate_difference(ka, na, kb, nb, confidence)
         test = fisher_exact(ka, na, kb, nb)
         rows.append(_row("push_success", "all", kind, a, b, value_a=ka / na if na else math.nan,
@@ -160,7 +163,7 @@ def _push_success_rows(records: pd.DataFrame, confidence: float) -> list[dict]:
                          ci_high=eff.ci_high, test=test.test, p_value=test.p_value, n_a=na, n_b=nb,
                          method=f"{eff.method}; pooled over the {len(shared)} push conditions both sides ran",
                          reason=_reason(eff.reason, test.note,
-                                        None if shared else "no push condition was run by both sides")))
+                                        None if len(shared) else "no push condition was run by both sides")))
     return rows
 
 
@@ -234,10 +237,11 @@ def _centre(v: np.ndarray, kind: str) -> float:
 def _continuous_rows(samples: pd.DataFrame, kind: str, confidence: float) -> list[dict]:
     rows = []
     for (metric, group), grp in samples.groupby(["metric", "group"], sort=False):
+        # each side's values (and commands) in record order, split once
+        sides = {side: (g["value"].to_numpy(float), g["command_m_s"].to_numpy(float))
+                 for side, g in grp.groupby(["controller", "source"], sort=False)}
         for pair_kind, a, b in _pairs(grp):
-            xa = grp[(grp["controller"] == a[0]) & (grp["source"] == a[1])]
-            xb = grp[(grp["controller"] == b[0]) & (grp["source"] == b[1])]
-            va, vb = xa["value"].to_numpy(float), xb["value"].to_numpy(float)
+            (va, cmd_a), (vb, _) = sides[a], sides[b]
             missing = None
             if metric == "cost_of_transport":
                 if np.isnan(va).all() or np.isnan(vb).all():
@@ -245,7 +249,7 @@ def _continuous_rows(samples: pd.DataFrame, kind: str, confidence: float) -> lis
                 va, vb = va[~np.isnan(va)], vb[~np.isnan(vb)]
             extra = None
             if metric == "velocity_m_s":
-                cmd = float(pd.concat([xa["command_m_s"], xb["command_m_s"]]).iloc[0])
+                cmd = float(cmd_a[0])
                 sa = 1.0 if np.mean(va) >= cmd else -1.0
                 sb = 1.0 if np.mean(vb) >= cmd else -1.0
                 x, y = sa * (va - cmd), sb * (vb - cmd)

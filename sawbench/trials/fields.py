@@ -57,8 +57,8 @@ class OutcomeField:
 
     @property
     def prompt(self) -> str:
-        """The question of the interactive walk, e.g. "Did it fall? [yes or no]"."""
-        return self.title + (f" [{self.hint}]" if self.hint else "")
+        """The question of the interactive walk, e.g. "Did it fall? (yes or no)"."""
+        return self.title + (f" ({self.hint})" if self.hint else "")
 
     @property
     def limits_text(self) -> str:

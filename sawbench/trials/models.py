@@ -131,8 +131,9 @@ class PushRecord(RecordBase):
     mean_force_n: Optional[float] = outcome(label="Mean force during the pull", unit="N",
                                             hint="load-cell samples above the threshold", entered=False,
                                             ge=0, le=5000)
-    impulse_ns: Optional[float] = outcome(label="Impulse", unit="N·s", hint="load cell, integral of F dt",
-                                          entered=False, ge=-5000, le=5000)
+    measured_impulse_ns: Optional[float] = outcome(label="Measured impulse", unit="N·s",
+                                                   hint="load cell, integral of F dt", entered=False,
+                                                   ge=-5000, le=5000)
     not_measured_reason: Optional[str] = outcome(label="Not measured because",
                                                  hint="why the load-cell fields are empty", entered=False)
 

@@ -11,6 +11,8 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any, Mapping
 
+import numpy as np
+
 TESTS = ("push", "rotation", "velocity", "energy")
 
 #: Columns of schedule.csv, in order. Parameters not used by a test are left empty.
@@ -25,15 +27,32 @@ SCHEDULE_COLUMNS = [
 DERIVED_COLUMNS = ("impulse_ns", "commanded_rotation_deg", "commanded_distance_m")
 
 
-def impulse_ns(force_n: float, duration_ms: float) -> float:
+def _same_kind(value):
+    """A Python float for scalar input, the array (or Series) otherwise."""
+    return float(value) if np.ndim(value) == 0 else value
+
+
+def impulse_ns(force_n, duration_ms):
     """The impulse J = F·Δt in N·s of a push of ``force_n`` newtons for ``duration_ms`` milliseconds.
 
-    Rounded to 0.1 mN·s, as written in schedule.csv, so every consumer sees the same number.
+    Rounded to 0.1 mN·s, as written in schedule.csv. Scalars or arrays (the report's columns):
+    one computation for every consumer.
     """
-    return round(force_n * duration_ms / 1000.0, 4)
+    return _same_kind(np.round(np.multiply(force_n, duration_ms) / 1000.0, 4))
 
 
-@dataclass(frozen=True)
+def commanded_rotation_deg(omega_rad_s, duration_s):
+    """θc = ω·Δt in degrees (scalars or arrays)."""
+    return _same_kind(np.round(np.degrees(np.multiply(omega_rad_s, duration_s)), 9))
+
+
+def commanded_distance_m(velocity_x_m_s, velocity_y_m_s, duration_s):
+    """d_c = |v|·Δt in metres (scalars or arrays; a missing component counts as 0)."""
+    speed = np.hypot(np.nan_to_num(velocity_x_m_s), np.nan_to_num(velocity_y_m_s))
+    return _same_kind(np.round(speed * duration_s, 4))
+
+
+@dataclass(frozen=True, slots=True)
 class Trial:
     """One planned trial. Settings that do not apply to the test are None."""
 
@@ -68,7 +87,7 @@ class Trial:
         """θc = ω·Δt in degrees of a rotation trial; None for other tests."""
         if self.omega_rad_s is None or self.duration_s is None:
             return None
-        return round(math.degrees(self.omega_rad_s * self.duration_s), 9)
+        return commanded_rotation_deg(self.omega_rad_s, self.duration_s)
 
     @property
     def speed_m_s(self) -> float | None:
@@ -82,7 +101,7 @@ class Trial:
         """d_c = |v|·Δt of a walk trial; None for other tests."""
         if self.speed_m_s is None or self.duration_s is None:
             return None
-        return round(self.speed_m_s * self.duration_s, 4)
+        return commanded_distance_m(self.velocity_x_m_s or 0.0, self.velocity_y_m_s or 0.0, self.duration_s)
 
     @property
     def is_walk(self) -> bool:
@@ -130,6 +149,21 @@ class Trial:
             if kwargs[name] in (None, ""):
                 raise ValueError(f"{where}: column {name}: empty")
         return cls(**kwargs)
+
+
+def column_kinds() -> dict[str, str]:
+    """The kind of each schedule.csv column a :class:`Trial` is read from: int, float, bool or text."""
+    kinds = {}
+    for f in fields(Trial):
+        kinds[f.name] = ("int" if f.name in _INTS else "float" if f.name in _FLOATS
+                         else "bool" if f.name == "measures_energy" else "text")
+    return kinds
+
+
+def trials_from_columns(columns: Mapping[str, list]) -> list[Trial]:
+    """Trials from already typed columns (lists of Python values, None where empty)."""
+    names = [f.name for f in fields(Trial)]
+    return [Trial(*values) for values in zip(*(columns[n] for n in names))]
 
 
 _INTS = {"order", "repeat"}

@@ -20,7 +20,8 @@ def corrupt(raw: bytes) -> bytes:
     return bytes(b)
 
 
-HELLO = "200 OK proto=1 fw=1.1.0 dev=x min_ms=50 max_ms=1000 tick_us=1000 reset=UNKNOWN lc=0 cal=0 bod_mv=4300 boot=00A1"
+HELLO = ("200 OK proto=2 fw=2.0.0 dev=x min_ms=50 max_ms=1000 tick_us=1000 reset=UNKNOWN lc=0 cal=0 bod_mv=4300 "
+         "boot=00A1")
 STATUS = ("200 OK state=SAFE dur_ms=300 key=1 estop=0 hold=0 couple=0 fault=NONE fires={fires} uptime_ms=5 "
           "reset=UNKNOWN lc=0 force_cn=-1 cal=0 tare=0 taring=0 hold_fb=1 couple_fb=1 bod_mv=4300 boot=00A1")
 
@@ -93,7 +94,7 @@ def open_board(board, **kw):
 def test_handshake_repeats_hello_through_the_bootloader():
     board = Board(bootloader_s=1.5)  # a stock Uno after its DTR reset
     dev = open_board(board)
-    assert dev.info.protocol == 1 and dev.boot == "00A1"
+    assert dev.info.protocol == 2 and dev.boot == "00A1"
     assert len(board.sent) >= 1 and board.sent[0].startswith("HELLO")
 
 
@@ -160,7 +161,7 @@ def test_record_of_another_boot_is_not_accepted():
 def test_reset_during_fire_is_an_error_not_a_record():
     board = Board(on={
         "FIRE": line("200 OK state=FIRING dur_ms=300 seq=1 boot=00A1")
-        + line("!BOOT proto=1 fw=1.1.0 reset=WATCHDOG boot=00A2"),
+        + line("!BOOT proto=2 fw=2.0.0 reset=WATCHDOG boot=00A2"),
     })
     dev = open_board(board)
     with pytest.raises(DeviceError, match="reset during fire #1"):

@@ -25,7 +25,7 @@ def key_cycle(emulator):
 
 def test_hello_and_status(emulated_device):
     with ImpulseApplicator.open(emulated_device) as dev:
-        assert dev.info.protocol == 1
+        assert dev.info.protocol == 2
         assert (dev.info.min_duration_ms, dev.info.max_duration_ms) == (50, 1000)
         st = dev.status()
         assert st.state == "SAFE" and st.key_on and not st.estop

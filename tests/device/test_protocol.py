@@ -74,7 +74,7 @@ class FakeSerial:
         self.tx += data
         if data.startswith(b"HELLO"):
             token = data.split(b"*")[0].split()[-1].decode()
-            self.rx += line("200 OK proto=1 fw=1.0.0 dev=x min_ms=50 max_ms=1000 tick_us=1000 reset=POWER lc=0 "
+            self.rx += line("200 OK proto=2 fw=2.0.0 dev=x min_ms=50 max_ms=1000 tick_us=1000 reset=POWER lc=0 "
                             f"echo={token}")
         elif self.replies:
             self.rx += self.replies.pop(0)
@@ -139,7 +139,7 @@ def test_refusal_carries_code_and_hint():
 def test_wrong_protocol_version_is_refused():
     class V2(FakeSerial):
         def write(self, data):
-            self.rx += line("200 OK proto=2 fw=9 dev=x min_ms=50 max_ms=1000 tick_us=1000 reset=POWER lc=0 echo=1")
+            self.rx += line("200 OK proto=3 fw=9 dev=x min_ms=50 max_ms=1000 tick_us=1000 reset=POWER lc=0 echo=1")
 
-    with pytest.raises(ProtocolError, match="protocol 2"):
+    with pytest.raises(ProtocolError, match="protocol 3"):
         open_fake(V2())

@@ -44,3 +44,22 @@ def test_measured_fields_from_a_direct_fire_validate_like_typed_ones(push_campai
     assert stored[0].measured_duration_ms is None
     # the fall stops the condition: the second repeat is not run
     assert [r.status for r in stored] == ["done", "not_run"]
+
+
+def test_session_with_a_calibrated_load_cell_stores_what_it_measured(push_campaign, emulator_hx711):
+    emulator_hx711.load(78.45)  # 8 kg · 9.80665 m/s², what the bridge's load cell reads while pulling
+    answers = iter(["", "no", "", "", "", "no", "", ""])
+    with ImpulseApplicator.open(emulator_hx711.port) as dev:
+        dev.set_load_cell_calibration(1000)
+        hook = device_hook(emulator_hx711.port, ask=lambda q: next(answers), applicator=dev)
+        n = run_session(push_campaign, lambda q: next(answers), device_hook=hook)
+    assert n == 2
+    with Store.open(push_campaign.path) as st:
+        recs = sorted(st.current().values(), key=lambda r: r.trial_id)
+    for r in recs:
+        assert r.not_measured_reason is None
+        assert r.measured_force_n == pytest.approx(78.45, abs=0.05)
+        assert r.mean_force_n == pytest.approx(78.45, abs=0.05)
+        assert r.measured_duration_ms == pytest.approx(300, abs=12.5)  # 80 samples/s
+        assert r.measured_impulse_ns == pytest.approx(78.45 * 0.3, rel=0.06)
+        assert r.commanded_duration_ms == 300 and r.mcu_edge_interval_ms == pytest.approx(300, abs=0.02)

@@ -33,7 +33,11 @@ def test_host_tests_pass():
     assert summary, proc.stdout[-2000:]
     assert int(summary.group(1)) >= 30
     for name in ("estop_wins_in_every_state", "fire_duration_exact_in_ticks", "guard_hold_max_faults",
-                 "fire_without_arm_is_refused", "durations_outside_limits_are_refused", "random_walk_keeps_invariants"):
+                 "fire_without_arm_is_refused", "durations_outside_limits_are_refused", "random_walk_keeps_invariants",
+                 "readback_flags_a_pull_whose_coil_supply_was_cut", "pending_record_is_never_overwritten",
+                 "guard_catches_an_output_on_in_the_wrong_state", "load_cell_dropout_is_not_live",
+                 "calibration_is_stored_with_a_crc", "output_never_blocks_and_input_waits_for_it",
+                 "state_changing_commands_need_the_checksum", "estop_latches_until_released_and_key_cycled"):
         assert f"PASS {name}" in proc.stdout
 
 
@@ -42,7 +46,10 @@ def test_avr_build_prints_sizes(avr_toolchain):
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert (FW / "build/avr/impulse_applicator.elf").exists()
     hexfile = FW / "build/avr/impulse_applicator.hex"
-    assert hexfile.read_text().startswith(":")
+    text = hexfile.read_text()
+    assert text.startswith(":")
+    # flash only: the fuses the ELF declares are not in the .hex (avrdude would refuse addresses past 32 KB)
+    assert ":02000004" not in text and ":02000002" not in text
     flash = re.search(r"Program:\s+(\d+) bytes", proc.stdout)
     ram = re.search(r"Data:\s+(\d+) bytes", proc.stdout)
     assert flash and ram, proc.stdout

@@ -1,4 +1,4 @@
-"""Regenerate the golden campaign folder ``tests/golden/campaign/``.
+"""Regenerate the golden campaign folders ``tests/golden/campaign/`` and ``tests/golden/sim_campaign/``.
 
     .venv/bin/python tests/golden/make_golden.py
 
@@ -17,10 +17,12 @@ hardware ones, so the report's numbers can be worked out by hand. In simulation 
 controllers fall less (never forward), turn and drift less, and ``a`` overshoots the
 commanded speed.
 
-Deterministic: the campaign id, the planning time and the record times are fixed (the
-clock ticks one second per record built, from ``RECORDS_FROM``), so running it again gives
-the same records. ``tests/golden/test_golden_campaign.py`` states every outcome again and computes
-the report's values from them by hand; change both together.
+Deterministic: the campaign ids, the planning times and the record times are fixed (the
+clock ticks one second per record built, from ``RECORDS_FROM`` and ``SIM_RECORDS_FROM``), so
+running it again gives the same bytes. ``tests/golden/test_golden_campaign.py`` states every
+hardware outcome again and computes the report's values from them by hand, and
+``tests/golden/test_golden_verdict.py`` reads both stores and computes every verdict row;
+change them together.
 """
 from __future__ import annotations
 

@@ -122,6 +122,11 @@ def test_joint_filter_effort_unit_and_unknown_joints(tmp_path):
     left = sum(positive_work(A, B, phi, WALK_B - WALK_A, W) for phi in PHIS[:2]) * 1e-3
     assert sorted(result.motors) == ["left_hip", "left_knee"]
     assert result.work_j == pytest.approx(left, rel=5e-5)
+    only = compute_energy(bag, motors=["right_knee"])
+    assert only.motors == ["right_knee"]
+    assert only.work_j == pytest.approx(positive_work(A, B, PHIS[3], WALK_B - WALK_A, W), rel=5e-5)
+    with pytest.raises(ValidationError, match="unknown motor"):
+        compute_energy(bag, motors=["right_ankle"])
     with pytest.raises(ValidationError, match="no joint matches left_ankle"):
         compute_energy(bag, fmt=LogFormat.model_validate({"ros": {"joints": ["left_ankle"]}}))
 
@@ -284,3 +289,16 @@ def test_pose_source_validation_in_the_log_format():
         LogFormat.model_validate({"pose": {"source": "tf", "base": "base_link"}})
     with pytest.raises(Exception, match="carries only the base"):
         LogFormat.model_validate({"pose": {"source": "odometry", "feet": ["l"]}})
+
+
+def test_a_corrupt_message_inside_a_well_formed_bag_is_a_clear_error(tmp_path):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    ts = typestore("mcap")
+    good = joint_state(ts, ns(0.0), list(JOINTS), [1.0] * 4, [1.0] * 4)
+    with Writer(tmp_path / "bad", version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        conn = w.add_connection("/joint_states", JS, typestore=ts)
+        w.write(conn, ns(0.0), ts.serialize_cdr(good, JS))
+        w.write(conn, ns(0.01), b"\x00\x01\x00\x00garbage")  # a cut-off payload
+    with pytest.raises(ValidationError, match=r"bad: not a readable MCAP file \(truncated or corrupt\?\)"):
+        read_log_data(tmp_path / "bad")

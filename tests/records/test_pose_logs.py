@@ -204,3 +204,20 @@ def test_logs_on_the_wrong_trials_are_refused_with_the_reason(tmp_path, campaign
     assert "no topic /joint_states" in capsys.readouterr().err
     with Store.open(campaign.path) as st:
         assert st.count() == 0
+
+
+def test_a_typed_angle_error_is_compared_with_the_logged_rotation(tmp_path, campaign, capsys):
+    bag, expected = _turn_bag(tmp_path, "mcap")
+    error = expected["actual_rotation_deg"] - math.degrees(0.5 * 5.0)  # -8.6 deg: the robot turned slower
+    fmt = str(_yaml(tmp_path, TF_YAML))
+    with pytest.raises(SystemExit):
+        main(["record", str(campaign.path), "--trial", TURN_TRIAL, "--set", f"angle_error_deg={error + 5:.2f}",
+              "--log", str(bag), "--log-format", fmt])
+    assert f"angle_error_deg: typed {round(error + 5, 2):g} but measured {round(error, 6):g}" in capsys.readouterr().err
+    main(["record", str(campaign.path), "--trial", TURN_TRIAL, "--set", f"angle_error_deg={error + 1:.2f}",
+          "--log", str(bag), "--log-format", fmt])
+    with Store.open(campaign.path) as st:
+        rec = st.latest(TURN_TRIAL)
+    assert rec.angle_error_deg == round(error + 1, 2) and rec.actual_rotation_deg is None
+    assert "within 2" in rec.notes
+    assert rec.drift_m == pytest.approx(expected["drift_m"], abs=1e-9)

@@ -59,7 +59,7 @@ def test_the_walk_asks_what_the_registry_marks(small_campaign):
 
     def ask(prompt):
         asked.append(prompt)
-        return {"Did it fall? [yes or no]": "no"}.get(prompt, "")
+        return {"Did it fall? (yes or no)": "no"}.get(prompt, "")
 
     run_session(small_campaign, ask, Console(file=open("/dev/null", "w")), limit=1)
     assert asked == [f.prompt for f in registry.asked_fields("push")] + ["Notes (blank for none)"]
@@ -124,7 +124,7 @@ def test_the_walk_takes_a_log(tmp_path):
 
     from sawbench.records.session import LOG_PROMPT, WINDOW_PROMPT, run_session
     c = _energy_campaign(tmp_path)
-    answers = {"Distance along the command (m) [negative if it went backwards]": "9.5",
+    answers = {"Distance along the command (m) (negative if it went backwards)": "9.5",
                LOG_PROMPT: str(tmp_path / "l.csv"), WINDOW_PROMPT: "0:4"}
     run_session(c, lambda q: answers.get(q, ""), Console(file=open("/dev/null", "w")), limit=1)
     with Store.open(c.path) as st:

@@ -1,9 +1,7 @@
 """report.html printed on A4 in a real headless Chromium: no table runs off the paper."""
 from __future__ import annotations
 
-import os
 import re
-import shutil
 from pathlib import Path
 
 import pytest
@@ -12,10 +10,6 @@ from sawbench.report import build_report_from_records
 
 pytestmark = pytest.mark.browser
 
-#: Debian's browser; playwright's own download is never used (as in tests/serve).
-CHROMIUM = Path(os.environ.get("SAWBENCH_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium")
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-        "--no-first-run", "--disable-sync"]
 GOLDEN = Path(__file__).resolve().parent / "golden" / "records.csv"
 #: A4 less the report's 12 mm margins (``@page`` in report.css), in CSS pixels (96 per inch).
 PRINT_WIDTH_PX = (210 - 24) / 25.4 * 96
@@ -30,15 +24,10 @@ MEASURE = """() => {
 
 
 @pytest.fixture(scope="module")
-def page():
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if not CHROMIUM.exists():
-        pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
-    with sync_api.sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=str(CHROMIUM), headless=True, args=ARGS)
-        pg = browser.new_page(viewport={"width": int(PRINT_WIDTH_PX), "height": 1000})
-        yield pg
-        browser.close()
+def page(browser):
+    pg = browser.new_page(viewport={"width": int(PRINT_WIDTH_PX), "height": 1000})
+    yield pg
+    pg.close()
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,6 @@
 """Fixtures of the browser-form tests: a small push campaign, a test client, a live server."""
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import socket
@@ -148,24 +147,6 @@ def live_server(app, host: str = "127.0.0.1"):
         server.should_exit = True
         thread.join(timeout=10)
         sock.close()
-
-
-#: Debian's browser (``apt-get install chromium``); playwright's own download is never used.
-CHROMIUM = Path(os.environ.get("SAWBENCH_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium")
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-                 "--no-first-run", "--disable-sync", "--disable-quic"]
-
-
-@pytest.fixture(scope="session")
-def browser():
-    """Debian's headless Chromium driven by playwright (skipped if either is missing)."""
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if not CHROMIUM.exists():
-        pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
-    with sync_api.sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
 
 
 def pytest_collection_modifyitems(items):

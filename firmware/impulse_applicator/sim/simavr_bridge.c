@@ -20,7 +20,10 @@
  *                    "r2" (Optiboot 8: MCUSR cleared and passed in r2)
  *   --clock-ppm P    the resonator runs P ppm fast (negative: slow); the MCU cannot
  *                    tell, true_us in EDGE/TIME lines is the real time
- *   --efuse HEX      extended fuse the firmware reads (default: the ELF's .fuse section);
+ *   --active-low     the power stage energises a channel when its pin drives LOW (relay
+ *                    boards; build the ELF with -DIA_OUTPUT_ACTIVE_LOW=1)
+ *   --efuse HEX      extended fuse the firmware reads (default 0xFC, brown-out at 4.3 V as
+ *                    the README's "Fuses" asks; an ELF .fuse section overrides the default);
  *                    simavr itself does not implement fuse reads (LPM after BLBSET),
  *                    so the bridge does
  *
@@ -29,7 +32,8 @@
  *
  * stdout (one line each):
  *   PTY <path>                        the serial port to open
- *   EDGE <HOLD|COUPLE> <0|1> sim_us=<t> wall_us=<t> true_us=<t>   channel output changed
+ *   EDGE <HOLD|COUPLE> <0|1> sim_us=<t> wall_us=<t> true_us=<t>   channel energised (1) or not:
+ *                                     the pin drives (DDR set) its active level
  *   ACK <command> sim_us=<t> wall_us=<t>             control command applied
  *   RESET DTR sim_us=<t> wall_us=<t>                 the port was opened: MCU reset
  *   TIME sim_us=<t> wall_us=<t> true_us=<t>
@@ -42,7 +46,11 @@
  *   PAUSE | RESUME           freeze / continue the simulated MCU
  *   MUTE 0|1                 drop the device's serial output
  *   INJECT <text>            send "<text>\r\n" to the host as if from the device
- *   CORRUPT                  flip one bit in the third byte of the next line
+ *   CORRUPT [XY]             flip one bit in the third byte of the next line (that starts
+ *                            with the two characters XY, e.g. "!F" for the fire record)
+ *   LATENCY                  print and restart the tick interrupt's entry latency
+ *                            (cycles from the Timer1 compare to its vector being taken):
+ *                            "LATENCY n=<count> p50_us= p99_us= p999_us= max_us="
  *   TIME | QUIT
  */
 #define _GNU_SOURCE
@@ -65,6 +73,7 @@
 #include "sim_avr.h"
 #include "sim_elf.h"
 #include "sim_io.h"
+#include "sim_interrupts.h"
 #include "sim_irq.h"
 #include "sim_time.h"
 
@@ -87,6 +96,7 @@ static FILE *ctl; /* our stdout; simavr's own prints go to stderr */
 static int master_fd = -1;
 static double speed = 1.0;
 static int paused = 0, muted = 0, corrupt_next = 0, line_pos = 0;
+static char corrupt_prefix[3] = "", line_head[3] = "";
 static int uart_xon = 1;
 static uint8_t in_buf[512];
 static size_t in_len = 0;
@@ -94,6 +104,8 @@ static uint64_t wall_start_ns, wall_paused_ns = 0, pause_began_ns = 0;
 static avr_cycle_count_t cycle_start;
 
 static int hold_state = 0, couple_state = 0;
+/* what the pins do: PORT bit and DDR bit of PD7 (HOLD) and PB0 (COUPLE) */
+static int hold_port = 0, hold_ddr = 0, couple_port = 0, couple_ddr = 0, active_low = 0;
 
 /* power stage */
 static int supply_on = 1, hold_mosfet_ok = 1, couple_mosfet_ok = 1;
@@ -106,7 +118,7 @@ static double clock_ppm = 0.0;
 
 /* fuse reads: bytes at Z = 0 (low), 1 (lock), 2 (extended), 3 (high) */
 #define SPMCSR_ADDR 0x57
-static uint8_t fuses[4] = {0xFF, 0xFF, 0xFF, 0xFF};
+static uint8_t fuses[4] = {0xFF, 0xFF, 0xFC, 0xDE}; /* low, lock, extended, high: an Uno with BOD at 4.3 V */
 static int fuse_patch = -1, efuse_override = -1;
 static uint8_t fuse_saved = 0;
 static avr_cycle_count_t fuse_restore_at = 0;
@@ -188,6 +200,49 @@ static void update_drains(void) {
   set_pin('C', PIN_COUPLE_FB, supply_on && !(couple_state && couple_mosfet_ok));
 }
 
+/* ---- tick interrupt latency (TIMER1_COMPA = vector 11) ---- */
+#define TICK_VECTOR 11
+#define LAT_MAX 16000
+static uint32_t lat_hist[LAT_MAX + 1];
+static uint32_t lat_n = 0;
+static avr_cycle_count_t lat_pending_at = 0;
+static int lat_pending = 0;
+static uint32_t lat_pending_pc = 0;
+
+static void tick_pending_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
+  (void)irq; (void)param;
+  if (value && !lat_pending) { lat_pending = 1; lat_pending_at = avr->cycle; lat_pending_pc = avr->pc; }
+}
+
+static void tick_running_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
+  (void)irq; (void)param;
+  if (!value || !lat_pending) return;
+  avr_cycle_count_t d = avr->cycle - lat_pending_at;
+  lat_hist[d > LAT_MAX ? LAT_MAX : d]++;
+  if (d > 160 && getenv("IA_BRIDGE_DEBUG")) fprintf(stderr, "latency %llu cycles, pc=0x%x sreg_i=%d\n", (unsigned long long)d, lat_pending_pc, avr->sreg[7]);
+  lat_n++;
+  lat_pending = 0;
+}
+
+static double lat_quantile(double q) {
+  uint64_t want = (uint64_t)(q * (double)lat_n + 0.999999), seen = 0;
+  for (int c = 0; c <= LAT_MAX; ++c) {
+    seen += lat_hist[c];
+    if (seen >= want && lat_hist[c]) return c / (FREQ / 1e6);
+  }
+  return 0;
+}
+
+static void report_latency(void) {
+  double mx = 0;
+  for (int c = LAT_MAX; c >= 0; --c) if (lat_hist[c]) { mx = c / (FREQ / 1e6); break; }
+  fprintf(ctl, "LATENCY n=%u p50_us=%.3f p99_us=%.3f p999_us=%.3f max_us=%.3f\n", lat_n, lat_quantile(0.5),
+          lat_quantile(0.99), lat_quantile(0.999), mx);
+  fflush(ctl);
+  memset(lat_hist, 0, sizeof lat_hist);
+  lat_n = 0;
+}
+
 /* SPMCSR = BLBSET|SPMEN makes the next LPM (within 3 cycles) read a fuse or the lock
  * byte instead of flash: patch that flash byte for those few cycles. */
 static void spmcsr_write(avr_t *a, avr_io_addr_t addr, uint8_t v, void *param) {
@@ -224,7 +279,9 @@ static void uart_out_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
   if (b == '\n') {
     line_pos = 0;
   } else {
-    if (line_pos == 2 && corrupt_next) {
+    if (line_pos < 2) line_head[line_pos] = (char)b;
+    if (line_pos == 2 && corrupt_next &&
+        (!corrupt_prefix[0] || (line_head[0] == corrupt_prefix[0] && (!corrupt_prefix[1] || line_head[1] == corrupt_prefix[1])))) {
       b ^= 0x01;
       corrupt_next = 0;
     }
@@ -263,13 +320,21 @@ static void edge(const char *name, int *state, uint32_t value) {
   fflush(ctl);
   update_drains();
 }
-static void hold_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
-  (void)irq; (void)param;
-  edge("HOLD", &hold_state, value);
+/* A channel is energised only when its pin is an output at the active level; an input
+ * (reset, bootloader) floats and the driver's gate resistor keeps it off. */
+static void recompute_channels(void) {
+  hold_ddr = (avr->data[0x2A] >> PIN_HOLD) & 1u;      /* DDRD */
+  hold_port = (avr->data[0x2B] >> PIN_HOLD) & 1u;     /* PORTD */
+  couple_ddr = (avr->data[0x24] >> PIN_COUPLE) & 1u;  /* DDRB */
+  couple_port = (avr->data[0x25] >> PIN_COUPLE) & 1u; /* PORTB */
+  edge("HOLD", &hold_state, (uint32_t)(hold_ddr && (hold_port != active_low)));
+  edge("COUPLE", &couple_state, (uint32_t)(couple_ddr && (couple_port != active_low)));
 }
-static void couple_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
-  (void)irq; (void)param;
-  edge("COUPLE", &couple_state, value);
+/* Port and direction changes of PD7/PB0; the registers are read back because a filtered
+ * IRQ keeps its value across an MCU reset and would swallow the first write after it. */
+static void pins_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
+  (void)irq; (void)value; (void)param;
+  recompute_channels();
 }
 
 /* ---- HX711: 80 samples/s, DOUT low when ready, MSB first on SCK rising edges ---- */
@@ -337,8 +402,17 @@ static void control(char *line) {
     ssize_t w = write(master_fd, line + 7, strlen(line + 7));
     w = write(master_fd, "\r\n", 2);
     (void)w;
+  } else if (!strcmp(line, "LATENCY")) {
+    report_latency();
+    return;
   } else if (!strcmp(line, "CORRUPT")) {
     corrupt_next = 1;
+    corrupt_prefix[0] = 0;
+  } else if (!strncmp(line, "CORRUPT ", 8)) {
+    corrupt_next = 1;
+    corrupt_prefix[0] = line[8];
+    corrupt_prefix[1] = line[8] ? line[9] : 0;
+    corrupt_prefix[2] = 0;
   } else if (!strcmp(line, "TIME")) {
     fprintf(ctl, "TIME sim_us=%llu wall_us=%llu true_us=%llu\n", (unsigned long long)sim_us(),
             (unsigned long long)wall_us(), (unsigned long long)true_us());
@@ -394,7 +468,8 @@ static void dtr_reset(void) {
   tcflush(master_fd, TCIOFLUSH);
   in_len = 0;
   avr_reset(avr);
-  hold_state = couple_state = 0; /* pins float, gate pull-downs turn the MOSFETs off */
+  hold_ddr = couple_ddr = hold_port = couple_port = 0; /* pins float, gate pull-downs turn the MOSFETs off */
+  recompute_channels();
   update_drains();
   if (!paused) { paused = 1; pause_began_ns = mono_ns(); }
   booting = 1;
@@ -436,6 +511,7 @@ int main(int argc, char **argv) {
     else if (!strcmp(argv[i], "--hx711")) hx_enabled = 1;
     else if (!strcmp(argv[i], "--dtr-reset") && i + 1 < argc) dtr_reset_ms = atoi(argv[++i]);
     else if (!strcmp(argv[i], "--clock-ppm") && i + 1 < argc) clock_ppm = atof(argv[++i]);
+    else if (!strcmp(argv[i], "--active-low")) active_low = 1;
     else if (!strcmp(argv[i], "--efuse") && i + 1 < argc) efuse_override = (int)strtol(argv[++i], NULL, 16);
     else if (!strcmp(argv[i], "--bootloader") && i + 1 < argc) {
       const char *b = argv[++i];
@@ -447,7 +523,7 @@ int main(int argc, char **argv) {
     else elf = argv[i];
   }
   if (!elf) {
-    fprintf(stderr, "usage: %s [--speed F] [--hx711] [--dtr-reset MS] [--bootloader none|stock|r2] [--clock-ppm P] [--efuse HEX] firmware.elf\n", argv[0]);
+    fprintf(stderr, "usage: %s [--speed F] [--hx711] [--dtr-reset MS] [--bootloader none|stock|r2] [--clock-ppm P] [--active-low] [--efuse HEX] firmware.elf\n", argv[0]);
     return 2;
   }
   signal(SIGPIPE, SIG_IGN);
@@ -506,10 +582,24 @@ int main(int argc, char **argv) {
   avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), uart_out_cb, NULL);
   avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON), uart_xon_cb, NULL);
   avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF), uart_xoff_cb, NULL);
-  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('D'), PIN_HOLD), hold_cb, NULL);
-  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), PIN_COUPLE), couple_cb, NULL);
+  {
+    avr_irq_t *watch[4] = {
+        avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('D'), PIN_HOLD),
+        avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), PIN_COUPLE),
+        avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('D'), IOPORT_IRQ_DIRECTION_ALL),
+        avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), IOPORT_IRQ_DIRECTION_ALL)};
+    for (int i = 0; i < 4; ++i) {
+      watch[i]->flags &= ~IRQ_FLAG_FILTERED;
+      avr_irq_register_notify(watch[i], pins_cb, NULL);
+    }
+  }
   avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('D'), PIN_HX_SCK), hx_sck_cb, NULL);
   avr_cycle_timer_register_usec(avr, 12500, hx_convert, NULL);
+  avr_irq_t *tick_irq = avr_get_interrupt_irq(avr, TICK_VECTOR);
+  if (tick_irq) {
+    avr_irq_register_notify(tick_irq + AVR_INT_IRQ_PENDING, tick_pending_cb, NULL);
+    avr_irq_register_notify(tick_irq + AVR_INT_IRQ_RUNNING, tick_running_cb, NULL);
+  }
 
   /* Idle inputs: e-stop healthy (NC closed = LOW), key off, button released, no HX711 data. */
   set_pin('D', PIN_ESTOP, 0);
@@ -532,7 +622,11 @@ int main(int argc, char **argv) {
       avr_cycle_count_t target = avr->cycle + slice;
       while (avr->cycle < target) {
         if (avr->pc == 0) {
-          if (!at_reset_vector) { at_reset_vector = 1; bootloader_handoff(); }
+          if (!at_reset_vector) {
+            at_reset_vector = 1;
+            bootloader_handoff();
+            recompute_channels(); /* any reset (watchdog, DTR) leaves the pins inputs */
+          }
         } else {
           at_reset_vector = 0;
         }

@@ -182,9 +182,8 @@ void Core::finish_record() {
   rec_.lc = lc_present_ && released_ && rec_.samples > 0 && lc_max_gap_ <= cfg_.lc_stale_ms;
   // Read-back: both drains went LOW while on and came back HIGH after the pull.
   rec_.rb = released_ && rb_on_ok_ && hold_fb_ && couple_fb_;
-  int64_t imp = lc_impulse_acc_ / 100;  // cN*ms -> mN*s
-  rec_.impulse_mns = imp > 2000000000LL ? 2000000000L : (imp < -2000000000LL ? -2000000000L : (int32_t)imp);
-  rec_.mean_cn = lc_above_n_ ? (int32_t)(lc_above_sum_ / lc_above_n_) : -1;
+  rec_.impulse_mns = lc_impulse_acc_ / 100;  // cN*ms -> mN*s
+  rec_.mean_cn = lc_above_n_ ? lc_above_sum_ / (int32_t)lc_above_n_ : -1;
   if (!rec_.lc) {
     rec_.peak_cn = rec_.onset_ms = rec_.end_ms = rec_.impulse_mns = rec_.mean_cn = -1;
     rec_.samples = 0;
@@ -386,37 +385,41 @@ uint16_t Core::cmd_set_lc_thresh(int32_t cn) {
   return OK;
 }
 
-void Core::force_sample(int32_t raw) {
+int32_t Core::scale_sample(int32_t raw) {
+  if (tare_left_) {
+    tare_sum_ += raw / 8;
+    if (--tare_left_ == 0) { lc_offset_ = tare_sum_; tared_ = true; }
+  }
+  int32_t delta = raw - lc_offset_;
+  if (delta > 20000000L) delta = 20000000L;  // |delta| * 100 stays inside 32 bits
+  if (delta < -20000000L) delta = -20000000L;
+  int32_t f = delta * 100 / lc_counts_per_n_;
+  if (f > IA_LC_MAX_CN) f = IA_LC_MAX_CN;
+  if (f < -IA_LC_MAX_CN) f = -IA_LC_MAX_CN;
+  return f;
+}
+
+void Core::record_force(int32_t cn) {
   if (lc_present_) {
     uint32_t gap = ms_ - lc_sample_ms_;
     if (lc_window_ && gap > lc_max_gap_) lc_max_gap_ = gap;
   }
   lc_present_ = true;
   lc_sample_ms_ = ms_;
-  if (tare_left_) {
-    tare_sum_ += raw / 8;
-    if (--tare_left_ == 0) { lc_offset_ = tare_sum_; tared_ = true; }
-  }
-  int32_t delta = raw - lc_offset_;
-  if (delta > 20000000L) delta = 20000000L;
-  if (delta < -20000000L) delta = -20000000L;
-  // 64-bit product: |delta| * 100 overflows 32 bits for no input, but keep the
-  // quotient in range for any calibration (|cal| >= 1).
-  int64_t f = (int64_t)delta * 100 / lc_counts_per_n_;
-  if (f > IA_LC_MAX_CN) f = IA_LC_MAX_CN;
-  if (f < -IA_LC_MAX_CN) f = -IA_LC_MAX_CN;
-  force_cn_ = (int32_t)f;
+  force_cn_ = cn;
   if (!lc_window_) return;
+  // |force| <= IA_LC_MAX_CN (1e6 cN) and the window is at most max_duration + released_ms
+  // (1.5 s), so the integral stays below 1.5e9 cN*ms: 32 bits suffice.
   uint32_t dt = ms_ - lc_last_ms_;
   lc_last_ms_ = ms_;
-  lc_impulse_acc_ += (int64_t)force_cn_ * (int64_t)dt;
+  lc_impulse_acc_ += force_cn_ * (int32_t)dt;
   if (rec_.samples < 0xFFFF) ++rec_.samples;
   if (force_cn_ > rec_.peak_cn) rec_.peak_cn = force_cn_;
   if (force_cn_ >= lc_thresh_cn_) {
     int32_t t = (int32_t)(ms_ - release_tick_);
     if (rec_.onset_ms < 0) rec_.onset_ms = t;
     rec_.end_ms = t;
-    if (lc_above_n_ < 0xFFFF) { lc_above_sum_ += force_cn_; ++lc_above_n_; }
+    if (lc_above_n_ < 2000) { lc_above_sum_ += force_cn_; ++lc_above_n_; }  // 2000 * 1e6 < 2^31
   }
 }
 

@@ -147,8 +147,13 @@ class Core {
   /** May the watchdog self-test run now (SAFE or ARMED)? */
   bool selftest_allowed() const { return state_ == ST_SAFE || state_ == ST_ARMED; }
 
-  /** One raw HX711 reading (interrupt masked). Marks the load cell present. */
-  void force_sample(int32_t raw);
+  /** One raw HX711 reading: scale_sample() then record_force() (host tests). */
+  void force_sample(int32_t raw) { record_force(scale_sample(raw)); }
+  /** Tare and scale one raw reading to centinewton. Main loop, interrupt NOT masked: it
+   *  touches only load-cell state the tick never writes (and a 32-bit division takes ~40 us). */
+  int32_t scale_sample(int32_t raw);
+  /** Record one scaled sample (interrupt masked). Marks the load cell live. */
+  void record_force(int32_t cn);
 
   // Event queue, drained by the main loop (interrupt masked).
   bool take_state_event(StateEvent& out);
@@ -186,6 +191,10 @@ class Core {
   bool led() const;
   bool buzzer() const;
   const Config& config() const { return cfg_; }
+#ifdef IA_HOST_TEST
+  /** Host tests only: drive the outputs behind the state machine's back (a bug the guard must catch). */
+  void test_force_outputs(bool hold, bool couple) { set_outputs(hold, couple); }
+#endif
 
  private:
   void set_outputs(bool hold, bool couple);
@@ -245,7 +254,7 @@ class Core {
   bool lc_cal_valid_ = false;
   int32_t lc_offset_ = 0;
   int32_t lc_counts_per_n_ = IA_LC_COUNTS_PER_N;
-  int64_t lc_above_sum_ = 0;
+  int32_t lc_above_sum_ = 0;
   uint16_t lc_above_n_ = 0;
   int32_t lc_thresh_cn_ = IA_LC_THRESH_CN;
   int32_t force_cn_ = 0;
@@ -253,7 +262,7 @@ class Core {
   int32_t tare_sum_ = 0;
   bool lc_window_ = false;
   uint32_t lc_last_ms_ = 0;
-  int64_t lc_impulse_acc_ = 0;
+  int32_t lc_impulse_acc_ = 0;
 
   // state event ring
   static const uint8_t kEvents = 8;

@@ -508,6 +508,20 @@ TEST(load_cell_scaling_has_no_overflow) {
   CHECK_EQ(r.core.cmd_set_lc_cal(-3), OK);
   r.core.force_sample(300);
   CHECK_EQ(r.core.force_cn(), -10000);
+  // a whole 1000 ms fire at full scale with 1 count/N: the integrals stay defined (UBSan build)
+  CHECK_EQ(r.core.cmd_set_lc_cal(1), OK);
+  r.key_on();
+  CHECK_EQ(r.core.cmd_arm(), OK);
+  auto full = []() { return (int32_t)8388607; };
+  run_with_samples(r, r.cfg.couple_settle_ms, full);
+  r.core.cmd_set_duration(1000);
+  CHECK_EQ(r.core.cmd_fire(), OK);
+  run_with_samples(r, 1000 + r.cfg.released_ms + 10, full);
+  FireRecord rec;
+  CHECK(r.core.take_fire_record(rec));
+  CHECK_EQ(rec.peak_cn, IA_LC_MAX_CN);
+  CHECK_EQ(rec.mean_cn, IA_LC_MAX_CN);
+  CHECK(rec.impulse_mns > 0);
 }
 
 TEST(indicators_follow_state) {
@@ -717,4 +731,21 @@ TEST(pending_record_is_never_overwritten) {
   CHECK(r.core.take_fire_record(rec));
   CHECK_EQ(rec.seq, 2);
   CHECK_EQ(rec.ticks, 300u);
+}
+
+TEST(guard_catches_an_output_on_in_the_wrong_state) {
+  struct Case { int where; bool hold, couple; Fault want; };
+  // SAFE with COUPLE on, SAFE with HOLD on, ARMED with HOLD on, RELEASED with COUPLE on
+  const Case cases[] = {{0, false, true, F_COUPLE_MAX}, {0, true, false, F_HOLD_MAX},
+                        {1, true, true, F_HOLD_MAX}, {4, false, true, F_COUPLE_MAX}};
+  for (const Case& c : cases) {
+    Rig r;
+    reach(r, c.where);
+    r.core.test_force_outputs(c.hold, c.couple);
+    CHECK(r.hal.hold == c.hold && r.hal.couple == c.couple);
+    r.tick();
+    CHECK_EQ(r.core.state(), ST_FAULT);
+    CHECK_EQ(r.core.fault(), c.want);
+    CHECK(!r.hal.hold && !r.hal.couple);
+  }
 }

@@ -54,7 +54,7 @@ TEST(hello_reports_versions_and_limits) {
   PRig t;
   std::string r = t.one("HELLO");
   CHECK(r.rfind("200 OK", 0) == 0);
-  CHECK_EQ(field(r, "proto"), "1");
+  CHECK_EQ(field(r, "proto"), "2");
   CHECK_EQ(field(r, "fw"), IA_FW_VERSION);
   CHECK_EQ(field(r, "min_ms"), "50");
   CHECK_EQ(field(r, "max_ms"), "1000");
@@ -208,7 +208,7 @@ TEST(banner_and_negative_numbers) {
   PRig t;
   t.proto.banner();
   std::vector<std::string> l = t.events();
-  CHECK(!l.empty() && l[0].rfind("!BOOT proto=1", 0) == 0);
+  CHECK(!l.empty() && l[0].rfind("!BOOT proto=2", 0) == 0);
   LineWriter w;
   w.i32(-2147483647 - 1).str(" ").i32(-5).str(" ").u32(4294967295u);
   CHECK_EQ(std::string(w.data(), w.size()), "-2147483648 -5 4294967295");

@@ -1,0 +1,226 @@
+"""The first screen of report.html answers the question: the decisive findings first.
+
+- the headline (:func:`sawbench.report.verdict_format.headline`) lists the rows with a
+  better side, smallest Holm p first, then one line for the rest;
+- a push comparison whose intervals are all unbounded says so in one short sentence;
+- in a real headless Chromium at 390 x 844 the first finding is on screen without
+  scrolling and the page never scrolls sideways (390, 768 and 1024 px);
+- trade-off panels keep long controller names whole.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+
+from sawbench.report import build_report_from_records, compute_metrics
+from sawbench.report.figures import controller_colours
+from sawbench.report.pushmodel import push_model_comparisons
+from sawbench.report.reasons import join_side_notes
+from sawbench.report.tradeoff import panel_data, panel_figure
+from sawbench.report.verdict import verdict_rows
+from sawbench.report.verdict_format import display_rows, finding_detail, headline, statement_head
+
+from .synth import _frame, campaign, push_records, rotation_records, walk_records
+from .verdict_fixture import CLOCK, ROWS, SINGLE
+
+UNBOUNDED = "{}: {} interval unbounded (Fieller: slope not clearly below zero)"
+LONG = "clock_with_a_rather_long_name"
+
+
+# -- the reason of a push comparison -----------------------------------------------------------
+
+
+def _shallow_push(controllers=("base", "quick"), counts=(2, 2, 1, 1), n=2,
+                  impulses=(10.0, 20.0, 30.0, 40.0)) -> pd.DataFrame:
+    """Two controllers with the same shallow survival curve: k of n survive at each impulse (+x)."""
+    rows = []
+    for ctrl in controllers:
+        for j, k in zip(impulses, counts):
+            for r in range(n):
+                rows.append(dict(campaign_id="c", trial_id=f"push-{ctrl}-{j:g}-r{r}", test="push", controller=ctrl,
+                                 source="sim", direction="+x", force_n=j * 10, duration_ms=100.0, impulse_ns=j,
+                                 status="done", fell=r >= k))
+    return _frame(rows)
+
+
+def test_a_fully_unbounded_pair_is_one_short_sentence():
+    records = _shallow_push()
+    # the premise, from the push model's own numbers: all four Fieller intervals are unbounded
+    m = push_model_comparisons(records).iloc[0]
+    for key in ("j50_a", "j90_a", "j50_b", "j90_b"):
+        assert np.isfinite(m[key]) and math.isnan(m[f"{key}_low"]) and math.isnan(m[f"{key}_high"]), key
+    assert 10 <= m["j50_a"] <= 40  # inside the tested impulses: no extrapolation note
+    row = next(r for r in verdict_rows(records) if r["metric"] == "push_impulse_tolerance")
+    assert row["reason"] == "J50 and J90 Fieller intervals unbounded for base and quick (slope not clearly below zero)"
+    assert ";" not in row["reason"] and len(row["reason"]) < 100
+
+
+def test_side_notes_are_condensed_but_nothing_is_lost():
+    a = "; ".join([UNBOUNDED.format("hardware", "J50"), "hardware: fitted J90 is below zero impulse (-20.1 N·s): "
+                   "not given", "hardware: J50 extrapolated beyond the tested impulses (15.8-42.8 N·s)"])
+    b = "; ".join([UNBOUNDED.format("sim", "J50"), UNBOUNDED.format("sim", "J90")])
+    assert join_side_notes(a, b, sides=("hardware", "sim")) == (
+        "J50 Fieller interval unbounded for hardware (slope not clearly below zero); "
+        "J50 and J90 Fieller intervals unbounded for sim (slope not clearly below zero); "
+        "hardware: fitted J90 is below zero impulse (-20.1 N·s): not given; "
+        "hardware: J50 extrapolated beyond the tested impulses (15.8-42.8 N·s)")
+    # the same note on both sides is said once, naming both; a note without a side stays as it is
+    clipped = "{}: J90 interval lower bound clipped to 0 N·s"
+    assert join_side_notes(clipped.format("a"), clipped.format("b") + "; b did not fall at any tested impulse",
+                           sides=("a", "b")) == ("a and b: J90 interval lower bound clipped to 0 N·s; "
+                                                 "b did not fall at any tested impulse")
+    assert join_side_notes("", None) is None
+
+
+# -- the headline ------------------------------------------------------------------------------
+
+
+def test_headline_lists_decisive_rows_strongest_evidence_first():
+    h = headline(ROWS)
+    # two rows name a better side: +y (Holm p 4e-5) before +x (Holm p 0.012)
+    assert [f["head"] for f in h["findings"]] == [
+        "single_contact withstands 1.8x the sideways impulse of clock",
+        "single_contact withstands 2x the forward impulse of clock"]
+    assert [f["holm"] for f in h["findings"]] == ["Holm p < 0.001", "Holm p = 0.012"]
+    assert h["findings"][0]["detail"] == "95 % CI 1.6–2" and h["findings"][1]["detail"] == "95 % CI 1.1–∞"
+    assert h["no_difference"] == "No detectable difference in 1 other comparison: velocity 1 m/s."
+    assert h["undefined"] == "1 comparison could not be made (the table says why): rotation drift 5 s."
+    # each finding links to its row in the table (metric order: +y is row 0, +x row 1)
+    anchors = {r["group"]: r["anchor"] for r in display_rows(ROWS)}
+    assert [f["anchor"] for f in h["findings"]] == [anchors["+y"], anchors["+x"]]
+    # weaker evidence moves a row down, whatever its place in the table
+    swapped = [dict(ROWS[0], p_value_holm=0.03), dict(ROWS[1], p_value_holm=0.001)] + ROWS[2:]
+    assert [f["anchor"] for f in headline(swapped)["findings"]] == [anchors["+x"], anchors["+y"]]
+
+
+def test_finding_detail_is_oriented_to_the_better_side():
+    # b better on a ratio: a / b = 0.5 (0.4-0.625), so b withstands 2x (1/0.625 = 1.6 to 1/0.4 = 2.5)
+    row = {"effect": "ratio", "a": SINGLE, "b": CLOCK, "better": CLOCK, "estimate": 0.5, "ci_low": 0.4,
+           "ci_high": 0.625}
+    assert finding_detail(row) == "95 % CI 1.6–2.5"
+    # lower energy is better: a - b = -22.6 J/m (-28.3 to -17.0), a is 23 J/m cheaper (17 to 28)
+    energy = {"metric": "energy_j_per_m", "effect": "difference", "unit": "J/m", "a": "base (sim)",
+              "b": "quick (sim)", "better": "base (sim)", "estimate": -22.6, "ci_low": -28.3, "ci_high": -17.0}
+    assert finding_detail(energy) == "by 23 J/m (95 % CI 17 to 28)"
+    success = dict(energy, metric="push_success", unit="", estimate=0.12, ci_low=0.02, ci_high=0.21)
+    assert finding_detail(success) == "by 0.12 in success rate (95 % CI 0.02 to 0.21)"
+
+
+def test_statement_head_keeps_side_labels_in_parentheses():
+    assert statement_head("clock (hardware) walks closer to the 1 m/s command than clock (sim) "
+                          "(1.00 vs 0.958 m/s; 0.042 m/s closer, 0.023 to 0.061, Welch p < 0.001)") == \
+        "clock (hardware) walks closer to the 1 m/s command than clock (sim)"
+    assert statement_head("a has lower drift (5 s) than b (0.026 vs 0.048 m, Welch p = 0.0031)") == \
+        "a has lower drift (5 s) than b"
+    assert statement_head("no parenthesis") == "no parenthesis"
+
+
+def test_headline_names_the_source_when_the_verdict_holds_several():
+    rows = [dict(ROWS[0]), dict(ROWS[0], a="single_contact (hardware)", b="clock (hardware)",
+                                better="single_contact (hardware)", p_value_holm=0.5)]
+    assert [f["where"] for f in headline(rows)["findings"]] == ["sim", "hardware"]
+    assert [f["weak"] for f in headline(rows)["findings"]] == [False, True]
+    assert headline(ROWS)["findings"][0]["where"] == ""  # one source: no tag
+
+
+# -- in a real browser ---------------------------------------------------------------------------
+
+
+def _synthetic_campaign() -> pd.DataFrame:
+    """base walks on the command and cheaper; the long-named controller walks slower, costs more.
+
+    Pushes: the same curve for both (+y), and in +x one too shallow for bounded intervals.
+    """
+    rng = np.random.default_rng(12)
+    ctrls = {"base": 1.0, LONG: 0.93}
+    return campaign(
+        push_records(rng, {"base": 45.0, LONG: 45.0}, directions=("+y",)), _shallow_push(("base", LONG)),
+        rotation_records(rng, {"base": (2.0, 0.05), LONG: (2.0, 0.05)}),
+        walk_records(rng, ctrls, work_j_per_m={"base": 170.0, LONG: 195.0}, trials=6))
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    return build_report_from_records(_synthetic_campaign(), tmp_path_factory.mktemp("first-screen") / "rep",
+                                     formats=("png",))
+
+
+def _strongest(rows: list[dict]) -> dict:
+    """The decisive row with the smallest Holm p (then raw p), picked from summary.json by hand."""
+    decisive = [r for r in rows if r["better"] is not None]
+    return min(decisive, key=lambda r: (r["p_value_holm"], r["p_value"]))
+
+
+@pytest.mark.browser
+def test_first_finding_is_on_the_phone_screen_and_nothing_scrolls_sideways(browser, report):
+    rows = json.loads(report.summary.read_text())["verdict"]
+    strongest = _strongest(rows)
+    assert strongest["metric"] in ("velocity_m_s", "energy_j_per_m", "cost_of_transport")  # the known effects
+    page = browser.new_page(viewport={"width": 390, "height": 844})
+    page.goto(report.html.as_uri())
+    first = page.evaluate("""() => {
+      const li = document.querySelector('#headline ol.findings li');
+      const r = li.getBoundingClientRect();
+      return {head: li.querySelector('.head').innerText, top: r.top, bottom: r.bottom, scrollY: window.scrollY,
+              height: window.innerHeight, width: document.documentElement.scrollWidth};
+    }""")
+    assert first["scrollY"] == 0 and 0 <= first["top"] and first["bottom"] <= first["height"], first
+    # the statement of that row up to its parenthesis of numbers (controller pairs: plain names)
+    assert first["head"] == strongest["statement"].split(" (")[0]
+    assert first["width"] <= 390
+    # the wide tables scroll inside their own box, at tablet widths too
+    for width, height in ((768, 1024), (1024, 768)):
+        page.set_viewport_size({"width": width, "height": height})
+        assert page.evaluate("document.documentElement.scrollWidth") <= width
+    assert page.evaluate("""() => Array.from(document.querySelectorAll('section:not(#verdict) table'))
+        .every(t => t.parentElement.classList.contains('table-scroll'))""")
+    page.close()
+
+
+@pytest.mark.browser
+def test_a_reason_is_one_line_until_opened(browser, report):
+    page = browser.new_page(viewport={"width": 390, "height": 844})
+    page.goto(report.html.as_uri())
+    sizes = page.evaluate("""() => {
+      const d = Array.from(document.querySelectorAll('#verdict details.reason'))
+        .sort((x, y) => y.innerText.length - x.innerText.length)[0];
+      const s = d.querySelector('summary');
+      const line = parseFloat(getComputedStyle(s).lineHeight);
+      const closed = s.getBoundingClientRect().height;
+      d.open = true;
+      return {line: line, closed: closed, open: s.getBoundingClientRect().height, text: s.innerText};
+    }""")
+    assert len(sizes["text"]) > 60, sizes  # a reason too long for one line at 390 px
+    assert sizes["closed"] <= 1.5 * sizes["line"] < sizes["open"], sizes
+    page.close()
+
+
+# -- trade-off panels ------------------------------------------------------------------------------
+
+
+def test_long_controller_names_are_not_cut_in_trade_off_panels():
+    records = _synthetic_campaign()
+    metrics = compute_metrics(records)
+    points = panel_data(metrics)
+    colours = controller_colours(records["controller"].unique())
+    for names, place in (({}, "below"), ({(LONG, "sim"): "lc (sim)"}, "beside")):
+        fig = panel_figure(points, "velocity_m_s", colours, names)
+        fig.canvas.draw()
+        legend = (fig.legends or [fig.axes[0].get_legend()])[0]
+        texts = [t.get_text() for t in legend.get_texts()]
+        assert texts == ["base (sim)", names.get((LONG, "sim"), f"{LONG} (sim)")]
+        box, axes = legend.get_window_extent(), fig.axes[0].get_window_extent()
+        assert fig.bbox.x0 - 1 <= box.x0 and box.x1 <= fig.bbox.x1 + 1 and box.y0 >= fig.bbox.y0 - 1
+        for t in legend.get_texts():  # every label ends inside the figure
+            assert t.get_window_extent().x1 <= fig.bbox.x1 + 1, t.get_text()
+        if place == "below":
+            assert box.y1 <= axes.y0
+        else:
+            assert box.x0 >= axes.x1
+        plt.close(fig)
