@@ -99,13 +99,19 @@ class RecordConflict(StoreError):
             "review the current record and correct it with a reason if needed")
 
 
+def files_sha256(files: Iterable[Path]) -> str:
+    """SHA-256 (hex) of the files' bytes in order; for a single file, the file's own hash."""
+    h = hashlib.sha256()
+    for f in files:
+        with open(f, "rb") as fh:
+            for chunk in iter(lambda: fh.read(1 << 22), b""):
+                h.update(chunk)
+    return h.hexdigest()
+
+
 def sha256_file(path: Path) -> str:
     """Hex sha256 of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
+    return files_sha256([path])
 
 
 def log_store_path(src: Path, digest: str) -> str:
@@ -269,20 +275,31 @@ class Store:
             raise
         return records
 
-    def store_log(self, path: str | Path) -> tuple[str, str, bool]:
-        """Copy a log file into ``logs/`` under its sha256.
+    def store_log(self, path: str | Path, files: list[Path] | None = None) -> tuple[str, str, bool]:
+        """Copy a log into ``logs/`` under its sha256.
 
-        Returns (sha256, path relative to the campaign, whether the copy is new).
+        ``path`` is a file, or a folder whose log is ``files`` (in order; e.g. a roadrunner
+        log's ``logdata_part<k>.pkl`` parts): those are copied into ``logs/<sha256>/`` and
+        the digest is over their bytes in that order. Returns (sha256, path relative to the
+        campaign, whether the copy is new).
         """
         src = Path(path)
-        digest = sha256_file(src)
+        parts = list(files) if files is not None else ([] if src.is_dir() else [src])
+        if not parts:
+            raise StoreError(f"{src}: a folder log needs the list of its files")
+        digest = files_sha256(parts)
         rel = log_store_path(src, digest)
         dest = self.folder / rel
         if dest.exists():
             return digest, rel, False
-        dest.parent.mkdir(exist_ok=True)
+        dest.parent.mkdir(parents=True, exist_ok=True)
         tmp = dest.with_name(dest.name + ".part")
-        shutil.copyfile(src, tmp)
+        if src.is_dir():
+            tmp.mkdir(exist_ok=True)
+            for f in parts:
+                shutil.copyfile(f, tmp / Path(f).name)
+        else:
+            shutil.copyfile(src, tmp)
         tmp.replace(dest)
         return digest, rel, True
 

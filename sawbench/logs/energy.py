@@ -9,6 +9,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from ..errors import ValidationError
+from ..store import files_sha256  # noqa: F401 (the one hash of a log's files, re-exported)
 from .formats import LogFormat, load_log_format
 from .motorlog import MotorLog
 from .readers import log_kind, read_motor_log, read_roadrunner_log
@@ -68,16 +69,6 @@ def parse_window(text: str, field: str = "--window") -> tuple[float, float]:
     if not end > start:
         raise ValidationError(f"{field}: END must be after START, got {text!r}")
     return start, end
-
-
-def files_sha256(files: list[Path]) -> str:
-    """SHA-256 (hex) of the files' bytes in order; for a single file, the file's own hash."""
-    digest = hashlib.sha256()
-    for f in files:
-        with open(f, "rb") as fh:
-            while chunk := fh.read(1 << 22):
-                digest.update(chunk)
-    return digest.hexdigest()
 
 
 def _bag_motor_log(path: str | Path, fmt: LogFormat | None) -> MotorLog:

@@ -87,7 +87,8 @@ def _vector(path: Path, where: str, values) -> np.ndarray:
     return arr
 
 
-def _part_files(path: Path) -> list[Path]:
+def part_files(path: Path) -> list[Path]:
+    """The logdata_part<k>.pkl files of a roadrunner log (a file, or its folder), in part order."""
     if path.is_file():
         return [path]
     if not path.is_dir():
@@ -162,7 +163,7 @@ def read_roadrunner_log(path_or_dir: str | Path, walk_threshold: float = 1e-3) -
     walking window must be given.
     """
     path = Path(path_or_dir)
-    files = _part_files(path)
+    files = part_files(path)
     parts, motors = [], None
     for f in files:
         part = _read_part(f, motors)

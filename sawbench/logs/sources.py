@@ -118,3 +118,12 @@ def read_log_data(path: str | Path, fmt: LogFormat | str | Path | None = None, *
 def stored_log_path(path: str | Path) -> Path:
     """The file the campaign keeps a copy of for ``path`` (a rosbag2 folder: its storage file)."""
     return resolve_bag(path) if is_bag(path) else Path(path)
+
+
+def stored_log_files(path: str | Path) -> list[Path] | None:
+    """The files of a folder log, in the order its hash covers them (None for a single file)."""
+    p = stored_log_path(path)
+    if not p.is_dir():
+        return None
+    from .roadrunner import part_files
+    return part_files(p)

@@ -15,6 +15,7 @@ as :class:`Entry` objects. :func:`write_entries` then, for all of them alike:
 """
 from __future__ import annotations
 
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Collection, Mapping
@@ -187,8 +188,7 @@ def write_entries(campaign: Campaign, entries: list[Entry], *, source: str = "ha
     try:
         stored = store.append_many(records, expected_version=expected or None, derive=derive)
     except BaseException:
-        for path in copies:
-            path.unlink(missing_ok=True)
+        _remove(copies)
         raise
     return WriteResult(records=stored[:len(records)], not_run=stored[len(records):])
 
@@ -200,17 +200,25 @@ def _copy_logs(store: Store, entries: list[Entry], records: list[Record]) -> lis
         for e, rec in zip(entries, records):
             if e.log is None:
                 continue
-            from ..logs.sources import stored_log_path
-            digest, rel, is_new = store.store_log(stored_log_path(e.log))
+            from ..logs.sources import stored_log_files, stored_log_path
+            digest, rel, is_new = store.store_log(stored_log_path(e.log), stored_log_files(e.log))
             if is_new:
                 new.append(store.folder / rel)
             if digest != getattr(rec, "log_sha256", None):
                 raise ValidationError(f"{e.log}: the file changed while it was read; try again")
     except BaseException:
-        for path in new:
-            path.unlink(missing_ok=True)
+        _remove(new)
         raise
     return new
+
+
+def _remove(paths: list[Path]) -> None:
+    """Remove log copies (files, or folders of a folder log) this write made."""
+    for path in paths:
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
 
 
 def record_trial(campaign: Campaign, trial_id: str, values: Mapping[str, Any], *, source: str = "hardware",

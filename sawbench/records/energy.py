@@ -45,14 +45,14 @@ def log_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tupl
     from ..logs import load_log_format, measure_rotation, measure_walk, read_log_data
 
     if not (trial.is_walk or trial.test == "rotation"):
-        raise ValidationError(f"--log: trial {trial.trial_id} is a {trial.test} trial; energy is measured on walks, "
+        raise ValidationError(f"log: trial {trial.trial_id} is a {trial.test} trial; energy is measured on walks, "
                               "rotation and drift on rotations, distance on walks")
     fmt = load_log_format(log_format) if log_format else None
     has_pose = fmt is not None and fmt.pose is not None
     energy = _energy_protocol(campaign, trial) if trial.is_walk else None
     if not has_pose:
         if trial.test == "rotation":
-            raise ValidationError(f"--log: trial {trial.trial_id} is a rotation; its log needs a pose source "
+            raise ValidationError(f"log: trial {trial.trial_id} is a rotation; its log needs a pose source "
                                   "(pose: in the --log-format YAML, see docs/logs.md)")
         if energy is None:
             raise ValidationError(f"log: trial {trial.trial_id} does not measure energy (the campaign has no energy "

@@ -61,7 +61,7 @@ def import_results(campaign: Campaign, csv_path: str | Path, *, operator: str | 
                 continue
             tid = (row.get("trial_id") or "").strip()
             values = {k: v for k, v in row.items() if (k in _MEASURES or k in TEXT_FIELDS) and k not in LOG_INPUTS}
-            log_text, window_text = ((row.get(k) or "").strip() for k in LOG_INPUTS)
+            log_text, window_text, format_text = ((row.get(k) or "").strip() for k in LOG_INPUTS)
             if not log_text and not any((values.get(k) or "").strip() for k in _MEASURES):
                 continue
             if tid in seen:
@@ -78,7 +78,7 @@ def import_results(campaign: Campaign, csv_path: str | Path, *, operator: str | 
                 if stray:
                     raise ValidationError(f"column(s) {', '.join(stray)} do not apply to a {test} trial")
                 entry = Entry(tid, relevant, reason=reason, where=f"{path}:{line}", **_log_inputs(path, log_text,
-                                                                                                window_text))
+                                                                                                window_text, format_text))
                 if entry.log is None and _unchanged(campaign, entry, current.get(tid)):
                     unchanged.append(tid)
                     continue
@@ -123,17 +123,22 @@ def _unchanged(campaign: Campaign, entry: Entry, current) -> bool:
     return all(old.get(k) == new.get(k) for k in keys if k in entry.values or k == "status")
 
 
-def _log_inputs(csv_path: Path, log_text: str, window_text: str) -> dict:
-    """The log and window of a row (the log's path relative to the CSV file's folder)."""
+def _log_inputs(csv_path: Path, log_text: str, window_text: str, format_text: str) -> dict:
+    """The log, window and log format of a row (paths relative to the CSV file's folder)."""
     if not log_text:
-        if window_text:
-            raise ValidationError("log_window_s: given without a log")
+        if window_text or format_text:
+            raise ValidationError("log_window_s and log_format: given without a log")
         return {}
-    log = Path(log_text)
-    log = log if log.is_absolute() else csv_path.parent / log
-    if not log.is_file():
-        raise ValidationError(f"log: no such file {log}")
-    return {"log": log, "window_s": parse_log_window(window_text)}
+
+    def resolve(text: str, column: str) -> Path:
+        p = Path(text)
+        p = p if p.is_absolute() else csv_path.parent / p
+        if not p.exists():
+            raise ValidationError(f"{column}: no such file or folder {p}")
+        return p
+
+    return {"log": resolve(log_text, "log"), "window_s": parse_log_window(window_text),
+            "log_format": resolve(format_text, "log_format") if format_text else None}
 
 
 def _known_columns() -> set[str]:

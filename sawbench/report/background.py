@@ -69,8 +69,11 @@ class Background:
 
 def _child(conn, fn: Callable[[], Any]) -> None:
     # fresh stream objects: a parent thread may have held the old ones' locks at the fork
-    sys.stdout = open(os.dup(1), "w", closefd=True)  # noqa: SIM115 -- lives as long as the child
-    sys.stderr = open(os.dup(2), "w", closefd=True)  # noqa: SIM115
+    for name, fd in (("stdout", 1), ("stderr", 2)):
+        try:
+            setattr(sys, name, open(os.dup(fd), "w", closefd=True))  # noqa: SIM115 -- lives as long as the child
+        except OSError:  # no such descriptor (a detached process): keep what there is
+            pass
     try:
         out = ("ok", fn())
     except BaseException as exc:  # noqa: BLE001 -- sent to the parent and raised there

@@ -142,10 +142,11 @@ def _union(names_per_test) -> list[str]:
 OUTCOME_FIELDS: dict[str, list[str]] = {t: entered_names(t) for t in TESTS}
 #: Every outcome column of a record (entered and derived), over all tests, in declaration order.
 OUTCOME_COLUMNS: list[str] = _union([f.name for f in fields_of(t)] for t in TESTS)
-#: Inputs of an entry that are not record fields: a walk's motor log (a path, relative to the
-#: CSV file in an import) and its walking window START:END in seconds (blank: from the log's
-#: command column); the write path computes the energy fields from them.
-LOG_INPUTS: tuple[str, ...] = ("log", "log_window_s")
+#: Inputs of an entry that are not record fields: a trial's log (a path, relative to the CSV
+#: file in an import), its window START:END in seconds (blank: from the log's command column or
+#: topic) and the log-format YAML describing its layout, topics or pose source (a path, relative
+#: likewise); the write path measures the outcomes from them.
+LOG_INPUTS: tuple[str, ...] = ("log", "log_window_s", "log_format")
 #: Columns of the results.csv template that `record --import` reads back.
 RESULT_COLUMNS: list[str] = (["trial_id", "test", "controller", "condition_id", "repeat", "status"]
                              + _union(OUTCOME_FIELDS[t] for t in TESTS) + ["operator", "notes"] + list(LOG_INPUTS))

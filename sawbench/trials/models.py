@@ -138,7 +138,18 @@ class PushRecord(RecordBase):
                                                  hint="why the load-cell fields are empty", entered=False)
 
 
-class RotationRecord(RecordBase):
+class LoggedRecord(RecordBase):
+    """Fields of a record whose outcomes may be measured from a log (rotation and walk trials)."""
+
+    log_sha256: Optional[str] = outcome(label="Log sha256", entered=False)
+    log_file: Optional[str] = outcome(label="Log copy in the campaign", entered=False)
+    window_s: Optional[tuple[float, float]] = outcome(label="Window of the log", unit="s",
+                                                      hint="the command's start and end in the log's seconds",
+                                                      entered=False)
+    log_method: Optional[str] = outcome(label="How the log was measured", entered=False)
+
+
+class RotationRecord(LoggedRecord):
     """Outcome of a rotation trial: angular error (actual - commanded) and drift."""
 
     test: Literal["rotation"] = "rotation"
@@ -151,10 +162,6 @@ class RotationRecord(RecordBase):
     drift_m: Optional[float] = outcome(label="Drift of the furthest foot outside the circle", unit="m",
                                        hint="0 if inside", ask="required", required_for=("rotation",),
                                        suspicious_above=5.0, tolerance=0.02, ge=0)
-    log_sha256: Optional[str] = outcome(label="Log sha256", entered=False)
-    log_file: Optional[str] = outcome(label="Log copy in the campaign", entered=False)
-    window_s: Optional[tuple[float, float]] = outcome(label="Rotation window of the log", unit="s", entered=False)
-    log_method: Optional[str] = outcome(label="How the log was measured", entered=False)
 
     @field_validator("angle_error_deg", "actual_rotation_deg", "drift_m")
     @classmethod
@@ -165,7 +172,7 @@ class RotationRecord(RecordBase):
 
 
 
-class WalkRecord(RecordBase):
+class WalkRecord(LoggedRecord):
     """Outcome of a walk (velocity and/or energy trial)."""
 
     test: Literal["velocity", "energy"] = "velocity"
@@ -179,10 +186,6 @@ class WalkRecord(RecordBase):
                                                required_for=("energy",), ge=0, le=1e7)
     work_definition: Optional[str] = outcome(label="Work definition", hint="how the work was computed from the log",
                                              entered=False)
-    log_sha256: Optional[str] = outcome(label="Log sha256", entered=False)
-    log_file: Optional[str] = outcome(label="Log copy in the campaign", entered=False)
-    window_s: Optional[tuple[float, float]] = outcome(label="Walking window of the log", unit="s", entered=False)
-    log_method: Optional[str] = outcome(label="How the log was measured", entered=False)
 
     @field_validator("distance_m", "lateral_offset_m", "positive_work_j")
     @classmethod

@@ -221,3 +221,16 @@ def test_a_typed_angle_error_is_compared_with_the_logged_rotation(tmp_path, camp
     assert rec.angle_error_deg == round(error + 1, 2) and rec.actual_rotation_deg is None
     assert "within 2" in rec.notes
     assert rec.drift_m == pytest.approx(expected["drift_m"], abs=1e-9)
+
+
+def test_an_import_row_takes_a_bag_folder_and_its_log_format(tmp_path, campaign):
+    bag, expected = _walk_bag(tmp_path)
+    fmt = _yaml(tmp_path, TOPICS_YAML)
+    filled = tmp_path / "filled.csv"
+    filled.write_text(f"trial_id,log,log_format\n{WALK_TRIAL},{bag.name},{fmt.name}\n")  # relative to the CSV
+    from sawbench.records import import_results
+    import_results(campaign, filled)
+    with Store.open(campaign.path) as st:
+        rec = st.latest(WALK_TRIAL)
+    assert rec.distance_m == pytest.approx(expected["distance_m"], abs=1e-9)
+    assert rec.positive_work_j == pytest.approx(expected["positive_work_j"], rel=1e-4)

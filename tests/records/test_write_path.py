@@ -148,5 +148,25 @@ def test_the_import_takes_logs_relative_to_the_csv(tmp_path):
                    "velocity-a-1mps-0mps-10s-r4,9.5,l.csv,4:1\n")
     with pytest.raises(ValidationError) as exc:
         import_results(c, bad)
-    assert "bad.csv:2" in exc.value.problems[0] and "no such file" in exc.value.problems[0]
+    assert "bad.csv:2" in exc.value.problems[0] and "no such file or folder" in exc.value.problems[0]
     assert "bad.csv:3" in exc.value.problems[1] and "END must be after START" in exc.value.problems[1]
+
+
+def test_a_roadrunner_log_folder_is_recorded_and_copied_whole(tmp_path):
+    """The documented folder form of --log: its parts are hashed in order and copied into logs/<sha256>/."""
+    import hashlib
+
+    from logs.logfixtures import roadrunner_parts
+
+    from sawbench.campaign import plan_campaign
+    from sawbench.logs import compute_energy
+    c = plan_campaign([PROTOCOLS / "velocity.yaml", PROTOCOLS / "energy.yaml"], ["a"], tmp_path / "c")
+    roadrunner_parts(tmp_path / "run", walk_s=(1.0, 3.0))
+    expected = compute_energy(tmp_path / "run")
+    rec = write_entries(c, [Entry("velocity-a-1mps-0mps-10s-r1", {"distance_m": "9.5"}, log=tmp_path / "run")]).records[0]
+    assert rec.positive_work_j == pytest.approx(expected.work_j, rel=1e-12)
+    whole = b"".join((tmp_path / "run" / f"logdata_part{k}.pkl").read_bytes() for k in (0, 1))
+    assert rec.log_sha256 == hashlib.sha256(whole).hexdigest()
+    copy = c.path / rec.log_file
+    assert copy.is_dir() and sorted(p.name for p in copy.iterdir()) == ["logdata_part0.pkl", "logdata_part1.pkl"]
+    assert compute_energy(copy).work_j == pytest.approx(expected.work_j, rel=1e-12)  # the copy reads the same
