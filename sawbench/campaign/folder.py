@@ -28,6 +28,7 @@ from .. import __version__
 from ..errors import CampaignError, ValidationError
 from ..protocols import Protocol, load_protocol, protocol_from_data, protocol_hash
 from ..protocols.models import PROTOCOL_SCHEMA_VERSION
+from ..outputs import refuse_foreign, write_manifest
 from ..store import STORE_FILE, Store
 from ..trials.fields import RESULT_COLUMNS
 from ..trials.trial import SCHEDULE_COLUMNS, Trial
@@ -141,6 +142,7 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
         if not (out / "campaign.yaml").exists():
             raise CampaignError(f"{out} is not a campaign folder; refusing to replace it even with --force")
         _refuse_if_recorded(out)
+        refuse_foreign(out)
 
     rows = build_schedule(loaded, controllers, seed)
     meta = {
@@ -165,6 +167,7 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
         campaign = load_campaign(tmp)
         from .sheets import write_sheets
         write_sheets(campaign, tmp / "sheets")
+        write_manifest(tmp, [p for p in tmp.rglob("*") if p.is_file() and not p.name.startswith("store.sqlite-")])
         if out.exists():
             # move the old folder aside first: at every moment one complete campaign exists
             old = out.with_name(f".{out.name}.replaced-{uuid.uuid4().hex[:8]}")

@@ -16,10 +16,12 @@ def register(app: typer.Typer) -> None:
     def export(campaign_dir: Path = typer.Argument(..., help="Campaign folder."),
                format: str = typer.Option("csv", "--format", "-f", help="csv, parquet or jsonl."),
                out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output file (default: in the campaign)."),
-               all_versions: bool = typer.Option(False, "--all-versions", help="Every version, not only current.")):
+               all_versions: bool = typer.Option(False, "--all-versions", help="Every version, not only current."),
+               overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing output file (never "
+                                                                         "one of the campaign's own files).")):
         """Export the records: the schedule joined with each trial's current record (or every version).
 
         Example: `sawbench export out/c --format parquet`
         """
-        path = export_records(campaign_dir, format, out, all_versions)
+        path = export_records(campaign_dir, format, out, all_versions, overwrite=overwrite)
         typer.echo(f"wrote {path}")

@@ -11,6 +11,7 @@ import sys
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from .. import __version__
 from ..errors import SawbenchError
@@ -69,11 +70,13 @@ def main(argv: list[str] | None = None) -> None:
             return
         raise
     except SawbenchError as exc:
-        err_console.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
+        # the message quotes user input (values, ids, paths): printed as text, never as markup
+        err_console.print(f"[bold red]error:[/] {escape(str(exc))}", markup=True, highlight=False, soft_wrap=True)
         sys.exit(exc.exit_code)
     except OSError as exc:  # a path the user named: missing, a directory, not writable, ...
         where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
-        err_console.print(f"[bold red]error:[/] {exc.strerror or exc}{where}", markup=True, highlight=False)
+        err_console.print(f"[bold red]error:[/] {escape(str(exc.strerror or exc) + where)}", markup=True,
+                          highlight=False)
         sys.exit(2)
 
 

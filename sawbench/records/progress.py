@@ -7,6 +7,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..errors import ValidationError
+from ..outputs import check_output
 from ..store import Store
 from ..trials.fields import PROGRESS_STATUSES
 from .frame import load_records
@@ -28,7 +29,7 @@ def progress_table(campaign_dir: str | Path) -> pd.DataFrame:
 
 
 def export_records(campaign_dir: str | Path, fmt: str, out: str | Path | None = None,
-                   all_versions: bool = False) -> Path:
+                   all_versions: bool = False, overwrite: bool = False) -> Path:
     """Write the records (current, or every version) as CSV, Parquet or JSON Lines.
 
     Current records are joined with the schedule (the columns of
@@ -39,7 +40,7 @@ def export_records(campaign_dir: str | Path, fmt: str, out: str | Path | None = 
         raise ValidationError(f"--format: expected one of {', '.join(EXPORT_FORMATS)}, got {fmt!r}")
     campaign_dir = Path(campaign_dir)
     suffix = "_history" if all_versions else ""
-    out = Path(out) if out else campaign_dir / f"records{suffix}.{fmt}"
+    out = check_output(Path(out) if out else campaign_dir / f"records{suffix}.{fmt}", overwrite=overwrite)
     if all_versions:
         with Store.open(campaign_dir) as store:
             rows = [json.loads(p) for (p,) in store._conn.execute("SELECT payload FROM records ORDER BY seq")]

@@ -1,0 +1,84 @@
+"""Where commands may write: never over a campaign's own files, over another file only when asked.
+
+Every command that writes a file the user names (``export --out``, ``schema --out``) checks
+it with :func:`check_output` first. ``plan --force`` replaces a planned campaign only when
+everything in the folder is what ``plan`` wrote (listed in the folder's manifest), so a
+user's own files in it are never deleted.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .errors import CampaignError, ValidationError
+
+#: The files of a campaign folder that hold its definition and its data.
+CAMPAIGN_FILES = ("campaign.yaml", "schedule.csv", "results.csv", "store.sqlite", "store.sqlite-wal",
+                  "store.sqlite-shm")
+#: The list of the files ``plan`` wrote, kept in the campaign folder.
+MANIFEST = ".sawbench-plan"
+
+
+def campaign_of(path: Path) -> Path | None:
+    """The campaign folder ``path`` lies in (the nearest folder with a campaign.yaml), if any."""
+    for folder in Path(path).resolve().parents:
+        if (folder / "campaign.yaml").is_file():
+            return folder
+    return None
+
+
+def check_output(path: str | Path, *, overwrite: bool = False, flag: str = "--overwrite") -> Path:
+    """Refuse to write ``path`` over a campaign's own file, a folder, or (unless ``overwrite``) a file.
+
+    Raises :class:`ValidationError` naming the file and what to do instead.
+    """
+    p = Path(path)
+    folder = campaign_of(p)
+    if folder is not None:
+        rel = p.resolve().relative_to(folder)
+        if str(rel) in CAMPAIGN_FILES or rel.parts[0] in ("logs", "sheets") or rel.name == MANIFEST:
+            raise ValidationError(f"{p}: this is the campaign's own {rel.as_posix()} ({folder}); sawbench never "
+                                  "writes over it: choose another file")
+    if p.is_dir():
+        raise ValidationError(f"{p}: is a folder; give a file name")
+    if p.exists() and not overwrite:
+        raise ValidationError(f"{p}: exists; pass {flag} to replace it")
+    return p
+
+
+def write_manifest(folder: Path, written: list[Path]) -> None:
+    """List the files ``plan`` wrote into ``folder`` (paths relative to it), one per line."""
+    names = sorted({p.relative_to(folder).as_posix() for p in written})
+    (folder / MANIFEST).write_text("\n".join(names) + "\n", encoding="utf-8")
+
+
+def foreign_files(folder: Path) -> list[str]:
+    """Files and folders in a campaign folder that ``plan`` did not write (relative paths, sorted).
+
+    Without a manifest (a campaign planned by an older sawbench) only the files ``plan``
+    always writes count as its own.
+    """
+    manifest = folder / MANIFEST
+    if manifest.is_file():
+        own = set(manifest.read_text(encoding="utf-8").split())
+    else:
+        own = {"campaign.yaml", "schedule.csv", "results.csv", "store.sqlite"}
+        own |= {f"sheets/{p.name}" for p in (folder / "sheets").glob("*.html")}
+    own |= {MANIFEST, "store.sqlite-wal", "store.sqlite-shm"}
+    found = []
+    for p in sorted(folder.rglob("*")):
+        rel = p.relative_to(folder).as_posix()
+        if p.is_dir():
+            if not any(o.startswith(rel + "/") for o in own):
+                found.append(rel + "/")
+        elif rel not in own and not any(rel.startswith(f) for f in found if f.endswith("/")):
+            found.append(rel)
+    return [f for f in found if not any(f != g and f.startswith(g) for g in found if g.endswith("/"))]
+
+
+def refuse_foreign(folder: Path) -> None:
+    """``plan --force``: refuse when the folder holds anything ``plan`` did not write, listing it."""
+    foreign = foreign_files(folder)
+    if foreign:
+        shown = ", ".join(foreign[:10]) + (f" and {len(foreign) - 10} more" if len(foreign) > 10 else "")
+        raise CampaignError(f"{folder} holds files that `sawbench plan` did not write ({shown}); --force only "
+                            "replaces a campaign's own files. Move them out, or plan into another folder")
