@@ -76,3 +76,26 @@ def test_markup_in_an_error_is_printed_as_typed(small_campaign, capsys):
     code, err = run(["record", str(small_campaign.path), "--trial", "push-a-+x-79N-200ms-r1", "--set", "fell=[/x]"],
                     capsys)
     assert code == 2 and "[/x]" in err
+
+
+def test_exported_csv_text_cannot_run_as_a_formula(small_campaign, tmp_path):
+    import pandas as pd
+
+    from sawbench.records.progress import export_records
+    record_trial(small_campaign, "push-a-+x-79N-200ms-r1", {"fell": "no", "notes": "=HYPERLINK(\"http://x\")"})
+    record_trial(small_campaign, "push-a-+x-79N-200ms-r2", {"fell": "no", "notes": "-2 steps", "operator": "@sam"})
+    df = pd.read_csv(export_records(small_campaign.path, "csv", tmp_path / "r.csv"), keep_default_na=False)
+    notes = dict(zip(df.trial_id, df.notes))
+    assert notes["push-a-+x-79N-200ms-r1"] == "'=HYPERLINK(\"http://x\")" and notes["push-a-+x-79N-200ms-r2"] == "'-2 steps"
+    assert "'@sam" in set(df.operator)
+    assert (df.force_n > 0).all()  # numbers are left alone
+
+
+@pytest.mark.parametrize("text,message", [("1,200", "ambiguous"), ("1_0", "expected a number"),
+                                          ("inf", "expected a finite number")])
+def test_numbers_a_person_did_not_mean_are_refused(small_campaign, text, message):
+    from sawbench.errors import ValidationError
+    with pytest.raises(ValidationError, match=message):
+        record_trial(small_campaign, "push-a-+x-79N-200ms-r1", {"fell": "no", "measured_force_n": text})
+    rec = record_trial(small_campaign, "push-a-+x-79N-200ms-r1", {"fell": "no", "measured_force_n": "78,5"})[0]
+    assert rec.measured_force_n == 78.5  # a decimal comma is still a decimal comma

@@ -121,7 +121,7 @@ class PushProtocol(Strict):
         default_factory=lambda: list(DIRECTIONS), min_length=1)
     forces: list[Force] = Field(min_length=1)
     durations_ms: Annotated[list[DurationMs], AfterValidator(_no_repeats)] = Field(min_length=1)
-    trials_per_condition: int = Field(5, ge=1, le=100)
+    trials_per_condition: int = Field(5, ge=1, le=100, strict=True)
     stop_rule: Literal["first_failure", "none", "escalation"] = "first_failure"
     order: Literal["ascending_impulse", "random"] = "ascending_impulse"
     rope_height_m: float = Field(1.22, gt=0, le=3)
@@ -159,7 +159,7 @@ class RotationProtocol(Strict):
     durations_s: Annotated[list[DurationS], AfterValidator(_no_repeats)] = Field(
         default_factory=lambda: [1.0, 5.0, 30.0], min_length=1)
     circle_diameter_m: float = Field(0.6096, gt=0, le=10)
-    trials: int = Field(5, ge=1, le=100)
+    trials: int = Field(5, ge=1, le=100, strict=True)
     settle_s: float = Field(3.0, ge=0, le=120, description=SETTLE_DESCRIPTION.format(what="yaw-rate command"))
     settle_after_s: float = Field(3.0, ge=0, le=120, description="Standing time after the stand command before measuring.")
     sim: SimSettings = Field(default_factory=SimSettings)
@@ -179,7 +179,7 @@ class Walk(Strict):
     velocity_x_m_s: float = Field(1.0, ge=-3, le=3)
     velocity_y_m_s: float = Field(0.0, ge=-3, le=3)
     duration_s: DurationS = Field(10.0, le=600)
-    trials: int = Field(5, ge=1, le=100)
+    trials: int = Field(5, ge=1, le=100, strict=True)
     settle_s: float = Field(3.0, ge=0, le=120, description=SETTLE_DESCRIPTION.format(what="velocity command"))
     settle_after_s: float = Field(3.0, ge=0, le=120, description="Standing time after the stand command before measuring.")
 

@@ -9,6 +9,7 @@ names, types and limits come from the field registry (:mod:`sawbench.trials.fiel
 from __future__ import annotations
 
 import math
+import re
 from typing import Any, Mapping
 
 from ..errors import SawbenchError
@@ -31,14 +32,33 @@ def parse_bool(text: Any, field: str) -> bool:
     raise ValueError(f"{field}: expected yes/no (or true/false), got {text!r}")
 
 
+#: A number as people type it: digits with one decimal point or decimal comma, an exponent.
+_NUMBER = re.compile(r"[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?")
+#: "1,200" or "12,500": a thousands separator or a decimal comma? Refused as ambiguous.
+_THOUSANDS = re.compile(r"[+-]?[1-9]\d{0,2},\d{3}")
+
+
 def parse_number(text: Any, field: str, integer: bool = False) -> float | int:
-    """A finite number from text (or a number); ``integer`` also refuses fractions."""
+    """A finite number from text (or a number); ``integer`` also refuses fractions.
+
+    A decimal comma is accepted ("0,25"), but "1,200" is refused as ambiguous (1.2 or 1200?),
+    and so are digit separators ("1_0") and anything else Python's float() would read but a
+    person did not mean ("inf", "nan").
+    """
     if isinstance(text, bool):
         raise ValueError(f"{field}: expected a number, got {text!r}")
-    try:
-        v = float(text) if isinstance(text, (int, float)) else float(str(text).strip().replace(",", "."))
-    except ValueError:
-        raise ValueError(f"{field}: expected a number, got {text!r}") from None
+    if isinstance(text, (int, float)):
+        v = float(text)
+    else:
+        t = str(text).strip()
+        if _THOUSANDS.fullmatch(t):
+            raise ValueError(f"{field}: {t!r} is ambiguous (a thousands separator or a decimal comma?); write "
+                             f"{t.replace(',', '.')} or {t.replace(',', '')}")
+        if t.lower().lstrip("+-") in ("inf", "infinity", "nan"):
+            raise ValueError(f"{field}: expected a finite number, got {text!r}")
+        if not _NUMBER.fullmatch(t):
+            raise ValueError(f"{field}: expected a number, got {text!r}")
+        v = float(t.replace(",", "."))
     if not math.isfinite(v):
         raise ValueError(f"{field}: expected a finite number, got {text!r}")
     if integer:

@@ -51,10 +51,24 @@ def export_records(campaign_dir: str | Path, fmt: str, out: str | Path | None = 
         df = load_records(campaign_dir)
     tmp = out.with_name(out.name + ".part")
     if fmt == "csv":
-        df.to_csv(tmp, index=False)
+        csv_safe(df).to_csv(tmp, index=False)
     elif fmt == "parquet":
         df.astype({c: "string" for c in df.columns if df[c].dtype == object}).to_parquet(tmp, index=False)
     else:
         df.to_json(tmp, orient="records", lines=True, date_format="iso")
     tmp.replace(out)
+    return out
+
+
+#: Text that a spreadsheet would run as a formula when the CSV is opened.
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+
+
+def csv_safe(df: pd.DataFrame) -> pd.DataFrame:
+    """A copy whose text cells cannot run as spreadsheet formulas: those starting with
+    ``= + - @``, a tab or a carriage return get a leading apostrophe (numbers are left alone)."""
+    out = df.copy()
+    for col in out.columns:
+        if pd.api.types.is_object_dtype(out[col]) or pd.api.types.is_string_dtype(out[col]):
+            out[col] = out[col].map(lambda v: "'" + v if isinstance(v, str) and v.startswith(FORMULA_START) else v)
     return out
