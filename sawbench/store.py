@@ -331,10 +331,6 @@ class Store:
         for (payload,) in rows:
             yield _ADAPTER.validate_json(payload)
 
-    def current_payloads(self) -> list[dict]:
-        """Current records as plain dicts, unvalidated (they were validated when stored)."""
-        return [json.loads(p) for (p,) in self._conn.execute(_CURRENT_SQL.format(cols="r.payload"))]
-
     def current_fields(self, fields: Iterable[str]) -> list[tuple]:
         """Selected fields of every current record, as tuples in ``fields`` order (oldest first).
 

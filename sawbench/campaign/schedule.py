@@ -189,19 +189,3 @@ def schedule_frame(columns: dict[str, np.ndarray]):
     df["commanded_distance_m"] = np.where(walk, commanded_distance_m(df["velocity_x_m_s"], df["velocity_y_m_s"],
                                                                      df["duration_s"]), np.nan)
     return df[SCHEDULE_COLUMNS]
-
-
-def columns_of(trials: list[Trial]) -> dict[str, np.ndarray]:
-    """Typed columns (as :func:`read_schedule` gives them) of Trial objects."""
-    out = {}
-    for c, kind in column_kinds().items():
-        values = [getattr(t, c) for t in trials]
-        if kind == "float":
-            out[c] = np.array([np.nan if v is None else v for v in values], dtype=float)
-        elif kind == "int":
-            out[c] = np.array(values, dtype=np.int64)
-        elif kind == "bool":
-            out[c] = np.array(values, dtype=bool)
-        else:
-            out[c] = np.array(["" if v is None else v for v in values], dtype=object)
-    return out

@@ -81,9 +81,3 @@ def log_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tupl
                   window_s=(float(window[0]), float(window[1])),
                   log_method="; ".join(methods + data.notes))
     return fields
-
-
-def energy_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tuple[float, float] | None,
-                  log_format: str | Path | None = None) -> dict:
-    """The fields :func:`log_fields` measures (the name this function had when logs gave only energy)."""
-    return log_fields(campaign, trial, log, window_s, log_format)

@@ -27,8 +27,18 @@ def words_and(items) -> str:
 
 
 def split_notes(text: str | None) -> list[str]:
-    """The notes of a "; "-joined text, stripped, empty ones left out."""
-    return [part.strip() for part in str(text or "").split("; ") if part.strip()]
+    """The notes of a ";"-joined text, stripped, empty ones left out; a ";" inside parentheses
+    ("(Fieller: slope; not below zero)") belongs to its note."""
+    parts, depth, current = [], 0, ""
+    for ch in str(text or ""):
+        depth += (ch == "(") - (ch == ")")
+        if ch == ";" and depth == 0:
+            parts.append(current.strip())
+            current = ""
+        else:
+            current += ch
+    parts.append(current.strip())
+    return [p for p in parts if p]
 
 
 def _side_message(part: str, sides) -> tuple[str | None, str]:

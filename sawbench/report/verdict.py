@@ -47,7 +47,7 @@ from sawbench.report.continuous import energy_trials
 from sawbench.report.effects import Effect, hodges_lehmann, mean_difference, rate_difference
 from sawbench.report.frame import RUN, prepare
 from sawbench.report.pushmodel import push_model_comparisons
-from sawbench.report.reasons import join_side_notes
+from sawbench.report.reasons import join_side_notes, split_notes
 from sawbench.report.stats import CONFIDENCE, CONTINUOUS_TESTS, continuous_test as run_test, fisher_exact, holm_adjust
 
 VERDICT_FIELDS = ["metric", "group", "a", "b", "value_a", "value_b", "unit", "effect", "estimate", "ci_low",
@@ -90,12 +90,10 @@ def _p(p: float) -> str:
     return "p < 0.001" if p < 0.001 else f"p = {p:.2g}"
 
 
-def _reason(*parts) -> str | None:
-    seen = []
-    for p in parts:
-        if p and isinstance(p, str) and p not in seen:
-            seen.append(p)
-    return "; ".join(seen) or None
+def _reason(*texts) -> str | None:
+    """One reason from several notes, each part said once (None when there is none)."""
+    parts = [p for t in texts if isinstance(t, str) for p in split_notes(t)]
+    return "; ".join(dict.fromkeys(parts)) or None
 
 
 def _pairs(samples: pd.DataFrame):

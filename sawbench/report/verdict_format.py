@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 from sawbench.report.html import fmt, fmt_p
+from sawbench.report.reasons import split_notes
 
 #: Display name of each verdict metric, in the order the verdict lists them.
 METRIC_LABELS = {
@@ -118,16 +119,7 @@ def sides_text(row: dict) -> str:
 
 def reason_text(row: dict) -> str:
     """The row's ``reason`` with repeated parts ("x; y; x") said once; "" when there is none."""
-    parts, depth, current = [], 0, ""
-    for ch in str(row.get("reason") or ""):
-        depth += (ch == "(") - (ch == ")")
-        if ch == ";" and depth == 0:
-            parts.append(current.strip())
-            current = ""
-        else:
-            current += ch
-    parts.append(current.strip())
-    return "; ".join(dict.fromkeys(p for p in parts if p))
+    return "; ".join(dict.fromkeys(split_notes(row.get("reason"))))
 
 
 def sorted_rows(rows) -> list[dict]:

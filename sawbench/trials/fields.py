@@ -123,14 +123,6 @@ def asked_fields(test: str) -> tuple[OutcomeField, ...]:
     return tuple(f for f in fields_of(test) if f.ask)
 
 
-def field(test: str, name: str) -> OutcomeField:
-    """One outcome field of a test; ``KeyError`` naming the expected ones."""
-    for f in fields_of(test):
-        if f.name == name:
-            return f
-    raise KeyError(f"{name}: not an outcome of a {test} trial; expected one of {', '.join(entered_names(test))}")
-
-
 def _union(names_per_test) -> list[str]:
     out: list[str] = []
     for names in names_per_test:

@@ -6,10 +6,29 @@ import math
 import pytest
 
 from sawbench.campaign import load_campaign, plan_campaign
-from sawbench.campaign.schedule import columns_of, schedule_frame
+import numpy as np
+
+from sawbench.campaign.schedule import schedule_frame
 from sawbench.errors import CampaignError
+from sawbench.trials.trial import column_kinds
 
 from conftest import PROTOCOLS
+
+
+def columns_of(trials) -> dict:
+    """Typed columns, as read_schedule gives them, built from Trial objects (a second method)."""
+    out = {}
+    for c, kind in column_kinds().items():
+        values = [getattr(t, c) for t in trials]
+        if kind == "float":
+            out[c] = np.array([np.nan if v is None else v for v in values], dtype=float)
+        elif kind == "int":
+            out[c] = np.array(values, dtype=np.int64)
+        elif kind == "bool":
+            out[c] = np.array(values, dtype=bool)
+        else:
+            out[c] = np.array(["" if v is None else v for v in values], dtype=object)
+    return out
 
 
 @pytest.fixture
