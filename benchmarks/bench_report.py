@@ -1,6 +1,7 @@
 """Benchmark: the full report of about 100 000 trial records read from real stores.
 
-Run: python benchmarks/bench_report.py [--records 100000] [--stores DIR] [--profile FILE] [--serial]
+Run: python benchmarks/bench_report.py [--records 100000] [--stores DIR] [--profile FILE] [--serial] [--svg]
+     [--repeat N]
 
 Plans two campaign folders (hardware and simulation, five controllers, all four tests),
 fills their record stores with synthetic outcomes of a known shape (fixed seed), then
@@ -8,15 +9,18 @@ times, in the same run:
 
 - the baseline: reading the same stores into pandas without sawbench (``pd.read_sql``
   of the current payloads, one ``json.loads`` per record, ``pd.DataFrame``);
-- the full report: ``build_report`` on the two folders (load, metrics, warnings, CSVs,
-  summary.json, figures as PNG and SVG, report.html).
+- the full report: ``build_report`` on the two folders into a new folder (load, metrics,
+  verdict, warnings, CSVs, summary.json, the figures as PNG (``--svg``: and SVG), report.html);
+- the same report again into the same folder, where the figure cache holds every figure
+  (nothing changed, so nothing is redrawn).
 
-It prints both times, their ratio, the CPU time of the report (this process and the
-forked process that draws the figures; ``--serial`` draws them here) and the load average (the machine is shared, so a
-time means little without it). The target is 3 s or less for the full report on a
-2-core machine. ``--stores DIR`` keeps the campaign folders there and reuses them on
-the next run (building them takes a minute); ``--profile FILE`` writes a cProfile of
-the full report.
+It prints the times, their ratios to the baseline, the CPU time of the report (this process
+and the forked processes that draw figures; ``--serial`` draws them here) and the load average
+(the machine is shared, so a time means little without it). ``--repeat N`` measures N times
+and prints each run, the best and the median. The target is 3 s or less for the full report
+on a 2-core machine. ``--stores DIR`` keeps the campaign folders there and reuses them on the
+next run (building them takes a minute); ``--profile FILE`` writes a cProfile of the first
+full report.
 """
 from __future__ import annotations
 
@@ -25,7 +29,9 @@ import cProfile
 import json
 import os
 import resource
+import shutil
 import sqlite3
+import statistics
 import sys
 import tempfile
 import time
@@ -132,54 +138,83 @@ def _cpu() -> tuple[float, float]:
     return own.ru_utime + own.ru_stime, kids.ru_utime + kids.ru_stime
 
 
+def _time_report(dirs, out, *, serial: bool, formats, profile: cProfile.Profile | None = None) -> dict:
+    """One full report into ``out``: wall and CPU seconds, stages, load average before and after."""
+    marks: list[tuple[str, float]] = []
+    load_before = os.getloadavg()
+    cpu0 = _cpu()
+    t0 = time.perf_counter()
+    if profile:
+        profile.enable()
+    result = build_report(dirs, out, robot_mass_kg=ROBOT_MASS_KG, parallel=not serial, formats=formats,
+                          progress=lambda step: marks.append((step, time.perf_counter())))
+    if profile:
+        profile.disable()
+    wall = time.perf_counter() - t0
+    cpu = [b - a for a, b in zip(cpu0, _cpu())]
+    stages = [(name, end - start) for (name, start), (_, end) in zip(marks, marks[1:])]
+    return {"wall": wall, "cpu": cpu, "stages": stages, "load": (load_before, os.getloadavg()),
+            "size": result.html.stat().st_size, "files": len(result.figures)}
+
+
+def _print_run(label: str, r: dict, t_base: float, serial: bool) -> None:
+    print(f"{label}: {r['wall']:.2f} s (ratio to the baseline {r['wall'] / t_base:.2f})"
+          + ("" if r["wall"] <= 3.0 else "  [over the 3 s target]"))
+    print(f"  CPU: {r['cpu'][0]:.2f} s in this process, {r['cpu'][1]:.2f} s in the figure processes"
+          + (" (figures drawn here: --serial)" if serial else ""))
+    print("  stages: " + ", ".join(f"{name} {dt:.2f} s" for name, dt in r["stages"]))
+    (b1, b5, b15), (a1, a5, a15) = r["load"]
+    print(f"  load average (1, 5, 15 min): before {b1:.2f} {b5:.2f} {b15:.2f}, after {a1:.2f} {a5:.2f} {a15:.2f} "
+          f"on {os.cpu_count()} cores")
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Build (or reuse) the stores, time baseline and full report, print times, ratio and load."""
+    """Build (or reuse) the stores, time baseline, full report and re-run; print times, ratios and load."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--records", type=int, default=100_000)
     ap.add_argument("--stores", type=Path, default=None,
                     help="keep the campaign folders here and reuse them (default: a temporary folder)")
-    ap.add_argument("--out", type=Path, default=None, help="keep the report here (default: a temporary folder)")
-    ap.add_argument("--profile", type=Path, default=None, help="write a cProfile of the full report here")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="keep the last report here (default: a temporary folder; replaced when it exists)")
+    ap.add_argument("--profile", type=Path, default=None, help="write a cProfile of the first full report here")
     ap.add_argument("--serial", action="store_true",
-                    help="draw the figures in this process (default: in a forked process, beside the verdict)")
+                    help="draw the figures in this process (default: forked processes, beside the verdict)")
+    ap.add_argument("--svg", action="store_true", help="write the figures as SVG too (the CLI's --svg)")
+    ap.add_argument("--repeat", type=int, default=1, help="measure this many times (best and median printed)")
     args = ap.parse_args(argv)
+    formats = ("png", "svg") if args.svg else ("png",)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         dirs = build_stores(args.stores or Path(tmp) / "stores", args.records)
         t_build = time.perf_counter() - t0
         n = sum(len(load_campaign(d).schedule) for d in dirs)
         print(f"records: {n} in {len(dirs)} campaign stores (ready in {t_build:.1f} s)")
-        t0 = time.perf_counter()
-        base = baseline_read(dirs)
-        t_base = time.perf_counter() - t0
-        out = args.out or Path(tmp) / "report"
-        load_before = os.getloadavg()
         prof = cProfile.Profile() if args.profile else None
-        marks: list[tuple[str, float]] = []
-        cpu0 = _cpu()
-        t0 = time.perf_counter()
-        if prof:
-            prof.enable()
-        result = build_report(dirs, out, robot_mass_kg=ROBOT_MASS_KG, parallel=not args.serial,
-                              progress=lambda step: marks.append((step, time.perf_counter())))
-        if prof:
-            prof.disable()
-        t_full = time.perf_counter() - t0
-        cpu = [b - a for a, b in zip(cpu0, _cpu())]
-        load_after = os.getloadavg()
+        fulls, warms, bases = [], [], []
+        for k in range(max(1, args.repeat)):
+            t0 = time.perf_counter()
+            base = baseline_read(dirs)
+            t_base = time.perf_counter() - t0
+            bases.append(t_base)
+            out = Path(tmp) / f"report-{k}"
+            full = _time_report(dirs, out, serial=args.serial, formats=formats, profile=prof if k == 0 else None)
+            warm = _time_report(dirs, out, serial=args.serial, formats=formats)
+            fulls.append(full)
+            warms.append(warm)
+            print(f"run {k + 1}: baseline (pd.read_sql + json.loads of {len(base)} payloads): {t_base:.2f} s")
+            _print_run(f"  full report ({full['files']} figure files, report.html {full['size'] / 1e6:.1f} MB)",
+                       full, t_base, args.serial)
+            _print_run("  re-run into the same folder (figure cache: nothing redrawn)", warm, t_base, args.serial)
+            if args.out and k == max(1, args.repeat) - 1:
+                shutil.rmtree(args.out, ignore_errors=True)
+                shutil.copytree(out, args.out)
         if prof:
             prof.dump_stats(str(args.profile))
-        size = result.html.stat().st_size
-    print(f"baseline (pd.read_sql + json.loads of {len(base)} payloads): {t_base:.2f} s")
-    print(f"full report:  {t_full:.2f} s  (report.html {size / 1e6:.1f} MB, {len(result.figures)} figure files)"
-          + ("" if t_full <= 3.0 else "  [over the 3 s target]"))
-    print(f"ratio full / baseline: {t_full / t_base:.2f}")
-    print(f"CPU time of the full report: {cpu[0]:.2f} s in this process, {cpu[1]:.2f} s in the figure process"
-          + (" (figures drawn here: --serial)" if args.serial else ""))
-    stages = [(name, end - start) for (name, start), (_, end) in zip(marks, marks[1:])]
-    print("stages: " + ", ".join(f"{name} {dt:.2f} s" for name, dt in stages))
-    print("load average (1, 5, 15 min): before {:.2f} {:.2f} {:.2f}, after {:.2f} {:.2f} {:.2f} on {} cores".format(
-        *load_before, *load_after, os.cpu_count()))
+    if len(fulls) > 1:
+        for label, runs in (("full report", fulls), ("re-run", warms)):
+            walls = sorted(r["wall"] for r in runs)
+            print(f"{label}: best {walls[0]:.2f} s, median {statistics.median(walls):.2f} s over {len(walls)} runs "
+                  f"(baseline best {min(bases):.2f} s, median {statistics.median(bases):.2f} s)")
     return 0
 
 

@@ -50,12 +50,13 @@ class DemoResult:
 
 
 def run_demo(out_dir: str | Path, *, workers: int = 2, seed: int = 0, force: bool = False,
-             progress: bool = True, tests: tuple[str, ...] = DEMO_TESTS,
+             progress=None, tests: tuple[str, ...] = DEMO_TESTS,
              controllers: dict[str, str] | None = None) -> DemoResult:
     """Plan the demo campaign in ``out_dir/campaign``, simulate it, report to ``out_dir/report``.
 
     ``controllers`` maps campaign controller names to controller specs (default
-    :data:`DEMO_CONTROLLERS`). Running it again resumes the campaign; ``force`` moves the
+    :data:`DEMO_CONTROLLERS`); ``progress`` is the simulation's ``progress(finished, total)``
+    callback (:data:`sawbench.sim.runner.ProgressCallback`). Running it again resumes the campaign; ``force`` moves the
     old campaign aside to ``out_dir/campaign-<UTC time>`` and starts a new one.
     """
     from .report import build_report

@@ -7,6 +7,10 @@ user's own files in it are never deleted.
 """
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
+import uuid
 from pathlib import Path
 
 from .errors import CampaignError, ValidationError
@@ -35,7 +39,8 @@ def check_output(path: str | Path, *, overwrite: bool = False, flag: str = "--ov
     folder = campaign_of(p)
     if folder is not None:
         rel = p.resolve().relative_to(folder)
-        if str(rel) in CAMPAIGN_FILES or rel.parts[0] in ("logs", "sheets") or rel.name == MANIFEST:
+        if (str(rel) in CAMPAIGN_FILES or rel.parts[0] in ("logs", "sheets") or rel.name == MANIFEST
+                or (rel.parts[0] == "traces" and rel.suffix == ".parquet")):
             raise ValidationError(f"{p}: this is the campaign's own {rel.as_posix()} ({folder}); sawbench never "
                                   "writes over it: choose another file")
     if p.is_dir():
@@ -43,6 +48,35 @@ def check_output(path: str | Path, *, overwrite: bool = False, flag: str = "--ov
     if p.exists() and not overwrite:
         raise ValidationError(f"{p}: exists; pass {flag} to replace it")
     return p
+
+
+def staging_folder(final: Path) -> Path:
+    """A new, empty sibling of ``final`` to build it in, then move into place with ``os.replace``.
+
+    ``tempfile.mkdtemp`` makes folders only its owner may read (0700); the folder gets the
+    permissions any new folder would get (0777 less the umask), so a campaign planned by
+    one member of a lab stays readable by the others, as when made with ``mkdir``.
+    """
+    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=final.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)
+    return tmp
+
+
+def swap_into_place(stage: Path, final: Path) -> None:
+    """Move the complete folder ``stage`` to ``final``, replacing an old ``final`` whole.
+
+    The old folder is moved aside first and removed last, so at every moment one complete
+    folder (the old or the new) is in place under ``final``'s name or beside it.
+    """
+    if final.exists():
+        old = final.with_name(f".{final.name}.replaced-{uuid.uuid4().hex[:8]}")
+        os.replace(final, old)
+        os.replace(stage, final)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(stage, final)
 
 
 def write_manifest(folder: Path, written: list[Path]) -> None:

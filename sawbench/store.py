@@ -13,11 +13,16 @@
   with another field list is opened (a read-only store is read from the payloads instead).
 - Logs (energy) are copied into ``logs/`` under their sha256, so a report can be rebuilt
   from the folder alone.
+- The ``submissions`` table maps the id a form submission carries to what it stored, in
+  the same transaction, so a repeated submission (a retry, a double tap, a replayed
+  offline queue) stores nothing more and can be answered as the first one was. It is
+  created when first needed; a store without it reads as having no submissions.
 """
 from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
 import shutil
 import sqlite3
@@ -37,6 +42,8 @@ FRAME_FIELDS: list[str] = list(dict.fromkeys(
     ["trial_id", "source", "status", "version", "recorded_at", "operator", "notes", "robot", "test"]
     + OUTCOME_COLUMNS + ["log_file", "sim.robot_mass_kg"]))
 _CURRENT_TABLE = "CREATE TABLE IF NOT EXISTS current (trial_id TEXT PRIMARY KEY, seq INTEGER NOT NULL, fields TEXT NOT NULL)"
+_SUBMISSIONS_TABLE = ("CREATE TABLE IF NOT EXISTS submissions (submission_id TEXT PRIMARY KEY, "
+                      "trial_id TEXT NOT NULL, version INTEGER NOT NULL, stored TEXT NOT NULL)")
 _ADAPTER = pydantic.TypeAdapter(Record)
 #: The current version of every trial, in the order the trials were first stored.
 _CURRENT_SQL = ("SELECT {cols} FROM records r JOIN (SELECT trial_id, MAX(version) v FROM records GROUP BY trial_id) m"
@@ -88,6 +95,24 @@ def _compact(values: list) -> str:
     return json.dumps(values, separators=(",", ":"))
 
 
+class Submission(NamedTuple):
+    """What one identified submission stored: its trial and version, and every (trial id, version) it wrote."""
+
+    submission_id: str
+    trial_id: str
+    version: int
+    stored: list[tuple[str, int]]
+
+
+class DuplicateSubmission(StoreError):
+    """A submission id that was already stored: nothing more is stored; ``first`` is what it stored."""
+
+    def __init__(self, first: Submission):
+        self.first = first
+        super().__init__(f"submission {first.submission_id} was already recorded "
+                         f"(trial {first.trial_id}, version {first.version})")
+
+
 class RecordConflict(StoreError):
     """The trial was recorded by someone else since the caller last looked."""
 
@@ -97,6 +122,19 @@ class RecordConflict(StoreError):
         super().__init__(
             f"trial {trial_id} was recorded meanwhile (now at version {got}, expected {expected}); "
             "review the current record and correct it with a reason if needed")
+
+
+def _write_failed(path: Path, exc: sqlite3.OperationalError) -> StoreError:
+    """The error for a write SQLite could not complete; the transaction was rolled back."""
+    text = str(exc)
+    if "locked" in text or "busy" in text:
+        return StoreBusy(f"{path}: store busy, retry ({text}); nothing was stored")
+    if "full" in text or "disk I/O" in text:
+        return StoreError(f"{path}: cannot write the store: {text}. Is the disk full? Nothing was stored; "
+                          "the records already there are intact. Free some space and run the command again")
+    if "readonly" in text:
+        return StoreError(f"{path}: the store is read-only ({text}); nothing was stored")
+    return StoreError(f"{path}: cannot write the store ({text}); nothing was stored")
 
 
 def files_sha256(files: Iterable[Path]) -> str:
@@ -156,7 +194,16 @@ class Store:
             row = conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{path}: not a sawbench store ({exc})") from None
-        version = int(row[0]) if row else 0
+        try:
+            version = int(row[0]) if row else 0
+        except (TypeError, ValueError):
+            raise StoreError(f"{path}: damaged store: meta.schema_version is {row[0]!r}, expected a whole number; "
+                             "the file was changed outside sawbench (restore it from a backup)") from None
+        tables = {t for (t,) in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        missing = [t for t in ("meta", "records") if t not in tables]
+        if missing and version >= 1:
+            raise StoreError(f"{path}: damaged store: no {' or '.join(missing)} table; the file was changed "
+                             "outside sawbench (restore it from a backup)")
         if version > STORE_SCHEMA_VERSION:
             raise StoreError(f"{path}: store schema version {version} is newer than this sawbench supports "
                              f"({STORE_SCHEMA_VERSION}); upgrade sawbench to read it")
@@ -174,7 +221,10 @@ class Store:
             row = self._conn.execute("SELECT value FROM meta WHERE key='current_fields'").fetchone()
         except sqlite3.DatabaseError:
             return False
-        return row is not None and row[0] == json.dumps(FRAME_FIELDS)
+        if row is None or row[0] != json.dumps(FRAME_FIELDS):
+            return False
+        return self._conn.execute("SELECT 1 FROM sqlite_master WHERE type='table' AND name='current'").fetchone() \
+            is not None
 
     def _try_reindex(self) -> None:
         """Build the ``current`` table (a store of schema 1, or of another field list); skip if read-only or busy."""
@@ -195,9 +245,35 @@ class Store:
         self._conn.execute("DELETE FROM current")
         rows = self._conn.execute(_CURRENT_SQL.format(cols="r.trial_id, r.seq, r.payload")).fetchall()
         self._conn.executemany("INSERT INTO current VALUES (?, ?, ?)",
-                               ((tid, seq, _compact(frame_values(json.loads(p)))) for tid, seq, p in rows))
+                               ((tid, seq, _compact(frame_values(self._json(p, seq)))) for tid, seq, p in rows))
         self._conn.execute("INSERT OR REPLACE INTO meta VALUES ('current_fields', ?)", (json.dumps(FRAME_FIELDS),))
         self._conn.execute("INSERT OR REPLACE INTO meta VALUES ('schema_version', ?)", (str(STORE_SCHEMA_VERSION),))
+
+    def _damaged(self, seq: int | None, what: str) -> StoreError:
+        where = ""
+        if seq is not None:
+            row = self._conn.execute("SELECT trial_id, version FROM records WHERE seq=?", (seq,)).fetchone()
+            where = f" the record of {row[0]} version {row[1]}" if row else f" record {seq}"
+        return StoreError(f"{self.folder / STORE_FILE}: damaged store:{where} is {what}; the file was changed "
+                          "outside sawbench (restore it from a backup)")
+
+    def _json(self, payload: str, seq: int | None = None) -> dict:
+        """A stored payload as a dict; a damaged one is a :class:`StoreError` naming the record."""
+        try:
+            data = json.loads(payload)
+        except (TypeError, ValueError):
+            raise self._damaged(seq, "not JSON") from None
+        if not isinstance(data, dict):
+            raise self._damaged(seq, "not a record")
+        return data
+
+    def _record(self, payload: str, seq: int | None = None) -> Record:
+        """A stored payload as a validated record; a damaged one is a :class:`StoreError` naming the record."""
+        try:
+            return _ADAPTER.validate_json(payload)
+        except pydantic.ValidationError as exc:
+            raise self._damaged(seq, f"not a valid record ({exc.error_count()} problem(s), first: "
+                                     f"{exc.errors()[0]['msg']})") from None
 
     @classmethod
     def _connect(cls, path: Path) -> sqlite3.Connection:
@@ -209,9 +285,36 @@ class Store:
         except sqlite3.OperationalError as exc:
             if "locked" in str(exc) or "busy" in str(exc):
                 raise StoreBusy(f"{path}: store busy, retry ({exc})") from None
+            if "conn" in locals():
+                conn.close()
+            ro = cls._connect_read_only(path)
+            if ro is not None:
+                return ro
             raise StoreError(f"{path}: cannot open store: {exc}") from None
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{path}: not a sawbench store ({exc})") from None
+        return conn
+
+    @classmethod
+    def _connect_read_only(cls, path: Path) -> sqlite3.Connection | None:
+        """A connection for reading a store that cannot be written (an archived or read-only campaign).
+
+        SQLite's write-ahead log needs a writable folder even to read; a store without
+        pending log content is opened as immutable, one with it read-only (SQLite reads the
+        log if its index file exists). None when the folder is writable after all.
+        """
+        if os.access(path.parent, os.W_OK) and os.access(path, os.W_OK):
+            return None
+        wal = path.with_name(path.name + "-wal")
+        pending = wal.exists() and wal.stat().st_size > 0
+        uri = path.resolve().as_uri() + ("?mode=ro" if pending else "?immutable=1")
+        try:
+            conn = sqlite3.connect(uri, uri=True, timeout=cls.busy_timeout_s, isolation_level=None)
+            conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"{path}: the campaign folder is read-only and the store has changes in {wal.name} "
+                             f"that cannot be read without writing ({exc}); copy the campaign folder to a "
+                             "writable place to read it") from None
         return conn
 
     def close(self) -> None:
@@ -231,7 +334,8 @@ class Store:
                                 if expected_version is not None else None)[0]
 
     def append_many(self, records: Iterable[Record], expected_version: dict[str, int] | None = None,
-                    derive: Callable[[dict[str, Record]], list[Record]] | None = None) -> list[Record]:
+                    derive: Callable[[dict[str, Record]], list[Record]] | None = None,
+                    submission_id: str | None = None) -> list[Record]:
         """Append records atomically: all are stored, or none.
 
         Each record's ``version`` must be one more than the trial's current version
@@ -240,7 +344,8 @@ class Store:
         ``derive(current)`` is called inside the transaction with the :class:`RecordState`
         of every current record (the new ones included) and returns more records to store
         with them (the stop rule's ``not_run`` records), so no other writer can slip in
-        between.
+        between. ``submission_id``: the id of the submission these records come from; if it
+        was stored before, :class:`DuplicateSubmission` is raised and nothing is stored.
         """
         records = list(records)
         try:
@@ -251,6 +356,11 @@ class Store:
             if not self._indexed:  # holding the write lock: bring the current table up to date first
                 self._reindex()
                 self._indexed = True
+            if submission_id is not None:
+                self._conn.execute(_SUBMISSIONS_TABLE)
+                first = self.submission(submission_id)
+                if first is not None:
+                    raise DuplicateSubmission(first)
             if derive is not None:
                 current = self.current_states()
                 current.update({r.trial_id: RecordState.of(r) for r in records})
@@ -259,6 +369,8 @@ class Store:
                 cur = self._latest_version(rec.trial_id)
                 if expected_version and rec.trial_id in expected_version and expected_version[rec.trial_id] != cur:
                     raise RecordConflict(rec.trial_id, expected_version[rec.trial_id], self.latest(rec.trial_id))
+                if rec.version <= cur:  # another writer stored this trial since the caller read it
+                    raise RecordConflict(rec.trial_id, rec.version - 1, self.latest(rec.trial_id))
                 if rec.version != cur + 1:
                     raise StoreError(f"trial {rec.trial_id}: record version {rec.version} does not follow "
                                      f"the current version {cur}")
@@ -268,10 +380,17 @@ class Store:
                     (rec.trial_id, rec.version, rec.status, rec.recorded_at.isoformat(), payload))
                 self._conn.execute("INSERT OR REPLACE INTO current VALUES (?, ?, ?)",
                                    (rec.trial_id, cursor.lastrowid, _compact(frame_values(json.loads(payload)))))
+            if submission_id is not None and records:
+                self._conn.execute("INSERT INTO submissions VALUES (?, ?, ?, ?)", (
+                    submission_id, records[0].trial_id, records[0].version,
+                    _compact([[r.trial_id, r.version] for r in records])))
             self._conn.execute("COMMIT")
-        except BaseException:
-            self._conn.execute("ROLLBACK")
+        except BaseException as exc:
+            if self._conn.in_transaction:  # a full disk can end the transaction itself
+                self._conn.execute("ROLLBACK")
             self._indexed = self._index_is_current()
+            if isinstance(exc, sqlite3.OperationalError):
+                raise _write_failed(self.folder / STORE_FILE, exc) from None
             raise
         return records
 
@@ -310,14 +429,27 @@ class Store:
 
     def latest(self, trial_id: str) -> Record | None:
         """The current record of a trial, or None."""
-        row = self._conn.execute("SELECT payload FROM records WHERE trial_id=? ORDER BY version DESC LIMIT 1",
+        row = self._conn.execute("SELECT payload, seq FROM records WHERE trial_id=? ORDER BY version DESC LIMIT 1",
                                  (trial_id,)).fetchone()
-        return _ADAPTER.validate_json(row[0]) if row else None
+        return self._record(row[0], row[1]) if row else None
 
     def history(self, trial_id: str) -> list[Record]:
         """Every version of a trial's record, oldest first."""
-        rows = self._conn.execute("SELECT payload FROM records WHERE trial_id=? ORDER BY version", (trial_id,))
-        return [_ADAPTER.validate_json(r[0]) for r in rows]
+        rows = self._conn.execute("SELECT payload, seq FROM records WHERE trial_id=? ORDER BY version", (trial_id,))
+        return [self._record(p, seq) for p, seq in rows.fetchall()]
+
+    def submission(self, submission_id: str) -> Submission | None:
+        """What the submission ``submission_id`` stored, or None if it stored nothing (or is unknown)."""
+        try:
+            row = self._conn.execute("SELECT trial_id, version, stored FROM submissions WHERE submission_id=?",
+                                     (submission_id,)).fetchone()
+        except sqlite3.OperationalError as exc:
+            if "no such table" in str(exc):
+                return None
+            raise
+        if row is None:
+            return None
+        return Submission(submission_id, row[0], int(row[1]), [(t, int(v)) for t, v in json.loads(row[2])])
 
     def current(self) -> dict[str, Record]:
         """The current record of every recorded trial, keyed by trial id."""
@@ -326,10 +458,10 @@ class Store:
     def iter_current(self) -> Iterator[Record]:
         """Iterate over current records (latest version per trial)."""
         rows = self._conn.execute(
-            "SELECT payload FROM records r WHERE version = (SELECT MAX(version) FROM records WHERE trial_id=r.trial_id)"
-            " ORDER BY seq")
-        for (payload,) in rows:
-            yield _ADAPTER.validate_json(payload)
+            "SELECT payload, seq FROM records r WHERE version = (SELECT MAX(version) FROM records "
+            "WHERE trial_id=r.trial_id) ORDER BY seq").fetchall()
+        for payload, seq in rows:
+            yield self._record(payload, seq)
 
     def current_fields(self, fields: Iterable[str]) -> list[tuple]:
         """Selected fields of every current record, as tuples in ``fields`` order (oldest first).
@@ -357,8 +489,8 @@ class Store:
         if self._indexed:
             texts = self._conn.execute("SELECT fields FROM current ORDER BY seq").fetchall()
             return json.loads("[" + ",".join(t for (t,) in texts) + "]")
-        rows = self._conn.execute(_CURRENT_SQL.format(cols="r.payload"))
-        return [frame_values(json.loads(p)) for (p,) in rows]
+        rows = self._conn.execute(_CURRENT_SQL.format(cols="r.payload, r.seq")).fetchall()
+        return [frame_values(self._json(p, seq)) for p, seq in rows]
 
     def current_states(self) -> dict[str, "RecordState"]:
         """Trial id -> (test, status, version, fell) of every current record: what the stop rule needs."""

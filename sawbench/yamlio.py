@@ -1,8 +1,15 @@
-"""YAML reading that remembers where every value came from, for error messages.
+"""The one YAML reader of sawbench: bounded, and remembering where every value came from.
 
 pydantic reports a failing field as a path such as ``("forces", 2, "force_n")``;
 :func:`load_yaml` returns a :class:`LineMap` that turns such a path back into the line
 of the YAML file, so every problem can be reported as ``file:line: field: message``.
+
+Every YAML file the project reads (protocols, campaign.yaml, robot profiles, policy specs,
+log formats, the robot registry) goes through :func:`load_yaml`, which refuses, with the
+limit named, a file that is not a regular file, is larger than :class:`YamlLimits`
+allows, nests deeper than it allows, or whose aliases expand to more values than it
+allows (an "alias bomb" of a few hundred bytes can otherwise expand to billions). An
+alias that refers to its own anchor (``&a [*a]``) is refused too.
 """
 from __future__ import annotations
 
@@ -13,6 +20,22 @@ from typing import Any
 import yaml
 
 from .errors import ValidationError
+from .inputs import MIB, read_text
+
+
+@dataclass(frozen=True)
+class YamlLimits:
+    """Limits on one YAML document; :data:`DEFAULT_LIMITS` is far beyond any real protocol or profile."""
+
+    #: Size of the file.
+    max_bytes: int = 8 * MIB
+    #: Nesting of mappings and sequences, counted with aliases expanded.
+    max_depth: int = 64
+    #: Values (scalars, mappings, sequences) with every alias expanded.
+    max_values: int = 500_000
+
+
+DEFAULT_LIMITS = YamlLimits()
 
 
 @dataclass
@@ -44,24 +67,31 @@ def _walk(node: yaml.Node, path: tuple, out: dict[tuple, int]) -> None:
             _walk(item, path + (i,), out)
 
 
-def load_yaml(path: str | Path) -> tuple[Any, LineMap]:
+def load_yaml(path: str | Path, limits: YamlLimits = DEFAULT_LIMITS) -> tuple[Any, LineMap]:
     """Parse a YAML file; return its data and a :class:`LineMap`.
 
-    Raises :class:`ValidationError` naming the file and line for syntax errors and
-    for a missing or unreadable file.
+    Raises :class:`ValidationError` naming the file and line for syntax errors, for a
+    missing, unreadable, non-regular or non-UTF-8 file, and for a document over ``limits``.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValidationError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValidationError(f"{path}: cannot read: {exc}") from None
-    return parse_yaml(text, str(path))
+    text = read_text(path, limits.max_bytes, "YAML file")
+    return parse_yaml(text, str(path), limits)
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that refuses a key given twice in one mapping (instead of last-wins)."""
+    """SafeLoader that refuses a key given twice in one mapping (instead of last-wins)
+    and a document nested deeper than its limits allow, while composing it."""
+
+    limits: YamlLimits = DEFAULT_LIMITS
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > self.limits.max_depth:
+                raise _LimitExceeded(f"nested deeper than {self.limits.max_depth} levels (the limit)", self.peek_event().start_mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
     def construct_mapping(self, node, deep=False):
         seen: dict[Any, int] = {}
@@ -74,11 +104,66 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-def parse_yaml(text: str, name: str = "<string>") -> tuple[Any, LineMap]:
+class _LimitExceeded(Exception):
+    def __init__(self, what: str, mark=None):
+        super().__init__(what)
+        self.what, self.mark = what, mark
+
+
+def _check_expansion(root: yaml.Node, limits: YamlLimits) -> None:
+    """Refuse a node graph whose aliases expand beyond ``limits`` or refer to themselves.
+
+    Sizes and depths are computed once per distinct node (aliases share nodes), without
+    expanding anything and without recursion.
+    """
+    size: dict[int, int] = {}
+    depth: dict[int, int] = {}
+    active: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, children_done = stack.pop()
+        key = id(node)
+        kids = [] if isinstance(node, yaml.ScalarNode) else (
+            [n for pair in node.value for n in pair] if isinstance(node, yaml.MappingNode) else node.value)
+        if children_done:
+            active.discard(key)
+            size[key] = 1 + sum(size[id(k)] for k in kids)
+            depth[key] = 1 + max((depth[id(k)] for k in kids), default=0)
+            if size[key] > limits.max_values:
+                raise _LimitExceeded(f"its aliases expand to more than {limits.max_values:,} values "
+                                     "(the limit; an alias bomb?)", node.start_mark)
+            if depth[key] > limits.max_depth:
+                raise _LimitExceeded(f"with its aliases expanded it nests deeper than {limits.max_depth} levels (the limit)",
+                                     node.start_mark)
+            continue
+        if key in size:
+            continue
+        active.add(key)
+        stack.append((node, True))
+        for k in kids:
+            if id(k) in active:
+                raise _LimitExceeded("an alias refers to the anchor it lies in (a value that contains itself)",
+                                     k.start_mark)
+            if id(k) not in size:
+                stack.append((k, False))
+
+
+def parse_yaml(text: str, name: str = "<string>", limits: YamlLimits = DEFAULT_LIMITS) -> tuple[Any, LineMap]:
     """Parse YAML text (``name`` is used in messages); see :func:`load_yaml`."""
+    if len(text) > limits.max_bytes:
+        raise ValidationError(f"{name}: {len(text):,} characters is larger than the limit for a YAML document "
+                              f"({limits.max_bytes:,})")
+    loader = None
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader subclass)
+        loader = _UniqueKeyLoader(text)
+        loader.limits = limits
+        node = loader.get_single_node()
+        if node is not None:
+            _check_expansion(node, limits)
+        data = loader.construct_document(node) if node is not None else None
+    except _LimitExceeded as exc:
+        where = f"{name}:{exc.mark.line + 1}" if exc.mark is not None else name
+        raise ValidationError(f"{where}: YAML refused: {exc.what}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         context = getattr(exc, "context_mark", None)
@@ -91,6 +176,9 @@ def parse_yaml(text: str, name: str = "<string>") -> tuple[Any, LineMap]:
             mark = context
         where = f"{name}:{mark.line + 1}" if mark is not None else name
         raise ValidationError(f"{where}: YAML syntax error: {problem}") from None
+    finally:
+        if loader is not None:
+            loader.dispose()
     lines: dict[tuple, int] = {}
     if node is not None:
         _walk(node, (), lines)

@@ -78,7 +78,7 @@ def test_record_status_history_export(small_campaign, capsys):
     code, _, err = _main(["record", d, "-t", "push-a-+x-79N-200ms-r1", "--set", "fell"], capsys)
     assert code == 2 and "FIELD=VALUE" in err
     code, out, _ = _main(["status", d], capsys)
-    row_a = next(line for line in out.splitlines() if "push" in line and " a " in line)
+    row_a = next(line for line in out.split("push:", 1)[1].splitlines() if line.startswith("a "))
     # done 1, pending 21, not run 2 (the stop rule), aborted 0, invalid 0, total 24, falls 1
     assert [int(x) for x in re.findall(r"\b\d+\b", row_a)] == [1, 21, 2, 0, 0, 24, 1]
     code, out, _ = _main(["history", d, "push-a-+x-79N-200ms-r1", "--json"], capsys)

@@ -5,16 +5,14 @@ Layout (all written by :func:`plan_campaign`)::
     campaign.yaml    resolved protocols + hashes, controllers, seed, robot, versions
     schedule.csv     one row per planned trial, in run order (see schedule.SCHEDULE_COLUMNS)
     results.csv      blank template with the measurement columns, for `record --import`
-    sheets/          printable HTML trial sheets, one per test and controller
+    sheets/          printable HTML trial sheets, one per test and controller, and one in run order
     store.sqlite     the record store, created empty
 """
 from __future__ import annotations
 
 import csv
 import io
-import os
 import shutil
-import tempfile
 import uuid
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -28,12 +26,13 @@ from .. import __version__
 from ..errors import CampaignError, ValidationError
 from ..protocols import Protocol, load_protocol, protocol_from_data, protocol_hash
 from ..protocols.models import PROTOCOL_SCHEMA_VERSION
-from ..outputs import refuse_foreign, write_manifest
+from ..outputs import refuse_foreign, staging_folder, swap_into_place, write_manifest
+from ..yamlio import load_yaml
 from ..store import STORE_FILE, Store
 from ..trials.fields import RESULT_COLUMNS
 from ..trials.trial import SCHEDULE_COLUMNS, Trial
 from . import ids
-from .schedule import build_schedule, read_schedule, schedule_frame, trials_of
+from .schedule import MAX_TRIALS, build_schedule, check_trial_count, read_schedule, schedule_frame, trials_of
 
 CAMPAIGN_SCHEMA_VERSION = 1
 
@@ -119,12 +118,14 @@ def _validate_controllers(controllers: list[str]) -> None:
 
 def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_dir: str | Path, *,
                   seed: int = 0, robot: str | None = None, operator: str | None = None,
-                  force: bool = False, protocols: list[Protocol] | None = None) -> Campaign:
+                  force: bool = False, protocols: list[Protocol] | None = None,
+                  max_trials: int = MAX_TRIALS) -> Campaign:
     """Validate the protocols and write a campaign folder; returns the :class:`Campaign`.
 
     Everything is validated before anything is written; the folder is written to a
     temporary sibling and moved into place, so a failure leaves nothing half-written.
-    Refuses an existing campaign folder unless ``force``.
+    Refuses an existing campaign folder unless ``force``, and a campaign of more than
+    ``max_trials`` trials (counted before anything is expanded).
     """
     out = Path(out_dir)
     loaded = list(protocols or []) + [load_protocol(p) for p in protocol_paths]
@@ -134,6 +135,7 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
     if len(set(names)) != len(names):
         raise ValidationError(f"protocol names repeat: {names}; give each protocol file a distinct `name:`")
     _validate_controllers(controllers)
+    check_trial_count(loaded, len(controllers), max_trials)
     if out.exists() and not out.is_dir():
         raise CampaignError(f"{out} exists and is not a folder")
     if out.exists() and any(out.iterdir()):
@@ -144,7 +146,7 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
         _refuse_if_recorded(out)
         refuse_foreign(out)
 
-    rows = build_schedule(loaded, controllers, seed)
+    rows = build_schedule(loaded, controllers, seed, max_trials)
     meta = {
         "schema_version": CAMPAIGN_SCHEMA_VERSION,
         "campaign_id": uuid.uuid4().hex[:12],
@@ -158,7 +160,7 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
                       for p in loaded],
     }
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    tmp = staging_folder(out)
     try:
         (tmp / "campaign.yaml").write_text(yaml.safe_dump(meta, sort_keys=False, allow_unicode=True), encoding="utf-8")
         (tmp / "schedule.csv").write_text(_schedule_csv(rows), encoding="utf-8")
@@ -166,16 +168,9 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
         Store.create(tmp).close()
         campaign = load_campaign(tmp)
         from .sheets import write_sheets
-        write_sheets(campaign, tmp / "sheets")
+        write_sheets(campaign, tmp / "sheets", folder_name=out.name)  # the final name, not the staging one
         write_manifest(tmp, [p for p in tmp.rglob("*") if p.is_file() and not p.name.startswith("store.sqlite-")])
-        if out.exists():
-            # move the old folder aside first: at every moment one complete campaign exists
-            old = out.with_name(f".{out.name}.replaced-{uuid.uuid4().hex[:8]}")
-            os.replace(out, old)
-            os.replace(tmp, out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
+        swap_into_place(tmp, out)  # at every moment one complete campaign exists
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
@@ -199,10 +194,7 @@ def load_campaign(path: str | Path) -> Campaign:
     meta_file = path / "campaign.yaml"
     if not meta_file.exists():
         raise CampaignError(f"{path}: not a campaign folder (no campaign.yaml); make one with `sawbench plan`")
-    try:
-        meta: dict[str, Any] = yaml.safe_load(meta_file.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise CampaignError(f"{meta_file}: unreadable: {exc}") from None
+    meta: dict[str, Any] = load_yaml(meta_file)[0]
     required = ("campaign_id", "created_at", "controllers", "protocols")
     if not isinstance(meta, dict) or any(k not in meta for k in required) or not isinstance(meta["protocols"], list):
         raise CampaignError(f"{meta_file}: not a campaign description written by `sawbench plan` "
@@ -210,6 +202,10 @@ def load_campaign(path: str | Path) -> Campaign:
     if not (path / "schedule.csv").exists():
         raise CampaignError(f"{path}: schedule.csv is missing; the campaign folder is incomplete")
     version = meta.get("schema_version", 0)
+    if not isinstance(version, int) or isinstance(version, bool):
+        raise CampaignError(f"{meta_file}: schema_version: expected a whole number, got {version!r}")
+    if not isinstance(meta.get("seed", 0), int) or not isinstance(meta["controllers"], list):
+        raise CampaignError(f"{meta_file}: seed must be a whole number and controllers a list")
     if version > CAMPAIGN_SCHEMA_VERSION:
         raise CampaignError(f"{meta_file}: campaign schema version {version} is newer than this sawbench "
                             f"supports ({CAMPAIGN_SCHEMA_VERSION}); upgrade sawbench")
@@ -218,7 +214,7 @@ def load_campaign(path: str | Path) -> Campaign:
         if not isinstance(entry, dict) or not {"name", "hash", "resolved"} <= set(entry):
             raise CampaignError(f"{meta_file}: each protocol entry needs name, hash and resolved")
         p = protocol_from_data(entry["resolved"], f"{meta_file} (protocol {entry['name']})")
-        if entry.get("resolved", {}).get("schema_version", PROTOCOL_SCHEMA_VERSION) > PROTOCOL_SCHEMA_VERSION:
+        if p.schema_version > PROTOCOL_SCHEMA_VERSION:
             raise CampaignError(f"{meta_file}: protocol {entry['name']} is newer than this sawbench")
         protocols[entry["name"]] = p
         hashes[entry["name"]] = entry["hash"]

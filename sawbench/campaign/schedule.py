@@ -95,8 +95,42 @@ def conditions_for(protocols: list[Protocol], seed: int) -> list[Condition]:
     return out
 
 
-def build_schedule(protocols: list[Protocol], controllers: list[str], seed: int = 0) -> list[Trial]:
-    """The planned trials in run order (``order`` from 1)."""
+#: Default limit on the trials of one campaign (``--max-trials`` raises it).
+MAX_TRIALS = 100_000
+
+
+def trials_per_controller(protocols: list[Protocol]) -> dict[str, int]:
+    """Trials each protocol adds per controller, counted without expanding anything."""
+    velocity = [p for p in protocols if isinstance(p, VelocityProtocol)]
+    out = {}
+    for p in protocols:
+        if isinstance(p, PushProtocol):
+            out[p.name] = len(p.directions) * len(p.forces) * len(p.durations_ms) * p.trials_per_condition
+        elif isinstance(p, RotationProtocol):
+            out[p.name] = len(p.durations_s) * p.trials
+        elif isinstance(p, EnergyProtocol) and p.share_velocity_walk and any(v.same_walk(p) for v in velocity):
+            out[p.name] = 0
+        else:
+            out[p.name] = p.trials
+    return out
+
+
+def check_trial_count(protocols: list[Protocol], n_controllers: int, max_trials: int = MAX_TRIALS) -> int:
+    """The campaign's number of trials; refuses (before expansion) more than ``max_trials``."""
+    per = trials_per_controller(protocols)
+    total = sum(per.values()) * n_controllers
+    if total > max_trials:
+        parts = ", ".join(f"{name} {n:,}" for name, n in per.items())
+        raise ValidationError(f"the campaign would have {total:,} trials ({parts} per controller, x "
+                              f"{n_controllers} controller(s)), more than the limit of {max_trials:,}; "
+                              "shrink the protocols or raise the limit with --max-trials")
+    return total
+
+
+def build_schedule(protocols: list[Protocol], controllers: list[str], seed: int = 0,
+                   max_trials: int = MAX_TRIALS) -> list[Trial]:
+    """The planned trials in run order (``order`` from 1); at most ``max_trials`` of them."""
+    check_trial_count(protocols, len(controllers), max_trials)
     rows: list[Trial] = []
     for k, cond in enumerate(conditions_for(protocols, seed)):
         block = controllers if k % 2 == 0 else list(reversed(controllers))

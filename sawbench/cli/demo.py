@@ -21,7 +21,9 @@ def register(app: typer.Typer) -> None:
         Example: `sawbench demo --out demo --workers 2`
         """
         from ..demo import run_demo
-        result = run_demo(out, workers=workers, seed=seed, force=force)
+        from .simulate import progress_bar
+        with progress_bar() as bar:
+            result = run_demo(out, workers=workers, seed=seed, force=force, progress=bar)
         pairs = ", ".join(f"{name} = {spec}" for name, spec in (result.controllers or {}).items())
         typer.echo(f"campaign: {result.campaign_dir} ({result.trials_run} trials simulated; controllers {pairs})")
         skipped = result.trials_not_run

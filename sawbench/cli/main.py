@@ -7,6 +7,7 @@ message on stderr and exit code 2; anything else is a bug and keeps its tracebac
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
 
 import typer
@@ -26,7 +27,7 @@ err_console = Console(stderr=True)
 #: Modules adding commands, in help order: (module, typer-group name or None).
 COMMAND_MODULES = [
     ("plan", None), ("validate", None), ("schema", None), ("record", None), ("status", None),
-    ("history", None), ("export", None), ("report", None), ("simulate", None), ("serve", None),
+    ("history", None), ("export", None), ("report", None), ("simulate", None), ("trace", None), ("serve", None),
     ("device", "device"), ("demo", None),
 ]
 
@@ -63,6 +64,8 @@ def main(argv: list[str] | None = None) -> None:
     (:class:`SawbenchError`) and file-system errors on paths the user gave become one
     message on stderr and exit code 2. Returns normally on success.
     """
+    if signal.getsignal(signal.SIGINT) not in (signal.SIG_IGN, signal.default_int_handler):
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # see sawbench.cli: loading is over
     try:
         app(args=argv, prog_name="sawbench", standalone_mode=True)
     except SystemExit as exc:

@@ -1,12 +1,15 @@
 """``sawbench plan``: protocols x controllers -> campaign folder."""
 from __future__ import annotations
 
+import shlex
 from pathlib import Path
 from typing import List, Optional
 
 import typer
 
 from ..campaign import plan_campaign
+from ..campaign.sheets import RUN_ORDER_SHEET
+from ..campaign.schedule import MAX_TRIALS
 
 
 def register(app: typer.Typer) -> None:
@@ -21,15 +24,36 @@ def register(app: typer.Typer) -> None:
         robot: Optional[str] = typer.Option(None, help="Robot name, recorded in campaign.yaml."),
         operator: Optional[str] = typer.Option(None, help="Operator name, the default for records."),
         force: bool = typer.Option(False, "--force", help="Replace an existing campaign folder."),
+        max_trials: int = typer.Option(MAX_TRIALS, "--max-trials", min=1,
+                                       help="Refuse a campaign of more trials (counted before planning)."),
     ):
         """Plan a campaign: schedule, printable trial sheets, results template and empty store.
 
         Example: `sawbench plan protocols/push.yaml --controller a --controller b --out out/c`
         """
-        c = plan_campaign(protocols, controller, out, seed=seed, robot=robot, operator=operator, force=force)
+        c = plan_campaign(protocols, controller, out, seed=seed, robot=robot, operator=operator, force=force,
+                          max_trials=max_trials)
         counts: dict[str, int] = {}
         for r in c.schedule:
             counts[r.test] = counts.get(r.test, 0) + 1
         typer.echo(f"planned campaign {c.campaign_id} in {out}: {len(c.schedule)} trials ("
                    + ", ".join(f"{k} {v}" for k, v in counts.items()) + ")")
         typer.echo(f"  schedule: {out / 'schedule.csv'}\n  sheets:   {out / 'sheets'}\n  results:  {out / 'results.csv'}")
+        typer.echo("\n".join(next_steps(out, len(c.controllers))))
+
+
+def next_steps(out: Path, n_controllers: int) -> list[str]:
+    """The lines ``plan`` ends with: which sheet to print and the command to run next
+    (the browser forms when the serve extra is installed, else ``record``)."""
+    import importlib.util
+
+    folder = shlex.quote(str(out))
+    lines = [f"next: print the sheets in {out / 'sheets'}"
+             + (f" ({RUN_ORDER_SHEET}: every trial in the order to run it)" if n_controllers > 1 else "")
+             + ", then enter the results"]
+    if importlib.util.find_spec("fastapi") is not None:
+        lines += ["in the browser of a tablet or phone on the lab network (it prints the address to open):",
+                  f"  sawbench serve {folder} --host 0.0.0.0", "or at this terminal:"]
+    else:
+        lines += ["at this terminal:"]
+    return lines + [f"  sawbench record {folder}"]

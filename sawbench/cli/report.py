@@ -34,8 +34,10 @@ def register(app: typer.Typer) -> None:
                                             help="Robot mass (kg) for the cost of transport of trials "
                                                  "whose records carry none (hardware); simulated "
                                                  "records keep their own."),
-        figure_format: list[str] = typer.Option(["png", "svg"], "--figure-format",
+        figure_format: list[str] = typer.Option(["png"], "--figure-format",
                                                 help="Figure file formats to write (repeat: png, svg)."),
+        svg: bool = typer.Option(False, "--svg", help="Also write every figure as SVG (same as "
+                                                      "--figure-format png --figure-format svg)."),
     ):
         """Report on campaigns: report.html, figures/, summary.json and tables/*.csv in OUT; print the verdict.
 
@@ -53,7 +55,8 @@ def register(app: typer.Typer) -> None:
                 bar.update(task, description=name, completed=STEPS.index(name) if name in STEPS else 0)
 
             result = build_report(campaign_dirs, out, continuous_test=test, pool_campaigns=pool_campaigns,
-                                  robot_mass_kg=robot_mass_kg, formats=_formats(figure_format), progress=step)
+                                  robot_mass_kg=robot_mass_kg,
+                                  formats=_formats(list(figure_format) + (["svg"] if svg else [])), progress=step)
         console.print(f"report: {result.html}")
         console.print(f"summary: {result.summary} ({len(result.figures)} figure files, "
                       f"{len(result.warnings)} warnings)")

@@ -1,10 +1,30 @@
 """``sawbench simulate``: run protocols or a campaign in MuJoCo and store ``source: sim`` records."""
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
-from typing import List, Optional
+from typing import Callable, Iterator, List, Optional
 
 import typer
+
+
+@contextlib.contextmanager
+def progress_bar(enabled: bool = True, label: str = "simulating") -> Iterator["Callable[[int, int], None] | None"]:
+    """A rich progress bar on stderr as a ``progress(finished, total)`` callback (None when off)."""
+    if not enabled:
+        yield None
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    with Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TimeRemainingColumn(),
+                  console=Console(stderr=True)) as bar:
+        task = bar.add_task("trials", total=None)
+
+        def update(finished: int, total: int) -> None:
+            bar.update(task, completed=finished, total=total)
+
+        yield update
 
 
 def register(app: typer.Typer) -> None:
@@ -29,6 +49,10 @@ def register(app: typer.Typer) -> None:
                                             help="Only render this trial to a video instead of running the schedule."),
         video_out: Optional[Path] = typer.Option(None, "--video-out", help="Video file (.mp4 or .gif)."),
         progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar."),
+        check: bool = typer.Option(False, "--check", help="Only check the robot profile and controller(s) "
+                                   "(interface, determinism, torque limit per joint, model files); exit 2 on a problem."),
+        traces: bool = typer.Option(True, "--traces/--no-traces",
+                                    help="Write each trial's trace to traces/<trial_id>.parquet."),
     ):
         """Run a campaign (or protocols) in simulation; records go to the campaign's store.
 
@@ -38,8 +62,12 @@ def register(app: typer.Typer) -> None:
         Example: `sawbench simulate protocols/velocity.yaml --robot digit --controller single-contact
         --out out/sim --workers 2`
         """
-        from ..sim.runner import campaign_for, simulate_campaign
+        from ..sim.runner import simulate_campaign
+        from ..sim.targets import campaign_for
 
+        if check:
+            from ..sim.setup_check import check_targets
+            raise typer.Exit(0 if check_targets(list(targets), robot, controller, typer.echo) else 2)
         campaign_dir = campaign_for(list(targets), out, robot, controller, seed if seed is not None else 0)
         if video is not None:
             from ..sim.video import render_trial_video
@@ -47,8 +75,9 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"wrote {info['path']} ({info['frames']} frames, {info['backend']}); trial {info['status']}"
                        + (f": {info['notes']}" if info["notes"] else ""))
             return
-        s = simulate_campaign(campaign_dir, robot=robot, controller=controller, workers=workers,
-                              scheduler=scheduler, progress=progress, seed=seed)
+        with progress_bar(progress) as bar:
+            s = simulate_campaign(campaign_dir, robot=robot, controller=controller, workers=workers,
+                                  scheduler=scheduler, progress=bar, seed=seed, traces=traces)
         typer.echo(f"simulated {s.trials_run} trial(s) of {s.trials_planned} in {s.wall_time_s:.1f} s "
                    f"({s.trials_already_recorded} already recorded): {s.done} done ({s.fell} fell), "
                    f"{s.not_run} not run by the stop rule, {s.aborted} aborted")

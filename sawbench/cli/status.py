@@ -1,13 +1,58 @@
-"""``sawbench status``: progress of a campaign."""
+"""``sawbench status``: progress of a campaign, one table per test."""
 from __future__ import annotations
 
+import io
+import textwrap
 from pathlib import Path
 
+import pandas as pd
 import typer
-from rich.console import Console
+from rich import box
+from rich.console import Console, Group
 from rich.table import Table
+from rich.text import Text
 
 from ..records.progress import progress_table
+
+NBSP = "\u00a0"
+#: Column headers of the status tables (short enough for 80 columns with any count).
+HEADERS = {"controller": "controller", "done": "done", "pending": "pending", "not_run": "not run",
+           "aborted": "aborted", "invalid": "invalid", "total": "total", "falls": "falls"}
+
+
+def status_blocks(progress: pd.DataFrame, width: int) -> list[Group]:
+    """What ``status`` prints for a :func:`~sawbench.records.progress.progress_table`: per test
+    (in campaign order) a title line and a table with a row per controller (the falls column
+    for push only). A table wider than ``width`` columns becomes one line per controller
+    ("a: done 1, pending 475, ..."), which wraps: nothing is cut off or dropped."""
+    blocks = []
+    for test, rows in progress.groupby("test", sort=False):
+        columns = [c for c in progress.columns if c != "test" and (c != "falls" or test == "push")]
+        title = Text(f"{test}: {int(rows['done'].sum())} of {int(rows['total'].sum())} done", style="bold")
+        t = Table(box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False, padding=(0, 1))
+        for c in columns:
+            t.add_column(HEADERS.get(c, str(c).replace("_", " ")), justify="left" if c == "controller" else "right",
+                         no_wrap=True)
+        for _, row in rows.iterrows():
+            t.add_row(*[str(row[c]) for c in columns])
+        if _table_width(t) <= width:
+            blocks.append(Group(title, t))
+            continue
+        lines = []
+        for _, row in rows.iterrows():
+            # wrapped here, between counts only (a no-break space holds "not run 0" together)
+            items = [f"{HEADERS.get(c, c)} {row[c]}".replace(" ", NBSP) for c in columns[1:]]
+            text = f"{row['controller']}: " + ", ".join(items)
+            lines += [Text(line.replace(NBSP, " "), overflow="fold")
+                      for line in textwrap.wrap(text, width=max(width, 20), subsequent_indent="  ")]
+        blocks.append(Group(title, *lines))
+    return blocks
+
+
+def _table_width(table: Table) -> int:
+    """Columns the table needs to print without wrapping or cutting anything."""
+    wide = Console(width=10_000, file=io.StringIO())
+    return wide.measure(table).maximum
 
 
 def register(app: typer.Typer) -> None:
@@ -19,10 +64,9 @@ def register(app: typer.Typer) -> None:
 
         Example: `sawbench status out/c`
         """
-        table = progress_table(campaign_dir)
-        t = Table(title=f"campaign {campaign_dir}")
-        for c in table.columns:
-            t.add_column(str(c).replace("_", " "), justify="left" if c in ("test", "controller") else "right")
-        for row in table.itertuples(index=False):
-            t.add_row(*[str(v) for v in row])
-        Console().print(t)
+        progress = progress_table(campaign_dir)
+        console = Console()
+        console.print(Text(f"campaign {campaign_dir}", overflow="fold"))
+        for block in status_blocks(progress, console.width):
+            console.print()
+            console.print(block)

@@ -6,25 +6,38 @@ from typing import List
 
 import typer
 
+from ..campaign.schedule import MAX_TRIALS, check_trial_count, trials_per_controller
 from ..errors import SawbenchError, ValidationError
 from ..protocols import load_protocol
+from ..reward import document_kind, load_recipe, load_reward_spec
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``validate`` command."""
 
     @app.command()
-    def validate(files: List[Path] = typer.Argument(..., help="Protocol YAML files.")):
+    def validate(files: List[Path] = typer.Argument(..., help="Protocol YAML files (or training recipes, reward specs)."),
+                 max_trials: int = typer.Option(MAX_TRIALS, "--max-trials", min=1,
+                                                help="Refuse a protocol of more trials per controller.")):
         """Check protocol files; print every problem with file, line and field (exit 2 if any).
+
+        Each good file is listed with the trials it plans per controller.
 
         Example: `sawbench validate protocols/push.yaml`
         """
         failures = []
         for f in files:
             try:
+                kind = document_kind(f)
+                if kind is not None:  # a training recipe or a reward spec (docs/reward.md)
+                    doc = load_recipe(f) if kind == "recipe" else load_reward_spec(f)
+                    typer.echo(f"{f}: ok ({'training recipe' if kind == 'recipe' else 'reward spec'} {doc.name!r})")
+                    continue
                 p = load_protocol(f)
-                typer.echo(f"{f}: ok ({p.test} protocol {p.name!r})")
+                check_trial_count([p], 1, max_trials)
+                n = trials_per_controller([p])[p.name]
+                typer.echo(f"{f}: ok ({p.test} protocol {p.name!r}, {n:,} trials per controller)")
             except SawbenchError as exc:
-                failures.append(str(exc))
+                failures.append(f"{f}: {exc}" if not str(exc).startswith(str(f)) else str(exc))
         if failures:
             raise ValidationError("\n".join(failures))

@@ -16,6 +16,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 
+from ..inputs import check_regular
 from ..errors import ValidationError
 from .formats import DEFAULT_LOG_FORMAT, LogFormat
 from .motorlog import STAND, WALK, MotorLog, close_matches
@@ -250,8 +251,7 @@ def read_motor_log(path: str | Path, fmt: LogFormat | None = None) -> MotorLog:
     kind = log_kind(path)
     if kind == "roadrunner":
         raise ValidationError(f"{path}: a roadrunner log; read it with read_roadrunner_log")
-    if not path.is_file():
-        raise ValidationError(f"{path}: no such file")
+    check_regular(path)
     if kind == "csv":
         plan = _plan_columns(str(path), _csv_header(path), fmt)
         table = _read_csv_table(path, plan)

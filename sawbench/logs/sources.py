@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..inputs import check_regular
 from ..errors import ValidationError
 from .energy import DEFAULT_MAX_GAP_FACTOR, EnergyResult, energy_of_log, files_sha256, read_log
 from .formats import LogFormat, load_log_format
@@ -93,6 +94,8 @@ def read_log_data(path: str | Path, fmt: LogFormat | str | Path | None = None, *
     if fmt is not None and not isinstance(fmt, LogFormat):
         fmt = load_log_format(fmt)
     path = Path(path)
+    if not path.is_dir():
+        check_regular(path)  # a FIFO or device would block or never end
     if is_bag(path):
         bag = read_bag(path, fmt, need_joints=need_motors and motors, joints=motors)
         spec = (fmt or LogFormat()).ros

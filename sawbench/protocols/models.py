@@ -38,6 +38,11 @@ def _check_name(v: str) -> str:
 ProtocolName = Annotated[str, AfterValidator(_check_name)]
 
 
+#: What ``rerun_aborted`` means, in every protocol.
+RERUN_ABORTED_DESCRIPTION = ("Offer an aborted trial again after the last planned repeat of its condition, so the "
+                             "condition still gets its planned number of runs (the re-run is a correction of the "
+                             "aborted record).")
+
 #: ``settle_s`` has one meaning in every protocol, on hardware and in simulation.
 SETTLE_DESCRIPTION = ("Standing time between the stand command that starts the trial and the {what}, "
                       "on hardware and in simulation.")
@@ -128,11 +133,15 @@ class PushProtocol(Strict):
     max_impulse_ns: float = Field(130.0, gt=0, description="Safety limit: a condition with a larger impulse is refused.")
     settle_s: float = Field(3.0, ge=0, le=120, description=SETTLE_DESCRIPTION.format(what="push"))
     recovery_window_s: float = Field(5.0, gt=0, le=120, description="Time after the push in which a fall counts.")
+    rerun_aborted: bool = Field(True, description=RERUN_ABORTED_DESCRIPTION)
     sim: SimSettings = Field(default_factory=SimSettings)
 
     @model_validator(mode="after")
     def _safety(self):
-        for f in self.forces:
+        longest = max(self.durations_ms)
+        for f in self.forces:  # the first condition over the limit in protocol order, in O(forces + durations)
+            if f.newtons * longest / 1000.0 <= self.max_impulse_ns + 1e-9:
+                continue
             for d in self.durations_ms:
                 j = f.newtons * d / 1000.0
                 if j > self.max_impulse_ns + 1e-9:
@@ -162,6 +171,7 @@ class RotationProtocol(Strict):
     trials: int = Field(5, ge=1, le=100, strict=True)
     settle_s: float = Field(3.0, ge=0, le=120, description=SETTLE_DESCRIPTION.format(what="yaw-rate command"))
     settle_after_s: float = Field(3.0, ge=0, le=120, description="Standing time after the stand command before measuring.")
+    rerun_aborted: bool = Field(True, description=RERUN_ABORTED_DESCRIPTION)
     sim: SimSettings = Field(default_factory=SimSettings)
 
     @field_validator("omega_rad_s")
@@ -182,6 +192,7 @@ class Walk(Strict):
     trials: int = Field(5, ge=1, le=100, strict=True)
     settle_s: float = Field(3.0, ge=0, le=120, description=SETTLE_DESCRIPTION.format(what="velocity command"))
     settle_after_s: float = Field(3.0, ge=0, le=120, description="Standing time after the stand command before measuring.")
+    rerun_aborted: bool = Field(True, description=RERUN_ABORTED_DESCRIPTION)
 
     @model_validator(mode="after")
     def _moving(self):

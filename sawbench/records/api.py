@@ -99,6 +99,8 @@ def prepare_entry(campaign: Campaign, entry: Entry, current: Record | None, *, s
         outcome, suspicions = screen_outcome(trial, entry.values, measured)
     except ValueError as exc:
         raise ValidationError(f"trial {trial.trial_id}: {exc}") from None
+    if current is not None and not outcome.get("notes"):
+        outcome["notes"] = current.notes  # a correction keeps the earlier notes unless it gives new ones
     if suspicions and not allow_suspicious:
         raise ValidationError(f"trial {trial.trial_id}: suspicious value(s) refused (check the units; pass "
                               "--allow-suspicious to keep them, flagged)", suspicions)
@@ -109,7 +111,8 @@ def prepare_entry(campaign: Campaign, entry: Entry, current: Record | None, *, s
     if current is not None and not (reason and reason.strip()):
         raise ValidationError(f"trial {trial.trial_id} already has a record (version {current.version}, "
                               f"status {current.status}); a correction needs --reason")
-    return build_record(campaign, trial, outcome, source=source, operator=entry.operator or operator,
+    earlier = current.operator if current is not None else None  # a correction keeps who ran the trial
+    return build_record(campaign, trial, outcome, source=source, operator=entry.operator or operator or earlier,
                         sim=entry.sim, version=(current.version + 1) if current else 1,
                         reason=reason if current else None, robot=robot)
 
@@ -145,20 +148,22 @@ class WriteResult:
 def write_entries(campaign: Campaign, entries: list[Entry], *, source: str = "hardware",
                   operator: str | None = None, robot: str | None = None, allow_suspicious: bool = False,
                   apply_stop_rule: bool = True, running: Collection[str] = (),
-                  store: Store | None = None) -> WriteResult:
+                  store: Store | None = None, submission_id: str | None = None) -> WriteResult:
     """Screen, validate and store ``entries`` with the stop rule's consequences, all or nothing.
 
     Every bad entry is reported (named by its ``where`` or trial id) in one
     :class:`ValidationError`, and then nothing is stored. Logs are copied into the campaign
     only when the records are accepted. An empty ``entries`` list stores just what the
     stop rule implies (a resumed simulation). ``store``: an open store to use (else the
-    campaign's is opened and closed).
+    campaign's is opened and closed). ``submission_id``: the id of the form submission the
+    entries come from; one already stored raises :class:`~sawbench.store.DuplicateSubmission`
+    and stores nothing (a retried or replayed submission records once).
     """
     if store is None:
         with Store.open(campaign.path) as opened:
             return write_entries(campaign, entries, source=source, operator=operator, robot=robot,
                                  allow_suspicious=allow_suspicious, apply_stop_rule=apply_stop_rule,
-                                 running=running, store=opened)
+                                 running=running, store=opened, submission_id=submission_id)
     problems: list[str] = []
     records: list[Record] = []
     seen: dict[str, str] = {}
@@ -186,7 +191,8 @@ def write_entries(campaign: Campaign, entries: list[Entry], *, source: str = "ha
             return stop_rule_records(campaign, current, source=source, operator=operator, robot=robot,
                                      running=running)
     try:
-        stored = store.append_many(records, expected_version=expected or None, derive=derive)
+        stored = store.append_many(records, expected_version=expected or None, derive=derive,
+                                   submission_id=submission_id)
     except BaseException:
         _remove(copies)
         raise
@@ -225,7 +231,7 @@ def record_trial(campaign: Campaign, trial_id: str, values: Mapping[str, Any], *
                  operator: str | None = None, reason: str | None = None, allow_suspicious: bool = False,
                  expected_version: int | None = None, measured: Mapping[str, Any] | None = None,
                  log: str | Path | None = None, window_s: tuple[float, float] | None = None,
-                 log_format: str | Path | None = None) -> list[Record]:
+                 log_format: str | Path | None = None, submission_id: str | None = None) -> list[Record]:
     """Record one trial (and whatever its stop rule skips); returns the stored records, the trial's first.
 
     A convenience over :func:`write_entries` for one :class:`Entry`.
@@ -233,7 +239,7 @@ def record_trial(campaign: Campaign, trial_id: str, values: Mapping[str, Any], *
     entry = Entry(trial_id, values, measured=measured, log=log, window_s=window_s, log_format=log_format,
                   reason=reason, expected_version=expected_version)
     return write_entries(campaign, [entry], source=source, operator=operator,
-                         allow_suspicious=allow_suspicious).stored
+                         allow_suspicious=allow_suspicious, submission_id=submission_id).stored
 
 
 def pending_trials(campaign: Campaign, store: Store) -> list[Trial]:

@@ -9,15 +9,20 @@ line number and reason.
 from __future__ import annotations
 
 import csv
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..campaign import Campaign
 from ..errors import SawbenchError, ValidationError
+from ..inputs import MIB, read_text
 from ..store import Store
 from ..trials.fields import LOG_INPUTS, OUTCOME_FIELDS, RESULT_COLUMNS, TEXT_FIELDS
 from .api import Entry, prepare_entry, write_entries
 from .outcome import parse_log_window
+
+#: Largest results CSV an import reads (a 100 000-trial campaign's filled results.csv is about 10 MiB).
+MAX_IMPORT_BYTES = 64 * MIB
 
 _MEASURES = {f for fields in OUTCOME_FIELDS.values() for f in fields} | {"status"}
 
@@ -30,28 +35,26 @@ def import_results(campaign: Campaign, csv_path: str | Path, *, operator: str | 
     rows identical to the current record are skipped. Returns an :class:`ImportResult`.
     """
     path = Path(csv_path)
+    text = read_text(path, MAX_IMPORT_BYTES, "CSV file").removeprefix("\ufeff")
+    reader = csv.DictReader(io.StringIO(text, newline=""), strict=True)
+    rows, start = [], 1  # start: the line the record being read begins on
     try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            reader = csv.DictReader(fh, strict=True)
-            if not reader.fieldnames or "trial_id" not in reader.fieldnames:
-                raise ValidationError(f"{path}: line 1: expected a header with a trial_id column "
-                                      f"(the results.csv written by `sawbench plan`)")
-            unknown = [c for c in reader.fieldnames if c not in _known_columns()]
-            if unknown:
-                raise ValidationError(f"{path}: line 1: unknown column(s) {', '.join(unknown)}; expected "
-                                      "the columns of results.csv")
-            repeated = sorted({c for c in reader.fieldnames if reader.fieldnames.count(c) > 1})
-            if repeated:
-                raise ValidationError(f"{path}: line 1: column(s) {', '.join(repeated)} appear more than once")
-            rows = []
-            for r in reader:
-                rows.append((reader.line_num, r))
-    except FileNotFoundError:
-        raise ValidationError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise ValidationError(f"{path}: is a folder; expected a CSV file") from None
-    except (UnicodeDecodeError, csv.Error) as exc:
-        raise ValidationError(f"{path}: line {getattr(reader, 'line_num', '?')}: not a readable CSV file: {exc}") from None
+        if not reader.fieldnames or "trial_id" not in reader.fieldnames:
+            raise ValidationError(f"{path}: line 1: expected a header with a trial_id column "
+                                  f"(the results.csv written by `sawbench plan`)")
+        unknown = [c for c in reader.fieldnames if c not in _known_columns()]
+        if unknown:
+            raise ValidationError(f"{path}: line 1: unknown column(s) {', '.join(unknown)}; expected "
+                                  "the columns of results.csv")
+        repeated = sorted({c for c in reader.fieldnames if reader.fieldnames.count(c) > 1})
+        if repeated:
+            raise ValidationError(f"{path}: line 1: column(s) {', '.join(repeated)} appear more than once")
+        start = reader.line_num + 1
+        for r in reader:
+            rows.append((start, r))
+            start = reader.line_num + 1
+    except csv.Error as exc:
+        raise ValidationError(f"{path}: line {start}: not a readable CSV file: {exc}") from None
     problems, entries, seen, unchanged = [], [], {}, []
     with Store.open(campaign.path) as store:
         current = store.current()

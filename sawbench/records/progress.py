@@ -16,10 +16,15 @@ EXPORT_FORMATS = ("csv", "parquet", "jsonl")
 
 
 def progress_table(campaign_dir: str | Path) -> pd.DataFrame:
-    """Counts of trials per test and controller by status (done, pending, not_run, ...)."""
+    """Counts of trials per test and controller by status (done, pending, not_run, ...); tests
+    and controllers in the order the schedule first names them."""
     df = load_records(campaign_dir)
     table = (df.groupby(["test", "controller", "status"]).size().unstack("status", fill_value=0)
              .reindex(columns=list(PROGRESS_STATUSES), fill_value=0))
+    planned = set(table.index)
+    table = table.reindex(pd.MultiIndex.from_tuples(
+        [(t, c) for t in df["test"].unique() for c in df["controller"].unique() if (t, c) in planned],
+        names=["test", "controller"]))
     table["total"] = table.sum(axis=1)
     if "push" in set(df["test"]):
         push = df[(df.test == "push") & (df.status == "done")]

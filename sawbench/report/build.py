@@ -5,6 +5,7 @@
 """
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -19,8 +20,11 @@ from sawbench.report import (
     checks,
     compare,
     continuous,
+    figure_jobs,
     figures,
+    frame,
     html,
+    output,
     power,
     push,
     summary,
@@ -29,6 +33,7 @@ from sawbench.report import (
     verdict_format,
 )
 from sawbench.report.frame import EXCLUDED, NOT_RUN, PENDING, RUN, fill_source
+from sawbench.report.trace_links import trace_links
 from sawbench.report.stats import CONTINUOUS_TESTS
 
 TABLES = ("push", "impulse_tolerance", "rotation", "velocity", "energy", "comparisons", "sim_vs_hardware")
@@ -160,12 +165,13 @@ def load_campaign_records(campaign_dirs: list[Path], robot_mass_kg: float | None
 
 
 def build_report(campaign_dirs, out_dir: Path, *, continuous_test: str = "welch", pool_campaigns: bool = False,
-                 robot_mass_kg: float | None = None, template_dir: Path | None = None, formats=("png", "svg"),
+                 robot_mass_kg: float | None = None, template_dir: Path | None = None, formats=("png",),
                  progress: Callable[[str], None] | None = None, parallel: bool = True) -> ReportResult:
     """Report on one or more campaign folders into ``out_dir``.
 
-    Writes ``report.html``, ``summary.json``, ``figures/`` and ``tables/<table>.csv``.
-    ``robot_mass_kg`` (when known) enables the cost of transport.
+    Writes ``report.html``, ``summary.json``, ``figures/`` (PNG; SVG too with
+    ``formats=("png", "svg")``) and ``tables/<table>.csv``. ``robot_mass_kg`` (when known)
+    enables the cost of transport.
     """
     dirs = [Path(d) for d in ([campaign_dirs] if isinstance(campaign_dirs, (str, Path)) else campaign_dirs)]
     if not dirs:
@@ -196,46 +202,114 @@ def _figure_entry(paths: dict[str, Path], name: str, caption: str, width_in: flo
             "width_in": round(float(width_in), 2) if width_in else None}
 
 
-def _render_figures(tables: dict[str, pd.DataFrame], fig_dir: Path, colours: dict, formats,
-                    labels: dict | None = None, records: pd.DataFrame | None = None,
-                    campaign_dirs: dict | None = None) -> tuple[dict, list[Path]]:
-    fmts = tuple(dict.fromkeys(("png",) + tuple(formats)))  # PNG is always made: it is what the HTML embeds
-    out = {"push": [], "tolerance": [], "rotation": [], "walk": [], "power": []}
-    written: list[Path] = []
+class _SharedGrids:
+    """One :class:`figures.PushGrids` per process, made on first use (each drawing process has its own)."""
 
-    def save(fig, key, name, caption):
-        width_in = fig.get_size_inches()[0]
-        paths = figures.save_figure(fig, fig_dir, name, fmts)
-        written.extend(p for f, p in paths.items() if f in formats)
-        out[key].append(_figure_entry(paths, name, caption, width_in))
-        for f, p in paths.items():
-            if f not in formats:
-                p.unlink()
+    def __init__(self, push: pd.DataFrame, colours: dict):
+        self.push, self.colours, self._grids, self._pid = push, colours, None, None
 
+    def figure(self, ctrl: str, src: str, label: str):
+        if self._grids is None or self._pid != os.getpid():
+            self._grids, self._pid = figures.PushGrids(self.push, self.colours), os.getpid()
+        return self._grids.figure(ctrl, src, label)
+
+    def release(self) -> None:
+        if self._grids is not None and self._grids.fig is not None:
+            figures.plt.close(self._grids.fig)
+        self._grids = None
+
+
+def figure_jobs_for(tables: dict[str, pd.DataFrame], colours: dict, labels: dict | None = None,
+                    records: pd.DataFrame | None = None, campaign_dirs: dict | None = None
+                    ) -> list[figure_jobs.FigureJob]:
+    """The report's figures as drawing jobs, in report order (see :mod:`sawbench.report.figure_jobs`).
+
+    Each job names the tables it is drawn from (its cache key): a push grid its own
+    controller's rows and the conditions of all (the grids share axes), the other metric
+    figures their whole tables, a trade-off panel its metric's points.
+    """
+    Job = figure_jobs.FigureJob
+    jobs = []
     p = tables["push"]
     if not p.empty:
+        axes = p[["direction", "force_n", "duration_ms"]].drop_duplicates().sort_values(
+            ["direction", "force_n", "duration_ms"]).reset_index(drop=True)
+        grids = _SharedGrids(p, colours)
         for ctrl, src in figures._series(p):
             label = figures._label(labels, ctrl, src)
-            save(figures.push_grid_figure(p, ctrl, src, colours, label), "push",
-                 figures.safe_name("push-grid", ctrl, src),
-                 f"Push success grid, {label}: successes/trials run per force and duration; hatched: not run "
-                 "(stop rule); plain white: pending or not tested")
+            mine = p[(p["controller"] == ctrl) & (p["source"] == src)]
+            jobs.append(Job("push", figures.safe_name("push-grid", ctrl, src),
+                            lambda ctrl=ctrl, src=src, label=label: (grids.figure(ctrl, src, label), {}),
+                            (mine, axes, colours.get(ctrl), label), cost=4.0, reused=True, release=grids.release,
+                            info={"caption": f"Push success grid, {label}: successes/trials run per force and "
+                                             "duration; hatched: not run (stop rule); plain white: pending or "
+                                             "not tested"}))
         if (p["trials"] > 0).any():
-            save(figures.success_impulse_figure(p, tables["impulse_tolerance"], colours, labels), "tolerance",
-                 "push-success-impulse", "Success rate against impulse with the pooled logistic fit")
+            jobs.append(Job("tolerance", "push-success-impulse",
+                            lambda: (figures.success_impulse_figure(p, tables["impulse_tolerance"], colours, labels),
+                                     {}),
+                            (p, tables["impulse_tolerance"], colours, labels), cost=3.0,
+                            info={"caption": "Success rate against impulse with the pooled logistic fit"}))
     if (tables["rotation"]["trials"] > 0).any() if not tables["rotation"].empty else False:
-        save(figures.rotation_figure(tables["rotation"], colours, labels), "rotation", "rotation",
-             "Lateral drift and |angular error| per rotation duration (error bars: sample std; "
-             "none for a single trial, marked n = 1)")
+        jobs.append(Job("rotation", "rotation", lambda: (figures.rotation_figure(tables["rotation"], colours, labels), {}),
+                        (tables["rotation"], colours, labels), cost=1.5,
+                        info={"caption": "Lateral drift and |angular error| per rotation duration (error bars: "
+                                         "sample std; none for a single trial, marked n = 1)"}))
     if (not tables["velocity"].empty and (tables["velocity"]["trials"] > 0).any()) or not tables["energy"].empty:
-        save(figures.walk_figure(tables["velocity"], tables["energy"], colours, labels), "walk", "walk",
-             "Distance walked, mean velocity and positive work per metre (error bars: sample std; "
-             "none for a single trial, marked n = 1)")
-    traces = power.walk_power_traces(records, campaign_dirs) if records is not None else None
-    if traces:
-        save(power.power_figure(traces, colours, labels), "power", "power", power.caption(traces))
-    out["power_note"] = power.note(records, traces) if records is not None else ""
-    return out, written
+        jobs.append(Job("walk", "walk",
+                        lambda: (figures.walk_figure(tables["velocity"], tables["energy"], colours, labels), {}),
+                        (tables["velocity"], tables["energy"], colours, labels), cost=2.0,
+                        info={"caption": "Distance walked, mean velocity and positive work per metre (error bars: "
+                                         "sample std; none for a single trial, marked n = 1)"}))
+    if records is not None:
+        def draw_power():
+            traces = power.walk_power_traces(records, campaign_dirs)
+            info = {"power_note": power.note(records, traces)}
+            if not traces:
+                return None, info
+            return power.power_figure(traces, colours, labels), {**info, "caption": power.caption(traces)}
+
+        jobs.append(Job("power", "power", draw_power, None, cost=1.0))
+    points = tradeoff.panel_data(tables)
+    for metric in tradeoff.PANELS:
+        mine = points[points["metric"] == metric]
+        if mine.empty:
+            continue
+        title = verdict_format.metric_label(metric)
+        jobs.append(Job("tradeoff", f"tradeoff-{metric}",
+                        lambda metric=metric: (tradeoff.panel_figure(points, metric, colours, labels), {}),
+                        (mine, colours, labels), cost=1.0,
+                        info={"metric": metric, "title": title,
+                              "alt": f"{title} per controller with 95 % intervals"}))
+    return jobs
+
+
+def _figure_sections(drawn: list[figure_jobs.DrawnFigure], jobs: list[figure_jobs.FigureJob], formats
+                     ) -> tuple[dict, list[dict], list[Path]]:
+    """The figure entries of report.html per section, the trade-off panels, and the files kept.
+
+    The PNG of every figure is embedded; files in formats not asked for are removed.
+    """
+    out = {"push": [], "tolerance": [], "rotation": [], "walk": [], "power": [], "power_note": ""}
+    panels, written = [], []
+    for job, fig in zip(jobs, drawn):
+        if job.section == "power":
+            out["power_note"] = fig.info.get("power_note", "")
+        if not fig.paths:
+            continue
+        if job.section == "tradeoff":
+            panels.append({"name": job.name, "metric": fig.info["metric"], "title": fig.info["title"],
+                           "src": html.embed_png(fig.paths["png"]), "alt": fig.info["alt"]})
+        else:
+            out[job.section].append(_figure_entry(fig.paths, job.name, fig.info["caption"], fig.width_in))
+        for f, path in fig.paths.items():
+            if f in formats:
+                written.append(path)
+            else:
+                path.unlink()
+    # the metric figures first, then the panels (as the files were listed before)
+    written.sort(key=lambda p: p.name.startswith("tradeoff-"))
+    return out, panels, written
 
 
 def compute_verdict(records: pd.DataFrame, continuous_test: str = "welch") -> list[dict]:
@@ -250,8 +324,11 @@ def _columns(names: list[str]) -> list[tuple[str, str]]:
     return html.column_labels(names)
 
 
-def _write_tables_and_summary(records, tables, out_dir, campaigns, continuous_test, generated_at, step):
-    """Warnings, campaign headers, the CSV tables, the verdict and ``summary.json``."""
+def _write_tables_and_summary(records, tables, out_dir, campaigns, verdict_rows, generated_at, step):
+    """Warnings, campaign headers, the CSV tables, the verdict and ``summary.json``.
+
+    ``verdict_rows()`` returns the verdict rows (computed meanwhile in another process).
+    """
     warn = checks.report_warnings(records)
     heads = campaign_headers(records, campaigns)
 
@@ -265,7 +342,7 @@ def _write_tables_and_summary(records, tables, out_dir, campaigns, continuous_te
     warn.to_csv(warn_path, index=False)
     table_paths["warnings"] = warn_path
     doc = summary.build_summary(tables, heads, warn, sawbench.__version__, generated_at,
-                                verdict=compute_verdict(records, continuous_test))
+                                verdict=verdict_rows())
     summary_path = summary.write_summary(doc, out_dir / "summary.json")
     verdict_path = out_dir / "tables" / "verdict.csv"
     pd.DataFrame(doc["verdict"], columns=summary.VERDICT_FIELDS).to_csv(verdict_path, index=False)
@@ -275,47 +352,64 @@ def _write_tables_and_summary(records, tables, out_dir, campaigns, continuous_te
 
 def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns: dict | None = None,
                               continuous_test: str = "welch", pool_campaigns: bool = False,
-                              template_dir: Path | None = None, formats=("png", "svg"),
+                              template_dir: Path | None = None, formats=("png",),
                               progress: Callable[[str], None] | None = None,
                               generated_at: datetime | None = None, parallel: bool = True) -> ReportResult:
     """Report on an already loaded records DataFrame (see :func:`build_report`).
 
-    With ``parallel`` (the default) the metric figures are drawn in a forked process while the
-    warnings, tables, verdict and ``summary.json`` are computed here
-    (:mod:`sawbench.report.background`); the files and numbers are the same either way.
+    ``formats``: the figure files to keep ("png", "svg"; the PNG is always drawn, for the HTML).
+    With ``parallel`` (the default) the figures are drawn by forked processes while the
+    warnings, tables, verdict and ``summary.json`` are computed here, and by this process
+    when that is done (:mod:`sawbench.report.figure_jobs`); the files and numbers are the
+    same either way. A figure whose inputs did not change since the last report into
+    ``out_dir`` is taken from its files instead of drawn again.
     """
     step = progress or (lambda _msg: None)
     out_dir = Path(out_dir)
-    (out_dir / "tables").mkdir(parents=True, exist_ok=True)
-    records = label_campaigns(records, pool_campaigns)
-    step("computing metrics")
-    tables = compute_metrics(records, continuous_test)
-    colours = figures.controller_colours(records["controller"].astype(str).unique()) if len(records) else {}
-    labels = figures.series_labels(records)
-    dirs = {str(k): Path(m.path) for k, m in (campaigns or {}).items() if getattr(m, "path", None) is not None}
-
-    def draw():
-        return _render_figures(tables, out_dir / "figures", colours, formats, labels, records, dirs)
-
-    generated_at = generated_at or datetime.now(timezone.utc)
-    # the metric figures are drawn in a child while the verdict is computed here, then the
-    # trade-off panels (about a quarter of the drawing) here while the child finishes
-    drawing = background.start(draw, parallel)
+    stage = output.begin(out_dir)  # built aside and moved into place whole (see sawbench.report.output)
     try:
-        warn, heads, table_paths, doc, summary_path = _write_tables_and_summary(
-            records, tables, out_dir, campaigns, continuous_test, generated_at, step)
+        (stage / "tables").mkdir(parents=True, exist_ok=True)
+        records = label_campaigns(records, pool_campaigns)
+        with frame.shared(records):  # each test's rows prepared once for every table and the verdict
+            result = _build(records, stage, campaigns, continuous_test, template_dir, formats, step, generated_at,
+                            parallel)
+        output.finish(stage, out_dir)
     except BaseException:
-        drawing.cancel()
+        output.abandon(stage)
+        raise
+    moved = lambda p: out_dir / Path(p).relative_to(stage)  # noqa: E731
+    return ReportResult(out_dir=out_dir, html=moved(result.html), summary=moved(result.summary),
+                        figures=[moved(p) for p in result.figures],
+                        tables={k: moved(p) for k, p in result.tables.items()}, warnings=result.warnings,
+                        summary_doc=result.summary_doc)
+
+
+def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, step, generated_at, parallel):
+    # the verdict needs only the records: a forked process computes it while the metric tables,
+    # warnings and CSVs are computed here (and the figures drawn; see figure_jobs)
+    verdict = background.start(lambda: compute_verdict(records, continuous_test), parallel)
+    drawing = None
+    try:
+        step("computing metrics")
+        tables = compute_metrics(records, continuous_test)
+        colours = figures.controller_colours(records["controller"].astype(str).unique()) if len(records) else {}
+        labels = figures.series_labels(records)
+        dirs = {str(k): Path(m.path) for k, m in (campaigns or {}).items() if getattr(m, "path", None) is not None}
+
+        generated_at = generated_at or datetime.now(timezone.utc)
+        # the figures are drawn by forked processes while the tables are written here, then here too
+        jobs = figure_jobs_for(tables, colours, labels, records, dirs)
+        drawing = figure_jobs.Drawing(jobs, out_dir / "figures", formats, parallel)
+        warn, heads, table_paths, doc, summary_path = _write_tables_and_summary(
+            records, tables, out_dir, campaigns, verdict.result, generated_at, step)
+    except BaseException:
+        verdict.cancel()
+        if drawing is not None:
+            drawing.cancel()
         raise
 
     step("drawing figures")
-    try:
-        panels, panel_paths = tradeoff.render_tradeoff(tables, out_dir / "figures", colours, formats, labels=labels)
-    except BaseException:
-        drawing.cancel()
-        raise
-    figs, fig_paths = drawing.result()
-    fig_paths += panel_paths
+    figs, panels, fig_paths = _figure_sections(drawing.finish(), jobs, formats)
 
     step("rendering HTML")
     t = tables
@@ -365,6 +459,7 @@ def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns
                                      sort_by=["metric", "condition", "controller"]),
         },
         "methods": [(k.replace("_", " "), v) for k, v in summary.METHODS.items()],
+        "traces": trace_links(records, dirs, out_dir),
     }
     html_path = out_dir / "report.html"
     html_path.write_text(html.render_report(context, template_dir), encoding="utf-8")

@@ -106,28 +106,65 @@ def push_grid_figure(push: pd.DataFrame, controller: str, source: str, colours: 
     union of conditions over all controllers, so grids line up. Two panels a row, drawn
     at A4 print width so the cell labels print at ``CELL_FONT_PT``.
     """
-    dirs = _directions(push["direction"])
-    ncols = min(2, len(dirs))
-    nrows = -(-len(dirs) // ncols)
-    width = A4_PRINT_WIDTH_IN
-    height = 2.55 * nrows + 0.75
-    fig, axes = plt.subplots(nrows, ncols, figsize=(width, height), squeeze=False)
-    # Fixed margins: constrained layout would triple the drawing time of a report.
-    fig.subplots_adjust(left=0.62 / width, right=1 - 0.95 / width, bottom=0.5 / height, top=1 - 0.55 / height,
-                        wspace=0.3, hspace=0.55 * 3 / (2.55 * nrows))
-    mine = push[(push["controller"] == controller) & (push["source"] == source)]
-    cmap = plt.get_cmap(SUCCESS_CMAP)
-    image = None
-    for k, ax in enumerate(axes.flat):
-        if k >= len(dirs):
-            ax.remove()  # no empty panel
-            continue
-        d = dirs[k]
-        all_d = push[push["direction"] == d]
-        forces = sorted(all_d["force_n"].unique())
-        durations = sorted(all_d["duration_ms"].unique())
+    return PushGrids(push, colours).figure(controller, source, label)
+
+
+class PushGrids:
+    """The push grids of one push table, drawn on one Figure reused for every controller.
+
+    The grids of all controllers share their layout (the axes are the union of the
+    conditions), so the figure, its panels, ticks and colour bar are built once and
+    :meth:`figure` only replaces the cells (colours, labels, not-run patches) and the title:
+    the result is the same image as a figure built from scratch (:func:`push_grid_figure`),
+    at a fraction of the cost. The returned Figure is the same object on every call: save
+    it before asking for the next grid.
+    """
+
+    def __init__(self, push: pd.DataFrame, colours: dict[str, str]):
+        self.push, self.colours = push, colours
+        self.fig: Figure | None = None
+        self.panels: list = []   # (axes, direction, forces, durations, image)
+
+    def _build(self, mine: pd.DataFrame) -> None:
+        push = self.push
+        dirs = _directions(push["direction"])
+        ncols = min(2, len(dirs))
+        nrows = -(-len(dirs) // ncols)
+        width = A4_PRINT_WIDTH_IN
+        height = 2.55 * nrows + 0.75
+        fig, axes = plt.subplots(nrows, ncols, figsize=(width, height), squeeze=False)
+        # Fixed margins: constrained layout would triple the drawing time of a report.
+        fig.subplots_adjust(left=0.62 / width, right=1 - 0.95 / width, bottom=0.5 / height,
+                            top=1 - 0.55 / height, wspace=0.3, hspace=0.55 * 3 / (2.55 * nrows))
+        cmap = plt.get_cmap(SUCCESS_CMAP)
+        image = None
+        for k, ax in enumerate(axes.flat):
+            if k >= len(dirs):
+                ax.remove()  # no empty panel
+                continue
+            d = dirs[k]
+            all_d = push[push["direction"] == d]
+            forces = sorted(all_d["force_n"].unique())
+            durations = sorted(all_d["duration_ms"].unique())
+            grid = self._cells(ax, mine[mine["direction"] == d], forces, durations, cmap)
+            image = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=0, vmax=1, origin="lower", aspect="auto")
+            self.panels.append((ax, d, forces, durations, image))
+            ax.set_xticks(range(len(durations)), [f"{t:g}" for t in durations])
+            ax.set_yticks(range(len(forces)), [f"{f:g}" for f in forces])
+            ax.tick_params(labelsize=8)
+            ax.set_xlabel("duration (ms)", fontsize=8)
+            ax.set_ylabel("force (N)", fontsize=8)
+            ax.set_title(f"push {d}", fontsize=9)
+        if image is not None:
+            cax = fig.add_axes((1 - 0.72 / width, 0.5 / height, 0.14 / width, 1 - 1.05 / height))
+            fig.colorbar(image, cax=cax, label="success rate")
+            cax.tick_params(labelsize=8)
+        self.fig = fig
+
+    @staticmethod
+    def _cells(ax, sub: pd.DataFrame, forces, durations, cmap) -> np.ndarray:
+        """Draw the cell labels and not-run patches of one panel; the success rates to colour it by."""
         grid = np.full((len(forces), len(durations)), np.nan)
-        sub = mine[mine["direction"] == d]
         cells = {(r["force_n"], r["duration_ms"]): r for r in sub.to_dict("records")}
         for i, f in enumerate(forces):
             for j, t in enumerate(durations):
@@ -145,20 +182,24 @@ def push_grid_figure(push: pd.DataFrame, controller: str, source: str, colours: 
                                            linewidth=0.6 if kind == "pending" else 0, gid=kind))
                 ax.text(j, i, text, ha="center", va="center", fontsize=CELL_FONT_PT, color=ink, gid="cell-label",
                         linespacing=1.05)
-        image = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=0, vmax=1, origin="lower", aspect="auto")
-        ax.set_xticks(range(len(durations)), [f"{t:g}" for t in durations])
-        ax.set_yticks(range(len(forces)), [f"{f:g}" for f in forces])
-        ax.tick_params(labelsize=8)
-        ax.set_xlabel("duration (ms)", fontsize=8)
-        ax.set_ylabel("force (N)", fontsize=8)
-        ax.set_title(f"push {d}", fontsize=9)
-    if image is not None:
-        cax = fig.add_axes((1 - 0.72 / width, 0.5 / height, 0.14 / width, 1 - 1.05 / height))
-        fig.colorbar(image, cax=cax, label="success rate")
-        cax.tick_params(labelsize=8)
-    fig.suptitle(label or f"{controller} ({source})", color=colours.get(controller, "black"), fontweight="bold",
-                 fontsize=10)
-    return fig
+        return grid
+
+    def figure(self, controller: str, source: str, label: str | None = None) -> Figure:
+        """The grid of ``controller`` (``source``): the shared Figure, filled with its cells."""
+        push = self.push
+        mine = push[(push["controller"] == controller) & (push["source"] == source)]
+        if self.fig is None:
+            self._build(mine)
+        else:
+            cmap = plt.get_cmap(SUCCESS_CMAP)
+            for ax, d, forces, durations, image in self.panels:
+                for artist in [*ax.texts, *ax.patches]:
+                    artist.remove()
+                image.set_data(np.ma.masked_invalid(self._cells(ax, mine[mine["direction"] == d], forces, durations,
+                                                               cmap)))
+        self.fig.suptitle(label or f"{controller} ({source})", color=self.colours.get(controller, "black"),
+                          fontweight="bold", fontsize=10)
+        return self.fig
 
 
 def _legend_beside(fig: Figure, axes, right: float) -> None:
@@ -359,8 +400,9 @@ def walk_figure(velocity: pd.DataFrame, energy: pd.DataFrame, colours: dict[str,
     return fig
 
 
-def save_figure(fig: Figure, directory: Path, name: str, formats=("png", "svg"), dpi: int = DPI) -> dict[str, Path]:
-    """Write ``fig`` as ``directory/name.<fmt>`` for each format and close it.
+def save_figure(fig: Figure, directory: Path, name: str, formats=("png",), dpi: int = DPI,
+                close: bool = True) -> dict[str, Path]:
+    """Write ``fig`` as ``directory/name.<fmt>`` for each format and close it (unless not ``close``).
 
     SVG keeps its text as text (smaller, searchable, and about a third faster to write
     than text as outlines).
@@ -372,7 +414,8 @@ def save_figure(fig: Figure, directory: Path, name: str, formats=("png", "svg"),
         with matplotlib.rc_context({"svg.fonttype": "none"}):
             fig.savefig(path, dpi=dpi, format=fmt, metadata={"Date": None} if fmt == "svg" else None)
         paths[fmt] = path
-    plt.close(fig)
+    if close:
+        plt.close(fig)
     return paths
 
 
@@ -385,6 +428,7 @@ def safe_name(*parts: str) -> str:
 __all__ = [
     "OKABE_ITO",
     "controller_colours",
+    "PushGrids",
     "push_grid_figure",
     "rotation_figure",
     "series_labels",

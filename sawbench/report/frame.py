@@ -7,6 +7,9 @@ the columns they need are present.
 """
 from __future__ import annotations
 
+import threading
+from contextlib import contextmanager
+
 import numpy as np
 import pandas as pd
 
@@ -54,7 +57,38 @@ def prepare(records: pd.DataFrame, test: str | None = None) -> pd.DataFrame:
     Raises :class:`ValidationError` naming every missing column. Optional columns
     absent from the frame are added as NaN. When ``test`` is given only that test's rows
     are kept (velocity rows are also kept for ``test="energy"`` when they measure energy).
+    Inside :func:`shared` for the same ``records`` object, each ``test`` is prepared once
+    and every call gets its own copy of that result.
     """
+    memo = getattr(_LOCAL, "memo", None)
+    if memo is not None and memo[0] is records:
+        cache = memo[1]
+        if test not in cache:
+            cache[test] = _prepare(records, test)
+        return cache[test].copy()
+    return _prepare(records, test)
+
+
+_LOCAL = threading.local()
+
+
+@contextmanager
+def shared(records: pd.DataFrame):
+    """Within the block, :func:`prepare` of ``records`` is computed once per test.
+
+    A report prepares the same records a dozen times (each metric, comparison and the
+    verdict asks for its test's rows); inside this block the first call does the work and
+    later calls copy its result. ``records`` must not be changed inside the block.
+    """
+    previous = getattr(_LOCAL, "memo", None)
+    _LOCAL.memo = (records, {})
+    try:
+        yield records
+    finally:
+        _LOCAL.memo = previous
+
+
+def _prepare(records: pd.DataFrame, test: str | None) -> pd.DataFrame:
     needed = list(BASE_COLUMNS)
     if test is not None:
         needed += list(TEST_COLUMNS[test])
@@ -64,16 +98,19 @@ def prepare(records: pd.DataFrame, test: str | None = None) -> pd.DataFrame:
             "the records table lacks columns the report needs",
             [f"column {c!r} is missing (expected as in sawbench.records.load_records)" for c in missing],
         )
-    df = records.copy()
+    # the rows of the test first, then the copy: copying all tests' rows to keep one is the slow part
+    if test is not None:
+        if test == "energy":
+            walk = records["test"].isin(["energy", "velocity"])
+            work = records["positive_work_j"].notna() if "positive_work_j" in records.columns else False
+            df = records[walk & (records["test"].eq("energy") | work)].copy()
+        else:
+            df = records[records["test"] == test].copy()
+    else:
+        df = records.copy()
     for col in OPTIONAL_COLUMNS + tuple(c for cols in TEST_COLUMNS.values() for c in cols):
         if col not in df.columns:
             df[col] = np.nan
-    if test is not None:
-        if test == "energy":
-            walk = df["test"].isin(["energy", "velocity"])
-            df = df[walk & (df["test"].eq("energy") | df["positive_work_j"].notna())]
-        else:
-            df = df[df["test"] == test]
     df["status"] = df["status"].fillna(PENDING).astype(str)
     df["controller"] = df["controller"].astype(str)
     df["source"] = fill_source(df)

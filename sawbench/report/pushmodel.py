@@ -6,8 +6,9 @@ regression of survival on impulse with a side term::
 
     logit P(survive) = b0 + b1 * J + g * [side b]                      (main model)
 
-fitted by maximum likelihood (``statsmodels`` GLM, binomial family, logit link) on the
-trials grouped by impulse, duration and side. A duration term ``+ d * duration`` is
+fitted by maximum likelihood (iteratively reweighted least squares, :func:`glm.fit_logit`,
+which follows statsmodels' binomial GLM step for step) on the trials grouped by impulse,
+duration and side. A duration term ``+ d * duration`` is
 added where the data vary duration independently of the impulse (more than one
 duration, and duration not a linear function of impulse: the protocol pushes at the same
 impulse with different durations), and kept only when a likelihood-ratio test (1 df)
@@ -47,17 +48,16 @@ from itertools import combinations
 
 import numpy as np
 import pandas as pd
-import statsmodels.api as sm
 from firthmodels import FirthLogisticRegression, detect_separation
 from scipy import stats as _st
-from statsmodels.tools.sm_exceptions import ConvergenceWarning, PerfectSeparationWarning
 
 from sawbench.report.frame import RUN, prepare
+from sawbench.report.glm import fit_logit
 from sawbench.report.stats import CONFIDENCE, z_value
 from sawbench.report.tolerance import fieller_interval
 
 ALPHA_TERM = 0.05
-ML = "maximum likelihood (statsmodels GLM, binomial, logit)"
+ML = "maximum likelihood (IRLS, binomial, logit; checked against statsmodels GLM)"
 FIRTH = "Firth penalised likelihood (firthmodels)"
 LR_TEST = "likelihood-ratio test of the side term (1 df)"
 PENALISED_LR_TEST = "penalised likelihood-ratio test of the side term (1 df, Firth)"
@@ -145,25 +145,20 @@ def _fit_ml(data: _Data, X: np.ndarray) -> _Fit | None:
 
 
 def _fit_ml_once(data: _Data, X: np.ndarray) -> _Fit | None:
-    endog = np.column_stack([data.k, data.n - data.k])
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", PerfectSeparationWarning)
-        warnings.simplefilter("error", ConvergenceWarning)
-        warnings.simplefilter("ignore", RuntimeWarning)
+    with np.errstate(all="ignore"):
         try:
-            res = sm.GLM(endog, X, family=sm.families.Binomial()).fit(maxiter=100)
-        except (PerfectSeparationWarning, ConvergenceWarning, np.linalg.LinAlgError, ValueError):
+            res = fit_logit(X, data.k, data.n, max_iter=100)
+        except (np.linalg.LinAlgError, ValueError):
             return None
     if not res.converged or not np.all(np.isfinite(res.params)):
         return None
     beta = np.asarray(res.params, float)
     try:
-        # the inverse information at the estimate (statsmodels' cov_params() takes the weights of
-        # the last iteration, one step behind the estimate: off by up to ~1e-4 relative)
+        # the inverse information at the estimate
         cov = _fisher_cov(X, data.n, beta)
     except np.linalg.LinAlgError:
         return None
-    return _Fit(beta, cov, float(res.llf), False)
+    return _Fit(beta, cov, float(res.loglik), False)
 
 
 def _fisher_cov(X: np.ndarray, w: np.ndarray, beta: np.ndarray) -> np.ndarray:
@@ -417,6 +412,9 @@ def push_model_comparisons(records: pd.DataFrame, confidence: float = CONFIDENCE
     # only the columns the model reads: every group below copies what it keeps
     run = df.loc[(df["status"] == RUN) & df["fell"].notna() & df["impulse_ns"].notna(),
                  ["controller", "source", "direction", "impulse_ns", "duration_ms", "fell"]]
+    # plain object columns: every pair selects its sides by these labels, and comparing Python
+    # strings is far cheaper than iterating an Arrow string column once per pair
+    run = run.astype({"controller": object, "source": object, "direction": object, "fell": object})
     rows = []
     for (src, direction), grp in run.groupby(["source", "direction"], sort=True):
         for a, b in combinations(sorted(grp["controller"].unique()), 2):

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import stats as _st
@@ -20,6 +21,7 @@ MANN_WHITNEY = "Mann-Whitney U test (two-sided)"
 CONTINUOUS_TESTS = {"welch": WELCH, "mannwhitney": MANN_WHITNEY}
 
 
+@lru_cache(maxsize=64)
 def z_value(confidence: float = CONFIDENCE) -> float:
     """Two-sided standard-normal quantile for ``confidence`` (1.959964 for 95 %)."""
     return float(_st.norm.ppf(0.5 + confidence / 2.0))

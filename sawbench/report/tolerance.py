@@ -113,11 +113,34 @@ def fieller_interval(p: float, b0: float, b1: float, cov, confidence: float = CO
     return lo, hi
 
 
-def _levels(run: pd.DataFrame) -> pd.DataFrame:
-    ok = (~run["fell"].astype(bool)).astype(int)
-    g = ok.groupby(run["impulse_ns"].round(9)).agg(["size", "sum"])
-    return pd.DataFrame({"impulse_ns": g.index.to_numpy(float), "trials": g["size"].to_numpy(),
-                         "successes": g["sum"].to_numpy()})
+def _level_groups(run: pd.DataFrame, keys: list[str]) -> dict:
+    """Trials and successes per impulse (columns impulse_ns, trials, successes) of every group of ``keys``.
+
+    One group-by for all groups, sorted by key and impulse. With three keys: ``{(controller, source, direction): levels}``; with a fourth (the duration):
+    ``{(controller, source, direction): {duration: levels}}``.
+    """
+    g = run.groupby(keys + ["level"], sort=True)["ok"].agg(["size", "sum"])
+    if g.empty:
+        return {}
+    idx = g.index
+    codes = [idx.get_level_values(i) for i in range(len(keys))]
+    impulse = idx.get_level_values(len(keys)).to_numpy(float)
+    size, succ = g["size"].to_numpy(), g["sum"].to_numpy()
+    new = np.zeros(len(g), bool)
+    new[0] = True
+    for c in codes:
+        arr = c.to_numpy(object)
+        new[1:] |= arr[1:] != arr[:-1]
+    starts = np.append(np.flatnonzero(new), len(g))
+    out: dict = {}
+    for lo, hi in zip(starts[:-1], starts[1:]):
+        levels = pd.DataFrame({"impulse_ns": impulse[lo:hi], "trials": size[lo:hi], "successes": succ[lo:hi]})
+        key = tuple(c[lo] for c in codes)
+        if len(keys) == 3:
+            out[key] = levels
+        else:
+            out.setdefault(key[:3], {})[key[3]] = levels
+    return out
 
 
 def tolerance_from_levels(levels: pd.DataFrame, confidence: float = CONFIDENCE) -> dict:
@@ -180,16 +203,21 @@ def impulse_tolerance(records: pd.DataFrame, confidence: float = CONFIDENCE) -> 
     trials enter the fit. See the module docstring for the method and status values.
     """
     df = prepare(records, "push")
-    # only the columns the fits read: every group below copies what it keeps
     run = df.loc[(df["status"] == RUN) & df["fell"].notna() & df["impulse_ns"].notna(),
                  ["controller", "source", "direction", "duration_ms", "impulse_ns", "fell"]]
+    # the trials and successes per impulse of every fit, counted in two group-bys (pooled over
+    # durations, and per duration) instead of one per fit
+    run = run.assign(ok=(~run["fell"].astype(bool)).astype(int), level=run["impulse_ns"].round(9))
+    side = ["controller", "source", "direction"]
+    pooled = _level_groups(run, side)
+    by_duration = _level_groups(run, side + ["duration_ms"])
     rows = []
-    for (ctrl, src, direction), grp in run.groupby(["controller", "source", "direction"], sort=True):
-        rows.append({"controller": ctrl, "source": src, "direction": direction, "duration_ms": math.nan,
-                     **tolerance_from_levels(_levels(grp), confidence)})
-        for dur, sub in grp.groupby("duration_ms", sort=True):
-            rows.append({"controller": ctrl, "source": src, "direction": direction,
-                         "duration_ms": float(dur), **tolerance_from_levels(_levels(sub), confidence)})
+    for key, levels in pooled.items():
+        rows.append({"controller": key[0], "source": key[1], "direction": key[2], "duration_ms": math.nan,
+                     **tolerance_from_levels(levels, confidence)})
+        for dur, sub in by_duration.get(key, {}).items():
+            rows.append({"controller": key[0], "source": key[1], "direction": key[2],
+                         "duration_ms": float(dur), **tolerance_from_levels(sub, confidence)})
     if not rows:
         return pd.DataFrame(columns=TOLERANCE_COLUMNS)
     return pd.DataFrame(rows)[TOLERANCE_COLUMNS]

@@ -18,7 +18,7 @@ __all__ = ["create_app", "is_loopback", "new_token"]
 
 
 def create_app(campaign_dir: str | Path, *, require_token: bool, token: str | None = None,
-               allowed_hosts: list[str] | None = None) -> "FastAPI":
+               allowed_hosts: list[str] | None = None, **options) -> "FastAPI":
     """The web app for a campaign folder (see :func:`sawbench.serve.app.create_app`)."""
     try:
         import fastapi  # noqa: F401
@@ -26,4 +26,4 @@ def create_app(campaign_dir: str | Path, *, require_token: bool, token: str | No
     except ImportError:
         raise NotAvailable("sawbench serve", "serve") from None
     from .app import create_app as _create
-    return _create(campaign_dir, require_token=require_token, token=token, allowed_hosts=allowed_hosts)
+    return _create(campaign_dir, require_token=require_token, token=token, allowed_hosts=allowed_hosts, **options)

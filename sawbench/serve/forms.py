@@ -12,7 +12,8 @@ which field each message belongs to.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+import re
+from typing import Mapping
 
 from ..errors import ValidationError
 from ..records.outcome import parse_outcome, screen_outcome
@@ -20,7 +21,7 @@ from ..trials.fields import STATUSES, TEXT_FIELDS, entered_fields
 from ..trials.trial import Trial
 
 #: Form fields that are not outcome values (handled by the app itself).
-META_FIELDS = ("csrf", "version", "reason", "allow_suspicious")
+META_FIELDS = ("csrf", "version", "reason", "allow_suspicious", "submission_id")
 
 
 @dataclass
@@ -37,6 +38,7 @@ class FormField:
     choices: list[str] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
     accept: str = ""          # file types of a file input
+    words: dict[str, str] = field(default_factory=dict)  # how each choice is shown
 
     @property
     def input_mode(self) -> str:
@@ -83,12 +85,21 @@ def log_fields(trial: Trial, values: Mapping[str, str] | None = None) -> list[Fo
     ]
 
 
+#: The statuses a person picks on the form ("not run" is the stop rule's; offered only to keep it in a correction).
+STATUS_WORDS = {"done": "done", "aborted": "aborted", "invalid": "invalid", "not_run": "not run"}
+
+
+def status_field(values: Mapping[str, str] | None = None) -> FormField:
+    """The status choice (done / aborted / invalid), shown as buttons next to the outcome."""
+    values = values or {}
+    return FormField("status", "Status", "status", False, False, value=str(values.get("status") or "done"),
+                     choices=list(STATUSES), words=STATUS_WORDS)
+
+
 def text_fields(values: Mapping[str, str] | None = None, default_operator: str = "") -> list[FormField]:
-    """Status, operator and notes inputs."""
+    """Operator and notes inputs."""
     values = values or {}
     return [
-        FormField("status", "Status", "status", False, False, value=str(values.get("status") or "done"),
-                  choices=list(STATUSES)),
         FormField("operator", "Operator", "text", False, False, value=str(values.get("operator") or default_operator)),
         FormField("notes", "Notes", "text", False, False, value=str(values.get("notes") or "")),
     ]
@@ -137,12 +148,48 @@ def _owner(message: str, names: list[str]) -> tuple[str | None, str]:
     return None, message
 
 
+def labels_of(test: str) -> dict[str, str]:
+    """Field name -> the label the form shows, for every input of a ``test`` trial's form."""
+    out = {f.name: f.title for f in entered_fields(test)}
+    out.update({"status": "Status", "operator": "Operator", "notes": "Notes", "reason": "Reason for the correction",
+                "log": "Motor log", "log_window_s": "Walking window"})
+    return out
+
+
+def in_words(test: str, message: str) -> str:
+    """A refusal's message in the form's words: field labels instead of field names.
+
+    "a done push trial needs fell" becomes "“Did it fall?” is needed for a trial that was
+    run: choose one (or set Status to aborted if it was not finished)".
+    """
+    labels = labels_of(test)
+    m = re.fullmatch(r"(?:record:\s*)?a done \w+ trial needs (.+)", message.strip())
+    if m:
+        names = [n.strip() for n in m.group(1).split(",")]
+        quoted = " and ".join(f"“{labels.get(n, n)}”" for n in names)
+        return (f"{quoted} {'need answers' if len(names) > 1 else 'needs an answer'}: the trial was done "
+                "(or set Status to aborted if it was not finished)")
+    if "correction" in message and "reason" in message:
+        return "This trial already has a record: write why you are changing it in “Reason for the correction”"
+    for name in sorted(labels, key=len, reverse=True):
+        message = re.sub(rf"(?<![\w.]){re.escape(name)}(?![\w])", f"“{labels[name]}”", message)
+    return message
+
+
 def explain(row: Trial, values: Mapping[str, str], exc: ValidationError, *,
             correction: bool, reason: str) -> FormErrors:
-    """Place the messages of a refusal by the write path next to their fields.
+    """Place the messages of a refusal by the write path next to their fields, in the form's words.
 
     ``values`` are the outcome texts that were submitted; ``exc`` is the refusal.
     """
+    errors = _explain(row, values, exc, correction=correction, reason=reason)
+    errors.fields = {k: [in_words(row.test, m) for m in v] for k, v in errors.fields.items()}
+    errors.general = [in_words(row.test, m) for m in errors.general]
+    return errors
+
+
+def _explain(row: Trial, values: Mapping[str, str], exc: ValidationError, *,
+             correction: bool, reason: str) -> FormErrors:
     test = row.test
     names = [f.name for f in entered_fields(test)] + list(TEXT_FIELDS) + ["log_window_s", "log"]
     errors = FormErrors()
@@ -153,6 +200,11 @@ def explain(row: Trial, values: Mapping[str, str], exc: ValidationError, *,
         except ValueError as e:
             owner, msg = _owner(str(e), names)
             errors.add(owner if owner == key else None, msg if owner == key else str(e))
+    if errors and str(values.get("status", "") or "done").strip().lower() == "done":
+        # and, with them, the outcomes a done trial lacks (the model would say so next): every problem at once
+        for f in entered_fields(test):
+            if f.ask == "required" and not str(values.get(f.name, "") or "").strip():
+                errors.add(f.name, f"a done {test} trial needs {f.name}")
     # 2. impossible or suspicious combinations, as the write path checks them
     if not errors:
         try:

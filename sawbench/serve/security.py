@@ -172,6 +172,31 @@ class BodyLimit:
             spool.close()
 
 
+class HeadAsGet:
+    """ASGI middleware answering HEAD like GET without the body (RFC 9110 9.3.2).
+
+    The routes are declared for GET; a HEAD request runs the GET handler, and the
+    response keeps its status and headers (Content-Length included) but sends no body.
+    """
+
+    def __init__(self, app: ASGIApp):
+        self.app = app
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http" or scope.get("method") != "HEAD":
+            await self.app(scope, receive, send)
+            return
+
+        async def headless(message):
+            if message["type"] == "http.response.body":
+                if message.get("more_body", False):
+                    return
+                message = {"type": "http.response.body", "body": b""}
+            await send(message)
+
+        await self.app(dict(scope, method="GET"), receive, headless)
+
+
 async def _plain(send, status: int, body: bytes) -> None:
     headers = [(b"content-type", b"text/plain; charset=utf-8"), (b"content-length", str(len(body)).encode())]
     headers += [(k.lower().encode(), v.encode()) for k, v in SECURITY_HEADERS.items()]

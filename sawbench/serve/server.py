@@ -1,16 +1,26 @@
-"""Running the app under uvicorn: the bind decides whether a token is required."""
+"""Running the app under uvicorn: the bind decides whether a token is required.
+
+The token is the campaign's saved one (``.sawbench-serve.json``, see
+:mod:`sawbench.serve.secrets_file`) unless ``--token`` gives another for this run;
+``--new-token`` replaces the saved one.
+"""
 from __future__ import annotations
 
+import re
 import socket
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import NotAvailable, SawbenchError
+from ..errors import NotAvailable, SawbenchError, ValidationError
 from . import create_app
-from .security import is_loopback, new_token
+from .security import is_loopback
 
-#: Host names a loopback-only app answers to (anything else is refused: DNS rebinding).
+#: Host names a loopback-only app answers to, besides the address it is bound to (anything
+#: else is refused: DNS rebinding).
 LOOPBACK_HOSTS = ["127.0.0.1", "localhost", "::1"]
+#: A token given with ``--token``: long enough not to be guessed, and safe in a URL.
+MIN_TOKEN_CHARS = 16
+TOKEN_PATTERN = re.compile(rf"[A-Za-z0-9_-]{{{MIN_TOKEN_CHARS},}}")
 
 
 @dataclass
@@ -21,6 +31,13 @@ class ServeConfig:
     host: str = "127.0.0.1"
     port: int = 8000
     token: str | None = None
+    new_token: bool = False
+
+    def __post_init__(self):
+        if self.token is not None and not TOKEN_PATTERN.fullmatch(self.token):
+            raise ValidationError(f"--token: expected at least {MIN_TOKEN_CHARS} letters, digits, '-' or '_' "
+                                  f"(got {len(self.token)} character(s)); a short token can be guessed. Leave it "
+                                  "out to use the campaign's saved token")
 
     @property
     def require_token(self) -> bool:
@@ -64,9 +81,11 @@ def build_server(config: ServeConfig, sock: socket.socket | None = None):
         import uvicorn
     except ImportError:
         raise NotAvailable("sawbench serve", "serve") from None
-    token = (config.token or new_token()) if config.require_token else None
+    token = config.token if config.require_token else None
+    hosts = list(dict.fromkeys(LOOPBACK_HOSTS + [config.host.strip("[]").lower()]))
     app = create_app(config.campaign_dir, require_token=config.require_token, token=token,
-                     allowed_hosts=None if config.require_token else LOOPBACK_HOSTS)
+                     allowed_hosts=None if config.require_token else hosts, rotate_token=config.new_token)
+    app.state.public_url = config.url(app.state.token)
     uv_config = uvicorn.Config(app, host=config.host, port=config.port, log_level="warning",
                                proxy_headers=False, server_header=False, access_log=False)
     return uvicorn.Server(uv_config), app
@@ -75,9 +94,24 @@ def build_server(config: ServeConfig, sock: socket.socket | None = None):
 def serve(config: ServeConfig, on_ready=None) -> None:
     """Serve until interrupted; ``on_ready(url)`` is called with the address to open."""
     server, app = build_server(config)
-    if on_ready:
-        on_ready(config.url(app.state.token))
     try:
-        server.run()
+        sockets = [dual_stack_socket(config.port)] if config.host.strip("[]") == "::" else None
+        if on_ready:
+            on_ready(config.url(app.state.token))
+        server.run(sockets=sockets)
     except OSError as exc:
         raise SawbenchError(f"cannot serve on {config.host}:{config.port}: {exc}") from None
+
+
+def dual_stack_socket(port: int) -> socket.socket:
+    """A listening socket on every IPv6 and IPv4 address (``--host ::``), so the printed IPv4 URL works too."""
+    sock = socket.socket(socket.AF_INET6, socket.SOCK_STREAM)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.setsockopt(socket.IPPROTO_IPV6, socket.IPV6_V6ONLY, 0)
+        sock.bind(("::", port))
+        sock.listen(2048)
+    except OSError:
+        sock.close()
+        raise
+    return sock

@@ -7,10 +7,11 @@ from typing import Any
 
 from ..campaign import Campaign
 from ..campaign.sheets import setting_texts, sheet_layout
-from ..records import Store, load_records, pending_trials
+from ..records import Store, load_records
 from ..records.progress import progress_table
 from ..trials.fields import OUTCOME_FIELDS
 from ..trials.trial import Trial
+from .navigation import Scope, run_queue
 
 
 def trial_settings(campaign: Campaign, row: Trial) -> list[tuple[str, str]]:
@@ -24,11 +25,15 @@ def procedure_text(campaign: Campaign, row: Trial) -> str:
     return sheet_layout(row.test, campaign.protocol_of(row), row.takes_energy)["procedure"]
 
 
-def next_pending(campaign: Campaign) -> tuple[Trial | None, int]:
-    """The first pending trial in schedule order (None when all are recorded), and how many are pending."""
+def next_pending(campaign: Campaign, scope: Scope = Scope()) -> tuple[Trial | None, int]:
+    """The next trial to run in ``scope`` (None when none is left), and how many are left to run.
+
+    Pending trials in run order, with re-runs of aborted trials after their condition
+    (see :func:`sawbench.serve.navigation.run_queue`).
+    """
     with Store.open(campaign.path) as store:
-        pending = pending_trials(campaign, store)
-    return (pending[0] if pending else None), len(pending)
+        queue = run_queue(campaign, store.current_states(), scope)
+    return (queue[0] if queue else None), len(queue)
 
 
 def _num(v) -> float | None:
@@ -108,4 +113,24 @@ def stop_rule_of(campaign: Campaign, row: Trial) -> str:
     """The stop rule text of a push trial's protocol ('' for other tests)."""
     from ..campaign.sheets import STOP_RULE_TEXT
     return STOP_RULE_TEXT.get(row.stop_rule, "") if row.test == "push" else ""
+
+
+def stop_rule_here(campaign: Campaign, row: Trial) -> str:
+    """What the stop rule means for this trial, in one sentence ('' when it has none).
+
+    Counts the repeats of the trial's condition planned after it: those are what a fall
+    now would leave not run.
+    """
+    if row.test != "push" or row.stop_rule == "none":
+        return ""
+    later = sum(1 for t in campaign.schedule if t.controller == row.controller and t.condition_id == row.condition_id
+                and t.order > row.order)
+    reps = f"the {later} remaining repeat{'s' if later != 1 else ''} of this impulse"
+    if row.stop_rule == "escalation":
+        what = f"{reps} and every stronger impulse in this direction are" if later else \
+            "every stronger impulse in this direction is"
+        return f"If it falls, {what} not run."
+    if not later:
+        return "Last repeat of this impulse: a fall skips nothing more."
+    return f"If it falls, {reps} {'are' if later != 1 else 'is'} not run."
 

@@ -3,7 +3,11 @@
 :func:`check_profile` validates a robot profile against its MuJoCo model (names exist,
 counts match, the standing pose is sensible); :func:`check_controller` checks that a
 controller honours the interface on a robot (rate, output shape, finite values, and
-the same outputs for the same seed).
+the same outputs for the same seed, i.e. every episode starts afresh) and says which
+torque limit applies per joint; :func:`check_loaded_controller` is the short version of
+that determinism check ``sawbench simulate`` runs whenever it loads a controller, and
+:func:`check_setup` what ``sawbench simulate --check`` prints
+(:mod:`sawbench.sim.setup_check`).
 """
 from __future__ import annotations
 
@@ -29,6 +33,20 @@ def _closest(name: str, names: list[str]) -> str:
 
     near = difflib.get_close_matches(name, [n for n in names if n], n=3)
     return f" (did you mean {', '.join(repr(n) for n in near)}?)" if near else ""
+
+
+def _difference(first, second, differ, seed, rate, robot) -> str:
+    """What differed between two runs that should have been identical, in words."""
+    if not differ:
+        return f"not deterministic: two runs with seed {seed} made {len(first)} and {len(second)} calls"
+    k = differ[0]
+    a, b = first[k], second[k]
+    j = int(np.argmax(np.abs(a - b)))
+    names = robot.actuator_names() if hasattr(robot, "actuator_names") else [str(i) for i in range(len(a))]
+    worst = max(float(np.max(np.abs(x - y))) for x, y in zip(first, second))
+    return (f"not deterministic: two runs from a reset with seed {seed} differ from call {k + 1} of {len(first)} "
+            f"(t={k / rate:.3f} s) on, first at actuator {names[j]!r} ({float(a[j])!r} then {float(b[j])!r}); "
+            f"up to {worst:.3g} over {len(differ)} of {len(first)} calls")
 
 
 def check_profile(profile: "RobotProfile | str | Path", raise_on_error: bool = False) -> list[str]:
@@ -94,6 +112,13 @@ def check_profile(profile: "RobotProfile | str | Path", raise_on_error: bool = F
             idx = actuators.index(a)
             if model.actuator_trntype[idx] != mujoco.mjtTrn.mjTRN_JOINT:
                 problems.append(f"actuation: actuator {a!r} does not drive a joint")
+            plain = (model.actuator_gaintype[idx] == mujoco.mjtGain.mjGAIN_FIXED
+                     and model.actuator_gainprm[idx, 0] == 1.0
+                     and model.actuator_biastype[idx] == mujoco.mjtBias.mjBIAS_NONE
+                     and model.actuator_dyntype[idx] == mujoco.mjtDyn.mjDYN_NONE)
+            if not plain:
+                problems.append(f"actuation: actuator {a!r} is not a plain <motor> (force = ctrl); the drives "
+                                "command ctrl = torque / gear, so its torque and limits would be wrong")
     for field in ("kp", "kd", "torque_limit_nm"):
         value = getattr(act, field)
         if isinstance(value, list) and len(value) != n:
@@ -134,14 +159,35 @@ def check_profile(profile: "RobotProfile | str | Path", raise_on_error: bool = F
     return done()
 
 
+#: What to do about a controller whose episodes do not start afresh.
+RESET_HINT = ("every reset(model, seed) must clear the controller's memory: for a recurrent policy give the "
+              "module a reset_memory() method, declare its recurrent.hidden_state, or set recurrent.reset: "
+              "reload in the policy spec (docs/simulate.md, 'Independent trials')")
+
+
+def limit_lines(robot) -> list[str]:
+    """Per actuator, the torque limit that applies and where it comes from (see
+    :class:`sawbench.sim.limits.TorqueLimits`)."""
+    limits = getattr(robot, "torque_limits", None)
+    return [] if limits is None else [f"torque limit {line}" for line in limits.describe()]
+
+
 def check_controller(controller: Controller, robot, seconds: float = 0.3, seed: int = 7,
-                     command: Command = STAND) -> list[str]:
+                     command: Command = STAND, notes: "list[str] | None" = None) -> list[str]:
     """Problems found running ``controller`` on ``robot`` for ``seconds``; empty when fine.
 
     Checks the interface, that the physics rate is a multiple of the controller rate,
-    the output shape and finiteness, and determinism: two runs with the same seed must
-    give identical targets. Raises :class:`ValidationError` when problems are found.
+    the output shape and finiteness, and determinism: two runs from a reset with the same
+    seed must give bit-for-bit identical targets (a controller whose memory survives
+    ``reset`` fails this). Raises :class:`ValidationError` when problems are found.
+    ``notes``, when given, receives what the check found out besides problems: the torque
+    limit that applies per joint and its source, and how a policy clears its memory.
     """
+    if notes is not None:
+        notes.extend(limit_lines(robot))
+        runner = getattr(controller, "runner", None)
+        if runner is not None and hasattr(runner, "describe_reset"):
+            notes.append(f"memory: at every reset the policy {runner.describe_reset()}")
     problems: list[str] = []
     name = type(controller).__name__
     if not isinstance(controller, Controller):
@@ -178,9 +224,59 @@ def check_controller(controller: Controller, robot, seconds: float = 0.3, seed: 
     first = run()
     if not problems:
         second = run()
-        if len(first) != len(second) or any(not np.array_equal(a, b) for a, b in zip(first, second)):
-            worst = max(float(np.max(np.abs(a - b))) for a, b in zip(first, second))
-            problems.append(f"not deterministic: two runs with seed {seed} differ by up to {worst:.3g}")
+        differ = [k for k, (a, b) in enumerate(zip(first, second)) if not np.array_equal(a, b)]
+        if differ or len(first) != len(second):
+            problems.append(_difference(first, second, differ, seed, rate, robot))
     if problems:
         raise ValidationError(f"controller {name} on robot {robot.profile.name!r} failed its check", problems)
     return problems
+
+
+def check_loaded_controller(controller: Controller, robot, spec: str, seconds: float = 0.2) -> None:
+    """The determinism check ``sawbench simulate`` runs when it loads a controller.
+
+    The same short standing episode twice, each from ``robot.reset`` and
+    ``controller.reset`` with the same seed; the targets must agree bit for bit, or the
+    trials of a campaign would depend on their order and on the number of workers.
+    Raises :class:`ValidationError` naming ``spec`` and what differed.
+    """
+    try:
+        check_controller(controller, robot, seconds=seconds, seed=7, command=STAND)
+    except ValidationError as exc:
+        head = str(exc).split("\n")[0]
+        raise ValidationError(f"controller spec {spec!r} cannot be simulated ({head})",
+                              list(exc.problems) + [RESET_HINT]) from None
+
+
+def check_setup(robot_spec: "str | Path", controller_spec: "str | None" = None) -> tuple[list[str], list[str]]:
+    """``(problems, notes)`` of a robot profile and (optionally) a controller on it.
+
+    What ``sawbench simulate --check`` prints: the profile checked against its model,
+    then the controller checked on the robot (:func:`check_controller`), with the torque
+    limit per joint and its source, the model's files and hash, and how a policy clears
+    its memory.
+    """
+    from .provenance import model_files, model_sha256
+    from .registry import resolve_controller
+    from .robot import SimRobot
+
+    problems = check_profile(robot_spec)
+    if problems:
+        return problems, []
+    robot = SimRobot.from_profile(robot_spec)
+    path = robot.profile.mjcf_path()
+    files = model_files(path)
+    notes = [f"model {path}: {len(files)} file(s), model_sha256 {model_sha256(path)}"]
+    if controller_spec is None:
+        notes.extend(limit_lines(robot))
+        return [], notes
+    try:
+        controller = resolve_controller(controller_spec, robot)
+        check_controller(controller, robot, notes=notes)
+    except ValidationError as exc:
+        problems = [str(exc).split("\n")[0], *exc.problems]
+        if any(p.startswith("not deterministic") for p in exc.problems):
+            problems.append(RESET_HINT)
+    except SawbenchError as exc:
+        problems = [str(exc)]
+    return problems, notes

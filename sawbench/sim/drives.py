@@ -9,6 +9,10 @@ Two laws, chosen by the robot profile's ``actuation.mode``:
   numerically more stable at large kd); ``speed_torque_limit`` adds roadrunner's
   positive-side motor speed-torque curve.
 
+Both clamp their command to the limits of :mod:`sawbench.sim.limits`: the tightest of
+the MJCF's ``actuatorfrcrange``, ``forcerange`` and ``ctrlrange`` × gear and the profile's
+``torque_limit_nm``, so that what they report is what MuJoCo applies.
+
 Both report the full joint-side torque the drive applied in the last physics step
 (:attr:`Drive.torque_nm`), including the damper when it is implemented as joint
 damping, because that is what a real drive applies and what the energy metric needs.

@@ -1,7 +1,7 @@
 """Where simulated trials run: in this process, a local process pool, or a Dask cluster.
 
 All three are a :class:`concurrent.futures.Executor`, so the runner has one code path.
-Trials are submitted as a module-level function (:func:`sawbench.sim.runner.execute_trial`)
+Trials are submitted as a module-level function (:func:`sawbench.sim.worker.execute_trial`)
 with plain, picklable arguments; a Dask scheduler and its workers must be able to import
 sawbench.
 """

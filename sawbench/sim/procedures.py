@@ -17,7 +17,12 @@ operator would write down (plus simulation-only ``details``):
   projected on the commanded direction in the heading frame at the start (signed), the
   lateral offset its perpendicular part.
 - energy: the same walk; work is integrated over the walking window (walk command to
-  stand command) from the drive torque and joint velocity sampled every physics step.
+  stand command) from the drive torque and joint velocity sampled every physics step,
+  which the trial's trace holds (:mod:`sawbench.sim.trace`), by the code that integrates
+  hardware logs (:func:`sawbench.logs.energy_of_log`).
+
+Every procedure records the trial's trace into a :class:`~sawbench.sim.trace.TraceRecorder`
+(its own, or the ``trace`` argument, which the runner passes to keep it).
 
 A fall outside a push trial, or a numerical blow-up of the simulator, is an error of the
 trial (:class:`TrialError`, a :class:`SimulationError`), never a push fall.
@@ -30,31 +35,22 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 import numpy as np
 
 from ..errors import SimulationError
-from ..logs import measure
+from ..logs import energy_of_log, measure
 from ..trials.trial import Trial
 from .controller import STAND, Command, Controller
+from .episode import Episode, Observer, TrialError
+from .trace import TraceRecorder
+
+__all__ = ["PROCEDURES", "Episode", "Observer", "StepCounter", "TrialError", "heading_unit", "run_energy_trial",
+           "run_push_trial", "run_rotation_trial", "run_velocity_trial", "run_walk_trial", "trace_energy"]
 
 if TYPE_CHECKING:  # pragma: no cover
     from .robot import SimRobot
-
-#: Called after every controller period with the robot; used to grab video frames.
-Observer = Callable[["SimRobot"], None]
 
 #: A foot counts as lifted when its lowest sole point rises this far above the ground...
 STEP_LIFT_M = 0.02
 #: ... and as touching down again when it is back within this height.
 STEP_TOUCHDOWN_M = 0.008
-
-
-class TrialError(SimulationError):
-    """A trial could not be completed (the robot fell outside a push, or the sim failed).
-
-    ``kind`` is ``"fell"`` or ``"numerical"``; ``time_s`` the simulated time.
-    """
-
-    def __init__(self, message: str, kind: str = "fell", time_s: float | None = None):
-        super().__init__(message)
-        self.kind, self.time_s = kind, time_s
 
 
 # ---------------------------------------------------------------------------------------
@@ -80,13 +76,6 @@ unwrapped_rotation_deg = measure.unwrapped_rotation_deg
 drift_outside_circle = measure.drift_outside_circle
 
 
-def integrate_work(time_s, torque_nm, velocity_rad_s, definition: str) -> float:
-    """Motor work (J) of the samples by ``definition`` (see :mod:`sawbench.logs.work`)."""
-    from ..logs.work import integrate_work as _integrate
-
-    return float(_integrate(np.asarray(time_s), np.asarray(torque_nm), np.asarray(velocity_rad_s), definition))
-
-
 class StepCounter:
     """Counts steps (lift-off followed by touchdown) from each foot's lowest sole point."""
 
@@ -106,95 +95,6 @@ class StepCounter:
                 self.steps += 1
 
 
-# ---------------------------------------------------------------------------------------
-# The episode loop
-# ---------------------------------------------------------------------------------------
-
-class Episode:
-    """Steps a robot under a controller, with the command switched at chosen times.
-
-    The controller is called every ``physics_rate / rate_hz`` physics steps and its
-    targets are held in between. The robot is stepped in whole controller periods unless
-    an event (command change, push on/off) falls inside one, so the loop adds little to
-    the cost of the physics.
-    """
-
-    def __init__(self, robot: "SimRobot", controller: Controller, seed: int,
-                 observer: Observer | None = None):
-        self.robot, self.controller, self.observer = robot, controller, observer
-        self.dt = float(robot.physics_dt_s)
-        ratio = 1.0 / (float(controller.rate_hz) * self.dt)
-        self.substeps = int(round(ratio))
-        if self.substeps < 1 or abs(ratio - self.substeps) > 1e-6:
-            raise SimulationError(
-                f"controller rate {controller.rate_hz} Hz does not divide the physics rate "
-                f"{1.0 / self.dt:g} Hz of robot {robot.profile.name!r}")
-        robot.reset(seed)
-        controller.reset(robot.model, seed)
-        self.step = 0                 # physics steps since reset
-        self.command: Command = STAND
-        self.targets: np.ndarray | None = None
-        self._next_control = 0
-        self.physics_steps = 0
-
-    @property
-    def time_s(self) -> float:
-        """Simulated time since reset."""
-        return self.step * self.dt
-
-    def steps_for(self, seconds: float) -> int:
-        """Whole physics steps closest to ``seconds``."""
-        return int(round(seconds / self.dt))
-
-    def run(self, n_steps: int, on_control: Callable[["Episode"], bool | None] | None = None,
-            work_log: list | None = None) -> bool:
-        """Advance ``n_steps`` physics steps.
-
-        ``on_control`` is called after each controller period boundary (and at the end);
-        returning True stops early. With ``work_log``, (time, torque, velocity) is appended
-        after every physics step. Returns True when stopped early.
-        """
-        end = self.step + n_steps
-        robot = self.robot
-        while self.step < end:
-            if self.step == self._next_control:
-                self.targets = np.asarray(self.controller.act(robot.observation(), self.command), dtype=float)
-                self._next_control += self.substeps
-            n = min(self._next_control, end) - self.step
-            if work_log is None:
-                self._advance(n)
-            else:
-                for _ in range(n):
-                    self._advance(1)
-                    work_log.append((self.time_s, robot.drive_torque_nm().copy(), robot.joint_velocity_rad_s().copy()))
-            if self.step == self._next_control or self.step == end:
-                if self.observer is not None:
-                    self.observer(robot)
-                if on_control is not None and on_control(self):
-                    return True
-        return False
-
-    def _advance(self, n: int) -> None:
-        try:
-            self.robot.step(self.targets, n)
-        except SimulationError as exc:
-            raise TrialError(f"simulation failed at t = {self.time_s:.3f} s: {exc}", "numerical", self.time_s) from exc
-        except FloatingPointError as exc:
-            raise TrialError(f"simulation failed at t = {self.time_s:.3f} s: {exc}", "numerical", self.time_s) from exc
-        self.step += n
-        self.physics_steps += n
-
-    def stand_checked(self, seconds: float, phase: str, extra: Callable[["Episode"], None] | None = None) -> None:
-        """Run ``seconds`` under the current command; a fall is a :class:`TrialError`."""
-        def check(ep: "Episode"):
-            if extra is not None:
-                extra(ep)
-            reason = ep.robot.fall_reason()
-            if reason is not None:
-                raise TrialError(f"robot fell {phase} at t = {ep.time_s:.2f} s ({reason})", "fell", ep.time_s)
-        self.run(self.steps_for(seconds), check)
-
-
 def _settle_s(protocol) -> float:
     """Standing time before the trial's command: the protocol's ``settle_s`` (every test)."""
     return float(protocol.settle_s)
@@ -206,14 +106,14 @@ def _settle_s(protocol) -> float:
 
 def run_push_trial(robot: "SimRobot", controller: Controller, protocol, trial: Trial,
                    seed: int, variation: Mapping[str, Any] | None = None,
-                   observer: Observer | None = None) -> dict:
+                   observer: Observer | None = None, trace: TraceRecorder | None = None) -> dict:
     """One push trial; returns ``fell``, ``steps_taken``, ``measured_force_n``,
     ``measured_duration_ms`` and ``details``.
 
     ``variation["push_onset_jitter_s"]`` (seconds) is added to the protocol's settle time.
     """
     variation = variation or {}
-    ep = Episode(robot, controller, seed, observer)
+    ep = Episode(robot, controller, seed, observer, trace)
     force_n, duration_ms, direction = float(trial.force_n), float(trial.duration_ms), str(trial.direction)
     ep.stand_checked(_settle_s(protocol) + float(variation.get("push_onset_jitter_s", 0.0)), "before the push")
 
@@ -241,6 +141,8 @@ def run_push_trial(robot: "SimRobot", controller: Controller, protocol, trial: T
         robot.set_external_force(None)
     if not stopped:
         ep.run(ep.steps_for(float(protocol.recovery_window_s)), watch)
+    ep.finish()
+    ep.trace.meta.update(push_window_s=[onset_s, onset_s + push_steps * ep.dt])
     return {
         "fell": bool(fall),
         "steps_taken": counter.steps,
@@ -261,10 +163,10 @@ def run_push_trial(robot: "SimRobot", controller: Controller, protocol, trial: T
 
 def run_rotation_trial(robot: "SimRobot", controller: Controller, protocol, trial: Trial,
                        seed: int, variation: Mapping[str, Any] | None = None,
-                       observer: Observer | None = None) -> dict:
+                       observer: Observer | None = None, trace: TraceRecorder | None = None) -> dict:
     """One in-place rotation; returns ``angle_error_deg``, ``actual_rotation_deg``,
     ``drift_m`` and ``details``."""
-    ep = Episode(robot, controller, seed, observer)
+    ep = Episode(robot, controller, seed, observer, trace)
     omega, duration_s = float(trial.omega_rad_s), float(trial.duration_s)
     radius = float(protocol.circle_diameter_m) / 2.0
     ep.stand_checked(_settle_s(protocol), "while standing before the rotation")
@@ -281,6 +183,7 @@ def run_rotation_trial(robot: "SimRobot", controller: Controller, protocol, tria
     t_stand = ep.time_s
     ep.command = STAND
     ep.stand_checked(float(protocol.settle_after_s), "after the stand command", sample)
+    ep.finish()
 
     actual = unwrapped_rotation_deg(np.array(yaws))
     commanded = math.degrees(omega * duration_s)
@@ -305,10 +208,14 @@ def run_rotation_trial(robot: "SimRobot", controller: Controller, protocol, tria
 def run_walk_trial(robot: "SimRobot", controller: Controller, protocol, trial: Trial,
                    seed: int, variation: Mapping[str, Any] | None = None,
                    observer: Observer | None = None, measure_energy: bool | None = None,
-                   work_definition: str | None = None) -> dict:
+                   work_definition: str | None = None, trace: TraceRecorder | None = None) -> dict:
     """One commanded walk: ``distance_m``, ``lateral_offset_m`` and, when energy is
-    measured, ``positive_work_j``, ``work_definition`` and ``window_s``."""
-    ep = Episode(robot, controller, seed, observer)
+    measured, ``positive_work_j``, ``work_definition`` and ``window_s``.
+
+    The energy is the work over the walking window of the trace's rows (one per physics
+    step there), integrated by :func:`sawbench.logs.energy_of_log`.
+    """
+    ep = Episode(robot, controller, seed, observer, trace)
     vx, vy, duration_s = float(trial.velocity_x_m_s or 0.0), float(trial.velocity_y_m_s or 0.0), float(trial.duration_s)
     if measure_energy is None:
         measure_energy = trial.takes_energy
@@ -318,10 +225,6 @@ def run_walk_trial(robot: "SimRobot", controller: Controller, protocol, trial: T
     start = robot.base_position()[:2].copy()
     start_yaw = robot.base_yaw()
     t0 = ep.time_s
-    work_log: list | None = None
-    if measure_energy:
-        # The first sample opens the window: the state at the walk command.
-        work_log = [(t0, robot.drive_torque_nm().copy(), robot.joint_velocity_rad_s().copy())]
     ep.command = Command(vx_m_s=vx, vy_m_s=vy)
 
     def check(e: Episode) -> bool:
@@ -330,10 +233,12 @@ def run_walk_trial(robot: "SimRobot", controller: Controller, protocol, trial: T
             raise TrialError(f"robot fell while walking at t = {e.time_s:.2f} s ({reason})", "fell", e.time_s)
         return False
 
-    ep.run(ep.steps_for(duration_s), check, work_log)
+    # The trace's row at t0 (the state at the walk command) opens the window.
+    ep.run(ep.steps_for(duration_s), check, dense=bool(measure_energy))
     t_stand = ep.time_s
     ep.command = STAND
     ep.stand_checked(float(protocol.settle_after_s), "after the stand command")
+    ep.finish()
 
     distance, lateral = walk_displacement(start, robot.base_position()[:2], start_yaw, vx, vy)
     outcome: dict = {
@@ -349,30 +254,35 @@ def run_walk_trial(robot: "SimRobot", controller: Controller, protocol, trial: T
         },
     }
     if measure_energy:
-        times = np.array([w[0] for w in work_log])
-        torque = np.stack([w[1] for w in work_log])
-        velocity = np.stack([w[2] for w in work_log])
-        outcome.update(
-            positive_work_j=integrate_work(times, torque, velocity, definition),
-            work_definition=definition,
-            window_s=[t0, t_stand],
-        )
-        outcome["details"]["work_samples"] = len(times)
+        energy = trace_energy(ep.trace, (t0, t_stand), definition)
+        outcome.update(positive_work_j=energy.work_j, work_definition=definition, window_s=[t0, t_stand])
+        outcome["details"]["work_samples"] = energy.n_samples
+        ep.trace.meta.update(energy_window_s=[t0, t_stand], work_definition=definition)
     return outcome
 
 
+def trace_energy(trace: TraceRecorder, window_s: tuple[float, float], definition: str):
+    """The work over ``window_s`` of a trace's motor columns (an :class:`~sawbench.logs.EnergyResult`).
+
+    The rows are uneven (a controller period outside the energy window, a physics step
+    inside), so the gap check of hardware logs does not apply.
+    """
+    return energy_of_log(trace.motor_log(), window_s, definition, max_gap_factor=None, log_sha256="")
+
+
 def run_velocity_trial(robot, controller, protocol, trial, seed, variation=None, observer=None,
-                       work_definition: str | None = None) -> dict:
+                       work_definition: str | None = None, trace: TraceRecorder | None = None) -> dict:
     """A velocity trial; carries the energy too when the schedule row says ``measures_energy``
     (``work_definition`` then comes from the campaign's energy protocol)."""
     return run_walk_trial(robot, controller, protocol, trial, seed, variation, observer,
-                          work_definition=work_definition)
+                          work_definition=work_definition, trace=trace)
 
 
-def run_energy_trial(robot, controller, protocol, trial, seed, variation=None, observer=None) -> dict:
+def run_energy_trial(robot, controller, protocol, trial, seed, variation=None, observer=None,
+                     trace: TraceRecorder | None = None) -> dict:
     """An energy trial: the walk with work over the walking window, by the protocol's definition."""
     return run_walk_trial(robot, controller, protocol, trial, seed, variation, observer,
-                          measure_energy=True, work_definition=protocol.work_definition)
+                          measure_energy=True, work_definition=protocol.work_definition, trace=trace)
 
 
 #: Procedure per test name.

@@ -35,8 +35,6 @@ candidates; the first one that exists is used, so one profile serves several lay
 """
 from __future__ import annotations
 
-import os
-import re
 from pathlib import Path
 from typing import Literal, Optional, Union
 
@@ -44,11 +42,17 @@ from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, field_validator,
 
 from ..errors import LookupFailed, ValidationError
 from ..yamlio import load_yaml, validate_document
+from .specpaths import (  # noqa: F401 (importable from here as before)
+    ROBOTS_DIR,
+    PathCandidates,
+    expand_vars,
+    resolve_path,
+    robot_entry_points,
+    robot_names,
+    shipped_profiles,
+)
 
 PROFILE_SCHEMA_VERSION = 1
-ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
-
-PathCandidates = Union[str, list[str]]
 
 
 class Strict(BaseModel):
@@ -114,7 +118,8 @@ class ActuationSpec(Strict):
     actuators: Optional[list[str]] = Field(None, description="MuJoCo actuator names in controller order (default: all, model order).")
     kp: Optional[FloatOrList] = Field(None, description="N·m/rad, one per actuator or one for all (pd only).")
     kd: Optional[FloatOrList] = Field(None, description="N·m·s/rad (pd only).")
-    torque_limit_nm: Optional[FloatOrList] = Field(None, description="Joint-side limit (default: ctrlrange × gear).")
+    torque_limit_nm: Optional[FloatOrList] = Field(None, description="Joint-side limit; the tightest of it, the "
+                                                   "MJCF's actuatorfrcrange, forcerange and ctrlrange × gear applies.")
     delay_steps: int = Field(0, ge=0, le=100, description="Physics steps between command and application.")
     kd_as_joint_damping: bool = Field(False, description="Apply kd as MuJoCo joint damping (implicit) instead of in τ.")
     speed_torque_limit: bool = Field(False, description="Roadrunner's positive-side motor speed-torque limit, from actuator `user` RPM.")
@@ -201,49 +206,6 @@ class RobotProfile(Strict):
         return resolve_path(self.model.mjcf, self.base_dir, what=f"robot {self.name!r} model.mjcf")
 
 
-_VAR = re.compile(r"\$\{([A-Za-z_][A-Za-z0-9_]*)\}")
-
-
-def expand_vars(text: str) -> tuple[str, list[str]]:
-    """Expand ``${VAR}``; return the text and the names of variables that are not set."""
-    missing: list[str] = []
-
-    def sub(m: re.Match) -> str:
-        value = os.environ.get(m.group(1))
-        if value is None:
-            missing.append(m.group(1))
-            return m.group(0)
-        return value
-
-    return _VAR.sub(sub, text), missing
-
-
-def resolve_path(candidates: PathCandidates, base_dir: Path, what: str) -> Path:
-    """First existing path among ``candidates`` (env vars expanded, relative to ``base_dir``).
-
-    Raises :class:`ValidationError` listing every candidate tried and any unset variable.
-    """
-    items = [candidates] if isinstance(candidates, str) else list(candidates)
-    tried, unset = [], []
-    for item in items:
-        text, missing = expand_vars(item)
-        if missing:
-            unset.extend(missing)
-            tried.append(f"{item} (unset: {', '.join(missing)})")
-            continue
-        path = Path(text).expanduser()
-        if not path.is_absolute():
-            path = base_dir / path
-        if path.exists():
-            return path.resolve()
-        tried.append(f"{path} (not found)")
-    hint = ""
-    if unset:
-        names = sorted(set(unset))
-        hint = f"; set {' / '.join(names)} (see docs/robots.md)"
-    raise ValidationError(f"{what}: no such file{hint}", tried)
-
-
 def profile_from_data(data, name: str, line_map=None, source: Optional[Path] = None) -> RobotProfile:
     """Validate parsed profile data; errors name ``name`` and the line."""
     if not isinstance(data, dict):
@@ -264,9 +226,17 @@ def load_profile(path: str | Path) -> RobotProfile:
     return profile_from_data(data, str(path), lines, source=path)
 
 
-def shipped_profiles() -> dict[str, Path]:
-    """Profiles shipped with sawbench: ``sawbench/robots/<name>/profile.yaml``."""
-    return {p.parent.name: p for p in sorted(ROBOTS_DIR.glob("*/profile.yaml"))}
+def profile_from_entry_point(name: str) -> Optional[RobotProfile]:
+    """The profile the ``sawbench.robots`` entry point ``name`` provides, or None if there is none."""
+    ep = robot_entry_points().get(name)
+    if ep is None:
+        return None
+    value = ep.load()
+    if callable(value) and not isinstance(value, RobotProfile):
+        value = value()
+    if isinstance(value, RobotProfile):
+        return value
+    return load_profile(Path(str(value)))
 
 
 def resolve_profile(name_or_path: "RobotProfile | str | Path") -> RobotProfile:
@@ -281,14 +251,12 @@ def resolve_profile(name_or_path: "RobotProfile | str | Path") -> RobotProfile:
     path = Path(text)
     if path.suffix in (".yaml", ".yml") or path.is_file():
         return load_profile(path)
-    from .registry import robot_names, robot_entry_point  # avoids an import cycle
-
     shipped = shipped_profiles()
     if text in shipped:
         return load_profile(shipped[text])
     if text.replace("-", "_") in shipped:
         return load_profile(shipped[text.replace("-", "_")])
-    found = robot_entry_point(text)
+    found = profile_from_entry_point(text)
     if found is not None:
         return found
     raise LookupFailed("robot", text, robot_names())

@@ -1,9 +1,11 @@
-"""Finding controllers and robots by name, ``module:attr`` string or spec file.
+"""The one name -> object table: controllers and robots by name, ``module:attr`` string or spec file.
 
 Controllers: :func:`resolve_controller` accepts
 
-1. a controller spec YAML file (``kind: roadrunner-lstm``, ``kind: policy`` or
-   ``kind: python``), paths inside it relative to the file;
+1. a controller spec YAML file, paths inside it relative to the file; its ``kind`` is
+   ``python`` (a factory) or one of :func:`sawbench.sim.adapters.controller_kinds`:
+   the built-in ``roadrunner-lstm`` and ``policy`` plus the kinds other packages add
+   through the ``sawbench.controller_kinds`` entry points;
 2. a ``package.module:attr`` string, where ``attr`` is a controller class or factory;
 3. a name: first the robot profile's own ``controllers`` (``default`` means the
    profile's ``default_controller``), then :data:`CONTROLLERS`, then the
@@ -13,20 +15,22 @@ A class or factory is called with the spec's keyword arguments, plus ``robot`` (
 :class:`~sawbench.sim.robot.SimRobot`) when its signature accepts it.
 
 Robots: ``sawbench/robots/<name>/profile.yaml`` and the ``sawbench.robots`` entry points
-(a path to a profile YAML, or a callable returning a profile or a path).
+(a path to a profile YAML, or a callable returning a profile or a path), found through
+:mod:`sawbench.sim.specpaths` and read by :func:`sawbench.sim.profile.resolve_profile`.
 """
 from __future__ import annotations
 
 import importlib
 import inspect
-from importlib import metadata
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import LookupFailed, ValidationError
 from ..yamlio import load_yaml
+from .adapters import KIND_GROUP, controller_kinds, kind_builder
 from .controller import Controller
-from .profile import RobotProfile, load_profile, resolve_path, shipped_profiles
+from .profile import RobotProfile, load_profile, profile_from_entry_point, resolve_profile
+from .specpaths import ROBOT_GROUP, entry_points, resolve_path, robot_names, shipped_profiles
 
 if TYPE_CHECKING:  # pragma: no cover
     from .robot import SimRobot
@@ -35,7 +39,6 @@ if TYPE_CHECKING:  # pragma: no cover
 CONTROLLERS: dict[str, Any] = {}
 
 CONTROLLER_GROUP = "sawbench.controllers"
-ROBOT_GROUP = "sawbench.robots"
 
 
 def register_controller(name: str, target: Any) -> None:
@@ -43,8 +46,7 @@ def register_controller(name: str, target: Any) -> None:
     CONTROLLERS[name] = target
 
 
-def _entry_points(group: str) -> dict[str, metadata.EntryPoint]:
-    return {ep.name: ep for ep in metadata.entry_points(group=group)}
+_entry_points = entry_points
 
 
 def load_attr(target: str) -> Any:
@@ -94,23 +96,30 @@ def load_controller_spec(path: str | Path, robot: "SimRobot") -> Controller:
     path = Path(path).resolve()
     data, lines = load_yaml(path)
     if not isinstance(data, dict) or "kind" not in data:
-        raise ValidationError(f"{path}: a controller spec needs a 'kind' (roadrunner-lstm, policy or python)")
+        raise ValidationError(f"{path}: a controller spec needs a 'kind' ({', '.join(kind_names())})")
     kind = data["kind"]
-    if kind == "roadrunner-lstm":
-        from .adapters.roadrunner import controller_from_spec
-    elif kind == "policy":
-        from .adapters.policy_spec import controller_from_spec
-    elif kind == "python":
+    if kind == "python":
         factory = data.get("factory")
         extra = set(data) - {"kind", "factory", "kwargs", "description"}
         if not isinstance(factory, str) or extra:
             raise ValidationError(f"{path}: kind python takes 'factory: package.module:attr' and optional "
                                   f"'kwargs'" + (f"; unknown fields: {sorted(extra)}" if extra else ""))
         return _instantiate(load_attr(factory), robot, dict(data.get("kwargs") or {}), str(path))
-    else:
+    builder = kind_builder(kind) if isinstance(kind, str) else None
+    if builder is None:
         line = lines.line_of(("kind",))
-        raise ValidationError(f"{path}:{line}: kind: expected roadrunner-lstm, policy or python, got {kind!r}")
-    return controller_from_spec(data, path, lines, robot)
+        raise ValidationError(f"{path}:{line}: kind: expected one of {', '.join(kind_names())}, got {kind!r} "
+                              f"(packages add kinds through the {KIND_GROUP} entry points)")
+    controller = builder(data, path, lines, robot)
+    if not isinstance(controller, Controller):
+        raise ValidationError(f"{path}: kind {kind!r} built {type(controller).__name__}, which lacks the controller "
+                              "interface (rate_hz, reset(model, seed), act(obs, command))")
+    return controller
+
+
+def kind_names() -> list[str]:
+    """Every controller spec ``kind`` :func:`load_controller_spec` accepts."""
+    return sorted(set(controller_kinds()) | {"python"})
 
 
 def _looks_like_attr(text: str) -> bool:
@@ -157,22 +166,9 @@ def resolve_controller(spec: "str | Path", robot: "SimRobot") -> Controller:
     raise LookupFailed(f"controller for robot {profile.name!r}", text, controller_names(robot))
 
 
-def robot_names() -> list[str]:
-    """Shipped profile names plus ``sawbench.robots`` entry points."""
-    return sorted(set(shipped_profiles()) | set(_entry_points(ROBOT_GROUP)))
-
-
 def robot_entry_point(name: str) -> "RobotProfile | None":
     """The profile an entry point named ``name`` provides, or None if there is none."""
-    ep = _entry_points(ROBOT_GROUP).get(name)
-    if ep is None:
-        return None
-    value = ep.load()
-    if callable(value) and not isinstance(value, RobotProfile):
-        value = value()
-    if isinstance(value, RobotProfile):
-        return value
-    return load_profile(Path(str(value)))
+    return profile_from_entry_point(name)
 
 
 def iter_shipped_controllers() -> list[tuple[str, str]]:
@@ -184,12 +180,6 @@ def iter_shipped_controllers() -> list[tuple[str, str]]:
     return out
 
 
-def resolve_profile(name_or_path) -> RobotProfile:  # re-exported for convenience
-    """See :func:`sawbench.sim.profile.resolve_profile`."""
-    from .profile import resolve_profile as _resolve
-
-    return _resolve(name_or_path)
-
-
-__all__ = ["CONTROLLERS", "register_controller", "resolve_controller", "resolve_profile", "controller_names",
-           "robot_names", "load_attr", "load_controller_spec", "iter_shipped_controllers"]
+__all__ = ["CONTROLLERS", "CONTROLLER_GROUP", "KIND_GROUP", "ROBOT_GROUP", "register_controller",
+           "resolve_controller", "resolve_profile", "controller_names", "kind_names", "robot_names",
+           "robot_entry_point", "load_attr", "load_controller_spec", "iter_shipped_controllers"]

@@ -2,7 +2,9 @@
 
 :class:`SimRobot` is what the simulated procedures (push, rotation, velocity) work
 with: reset to the standing pose, step with controller targets, read where the base,
-the feet and the rope point are, pull on the rope, and ask whether the robot fell.
+the feet and the rope point are, pull on the rope, and ask whether the robot fell. The
+readings (base, feet, contacts, falls, drive torques) are inherited from
+:class:`~sawbench.sim.readout.RobotReadout`.
 """
 from __future__ import annotations
 
@@ -16,7 +18,9 @@ import numpy as np
 from ..errors import SimulationError, ValidationError
 from .controller import Observation
 from .drives import Drive, PDDrive, TorqueDrive, rpm_to_rad_s
+from .limits import torque_limits
 from .profile import RobotProfile, resolve_profile
+from .readout import RobotReadout, quat_yaw  # noqa: F401 (quat_yaw: part of this module's API)
 from .variation import Variation
 
 _OBJ = mujoco.mjtObj
@@ -41,13 +45,7 @@ def yaw_quat(yaw: float) -> np.ndarray:
     return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
 
 
-def quat_yaw(q) -> float:
-    """Heading (rad, wrapped to (-π, π]) of a (w, x, y, z) quaternion: the yaw of its x axis."""
-    w, x, y, z = q
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-
-
-class SimRobot:
+class SimRobot(RobotReadout):
     """A robot profile instantiated in MuJoCo (see the shared contract in the docs)."""
 
     def __init__(self, profile: RobotProfile, variation: Optional[Variation] = None):
@@ -76,13 +74,7 @@ class SimRobot:
         self.mass_kg = float(m.body_mass.sum())
         self._force = None
         self._xfrc_row = self.data.xfrc_applied[self.rope_body_id]
-        #: Accumulate :attr:`positive_work_j` / :attr:`net_work_j` (Σ max(τ·q̇, 0)·dt and
-        #: Σ τ·q̇·dt per actuator) over the physics steps. When off they stay at zero, the
-        #: per-step velocities are not kept, and a drive whose command does not depend on
-        #: the state (an undelayed torque drive) is stepped by MuJoCo alone, n steps per call.
-        self.track_work = True
-        self.positive_work_j = np.zeros(self.n_actuators)
-        self.net_work_j = np.zeros(self.n_actuators)
+        self._velocity6 = np.zeros(6)
         self._rope_local = None
         self.reset(0, noise=False)
         self._rope_local = self._rope_offset()
@@ -134,6 +126,16 @@ class SimRobot:
             for b in bodies:
                 self.foot_geom_ids.update(np.flatnonzero(m.geom_bodyid == b).tolist())
             self._sole[foot.name] = self._sole_points(foot, bodies, geoms)
+        # Each foot's geoms (its listed geoms and every geom of its bodies), for the contacts.
+        self._foot_index = {name: i for i, name in enumerate(self.foot_body_ids)}
+        self._foot_of_geom: dict[int, int] = {}
+        for foot in p.feet:
+            i = self._foot_index[foot.name]
+            for g in [_id(m, _OBJ.mjOBJ_GEOM, g, f"feet[{foot.name}] geom", p) for g in foot.geoms]:
+                self._foot_of_geom[int(g)] = i
+            for b in self.foot_body_ids[foot.name]:
+                for g in np.flatnonzero(m.geom_bodyid == b).tolist():
+                    self._foot_of_geom.setdefault(int(g), i)
         self.floor_id = mujoco.mj_name2id(m, _OBJ.mjOBJ_GEOM, p.model.floor_geom)
         if self.floor_id < 0 and p.fall.non_foot_contact:
             raise ValidationError(f"robot {p.name!r}: model.floor_geom {p.model.floor_geom!r} is not in the model")
@@ -179,11 +181,9 @@ class SimRobot:
         m, act = self.model, self.profile.actuation
         ids = self.actuator_ids
         gear = m.actuator_gear[ids, 0].copy()
-        low = np.where(m.actuator_ctrllimited[ids] == 1, m.actuator_ctrlrange[ids, 0], -np.inf)
-        high = np.where(m.actuator_ctrllimited[ids] == 1, m.actuator_ctrlrange[ids, 1], np.inf)
-        if act.torque_limit_nm is not None:
-            lim = np.broadcast_to(np.asarray(act.torque_limit_nm, float), (len(ids),)) / np.abs(gear)
-            low, high = np.maximum(low, -lim), np.minimum(high, lim)
+        # the tightest of actuatorfrcrange, forcerange, ctrlrange × gear and torque_limit_nm
+        self.torque_limits = torque_limits(m, ids, act.torque_limit_nm)
+        low, high = self.torque_limits.ctrl_low, self.torque_limits.ctrl_high
         delay = act.delay_steps + self.variation.delay_steps
         if act.mode == "torque":
             return TorqueDrive(self.qpos_idx, self.qvel_idx, gear, low, high, delay)
@@ -290,8 +290,6 @@ class SimRobot:
         mujoco.mj_forward(m, d)
         self.drive.reset()
         self._force = None
-        self.positive_work_j[:] = 0.0
-        self.net_work_j[:] = 0.0
 
     def observation(self) -> Observation:
         """A copy of the current state for the controller."""
@@ -299,8 +297,16 @@ class SimRobot:
         return Observation(time_s=float(d.time), qpos=d.qpos.copy(), qvel=d.qvel.copy(),
                            sensordata=d.sensordata.copy())
 
-    def step(self, targets: np.ndarray, n_substeps: int) -> None:
+    def step(self, targets: np.ndarray, n_substeps: int,
+             record: bool = False) -> Optional[tuple[np.ndarray, np.ndarray]]:
         """Hold ``targets`` for ``n_substeps`` physics steps through the drive law.
+
+        With ``record``, returns ``(torque, qvel)``: the joint-side drive torque of every
+        physics step, shape (n, actuators), and the joint velocities at the start of every
+        step and after the last one, shape (n + 1, actuators); these are the drive's
+        buffers, valid until the next call (copy what you keep). Without it returns None,
+        and a drive whose command does not depend on the state (an undelayed torque drive)
+        is stepped by MuJoCo alone, n steps in one call.
 
         Raises :class:`SimulationError` when the simulation blows up (non-finite state,
         or a MuJoCo instability warning during these steps): that is an error of the
@@ -314,25 +320,20 @@ class SimRobot:
         if not np.isfinite(targets).all():
             raise SimulationError(f"controller returned non-finite targets at t={self.data.time:.3f} s")
         if n_substeps < 1:
-            return
+            return None
         m, d, drive = self.model, self.data, self.drive
         t0 = d.time
         before = d.warning.number[_BLOWUP_IDX]
-        if not drive.state_dependent and drive.delay_steps == 0 and self._force is None and not self.track_work:
+        recorded = None
+        if not drive.state_dependent and drive.delay_steps == 0 and self._force is None and not record:
             # Nothing to do between the physics steps: let MuJoCo run them in one call.
             drive.hold(d, targets)
             mujoco.mj_step(m, d, n_substeps)
         else:
             recorded = drive.advance(m, d, targets, n_substeps,
-                                     self._apply_force if self._force is not None else None, self.track_work)
-            if recorded is not None:
-                # Power of each step: its torque times the joint velocity after the step.
-                torque, qvel = recorded
-                power = torque * qvel[1:]
-                dt = self.physics_dt_s
-                self.positive_work_j += np.maximum(power, 0.0).sum(axis=0) * dt
-                self.net_work_j += power.sum(axis=0) * dt
+                                     self._apply_force if self._force is not None else None, record)
         self._check_blowup(t0, n_substeps, before)
+        return recorded
 
     def _check_blowup(self, t0: float, n: int, before: np.ndarray) -> None:
         d = self.data
@@ -347,28 +348,7 @@ class SimRobot:
             raise SimulationError(f"robot {self.profile.name!r}: simulation became unstable near "
                                   f"t={t0 + n * self.physics_dt_s:.3f} s ({', '.join(bad)})")
 
-    # -- measurements -------------------------------------------------------------------
-
-    def base_position(self) -> np.ndarray:
-        """World xyz of the base body (m)."""
-        return self.data.xpos[self.base_id].copy()
-
-    def base_yaw(self) -> float:
-        """Heading of the base body (rad, wrapped to (-π, π]); callers unwrap."""
-        return quat_yaw(self.data.xquat[self.base_id])
-
-    def base_tilt_deg(self) -> float:
-        """Angle between the base body's z axis and the vertical (deg)."""
-        zz = float(self.data.xmat[self.base_id, 8])
-        zz = 1.0 if zz > 1.0 else -1.0 if zz < -1.0 else zz   # (a NaN stays a NaN)
-        return math.degrees(math.acos(zz))
-
-    def foot_points(self) -> dict[str, np.ndarray]:
-        """Per foot, (k, 3) world points outlining its sole."""
-        d, out = self.data, {}
-        for name, (body, pts) in self._sole.items():
-            out[name] = d.xpos[body] + pts @ d.xmat[body].reshape(3, 3).T
-        return out
+    # -- the push ----------------------------------------------------------------------
 
     def rope_point(self) -> np.ndarray:
         """World xyz of the rope attachment."""
@@ -377,6 +357,11 @@ class SimRobot:
             return d.site_xpos[self._rope_site].copy()
         b = self.rope_body_id
         return d.xpos[b] + d.xmat[b].reshape(3, 3) @ self._rope_local
+
+    @property
+    def external_force_n(self) -> Optional[np.ndarray]:
+        """The world-frame force pulling at the rope point (N), or None when released."""
+        return self._force
 
     def set_external_force(self, force_world_n: Optional[np.ndarray]) -> None:
         """Pull at the rope point with a world-frame force (N); None releases the rope."""
@@ -403,59 +388,3 @@ class SimRobot:
         row[3] = ay * fz - az * fy
         row[4] = az * fx - ax * fz
         row[5] = ax * fy - ay * fx
-
-    def non_foot_contacts(self) -> list[str]:
-        """Names of bodies other than the feet (and allowed bodies) touching the floor."""
-        m, d = self.model, self.data
-        ncon, floor = d.ncon, self.floor_id
-        if ncon == 0 or floor < 0:
-            return []
-        # Called every controller period; a loop over the few contacts as Python numbers
-        # is several times faster than vectorising over them.
-        contact, ok = d.contact, self._contact_ok
-        names = set()
-        for (g1, g2), dist in zip(contact.geom[:ncon].tolist(), contact.dist[:ncon].tolist()):
-            if not dist <= 0:
-                continue
-            if g1 == floor:
-                other = g2
-            elif g2 == floor:
-                other = g1
-            else:
-                continue
-            if other not in ok:
-                names.add(m.body(int(m.geom_bodyid[other])).name)
-        return sorted(names)
-
-    def fall_reason(self) -> Optional[str]:
-        """Why the robot counts as fallen by the profile's criteria, or None if upright."""
-        fall = self.profile.fall
-        z = float(self.data.xpos[self.base_id, 2])
-        if fall.base_height_min_m is not None and z < fall.base_height_min_m:
-            return f"base height {z:.3f} m below {fall.base_height_min_m} m"
-        if fall.tilt_max_deg is not None:
-            tilt = self.base_tilt_deg()
-            if tilt > fall.tilt_max_deg:
-                return f"base tilt {tilt:.1f} deg above {fall.tilt_max_deg} deg"
-        if fall.non_foot_contact:
-            bodies = self.non_foot_contacts()
-            if bodies:
-                return f"non-foot body touching the floor: {', '.join(bodies)}"
-        return None
-
-    def drive_torque_nm(self) -> np.ndarray:
-        """Per actuator, the full joint-side torque the drive applied in the last physics step."""
-        return self.drive.torque_nm.copy()
-
-    def joint_velocity_rad_s(self) -> np.ndarray:
-        """Per actuator, the joint-side velocity (rad/s)."""
-        return self.data.qvel[self.qvel_idx].copy()
-
-    def reset_work(self) -> None:
-        """Zero the per-actuator work accumulators (e.g. at the start of the walking window)."""
-        self.positive_work_j[:] = 0.0
-        self.net_work_j[:] = 0.0
-
-    def actuator_names(self) -> list[str]:
-        """Profile actuator names, in controller order."""
-        return [self.model.actuator(int(a)).name for a in self.actuator_ids]

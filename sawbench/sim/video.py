@@ -85,7 +85,8 @@ def _render_here(campaign_dir: Path, trial_id: str, out: Path, robot: str | None
     import mujoco
 
     from ..campaign import load_campaign
-    from .runner import DEFAULT_ROBOT, controller_specs, run_task, task_for
+    from .targets import DEFAULT_ROBOT, controller_specs, task_for
+    from .worker import run_task
 
     campaign = load_campaign(campaign_dir)
     row = campaign.trial(trial_id)

@@ -133,18 +133,18 @@ def test_bad_controller_names(tmp_path, small_push, names, needle):
 
 def test_sheets_match_the_schedule(small_campaign):
     sheets = small_campaign.path / "sheets"
-    assert sorted(p.name for p in sheets.iterdir()) == ["push-a.html", "push-b.html"]
+    assert sorted(p.name for p in sheets.iterdir()) == ["push-a.html", "push-b.html", "run_order.html"]
     for ctrl in ("a", "b"):
         soup = BeautifulSoup((sheets / f"push-{ctrl}.html").read_text(), "html.parser")
-        ids = [tr["data-trial-id"] for tr in soup.select("#trials tbody tr")]
+        ids = [tr["data-trial-id"] for tr in soup.select("table.trials tbody tr")]
         expected = [r.trial_id for r in sorted(small_campaign.schedule, key=lambda r: r.order)
                     if r.controller == ctrl]
         assert ids == expected
-        assert soup.select_one("#campaign-id").text == small_campaign.campaign_id
-        assert "first failure" in soup.select_one("#stop-rule").text
+        assert soup.select_one(".campaign-id").text == small_campaign.campaign_id
+        assert "first failure" in soup.select_one(".stop-rule").text
         row = soup.select_one('tr[data-trial-id="push-%s--y-117.68N-400ms-r1"]' % ctrl)
         cells = [td.text for td in row.select("td.setting")]
-        assert cells[0].startswith("-y") and "hang 12 kg" in cells[1] and "400 ms" in cells[2]
+        assert cells[0].startswith("-y") and cells[1] == "12 kg" and "400 ms" in cells[2]
         assert "@media print" in soup.style.text
 
 

@@ -725,7 +725,7 @@ def test_the_push_fits_are_firth_exactly_where_the_data_are_separated(report):
         w = want[r["metric"], r["group"], r["a"], r["b"]]
         if r["metric"] == "push_impulse_tolerance" and "undefined" not in w:
             assert ("Firth penalised likelihood (firthmodels) (separation)" in r["method"]) == w["firth"]
-            assert ("maximum likelihood (statsmodels GLM" in r["method"]) == (not w["firth"])
+            assert ("maximum likelihood (IRLS" in r["method"]) == (not w["firth"])
 
 
 # -- the same by hand, once, for the hardware pair -------------------------------------------------

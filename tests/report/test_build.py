@@ -36,7 +36,9 @@ def test_files_written(result):
         assert (out / "tables" / f"{name}.csv").is_file()
     names = {p.name for p in result.figures}
     for stem in ("push-grid-a-hardware", "push-grid-b-hardware", "push-success-impulse", "rotation", "walk"):
-        assert {f"{stem}.png", f"{stem}.svg"} <= names
+        assert f"{stem}.png" in names
+    assert not any(n.endswith(".svg") for n in names)        # SVG only on request
+    assert not list((out / "figures").glob("*.svg"))
     assert all(p.stat().st_size > 1000 for p in result.figures)
 
 

@@ -145,7 +145,7 @@ def test_a_campaign_with_one_test_gets_only_its_panels(golden, tmp_path):
 
 
 def test_report_shows_the_panels_in_the_verdict_section(golden, tmp_path):
-    res = build_report_from_records(golden, tmp_path)
+    res = build_report_from_records(golden, tmp_path, formats=("png", "svg"))
     soup = BeautifulSoup(res.html.read_text(), "html.parser")
     imgs = soup.find(id="verdict").select("figure.tradeoff img")
     assert [i["id"] for i in imgs] == [f"panel-{m}" for m in PANELS]

@@ -1,12 +1,15 @@
 """The embedded default biped and its model-based controller.
 
-Short simulations through the development loop (the full protocol runs live in
+Short simulations on a SimRobot through the procedures' episode loop, with the robot
+profile's drive and fall criteria (``biped_runs.run``; the full protocol runs live in
 ``sawbench simulate``); each asserts a physical outcome measured from MuJoCo's state,
 not from the controller's own bookkeeping.
 """
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -16,8 +19,10 @@ from sawbench.robots.default_biped import MODEL_PATH, make_controller
 from sawbench.robots.default_biped.controller import dcm
 from sawbench.robots.default_biped.controller.gait import bump, min_jerk
 from sawbench.robots.default_biped.controller.wbc import WholeBodyController
-from sawbench.robots.default_biped.devloop import Push, run
 from sawbench.sim.controller import Command
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # biped_runs
+from biped_runs import Push, run  # noqa: E402
 
 
 def _model():
@@ -91,16 +96,19 @@ def test_whole_body_solution_carries_the_weight_at_rest():
 
 # ---------------------------------------------------------------- behaviour
 def test_stands_still():
-    r = run(make_controller(), MODEL_PATH, seconds=3.0)
+    r = run(make_controller(), seconds=3.0)
     assert not r["fell"]
     com = r["com"]
-    drift = np.linalg.norm(com[-1, :2] - com[250, :2])  # from 0.5 s on
+    settled = np.searchsorted(r["time_s"], 0.5)
+    assert r["time_s"][-1] == pytest.approx(3.0)  # the whole run, at the controller rate
+    assert len(r["time_s"]) == 1501
+    drift = np.linalg.norm(com[-1, :2] - com[settled, :2])  # from 0.5 s on
     assert drift < 0.005
     assert abs(com[-1, 2] - 0.92) < 0.02
 
 
 def test_walks_forward_at_the_commanded_speed():
-    r = run(make_controller(), MODEL_PATH, [(0.5, Command(vx_m_s=1.0))], seconds=5.0)
+    r = run(make_controller(), [(0.5, Command(vx_m_s=1.0))], seconds=5.0)
     assert not r["fell"]
     t, com = r["time_s"], r["com"]
     window = (t >= 4.0) & (t <= 5.0)
@@ -111,7 +119,7 @@ def test_walks_forward_at_the_commanded_speed():
 
 def test_turns_in_place_by_the_commanded_angle():
     omega, dt = 0.5, 2.0
-    r = run(make_controller(), MODEL_PATH, [(0.5, Command(yaw_rate_rad_s=omega)), (0.5 + dt, Command())],
+    r = run(make_controller(), [(0.5, Command(yaw_rate_rad_s=omega)), (0.5 + dt, Command())],
             seconds=4.5)
     assert not r["fell"]
     turned = r["yaw"][-1] - r["yaw"][0]
@@ -121,14 +129,14 @@ def test_turns_in_place_by_the_commanded_angle():
 
 def test_survives_the_smallest_paper_push_by_stepping():
     ctl = make_controller()
-    r = run(ctl, MODEL_PATH, push=Push((79.0, 0.0), onset_s=1.0, duration_s=0.2), seconds=3.5)
+    r = run(ctl, push=Push((79.0, 0.0), onset_s=1.0, duration_s=0.2), seconds=3.5)
     assert not r["fell"]
     assert len(ctl.step_log) >= 1  # the DCM left the feet: it had to step
     assert r["com"][-1, 0] > r["com"][0, 0] + 0.05  # and it moved with the push
 
 
 def test_falls_under_a_push_far_beyond_the_grid():
-    r = run(make_controller(), MODEL_PATH, push=Push((400.0, 0.0), onset_s=1.0, duration_s=0.5), seconds=3.0)
+    r = run(make_controller(), push=Push((400.0, 0.0), onset_s=1.0, duration_s=0.5), seconds=3.0)
     assert r["fell"]
 
 

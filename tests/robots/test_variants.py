@@ -3,20 +3,26 @@
 docs/default-biped.md says they differ only in the walking step time (0.40 s against
 0.36 s), so the quick one steps at a higher cadence, covers more ground for the same
 command and spends more positive motor work per metre. These tests measure exactly
-that in one short walk each, from MuJoCo's state (sole touch sensors, centre of mass,
-actuator force times joint velocity), not from the controller's own bookkeeping.
+that in one short walk each on a SimRobot through the procedures' episode loop
+(``biped_runs.run``), from MuJoCo's state (sole touch sensors, centre of mass, drive
+torque times joint velocity in the trial's trace), not from the controller's own
+bookkeeping.
 """
 from __future__ import annotations
+
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from sawbench.robots.default_biped import MODEL_PATH
 from sawbench.robots.default_biped.controller import VARIANTS, DefaultBipedController, make_variant
 from sawbench.robots.default_biped.controller.gait import STEP_S
 from sawbench.robots.default_biped.controller.variants import QUICK_STEP_S
-from sawbench.robots.default_biped.devloop import run
 from sawbench.sim.controller import Command
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # biped_runs
+from biped_runs import run  # noqa: E402
 
 WALK_S = 6.0
 COMMAND_AT_S = 0.5
@@ -34,7 +40,7 @@ def walks() -> dict[str, dict]:
     """One 1 m/s walk per variant (command from 0.5 s to the end, 6 s in all)."""
     out = {}
     for name in ("default", "default-quick"):
-        r = run(make_variant(name), MODEL_PATH, [(COMMAND_AT_S, Command(vx_m_s=1.0))], seconds=WALK_S)
+        r = run(make_variant(name), [(COMMAND_AT_S, Command(vx_m_s=1.0))], seconds=WALK_S, energy=True)
         assert not r["fell"], f"{name} fell: {r['fall_reason']} at {r['fall_time_s']} s"
         weight_n = 47.2 * 9.81
         steps = _touchdowns(r["time_s"], r["touch_n"], 0.2 * weight_n)

@@ -38,6 +38,15 @@ settle_s: 3.0
 recovery_window_s: 5.0
 """
 
+VELOCITY = """\
+schema_version: 2
+test: velocity
+name: velocity
+velocity_x_m_s: 1.0
+duration_s: 10
+trials: 2
+"""
+
 ROTATION = """\
 schema_version: 1
 test: rotation
@@ -55,7 +64,10 @@ def _template_campaigns(tmp_path_factory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("serve-templates")
     (root / "push.yaml").write_text(SMALL_PUSH)
     (root / "rotation.yaml").write_text(ROTATION)
+    (root / "velocity.yaml").write_text(VELOCITY)
     return {
+        "floor": plan_campaign([root / "push.yaml", root / "rotation.yaml", root / "velocity.yaml"], ["a", "b"],
+                               root / "floor").path,
         "push": plan_campaign([root / "push.yaml"], ["a"], root / "push-campaign").path,
         "mixed": plan_campaign([root / "push.yaml", root / "rotation.yaml"], ["a", "b"], root / "mixed").path,
     }
@@ -71,6 +83,12 @@ def push_campaign(_template_campaigns, tmp_path) -> Path:
 def mixed_campaign(_template_campaigns, tmp_path) -> Path:
     """Push (12 trials) and rotation (2 trials) for controllers a and b."""
     return Path(shutil.copytree(_template_campaigns["mixed"], tmp_path / "m"))
+
+
+@pytest.fixture
+def floor_campaign(_template_campaigns, tmp_path) -> Path:
+    """Push (12 trials), rotation (2) and velocity (2) for controllers a and b, as on the lab floor."""
+    return Path(shutil.copytree(_template_campaigns["floor"], tmp_path / "f"))
 
 
 def copy_campaign(template: Path, dest: Path) -> Path:
@@ -119,13 +137,13 @@ def own_address() -> str | None:
 
 
 @contextmanager
-def live_server(app, host: str = "127.0.0.1"):
-    """Run ``app`` under uvicorn in a thread on a free port of ``host``; yields the base URL."""
+def live_server(app, host: str = "127.0.0.1", port: int = 0):
+    """Run ``app`` under uvicorn in a thread on ``port`` of ``host`` (0: a free one); yields the base URL."""
     import httpx
     import uvicorn
     sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    sock.bind((host, 0))
+    sock.bind((host, port))
     sock.listen(16)
     port = sock.getsockname()[1]
     server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="off", access_log=False))

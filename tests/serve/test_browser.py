@@ -69,9 +69,9 @@ def test_record_a_campaign_through_the_forms(browser, _template_campaigns, tmp_p
                 first = False
             page.fill("#f-steps_taken", STEPS.get(tid, ""))
             page.click("#submit")
-            page.wait_for_selector("#flash")
+            page.wait_for_selector(f"#flash[data-trial-id='{tid}']")  # the script sends, then opens the next trial
             assert f"Recorded {tid} (version 1, done)" in page.locator("#flash").inner_text()
-            for li in page.locator("#skipped li").all_inner_texts():
+            for li in page.locator("#skipped li").all_text_contents():
                 skipped_id, why = li.split(" (", 1)
                 skipped_seen[skipped_id] = why
             entered.append((tid, {"fell": fell, **({"steps_taken": STEPS[tid]} if tid in STEPS else {})}))
@@ -164,7 +164,8 @@ def test_works_without_javascript(browser, push_campaign):
         page.goto(url + "/next")
         page.locator("#field-fell label:has(input[value=yes])").click()
         page.click("#submit")
-        assert "Stop rule: 2 trial(s) not run" in page.locator("#flash").inner_text()
+        assert "Stop rule: 2 trial(s) not run" in page.locator("#stop-notice").inner_text()
+        assert "not run" not in page.locator("#flash").inner_text()  # the success box says only what was stored
         context.close()
     with Store.open(push_campaign) as st:
         assert st.latest(T1).fell is True and st.latest("push-a-+x-79N-200ms-r3").status == "not_run"

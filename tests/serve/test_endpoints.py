@@ -61,7 +61,7 @@ def test_next_is_the_first_pending_trial_in_schedule_order(push_campaign, client
     assert client.get("/next", follow_redirects=False).headers["location"].endswith("%2Bx-79N-200ms-r2")
     for row in c.schedule:
         if row.trial_id != T1:
-            record_trial(c, row.trial_id, {"status": "aborted"})
+            record_trial(c, row.trial_id, {"status": "invalid"})  # aborted ones would be offered again
     r = client.get("/next", follow_redirects=False)
     assert r.status_code == 200 and "All trials recorded" in r.text
 
@@ -77,8 +77,14 @@ def test_trial_page_shows_the_settings_large(push_campaign, client_for):
                         "Impulse": "20.0 N·s"}
     assert "stop testing an impulse at its first failure" in s.select_one("#stop-rule").get_text().lower()
     names = [i["name"] for i in s.select("#outcome-form [name]")]
-    assert names == ["csrf", "version", "fell", "fell", "steps_taken", "measured_force_n", "measured_duration_ms",
-                     "status", "operator", "notes"]
+    # the outcome and the status first (on the first screen), then the optional inputs
+    assert names == ["csrf", "version", "submission_id", "fell", "fell", "steps_taken", "status", "status", "status",
+                     "measured_force_n", "measured_duration_ms", "operator", "notes"]
+    assert [i["value"] for i in s.select("#field-status input")] == ["done", "aborted", "invalid"]
+    assert s.select_one("#f-status-done").has_attr("checked")
+    # the stop rule for this trial, stated before the outcome: r1 of three repeats leaves two
+    assert s.select_one("#stop-rule-here").get_text(" ", strip=True) == (
+        "Stop rule: If it falls, the 2 remaining repeats of this impulse are not run.")
     assert s.select_one("input[name=version]")["value"] == "0"
     assert s.select_one("#f-reason") is None  # no record yet: not a correction
 
@@ -108,7 +114,14 @@ def test_validation_error_next_to_its_field_and_nothing_stored(push_campaign, cl
     assert s.select_one("#field-fell .error") is None
     assert stored(push_campaign, T1) == []
     r = post(client, T1, {"steps_taken": "1"})  # no outcome for a done trial
-    assert r.status_code == 422 and "needs fell" in soup(r).select_one("#field-fell .error").get_text()
+    s = soup(r)
+    text = s.select_one("#field-fell .error").get_text()
+    assert r.status_code == 422 and text.startswith("“Did it fall?” needs an answer: the trial was done")
+    assert "needs fell" not in s.get_text() and "record:" not in s.get_text()  # the form's words, not the model's
+    # the summary at the top names the field by its label and links to it; the field gets the focus
+    (item,) = s.select("#error-summary li")
+    assert item.select_one("a")["href"] == "#field-fell" and item.get_text().startswith("Did it fall?: needs an answer")
+    assert s.select_one("#f-fell-yes").has_attr("autofocus")
 
 
 def test_suspicious_value_needs_confirmation(push_campaign, client_for):
@@ -145,7 +158,8 @@ def test_correction_needs_a_reason_and_keeps_history(push_campaign, client_for):
     assert s.select_one("#field-fell input[value=no]").has_attr("checked")  # prefilled from the record
     assert s.select_one("#f-steps_taken")["value"] == "1"
     r = post(client, T1, {"fell": "yes"}, page=page)
-    assert r.status_code == 422 and "needs a reason" in soup(r).select_one("#field-reason .error").get_text()
+    assert r.status_code == 422 and "“Reason for the correction”" in soup(r).select_one("#field-reason .error").get_text()
+    assert soup(r).select_one("#f-reason").has_attr("autofocus")
     assert len(stored(push_campaign, T1)) == 1
     r = post(client, T1, {"fell": "yes", "reason": "video shows a fall"}, page=page)
     assert r.status_code == 303

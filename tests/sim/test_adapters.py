@@ -263,7 +263,7 @@ def test_onnx_and_torchscript_runners_agree(tmp_path):
     torch = pytest.importorskip("torch")
     pytest.importorskip("onnxruntime")
     pytest.importorskip("onnx")
-    from sawbench.sim.adapters.policy_spec import _Runner
+    from sawbench.sim.adapters.network import NetworkRunner as _Runner
     torch.manual_seed(0)
     net = torch.nn.Sequential(torch.nn.Linear(6, 16), torch.nn.ELU(), torch.nn.Linear(16, 3))
     example = torch.zeros(1, 6)

@@ -122,7 +122,9 @@ def test_check_controller_notices_a_difference_late_in_the_second_run(tmp_path):
     robot = SimRobot.from_profile(write(tmp_path))
     with pytest.raises(ValidationError) as err:
         check_controller(LateDrift(), robot, seconds=0.3, seed=1)
-    assert err.value.problems == ["not deterministic: two runs with seed 1 differ by up to 0.001"]
+    assert err.value.problems == ["not deterministic: two runs from a reset with seed 1 differ from call 25 of 30 "
+                                  "(t=0.240 s) on, first at actuator 'rhip' (0.0 then 0.001); up to 0.001 "
+                                  "over 1 of 30 calls"]
 
 
 def test_check_controller_refuses_non_finite_targets(tmp_path):

@@ -71,12 +71,12 @@ def reference_run(robot: SimRobot, targets_seq, substeps: int, *, mode: str, kp=
     return out
 
 
-def robot_run(robot: SimRobot, targets_seq, substeps: int, force=None):
+def robot_run(robot: SimRobot, targets_seq, substeps: int, force=None, record: bool = False):
     if force is not None:
         robot.set_external_force(force)
     out = []
     for targets in targets_seq:
-        robot.step(targets, substeps)
+        robot.step(targets, substeps, record)
         d = robot.data
         out.append((d.qpos.copy(), d.qvel.copy(), d.ctrl.copy(), robot.drive_torque_nm()))
     robot.set_external_force(None)
@@ -109,15 +109,15 @@ PD_CASES = [
 ]
 
 
-@pytest.mark.parametrize("track_work", [True, False])
+@pytest.mark.parametrize("record", [True, False])
 @pytest.mark.parametrize("substeps", [1, 2, 7])
 @pytest.mark.parametrize("case", range(len(PD_CASES)))
-def test_pd_stepping_matches_the_plain_law_bit_for_bit(tmp_path, case, substeps, track_work):
+def test_pd_stepping_matches_the_plain_law_bit_for_bit(tmp_path, case, substeps, record):
     actuation, kwargs = PD_CASES[case]
     seq = targets_for(3, 40, 1.2)
     fast = make(tmp_path, actuation)
-    fast.track_work = track_work      # two stepping loops: with and without per-step records
-    got = robot_run(fast, seq, substeps)
+    # two stepping loops: with and without per-step records
+    got = robot_run(fast, seq, substeps, record=record)
     ref_robot = make(tmp_path, actuation)
     want = reference_run(ref_robot, seq, substeps, mode="pd", **kwargs)
     assert_same(got, want)
@@ -145,37 +145,36 @@ def test_subset_of_actuators_and_external_force(tmp_path):
     assert all(x[2][2] == 0.0 for x in got)                  # the ankle is not driven
 
 
-@pytest.mark.parametrize("track_work", [True, False])
-def test_undelayed_torque_drive_in_one_mujoco_call_matches(tmp_path, track_work):
+@pytest.mark.parametrize("record", [True, False])
+def test_undelayed_torque_drive_in_one_mujoco_call_matches(tmp_path, record):
     seq = targets_for(3, 30, 25.0, seed=2)
     fast = make(tmp_path, "{mode: torque}")
-    fast.track_work = track_work   # False: the n physics steps run in one mj_step call
-    got = robot_run(fast, seq, 8)
+    # record=False: the n physics steps run in one mj_step call
+    got = robot_run(fast, seq, 8, record=record)
     want = reference_run(make(tmp_path, "{mode: torque}"), seq, 8, mode="torque")
     assert_same(got, want)
     # torque = the limited command times the gear: 25 N·m on the hip exceeds 2 × 10
     assert np.abs(got[-1][3][0]) <= 20.0
 
 
-def test_work_accumulators_against_the_recorded_samples(tmp_path):
-    r = make(tmp_path, "{mode: pd, kp: [30, 20, 5], kd: [1.0, 0.8, 0.2], delay_steps: 3}")
-    pos = net = 0.0
+def test_recorded_steps_are_the_samples_of_single_steps(tmp_path):
+    # step(..., record=True) hands back, for a whole controller period, the torque of every
+    # physics step and the velocity after it: what stepping one step at a time shows.
+    actuation = "{mode: pd, kp: [30, 20, 5], kd: [1.0, 0.8, 0.2], delay_steps: 3}"
+    single, batched = make(tmp_path, actuation), make(tmp_path, actuation)
+    one_by_one, recorded = [], []
     for targets in targets_for(3, 20, 1.0, seed=1):
-        for _ in range(4):     # one step at a time: the sample of each step is visible
-            r.step(targets, 1)
-            p = r.drive_torque_nm() * r.joint_velocity_rad_s()
-            pos, net = pos + np.maximum(p, 0.0) * r.physics_dt_s, net + p * r.physics_dt_s
-    batched = make(tmp_path, "{mode: pd, kp: [30, 20, 5], kd: [1.0, 0.8, 0.2], delay_steps: 3}")
-    for targets in targets_for(3, 20, 1.0, seed=1):
-        batched.step(targets, 4)
-    np.testing.assert_allclose(r.positive_work_j, pos, rtol=1e-12)
-    np.testing.assert_allclose(batched.positive_work_j, pos, rtol=1e-12)
-    np.testing.assert_allclose(batched.net_work_j, net, rtol=1e-12, atol=1e-15)
-    assert pos.sum() > 0 and not np.allclose(pos, net)
-    batched.track_work = False
-    batched.reset_work()
-    batched.step(np.zeros(3), 10)
-    assert not batched.positive_work_j.any() and not batched.net_work_j.any()
+        for _ in range(4):
+            single.step(targets, 1)
+            one_by_one.append((single.drive_torque_nm(), single.joint_velocity_rad_s()))
+        torque, qvel = batched.step(targets, 4, record=True)
+        assert torque.shape == (4, 3) and qvel.shape == (5, 3)
+        recorded += [(torque[k].copy(), qvel[k + 1].copy()) for k in range(4)]
+    for k, ((t1, v1), (t2, v2)) in enumerate(zip(one_by_one, recorded)):
+        np.testing.assert_array_equal(t1, t2, err_msg=f"step {k}: torque")
+        np.testing.assert_array_equal(v1, v2, err_msg=f"step {k}: velocity")
+    assert np.abs(np.array([t for t, _ in recorded])).max() > 0.1      # the drive really pushed
+    assert batched.step(np.zeros(3), 10) is None
 
 
 def test_delay_carries_over_reset_and_set_delay(tmp_path):

@@ -109,15 +109,20 @@ def test_drive_torque_matches_actuator_force_in_torque_mode(tmp_path):
     np.testing.assert_allclose(r.data.qfrc_actuator[r.qvel_idx], [2.0, -1.0])
 
 
-def test_pd_work_accumulates_power(tmp_path):
+def test_recorded_pd_torque_is_the_law_of_each_step(tmp_path):
+    # τ = kp·(s − q) − kd·q̇ with q, q̇ at the start of each step, limited to the ctrl range × gear
     r = make(tmp_path, actuation=PD)
     r.reset(0)
-    total = 0.0
-    for _ in range(50):
-        r.step(np.array([0.3, -0.3]), 1)
-        total += np.maximum(r.drive_torque_nm() * r.joint_velocity_rad_s(), 0).sum() * r.physics_dt_s
-    assert total > 0
-    assert r.positive_work_j.sum() == pytest.approx(total)
+    targets = np.array([0.3, -0.3])
+    r.step(targets, 5)                       # moving, so the damper term is not zero
+    q0, qd0 = r.data.qpos[r.qpos_idx].copy(), r.data.qvel[r.qvel_idx].copy()
+    torque, qvel = r.step(targets, 1, record=True)
+    kp, kd, gear = np.array([50.0, 60.0]), np.array([2.0, 3.0]), np.array([10.0, 10.0])
+    want = np.clip(kp * (targets - q0) - kd * qd0, -3 * gear, 3 * gear)
+    assert np.abs(kd * qd0).max() > 1e-6
+    np.testing.assert_allclose(torque[0], want, rtol=1e-12)
+    np.testing.assert_array_equal(qvel[1], r.joint_velocity_rad_s())
+    assert np.abs(qvel[1]).max() > 0
 
 
 def test_fall_by_height_tilt_and_contact(tmp_path):
@@ -185,16 +190,16 @@ def unlimited(tmp_path) -> SimRobot:
     return make(tmp_path, xml=XML.replace('ctrllimited="true" ctrlrange="-3 3"', 'ctrllimited="false"'))
 
 
-@pytest.mark.parametrize("track_work", [True, False])
-def test_bad_ctrl_warning_is_a_simulation_error(tmp_path, monkeypatch, track_work):
+@pytest.mark.parametrize("record", [True, False])
+def test_bad_ctrl_warning_is_a_simulation_error(tmp_path, monkeypatch, record):
     monkeypatch.chdir(tmp_path)   # MuJoCo appends its warning to ./MUJOCO_LOG.TXT
     r = unlimited(tmp_path)
-    r.track_work = track_work     # False: torque drive stepped in one mj_step call
-    r.step(np.zeros(2), 5)
+    # record=False: torque drive stepped in one mj_step call
+    r.step(np.zeros(2), 5, record)
     # 1e12 N·m / gear 10 = 1e11 > mjMAXVAL (1e10): MuJoCo zeroes all ctrl and goes on
     # with a warning; the state itself stays finite.
     with pytest.raises(SimulationError, match="mjWARN_BADCTRL"):
-        r.step(np.array([1e12, 0.0]), 5)
+        r.step(np.array([1e12, 0.0]), 5, record)
     assert np.isfinite(r.data.qpos).all()
     assert r.data.warning[mujoco.mjtWarning.mjWARN_BADCTRL].number == 5
 

@@ -28,6 +28,9 @@ frame), ``base_quat`` (4, w x y z), ``command`` (3: vx, vy, yaw rate), ``gait_ph
 (one per function of 2π·phase), ``joint_pos`` (q − default), ``joint_vel``,
 ``last_action`` (the clipped raw action of the previous step) and ``constant``.
 ``source`` for base terms is ``base`` (the base body's free joint) or ``sensor:<name>``.
+
+Recurrent networks keep a memory between calls; the optional ``recurrent`` section says how
+it is cleared at every trial start (:mod:`sawbench.sim.adapters.network`).
 """
 from __future__ import annotations
 
@@ -39,10 +42,11 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from ...errors import NotAvailable, ValidationError
+from ...errors import ValidationError
 from ...yamlio import validate_document
 from ..controller import Command, Observation
-from ..profile import PathCandidates, resolve_path
+from ..specpaths import PathCandidates, resolve_path
+from .network import NetworkRunner, RecurrentSpec
 
 FloatOrList = Union[float, list[float]]
 TERM_SIZES = {"projected_gravity": 3, "base_ang_vel": 3, "base_lin_vel": 3, "base_quat": 4, "command": 3}
@@ -103,6 +107,7 @@ class PolicySpec(Strict):
     gait: Optional[GaitSpec] = None
     observation: list[ObsTerm] = Field(min_length=1)
     observation_clip: Optional[float] = Field(None, gt=0)
+    recurrent: RecurrentSpec = Field(default_factory=RecurrentSpec)
     version: str = ""
 
     @model_validator(mode="after")
@@ -112,48 +117,6 @@ class PolicySpec(Strict):
         if any(t.term == "gait_phase" for t in self.observation) and self.gait is None:
             raise ValueError("a gait_phase observation term needs a gait section")
         return self
-
-
-class _Runner:
-    """Calls an exported network on one observation vector."""
-
-    def __init__(self, path: Path, fmt: str):
-        if fmt == "auto":
-            fmt = "onnx" if path.suffix == ".onnx" else "torchscript"
-        self.format = fmt
-        if fmt == "torchscript":
-            try:
-                import torch
-            except ImportError:
-                raise NotAvailable("running TorchScript policies", "torch") from None
-            self.torch = torch
-            from .roadrunner import _single_thread
-
-            _single_thread(torch)
-            try:
-                self.module = torch.jit.load(str(path), map_location="cpu")
-            except Exception as exc:
-                raise ValidationError(f"{path}: not a TorchScript module: {exc}") from None
-            self.module.eval()
-        else:
-            try:
-                import onnxruntime
-            except ImportError:
-                raise NotAvailable("running ONNX policies", "onnx") from None
-            opts = onnxruntime.SessionOptions()
-            opts.intra_op_num_threads = 1
-            self.session = onnxruntime.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
-            self.input_name = self.session.get_inputs()[0].name
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        x = obs.astype(np.float32)[None, :]
-        if self.format == "torchscript":
-            with self.torch.no_grad():
-                y = self.module(self.torch.from_numpy(x))
-            if isinstance(y, (tuple, list)):
-                y = y[0]
-            return y.numpy().reshape(-1).astype(np.float64)
-        return np.asarray(self.session.run(None, {self.input_name: x})[0]).reshape(-1).astype(np.float64)
 
 
 def _rotate_inverse(q, v) -> np.ndarray:
@@ -202,7 +165,8 @@ class PolicyController:
         return None
 
     def reset(self, model: mujoco.MjModel, seed: int) -> None:
-        """Resolve sensors and joints on ``model``; zero the previous action and the phase."""
+        """Resolve sensors and joints on ``model``; zero the previous action and the phase and
+        clear the network's memory (:meth:`NetworkRunner.reset`), so every trial starts afresh."""
         acts = [int(a) for a in range(model.nu)]
         names = [model.actuator(a).name for a in acts]
         joint_ids = [int(model.actuator_trnid[names.index(n), 0]) for n in self._policy_joint_names(model)]
@@ -224,6 +188,8 @@ class PolicyController:
         self.obs_dim = total
         self.last_action = np.zeros(self.n)
         self.phase = 0.0
+        if hasattr(self.runner, "reset"):
+            self.runner.reset()
 
     def _policy_joint_names(self, model) -> list[str]:
         return self.spec.joints or [model.actuator(int(a)).name for a in range(model.nu)]
@@ -314,10 +280,11 @@ def controller_from_spec(data: dict, path: Path, lines, robot) -> PolicyControll
         raise ValidationError(f"{path}: policy specs produce joint setpoints; robot {robot.profile.name!r} "
                               f"is {robot.profile.actuation.mode}-driven")
     policy_path = resolve_path(spec.policy, path.parent, f"{path}: policy")
-    controller = PolicyController(spec, _Runner(policy_path, spec.format), robot)
+    controller = PolicyController(spec, NetworkRunner(policy_path, spec.format, spec.recurrent), robot)
     controller.reset(robot.model, 0)
     probe = controller.runner(np.zeros(controller.obs_dim))
     if probe.shape != (controller.n,):
         raise ValidationError(f"{path}: the policy maps {controller.obs_dim} inputs to {probe.shape[0]} outputs; "
                               f"the spec has {controller.n} joints")
+    controller.reset(robot.model, 0)   # the probe leaves no state behind
     return controller

@@ -29,7 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from ...errors import NotAvailable, ValidationError
 from ...yamlio import validate_document
 from ..controller import Command, Observation
-from ..profile import PathCandidates, resolve_path
+from ..specpaths import PathCandidates, resolve_path
 
 
 class ClockSpec(BaseModel):

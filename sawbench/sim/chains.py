@@ -1,0 +1,30 @@
+"""Chains: the trials the stop rule links, which therefore run one after another.
+
+The repeats of a push condition (``first_failure``) form one chain, and so do all
+conditions of one direction and duration in ascending impulse (``escalation``); every
+other trial is a chain of its own. A chain runs one trial at a time, and after each result
+the campaign's stop rule decides what is skipped, exactly as on hardware; different
+chains run in parallel (:func:`sawbench.sim.runner.simulate_campaign`).
+"""
+from __future__ import annotations
+
+from ..trials.trial import Trial
+
+
+def chain_key(trial: Trial) -> tuple:
+    """Trials with the same key must run one after another (the stop rule links them)."""
+    if trial.test == "push":
+        if trial.stop_rule == "first_failure":
+            return ("push", trial.controller, trial.condition_id)
+        if trial.stop_rule == "escalation":
+            return ("push", trial.controller, trial.direction, trial.duration_ms)
+    return ("trial", trial.trial_id)
+
+
+def build_chains(trials: list[Trial]) -> list[list[Trial]]:
+    """Trials grouped into chains, each in schedule order (ascending impulse for pushes);
+    chains are ordered by their first trial."""
+    groups: dict[tuple, list[Trial]] = {}
+    for t in sorted(trials, key=lambda t: t.order):
+        groups.setdefault(chain_key(t), []).append(t)
+    return sorted(groups.values(), key=lambda g: g[0].order)

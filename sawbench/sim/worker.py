@@ -1,0 +1,183 @@
+"""The worker side of a simulate run: one trial, in whatever process runs it.
+
+- :class:`TrialTask` is everything a worker needs (plain, picklable data);
+  :func:`execute_trial` is the worker entry point, importable at module level (a process
+  pool or a Dask scheduler must import it) and taking one task.
+- :func:`_load` builds the robot and controller of a (robot, controller) pair once per
+  process and checks that the controller starts every episode afresh
+  (:func:`sawbench.sim.checker.check_loaded_controller`); every trial then re-applies
+  its own variation to the cached robot.
+- :func:`run_task` runs the trial's procedure (:data:`sawbench.sim.procedures.PROCEDURES`)
+  and returns its outcome, its provenance (``sim``) and its trace as Parquet bytes,
+  compressed here. Workers never write into the campaign folder: the process that runs
+  the campaign writes traces and records (:mod:`sawbench.sim.runner`).
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .. import __version__
+from ..trials.trial import Trial
+from .procedures import PROCEDURES, TrialError
+from .seeding import push_onset_jitter_s
+
+
+@dataclass(frozen=True)
+class TrialTask:
+    """Everything a worker needs to run one trial (plain data, picklable)."""
+
+    trial_id: str
+    trial: Trial
+    protocol: dict              # the resolved protocol (``model_dump(mode="json")``)
+    robot: str                  # profile name or YAML path
+    controller: str             # controller spec
+    seed: int
+    campaign_seed: int
+    work_definition: str | None = None
+    traces: bool = True         # return the trial's trace (Parquet bytes) with the result
+
+
+_CACHE: dict[tuple[str, str], Any] = {}
+
+
+@dataclass
+class _Loaded:
+    robot: Any
+    controller: Any
+    info: dict = field(default_factory=dict)
+
+
+def _file_sha(path) -> str | None:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    except (OSError, TypeError):
+        return None
+
+
+def _model_sha(mjcf) -> str:
+    """Hash of the model's MJCF, its includes and its assets (:mod:`sawbench.sim.provenance`)."""
+    from .provenance import RECORD_DIGITS, model_sha256
+    return model_sha256(mjcf)[:RECORD_DIGITS]
+
+
+def _load(robot_spec: str, controller_spec: str) -> _Loaded:
+    """Robot and controller of a (robot, controller) pair, built once per process.
+
+    Building a robot compiles its MuJoCo model (about a second for Digit), so workers
+    keep one and re-apply each trial's variation to it.
+    """
+    key = (robot_spec, controller_spec)
+    if key in _CACHE:
+        return _CACHE[key]
+    from .registry import resolve_controller
+    from .robot import SimRobot
+
+    robot = SimRobot.from_profile(robot_spec)
+    controller = resolve_controller(controller_spec, robot)
+    # trials must not depend on their order or the number of workers: refuse a controller
+    # whose episodes do not start afresh (a recurrent policy that keeps its memory)
+    from .checker import check_loaded_controller
+    check_loaded_controller(controller, robot, controller_spec)
+    profile = robot.profile
+    info = {
+        "robot": {"name": profile.name, "profile_sha256": _file_sha(profile.source),
+                  "model_sha256": _model_sha(profile.mjcf_path())},
+        "controller": {"spec": controller_spec,
+                       "type": type(controller).__module__ + "." + type(controller).__qualname__,
+                       "version": str(getattr(controller, "version", "") or ""),
+                       "spec_sha256": _file_sha(controller_spec) if Path(str(controller_spec)).is_file() else None,
+                       # the exported network a policy spec runs (its weights)
+                       "policy_sha256": _file_sha(getattr(getattr(controller, "runner", None), "path", None))},
+        "sawbench_version": __version__,
+        "mujoco_version": _mujoco_version(),
+    }
+    loaded = _Loaded(robot, controller, info)
+    _CACHE.clear()  # one pair per process is enough and bounds memory
+    _CACHE[key] = loaded
+    return loaded
+
+
+def _mujoco_version() -> str:
+    import mujoco
+    return mujoco.__version__
+
+
+def apply_variation(loaded: _Loaded, variation) -> None:
+    """Give the cached robot ``variation``, as if it had been built with it."""
+    loaded.robot.set_variation(variation)
+
+
+def _protocol(task: TrialTask):
+    from ..protocols import protocol_from_data
+    return protocol_from_data(task.protocol, f"protocol {task.trial.protocol}")
+
+
+def run_task(task: TrialTask, observer: Callable | None = None) -> dict:
+    """Run one trial in this process; returns ``{trial_id, status, outcome, sim, notes, trace}``.
+
+    A fall outside a push or a simulator blow-up gives status ``aborted`` with the reason
+    in ``notes``; other errors (bad profile, unknown controller) propagate. ``trace`` is
+    the trial's trace as Parquet bytes (None when ``task.traces`` is off), with
+    ``trace_rows`` its number of rows.
+    """
+    from .trace import TraceRecorder
+    from .variation import Variation
+
+    protocol = _protocol(task)
+    loaded = _load(task.robot, task.controller)
+    variation = Variation.draw(protocol.sim, task.seed)
+    apply_variation(loaded, variation)
+    applied = variation.as_dict()
+    if task.trial.test == "push":
+        applied["push_onset_jitter_s"] = push_onset_jitter_s(task.seed, protocol.sim.push_onset_jitter_s)
+    sim = {"seed": task.seed, "campaign_seed": task.campaign_seed, "variation": applied, **loaded.info,
+           "robot_mass_kg": loaded.robot.mass_kg}
+    procedure = PROCEDURES[task.trial.test]
+    kwargs = {"work_definition": task.work_definition} if task.trial.test == "velocity" else {}
+    trace = TraceRecorder(loaded.robot)
+    trace.meta.update(trial_id=task.trial_id, test=task.trial.test, controller=task.trial.controller,
+                      robot=loaded.info["robot"]["name"], seed=task.seed)
+    try:
+        outcome = procedure(loaded.robot, loaded.controller, protocol, task.trial, task.seed,
+                            variation=applied, observer=observer, trace=trace, **kwargs)
+    except TrialError as exc:
+        sim["error"] = {"kind": exc.kind, "time_s": exc.time_s}
+        trace.meta.update(status="aborted", notes=str(exc), error_kind=exc.kind,
+                          fall_time_s=exc.time_s if exc.kind == "fell" else None)
+        return {"trial_id": task.trial_id, "status": "aborted", "outcome": {}, "sim": sim, "notes": str(exc),
+                **_trace_result(trace, task)}
+    sim["details"] = _plain(outcome.pop("details", {}))
+    trace.meta.update(status="done", fell=bool(outcome.get("fell", False)),
+                      fall_reason=sim["details"].get("fall_reason"), fall_time_s=sim["details"].get("fall_time_s"))
+    return {"trial_id": task.trial_id, "status": "done", "outcome": outcome, "sim": sim, "notes": "",
+            **_trace_result(trace, task)}
+
+
+def _trace_result(trace, task: TrialTask) -> dict:
+    """The trace part of a worker's result: Parquet bytes (compressed here, in the worker)."""
+    if not task.traces:
+        return {"trace": None, "trace_rows": 0}
+    return {"trace": trace.to_parquet_bytes(), "trace_rows": trace.n}
+
+
+def execute_trial(task: TrialTask) -> dict:
+    """Worker entry point (module level, so process pools and Dask can import it)."""
+    return run_task(task)
+
+
+def _plain(value):
+    """JSON-friendly copy (numpy scalars and arrays to Python numbers and lists)."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value

@@ -1,0 +1,4 @@
+test: push
+forces: [{force_n: 79}]
+durations_ms: [200]
+trials_per_condition: true

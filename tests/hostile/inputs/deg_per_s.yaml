@@ -1,0 +1,2 @@
+test: rotation
+omega_rad_s: 30

@@ -1,0 +1,4 @@
+test: push
+name: '[/x]'
+forces: [{force_n: 79}]
+durations_ms: [200]

@@ -1,0 +1,3 @@
+test: push
+forces: [{force_n: .nan}]
+durations_ms: [200]

@@ -1,0 +1,2 @@
+test: push
+name: café

@@ -1,0 +1,3 @@
+test: push
+forces: [{force_n: 500}]
+durations_ms: [500]

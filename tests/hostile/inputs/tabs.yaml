@@ -1,0 +1,2 @@
+test: push
+	forces: [{force_n: 79}]

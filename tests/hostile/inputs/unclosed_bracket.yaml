@@ -1,0 +1,3 @@
+test: push
+forces: [{force_n: 79}
+durations_ms: [200]
