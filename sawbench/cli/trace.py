@@ -19,7 +19,9 @@ def register(app: typer.Typer) -> None:
               mcap: Optional[Path] = typer.Option(
                   None, "--mcap", help="Also write the trace as MCAP: a .mcap file, or else a rosbag2 folder."),
               overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing --out file."),
-              as_json: bool = typer.Option(False, "--json", help="Print the summary as one JSON object.")):
+              as_json: bool = typer.Option(False, "--json", help="Print the summary as one JSON object."),
+              reward: bool = typer.Option(
+                  False, "--reward", help="Print the reward audit (Table I terms per phase) instead; no PNG.")):
         """Summarise a simulated trial from its trace and draw it (base height, tilt, foot contacts,
         motor power, push) to a PNG.
 
@@ -28,8 +30,19 @@ def register(app: typer.Typer) -> None:
         largest tilt and the push force peak. `--mcap` writes the trace with ROS 2 messages
         (/joint_states, /odom, /tf, /cmd_vel, /push) for Foxglove or `ros2 bag play`.
 
+        `--reward` prints the reward audit instead: the mean of each Table I term and the
+        weighted total over the trial and per phase (standing, walking, turning, after a push;
+        docs/reward.md, "Reward audit"); with `--json` the audit document.
+
         Example: `sawbench trace out/sim push-default-+x-120N-200ms-r1 --out push.png --mcap push.mcap`
         """
+        if reward:
+            from ..report.reward_audit import audit_trial, format_audit
+
+            audit = audit_trial(campaign_dir, trial_id)
+            for line in ([json.dumps(audit)] if as_json else format_audit(audit)):
+                typer.echo(line)
+            return
         from ..outputs import check_output
         from ..sim.trace import export_trace_mcap, load_trial_trace, trace_path
         from ..sim.trace_plot import write_trace_png

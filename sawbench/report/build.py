@@ -34,6 +34,7 @@ from sawbench.report import (
 )
 from sawbench.report.frame import EXCLUDED, NOT_RUN, PENDING, RUN, fill_source
 from sawbench.report.trace_links import trace_links
+from sawbench.report.reward_audit import reward_audit_section
 from sawbench.report.stats import CONTINUOUS_TESTS
 
 TABLES = ("push", "impulse_tolerance", "rotation", "velocity", "energy", "comparisons", "sim_vs_hardware")
@@ -460,6 +461,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         },
         "methods": [(k.replace("_", " "), v) for k, v in summary.METHODS.items()],
         "traces": trace_links(records, dirs, out_dir),
+        "reward_audit": reward_audit_section(records, dirs),
     }
     html_path = out_dir / "report.html"
     html_path.write_text(html.render_report(context, template_dir), encoding="utf-8")

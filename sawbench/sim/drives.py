@@ -38,6 +38,14 @@ _subtract, _multiply, _divide = np.subtract, np.multiply, np.divide
 _minimum, _maximum, _abs = np.minimum, np.maximum, np.abs
 
 
+def _selector(idx: np.ndarray):
+    """``idx`` as a slice when it is a contiguous run (reading through a slice is a view,
+    cheaper than the copy fancy indexing makes; the values are the same), else ``idx``."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
+
+
 class Drive:
     """Common part: actuator indexing, gear, limits and the delay line.
 
@@ -58,6 +66,7 @@ class Drive:
     def __init__(self, qpos_idx, qvel_idx, gear, ctrl_low, ctrl_high, delay_steps: int = 0):
         self.qpos_idx = np.asarray(qpos_idx, dtype=np.intp)
         self.qvel_idx = np.asarray(qvel_idx, dtype=np.intp)
+        self._qpos_sel, self._qvel_sel = _selector(self.qpos_idx), _selector(self.qvel_idx)
         self.gear = np.asarray(gear, dtype=float)
         self.ctrl_low = np.asarray(ctrl_low, dtype=float)
         self.ctrl_high = np.asarray(ctrl_high, dtype=float)
@@ -149,7 +158,7 @@ class Drive:
         ids = self._bound[1]
         qpos, qvel, ctrl, actvel = data.qpos, data.qvel, data.ctrl, data.actuator_velocity
         rows, qv_log, d = self._rows, self._qvel_log, self.delay_steps
-        qvel_idx, command, step = self.qvel_idx, self._command, mujoco.mj_step
+        qvel_idx, command, step = self._qvel_sel, self._command, mujoco.mj_step
         last = n_steps - 1
         if ids is None and before_step is None and not record:
             # The common case (all actuators, no push, no per-step record), kept lean.
@@ -258,11 +267,11 @@ class PDDrive(Drive):
     def _command_plain(self, out, targets, qpos, qvel, actuator_velocity):
         # The same operations, in the same order, as the plain formula
         # u = min(max(min(kp·(s − q)/gear, upper), low), high); only the buffers differ.
-        _subtract(targets, qpos[self.qpos_idx], out=out)
+        _subtract(targets, qpos[self._qpos_sel], out=out)
         _multiply(self.kp, out, out=out)
         if not self.kd_as_joint_damping:
             w = self._work
-            _multiply(self.kd, qvel[self.qvel_idx], out=w)
+            _multiply(self.kd, qvel[self._qvel_sel], out=w)
             _subtract(out, w, out=out)
         _divide(out, self.gear, out=out)
         if self.max_motor_speed is not None:
@@ -282,12 +291,12 @@ class PDDrive(Drive):
         # low), high) exactly (min and max only select) because low <= 0 <= e.
         pair = self._pair
         u, e = self._pair_rows
-        _subtract(targets, qpos[self.qpos_idx], out=u)
+        _subtract(targets, qpos[self._qpos_sel], out=u)
         _abs(actuator_velocity, out=e)
         _multiply(self._pair_gain, pair, out=pair)
         if not self.kd_as_joint_damping:
             w = self._work
-            _multiply(self.kd, qvel[self.qvel_idx], out=w)
+            _multiply(self.kd, qvel[self._qvel_sel], out=w)
             _subtract(u, w, out=u)
         _divide(u, self.gear, out=u)
         _subtract(self._two_c, e, out=e)

@@ -10,8 +10,9 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import sys
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
-from typing import Callable, Iterator
+from typing import Callable, Iterable, Iterator
 
 from ..errors import NotAvailable, SimulationError
 
@@ -40,17 +41,73 @@ class InProcessExecutor(Executor):
         return future
 
 
-def _init_worker() -> None:
+def start_method() -> str:
+    """How pool workers start: ``fork`` on Linux, else ``spawn``.
+
+    A forked worker is a copy of the process that runs the campaign, with its imports
+    (numpy, MuJoCo, sawbench; torch when it is loaded) and any robot it already built, so
+    it is ready in milliseconds; a spawned one imports everything again and compiles its
+    robot (seconds per worker). Trials do not depend on what a worker ran before (each
+    resets its robot and controller), so the two give the same records.
+    ``SAWBENCH_START_METHOD`` (``fork``, ``forkserver`` or ``spawn``) overrides the choice.
+    """
+    chosen = os.environ.get("SAWBENCH_START_METHOD")
+    methods = multiprocessing.get_all_start_methods()
+    if chosen:
+        if chosen not in methods:
+            raise SimulationError(f"SAWBENCH_START_METHOD={chosen!r}: this platform has {', '.join(methods)}")
+        return chosen
+    return "fork" if sys.platform.startswith("linux") and "fork" in methods else "spawn"
+
+
+def _init_worker(warm: tuple = ()) -> None:
     for name in _THREAD_VARS:
         os.environ.setdefault(name, "1")
+    # A forked worker inherits torch already imported (the variables above come too late
+    # for it): one intra-op thread, as in a spawned worker.
+    torch = sys.modules.get("torch")
+    if torch is not None and torch.get_num_threads() > 1:
+        torch.set_num_threads(1)
+    warm_up(warm)
 
 
-def process_pool(workers: int) -> ProcessPoolExecutor:
-    """A local pool of ``workers`` processes (started with ``spawn``, so no state is shared)."""
+def warm_up(pairs: Iterable[tuple[str, str]]) -> None:
+    """Build the (robot, controller) ``pairs`` in this process now (:func:`sawbench.sim.worker._load`).
+
+    A pair that cannot be built is left alone here: the first trial that needs it builds
+    it again and reports the error with its own message.
+    """
+    from .worker import _load
+    for robot_spec, controller_spec in pairs:
+        try:
+            _load(robot_spec, controller_spec)
+        except Exception:  # noqa: BLE001 (reported by the trial, see above)
+            pass
+
+
+def _ready() -> int:
+    return os.getpid()
+
+
+def process_pool(workers: int, warm: Iterable[tuple[str, str]] = ()) -> ProcessPoolExecutor:
+    """A local pool of ``workers`` processes, all started now (see :func:`start_method`).
+
+    ``warm`` are (robot, controller) specs every worker should hold before its first
+    trial: a forking pool builds them once in this process and the workers start as
+    copies of it, ready in milliseconds; a spawning pool builds them in each worker as
+    it starts. The workers are started before the pool is returned, before the caller
+    starts any thread of its own (a progress display, say), so a forked worker never
+    inherits a lock another thread held.
+    """
     if workers < 1:
         raise SimulationError(f"workers must be at least 1, got {workers}")
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_worker)
+    method, warm = start_method(), tuple((str(r), str(c)) for r, c in warm)
+    if method == "fork":
+        warm_up(warm)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(method),
+                               initializer=_init_worker, initargs=(() if method == "fork" else warm,))
+    pool.submit(_ready)   # starts every worker (a forking pool starts them all at the first task)
+    return pool
 
 
 @contextlib.contextmanager
@@ -80,11 +137,13 @@ def dask_executor(address: str) -> Iterator[tuple[Executor, int]]:
 
 
 @contextlib.contextmanager
-def make_executor(workers: int = 1, scheduler: str | None = None) -> Iterator[tuple[Executor, int]]:
+def make_executor(workers: int = 1, scheduler: str | None = None,
+                  warm: Iterable[tuple[str, str]] = ()) -> Iterator[tuple[Executor, int]]:
     """The executor for a run and how many tasks it runs at once.
 
     ``scheduler`` (a Dask address) wins over ``workers``; ``workers == 1`` runs in this
-    process.
+    process. ``warm``: (robot, controller) specs a local pool's workers build before
+    their first trial (see :func:`process_pool`).
     """
     if scheduler:
         with dask_executor(scheduler) as pair:
@@ -93,7 +152,7 @@ def make_executor(workers: int = 1, scheduler: str | None = None) -> Iterator[tu
     if workers == 1:
         yield InProcessExecutor(), 1
         return
-    pool = process_pool(workers)
+    pool = process_pool(workers, warm)
     try:
         yield pool, workers
     except BaseException:

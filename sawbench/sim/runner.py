@@ -165,7 +165,8 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
 
         pending_ids = {t.trial_id for c in chains for t in c}
         in_flight_ids: set[str] = set()
-        pool = contextlib.nullcontext(executor) if executor is not None else make_executor(workers, scheduler)
+        warm = [(robot_spec, s) for s in dict.fromkeys(specs[t.controller] for c in chains for t in c)]
+        pool = contextlib.nullcontext(executor) if executor is not None else make_executor(workers, scheduler, warm)
         bar = _Counter(progress if callable(progress) else None, todo)
         with pool as (executor, slots):
             summary["workers"] = slots

@@ -43,6 +43,10 @@ class TrialTask:
 
 
 _CACHE: dict[tuple[str, str], Any] = {}
+#: Pairs kept per process. A campaign of several controllers interleaves their trials, so
+#: a worker alternates between pairs; keeping one would rebuild the robot (compile the
+#: MuJoCo model, about a second for Digit) at every switch.
+CACHED_PAIRS = 4
 
 
 @dataclass
@@ -69,10 +73,12 @@ def _load(robot_spec: str, controller_spec: str) -> _Loaded:
     """Robot and controller of a (robot, controller) pair, built once per process.
 
     Building a robot compiles its MuJoCo model (about a second for Digit), so workers
-    keep one and re-apply each trial's variation to it.
+    keep the last :data:`CACHED_PAIRS` pairs, each with a robot of its own (a controller
+    may set its robot's PD gains), and re-apply each trial's variation to it.
     """
     key = (robot_spec, controller_spec)
     if key in _CACHE:
+        _CACHE[key] = _CACHE.pop(key)   # the most recently used pair last
         return _CACHE[key]
     from .registry import resolve_controller
     from .robot import SimRobot
@@ -97,9 +103,15 @@ def _load(robot_spec: str, controller_spec: str) -> _Loaded:
         "mujoco_version": _mujoco_version(),
     }
     loaded = _Loaded(robot, controller, info)
-    _CACHE.clear()  # one pair per process is enough and bounds memory
+    while len(_CACHE) >= CACHED_PAIRS:   # bounds memory: the least recently used pair goes
+        del _CACHE[next(iter(_CACHE))]
     _CACHE[key] = loaded
     return loaded
+
+
+def cached_pairs() -> list[tuple[str, str]]:
+    """The (robot, controller) pairs this process holds, least recently used first."""
+    return list(_CACHE)
 
 
 def _mujoco_version() -> str:
