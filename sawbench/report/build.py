@@ -396,6 +396,9 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         colours = figures.controller_colours(records["controller"].astype(str).unique()) if len(records) else {}
         labels = figures.series_labels(records)
         dirs = {str(k): Path(m.path) for k, m in (campaigns or {}).items() if getattr(m, "path", None) is not None}
+        # the reward audit reads every simulated trace (tens of ms each): another forked process
+        traced = any((d / "traces").is_dir() for d in dirs.values())
+        audit = background.start(lambda: reward_audit_section(records, dirs), parallel and traced)
 
         generated_at = generated_at or datetime.now(timezone.utc)
         # the figures are drawn by forked processes while the tables are written here, then here too
@@ -405,6 +408,8 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
             records, tables, out_dir, campaigns, verdict.result, generated_at, step)
     except BaseException:
         verdict.cancel()
+        if "audit" in locals():
+            audit.cancel()
         if drawing is not None:
             drawing.cancel()
         raise
@@ -461,7 +466,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         },
         "methods": [(k.replace("_", " "), v) for k, v in summary.METHODS.items()],
         "traces": trace_links(records, dirs, out_dir),
-        "reward_audit": reward_audit_section(records, dirs),
+        "reward_audit": audit.result(),
     }
     html_path = out_dir / "report.html"
     html_path.write_text(html.render_report(context, template_dir), encoding="utf-8")
