@@ -94,5 +94,5 @@ def test_ctrl_c_during_a_real_report_leaves_the_old_report(tmp_path):
         if now != old:  # it had finished (Ctrl-C came while the verdict was printed): the new report is whole
             assert set(now) == set(old)
             old = now
-        else:
-            assert proc.returncode == 130
+        else:  # 130: our handler; -SIGINT: the signal came before Python had started sawbench at all
+            assert proc.returncode in (130, -signal.SIGINT)
