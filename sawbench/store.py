@@ -277,6 +277,7 @@ class Store:
 
     @classmethod
     def _connect(cls, path: Path) -> sqlite3.Connection:
+        conn = None
         try:
             conn = sqlite3.connect(path, timeout=cls.busy_timeout_s, isolation_level=None)
             conn.execute(f"PRAGMA busy_timeout={int(cls.busy_timeout_s * 1000)}")
@@ -285,7 +286,7 @@ class Store:
         except sqlite3.OperationalError as exc:
             if "locked" in str(exc) or "busy" in str(exc):
                 raise StoreBusy(f"{path}: store busy, retry ({exc})") from None
-            if "conn" in locals():
+            if conn is not None:
                 conn.close()
             ro = cls._connect_read_only(path)
             if ro is not None:

@@ -32,7 +32,7 @@ from ..store import STORE_FILE, Store
 from ..trials.fields import RESULT_COLUMNS
 from ..trials.trial import SCHEDULE_COLUMNS, Trial
 from . import ids
-from .schedule import MAX_TRIALS, build_schedule, check_trial_count, read_schedule, schedule_frame, trials_of
+from .schedule import MAX_TRIALS, build_schedule, read_schedule, schedule_frame, trials_of
 
 CAMPAIGN_SCHEMA_VERSION = 1
 
@@ -135,7 +135,6 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
     if len(set(names)) != len(names):
         raise ValidationError(f"protocol names repeat: {names}; give each protocol file a distinct `name:`")
     _validate_controllers(controllers)
-    check_trial_count(loaded, len(controllers), max_trials)
     if out.exists() and not out.is_dir():
         raise CampaignError(f"{out} exists and is not a folder")
     if out.exists() and any(out.iterdir()):

@@ -6,7 +6,7 @@ from typing import List
 
 import typer
 
-from ..campaign.schedule import MAX_TRIALS, check_trial_count, trials_per_controller
+from ..campaign.schedule import MAX_TRIALS, check_trial_count
 from ..errors import SawbenchError, ValidationError
 from ..protocols import load_protocol
 from ..reward import document_kind, load_recipe, load_reward_spec
@@ -34,8 +34,7 @@ def register(app: typer.Typer) -> None:
                     typer.echo(f"{f}: ok ({'training recipe' if kind == 'recipe' else 'reward spec'} {doc.name!r})")
                     continue
                 p = load_protocol(f)
-                check_trial_count([p], 1, max_trials)
-                n = trials_per_controller([p])[p.name]
+                n = check_trial_count([p], 1, max_trials)
                 typer.echo(f"{f}: ok ({p.test} protocol {p.name!r}, {n:,} trials per controller)")
             except SawbenchError as exc:
                 failures.append(f"{f}: {exc}" if not str(exc).startswith(str(f)) else str(exc))

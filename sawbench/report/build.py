@@ -389,7 +389,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
     # the verdict needs only the records: a forked process computes it while the metric tables,
     # warnings and CSVs are computed here (and the figures drawn; see figure_jobs)
     verdict = background.start(lambda: compute_verdict(records, continuous_test), parallel)
-    drawing = None
+    drawing = audit = None
     try:
         step("computing metrics")
         tables = compute_metrics(records, continuous_test)
@@ -408,7 +408,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
             records, tables, out_dir, campaigns, verdict.result, generated_at, step)
     except BaseException:
         verdict.cancel()
-        if "audit" in locals():
+        if audit is not None:
             audit.cancel()
         if drawing is not None:
             drawing.cancel()
