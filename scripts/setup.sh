@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up sawbench in ./.venv on a fresh machine.
 #   bash scripts/setup.sh          the package and every optional extra (no torch)
-#   bash scripts/setup.sh --test   also the test tools, torch (CPU) and, when run as root on
+#   bash scripts/setup.sh --test   also the test tools, torch (CPU), the training extra and, when run as root on
 #                                  Debian, the system packages the tests use (Chromium,
 #                                  the AVR toolchain and simavr, OSMesa)
 set -euo pipefail
@@ -34,7 +34,7 @@ python3 -m venv .venv
 if [ "$want_test" = 1 ]; then
   # The CPU build of torch (an optional extra: the roadrunner actor.pt and TorchScript policies).
   .venv/bin/python -m pip install -q "torch==2.13.0"
-  .venv/bin/python -m pip install -q -e ".[all,test]"
+  .venv/bin/python -m pip install -q -e ".[all,test,train]"
 else
   .venv/bin/python -m pip install -q -e ".[all]"
 fi

@@ -28,7 +28,7 @@ err_console = Console(stderr=True)
 COMMAND_MODULES = [
     ("plan", None), ("validate", None), ("schema", None), ("record", None), ("status", None),
     ("history", None), ("export", None), ("report", None), ("simulate", None), ("trace", None), ("serve", None),
-    ("device", "device"), ("demo", None),
+    ("device", "device"), ("demo", None), ("train", None),
 ]
 
 

@@ -157,6 +157,31 @@ class FallCriteria(Strict):
     allowed_contact_bodies: list[str] = Field(default_factory=list, description="Bodies besides the feet that may touch the floor.")
 
 
+class RewardTargetsSpec(Strict):
+    """Robot targets of the training reward (Table I's ``c_h``, ``c_feet``, ``c_arm``, ``t_max``).
+
+    Every field is optional: :mod:`sawbench.envs` derives what is not given from the standing
+    pose (base height, feet placement and orientation relative to the base, arm joint
+    angles) and from the drives' torque limits (docs/gym.md).
+    """
+
+    base_height_m: Optional[float] = Field(None, gt=0, le=3, description="c_h: base height above the ground (m).")
+    feet_pos_m: Optional[list[tuple[float, float, float]]] = Field(
+        None, min_length=2, max_length=2, description="c_feet: left, right foot origin relative to the base, heading frame (m).")
+    feet_rpy_rad: Optional[list[tuple[float, float, float]]] = Field(
+        None, min_length=2, max_length=2, description="Feet roll, pitch, yaw in the heading frame (rad).")
+    arm_joints: list[str] = Field(default_factory=list, description="Joints of the arm term (none: the term is 1).")
+    arm_qpos_rad: Optional[list[float]] = Field(None, description="c_arm, one per arm joint (default: the standing pose).")
+    torque_max_nm: Optional[FloatOrList] = Field(None, description="t_max per actuator (default: the drive limits).")
+    base_roll_pitch_rad: tuple[float, float] = (0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _arm_sizes(self):
+        if self.arm_qpos_rad is not None and len(self.arm_qpos_rad) != len(self.arm_joints):
+            raise ValueError(f"arm_qpos_rad has {len(self.arm_qpos_rad)} values for {len(self.arm_joints)} arm_joints")
+        return self
+
+
 class RobotProfile(Strict):
     """A robot for ``sawbench simulate``; see the module docstring for an example."""
 
@@ -173,6 +198,8 @@ class RobotProfile(Strict):
     controllers: dict[str, PathCandidates] = Field(
         default_factory=dict, description="Name -> controller spec YAML (relative to this file) or 'module:attr'.")
     default_controller: Optional[str] = None
+    reward_targets: RewardTargetsSpec = Field(default_factory=RewardTargetsSpec,
+                                              description="Targets of the training reward (sawbench.envs).")
 
     _source: Optional[Path] = PrivateAttr(None)
 

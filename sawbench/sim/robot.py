@@ -212,6 +212,13 @@ class SimRobot(RobotReadout):
         self.drive.set_gains(kp, kd)
         self._sync_damping(self.drive)
 
+    def use_pd_drive(self, kp, kd) -> None:
+        """Run the motors through the PD law with these gains (a policy of setpoints on a torque-driven
+        robot): the same actuators, gear, torque limits and delay as the torque drive."""
+        d = self.drive
+        self.drive = PDDrive(d.qpos_idx, d.qvel_idx, d.gear, d.ctrl_low, d.ctrl_high, kp, kd, d.delay_steps)
+        self.drive.bind(self.data, self.actuator_ids)
+
     def _apply_variation(self) -> None:
         v, m = self.variation, self.model
         if v.friction_scale != 1.0:

@@ -43,3 +43,8 @@ controllers:
   single-contact: single-contact.yaml
   clock: clock.yaml
 default_controller: single-contact
+# Targets of the training reward (sawbench.envs, docs/gym.md): the arm term holds the four
+# arm joints of each side at their reset angles; the other targets come from the reset pose.
+reward_targets:
+  arm_joints: [left-arm/shoulder-roll, left-arm/shoulder-pitch, left-arm/shoulder-yaw, left-arm/elbow,
+               right-arm/shoulder-roll, right-arm/shoulder-pitch, right-arm/shoulder-yaw, right-arm/elbow]

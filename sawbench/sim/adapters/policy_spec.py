@@ -10,7 +10,8 @@ needs no Python code. Example (Booster T1)::
     decimation: 10                               # physics steps per policy step
     joints: [Left_Hip_Pitch, ...]                # policy order, by actuator name
     default_pose_rad: [-0.2, 0, 0, 0.4, -0.25, 0, ...]
-    gains: {kp: [...], kd: [...]}                # replaces the profile's PD gains
+    gains: {kp: [...], kd: [...]}                # replaces the profile's PD gains (a torque-driven
+                                                 # robot needs them: its motors then run this PD law)
     action: {scale: 1.0, clip: 1.0}              # setpoint = default + scale·clip(action)
     gait: {frequency_hz: 1.5, stop_when_standing: true}
     observation:
@@ -131,6 +132,7 @@ class PolicyController:
 
     def __init__(self, spec: PolicySpec, runner, robot):
         self.spec = spec
+        self.version = spec.version  # the records' controller version
         self.runner = runner
         names = robot.actuator_names()
         joints = spec.joints or names
@@ -151,7 +153,10 @@ class PolicyController:
             kd = np.empty(self.n)
             kp[self.order] = np.broadcast_to(np.asarray(spec.gains.kp, float), (self.n,))
             kd[self.order] = np.broadcast_to(np.asarray(spec.gains.kd, float), (self.n,))
-            robot.set_pd_gains(kp, kd)
+            if robot.profile.actuation.mode == "torque":
+                robot.use_pd_drive(kp, kd)   # a torque-driven robot: the spec's PD law
+            else:
+                robot.set_pd_gains(kp, kd)
         self.base_body = robot.profile.base_body
         self.last_action = np.zeros(self.n)
         self.phase = 0.0
@@ -259,10 +264,14 @@ class PolicyController:
 
     def act(self, obs: Observation, command: Command) -> np.ndarray:
         """Joint position setpoints in the robot's actuator order."""
-        x = self.observation_vector(obs, command)
-        action = self.runner(x)
+        action = self.runner(self.observation_vector(obs, command))
         if action.shape != (self.n,):
             raise ValidationError(f"policy returned {action.shape[0]} actions for {self.n} joints")
+        return self.apply_action(action, command)
+
+    def apply_action(self, action: np.ndarray, command: Command) -> np.ndarray:
+        """Setpoints (robot actuator order) of a raw ``action`` (policy order): clip, remember
+        it as the last action, advance the gait phase; what :meth:`act` does after the network."""
         if self.spec.action.clip is not None:
             action = np.clip(action, -self.spec.action.clip, self.spec.action.clip)
         self.last_action = action
@@ -276,9 +285,9 @@ class PolicyController:
 def controller_from_spec(data: dict, path: Path, lines, robot) -> PolicyController:
     """Build a :class:`PolicyController` from a parsed spec file for ``robot``."""
     spec = validate_document(PolicySpec, data, str(path), lines, "policy spec")
-    if robot.profile.actuation.mode != "pd":
+    if robot.profile.actuation.mode != "pd" and spec.gains is None:
         raise ValidationError(f"{path}: policy specs produce joint setpoints; robot {robot.profile.name!r} "
-                              f"is {robot.profile.actuation.mode}-driven")
+                              f"is {robot.profile.actuation.mode}-driven, so the spec must give the PD gains")
     policy_path = resolve_path(spec.policy, path.parent, f"{path}: policy")
     controller = PolicyController(spec, NetworkRunner(policy_path, spec.format, spec.recurrent), robot)
     controller.reset(robot.model, 0)

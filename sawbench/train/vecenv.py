@@ -1,0 +1,147 @@
+"""A Gymnasium vector environment seen as a Stable-Baselines3 ``VecEnv``.
+
+``gymnasium.make_vec`` builds the environments; Stable-Baselines3 expects its own
+``VecEnv`` interface: an episode's end returns the first observation of the next episode
+with the last one in ``info["terminal_observation"]``, ``info["TimeLimit.truncated"]`` when
+the episode was cut by time (so PPO bootstraps its value), and ``info["episode"]``
+(``r``: return, ``l``: length, ``t``: wall time) at the end of every episode. The vector
+environment runs in Gymnasium's same-step autoreset mode, which returns exactly that
+(the final observation and info under ``final_obs`` / ``final_info``).
+
+Every info also carries ``reward_terms`` of the step taken (for a finished episode: of
+its last step), and a finished episode's ``episode`` has ``terms``: the mean per step of
+each reward term over the episode.
+"""
+from __future__ import annotations
+
+import time
+from typing import Any, Callable, Optional
+
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+
+def same_step_kwargs() -> dict:
+    """The ``vector_kwargs`` of ``gymnasium.make_vec`` this adapter needs."""
+    from gymnasium.vector import AutoresetMode
+
+    return {"autoreset_mode": AutoresetMode.SAME_STEP}
+
+
+def split_info(info: dict, i: int) -> dict:
+    """Environment ``i``'s part of a Gymnasium vector info (arrays with ``_key`` masks)."""
+    out: dict[str, Any] = {}
+    for key, value in info.items():
+        if key.startswith("_"):
+            continue
+        mask = info.get(f"_{key}")
+        if mask is not None and not bool(mask[i]):
+            continue
+        out[key] = split_info(value, i) if isinstance(value, dict) else value[i]
+    return out
+
+
+def flat_terms(terms: Any, prefix: str = "") -> dict[str, float]:
+    """Reward terms as ``{name: float}``; a nested mapping gives ``outer.inner`` names."""
+    out: dict[str, float] = {}
+    if not isinstance(terms, dict):
+        return out
+    for key, value in terms.items():
+        if isinstance(value, dict):
+            out.update(flat_terms(value, f"{prefix}{key}."))
+        else:
+            try:
+                out[f"{prefix}{key}"] = float(value)
+            except (TypeError, ValueError):
+                continue
+    return out
+
+
+class GymnasiumVecEnv(VecEnv):
+    """Stable-Baselines3's view of a Gymnasium ``VectorEnv`` in same-step autoreset mode."""
+
+    def __init__(self, venv):
+        self.venv = venv
+        super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+        self._actions: Optional[np.ndarray] = None
+        self._return = np.zeros(self.num_envs)
+        self._length = np.zeros(self.num_envs, dtype=int)
+        self._terms: list[dict[str, float]] = [{} for _ in range(self.num_envs)]
+        self._start = time.time()
+
+    def reset(self) -> np.ndarray:
+        """Reset every environment (with the seeds given to :meth:`seed`, once)."""
+        seeds = self._seeds if any(s is not None for s in self._seeds) else None
+        obs, info = self.venv.reset(seed=seeds)
+        self._reset_seeds()
+        self.reset_infos = [split_info(info, i) for i in range(self.num_envs)]
+        self._return[:] = 0.0
+        self._length[:] = 0
+        self._terms = [{} for _ in range(self.num_envs)]
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def step_wait(self):
+        obs, rewards, terminated, truncated, info = self.venv.step(self._actions)
+        dones = np.logical_or(terminated, truncated)
+        own = {k: v for k, v in info.items() if k not in ("final_obs", "_final_obs", "final_info", "_final_info")}
+        infos = [split_info(own, i) for i in range(self.num_envs)]
+        final = info.get("final_info", {})
+        for i in range(self.num_envs):
+            step_info = split_info(final, i) if dones[i] else infos[i]
+            terms = flat_terms(step_info.get("reward_terms"))
+            self._return[i] += float(rewards[i])
+            self._length[i] += 1
+            for name, value in terms.items():
+                self._terms[i][name] = self._terms[i].get(name, 0.0) + value
+            if not dones[i]:
+                continue
+            length = int(self._length[i])
+            infos[i] = dict(step_info)
+            infos[i]["terminal_observation"] = info["final_obs"][i]
+            infos[i]["TimeLimit.truncated"] = bool(truncated[i]) and not bool(terminated[i])
+            infos[i]["episode"] = {"r": float(self._return[i]), "l": length, "t": round(time.time() - self._start, 6),
+                                   "terms": {k: v / length for k, v in self._terms[i].items()}}
+            self._return[i] = 0.0
+            self._length[i] = 0
+            self._terms[i] = {}
+        return obs, np.asarray(rewards, dtype=np.float32), dones, infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def _indices(self, indices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        return [indices] if isinstance(indices, int) else list(indices)
+
+    def get_attr(self, attr_name: str, indices=None) -> list:
+        values = self.venv.get_attr(attr_name)
+        return [values[i] for i in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        values = list(self.venv.get_attr(attr_name))
+        for i in self._indices(indices):
+            values[i] = value
+        self.venv.set_attr(attr_name, values)
+
+    def env_method(self, method_name: str, *args, indices=None, **kwargs) -> list:
+        results = self.venv.call(method_name, *args, **kwargs)
+        return [results[i] for i in self._indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
+
+    def get_images(self):  # pragma: no cover - training renders nothing
+        return [None for _ in range(self.num_envs)]
+
+
+def make_vec_env(env_id: str, n_envs: int, env_kwargs: dict, make_vec: Callable | None = None) -> GymnasiumVecEnv:
+    """``gymnasium.make_vec(env_id, n_envs, sync, same-step autoreset, **env_kwargs)`` as a ``VecEnv``."""
+    import gymnasium
+
+    make = make_vec or gymnasium.make_vec
+    venv = make(env_id, num_envs=n_envs, vectorization_mode="sync", vector_kwargs=same_step_kwargs(), **env_kwargs)
+    return GymnasiumVecEnv(venv)

@@ -1,0 +1,80 @@
+"""``sawbench train`` on the command line: help, missing extras, output folder rules."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from typer.testing import CliRunner
+
+from sawbench.cli.main import app, main
+from sawbench.errors import ValidationError
+from sawbench.train.run import MANIFEST, check_output_folder
+
+#: Python code that hides the training packages, as on an install without the ``train`` extra.
+BLOCK = "import sys\nfor m in ('torch', 'stable_baselines3', 'sb3_contrib'):\n    sys.modules[m] = None\n"
+
+
+def _python(code: str, cwd) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", BLOCK + code], cwd=cwd, capture_output=True, text=True, timeout=300)
+
+
+def test_help_has_an_example():
+    result = CliRunner().invoke(app, ["train", "--help"], terminal_width=200)
+    assert result.exit_code == 0, result.output
+    assert "Example" in result.output and "sawbench train default-biped" in result.output
+
+
+def test_without_the_extra_it_names_the_extra_and_exits_non_zero(tmp_path):
+    done = _python("from sawbench.cli.main import main\n"
+                   f"main(['train', 'default-biped', '--steps', '100', '--out', {str(tmp_path / 'x')!r}])", tmp_path)
+    assert done.returncode == 2
+    assert "pip install 'sawbench[train]'" in done.stderr and "torch" in done.stderr
+    assert "Traceback" not in done.stderr
+    assert not (tmp_path / "x").exists()
+
+
+def test_without_torch_sawbench_and_the_other_commands_still_work(tmp_path):
+    done = _python("import sawbench, sawbench.train\nfrom sawbench.cli.main import main\n"
+                   "main(['simulate', '--help'])\nprint('torch loaded:', sys.modules.get('torch') is not None)",
+                   tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "torch loaded: False" in done.stdout
+
+
+def test_an_existing_folder_that_is_not_a_training_run_is_refused(tmp_path):
+    (tmp_path / "mine.txt").write_text("keep me")
+    with pytest.raises(ValidationError, match="not the output of `sawbench train`"):
+        check_output_folder(tmp_path, force=True)
+    assert (tmp_path / "mine.txt").read_text() == "keep me"
+
+
+def test_a_previous_run_is_replaced_only_with_force(tmp_path):
+    (tmp_path / MANIFEST).write_text("policy.onnx\n")
+    with pytest.raises(ValidationError, match="--force"):
+        check_output_folder(tmp_path, force=False)
+    check_output_folder(tmp_path, force=True)        # allowed: no exception
+    check_output_folder(tmp_path / "new", force=False)  # a new folder is fine
+    with pytest.raises(ValidationError, match="parent folder"):
+        check_output_folder(tmp_path / "no" / "such", force=False)
+
+
+def test_bad_options_exit_2_naming_the_option(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["train", "default-biped", "--steps", "100", "--out", str(tmp_path / "o"), "--envs", "2",
+              "--rollout-steps", "16", "--batch-size", "64"])
+    assert exit_.value.code == 2
+    assert "batch_size 64" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_unknown_recipe_exits_2_listing_the_recipes_and_leaves_nothing(tmp_path, capsys):
+    pytest.importorskip("sb3_contrib")
+    with pytest.raises(SystemExit) as exit_:
+        main(["train", "default-biped", "--recipe", "bogus", "--steps", "100", "--out", str(tmp_path / "o"),
+              "--no-progress"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert "unknown recipe 'bogus'" in err and "sc_pp" in err
+    assert list(tmp_path.iterdir()) == []     # neither the folder nor its staging folder

@@ -1,0 +1,29 @@
+"""The same seed gives the same run: the same reward log and the same exported policy."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("sb3_contrib")
+pytest.importorskip("onnxruntime")
+
+from sawbench.train import train_policy  # noqa: E402
+from sawbench.train.onnx_check import OnnxActor  # noqa: E402
+
+TINY = {"n_envs": 1, "n_steps": 256, "batch_size": 128, "n_epochs": 1}
+
+
+def _actions(path) -> np.ndarray:
+    runtime = OnnxActor(path, [2, 1, 64])
+    obs = np.linspace(-1, 1, 45)
+    return np.array([runtime(obs * k) for k in (0.1, 0.5, 1.0)])
+
+
+def test_a_seed_repeats_the_run_and_another_seed_does_not(tmp_path):
+    a = train_policy("default-biped", "sc", 512, tmp_path / "a", seed=4, **TINY)
+    b = train_policy("default-biped", "sc", 512, tmp_path / "b", seed=4, **TINY)
+    c = train_policy("default-biped", "sc", 512, tmp_path / "c", seed=5, **TINY)
+    assert a.reward_log.read_text() == b.reward_log.read_text()
+    np.testing.assert_array_equal(_actions(a.policy), _actions(b.policy))
+    assert a.reward_log.read_text() != c.reward_log.read_text()
+    assert not np.allclose(_actions(a.policy), _actions(c.policy))
