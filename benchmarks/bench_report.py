@@ -15,9 +15,10 @@ times, in the same run:
   (nothing changed, so nothing is redrawn).
 
 It prints the times, their ratios to the baseline, the CPU time of the report (this process
-and the forked processes that draw figures; ``--serial`` draws them here) and the load average
-(the machine is shared, so a time means little without it). ``--repeat N`` measures N times
-and prints each run, the best and the median. The target is 3 s or less for the full report
+and the forked processes that compute the verdict and draw figures; ``--serial`` draws them
+here), that CPU time per core (the least wall time the report could take on idle cores) and
+the load average (the machine is shared, so a time means little without it). ``--repeat N``
+measures N times and prints each run, the best and the median. The target is 3 s or less for the full report
 on a 2-core machine. ``--stores DIR`` keeps the campaign folders there and reuses them on the
 next run (building them takes a minute); ``--profile FILE`` writes a cProfile of the first
 full report.
@@ -160,8 +161,11 @@ def _time_report(dirs, out, *, serial: bool, formats, profile: cProfile.Profile 
 def _print_run(label: str, r: dict, t_base: float, serial: bool) -> None:
     print(f"{label}: {r['wall']:.2f} s (ratio to the baseline {r['wall'] / t_base:.2f})"
           + ("" if r["wall"] <= 3.0 else "  [over the 3 s target]"))
-    print(f"  CPU: {r['cpu'][0]:.2f} s in this process, {r['cpu'][1]:.2f} s in the figure processes"
-          + (" (figures drawn here: --serial)" if serial else ""))
+    total = sum(r["cpu"])
+    cores = os.cpu_count() or 1
+    print(f"  CPU: {r['cpu'][0]:.2f} s in this process, {r['cpu'][1]:.2f} s in the forked processes (verdict, "
+          f"figures), {total:.2f} s in all" + (" (figures drawn here: --serial)" if serial else "")
+          + f"; {total / cores:.2f} s of it per core on {cores} cores")
     print("  stages: " + ", ".join(f"{name} {dt:.2f} s" for name, dt in r["stages"]))
     (b1, b5, b15), (a1, a5, a15) = r["load"]
     print(f"  load average (1, 5, 15 min): before {b1:.2f} {b5:.2f} {b15:.2f}, after {a1:.2f} {a5:.2f} {a15:.2f} "

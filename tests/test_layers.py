@@ -15,8 +15,8 @@ import sawbench
 ROOT = Path(sawbench.__file__).parent
 #: Layer of each top-level part of the package (higher may import lower, never the reverse).
 LAYERS = {
-    "errors": 0, "inputs": 0, "outputs": 0, "trials": 1, "protocols": 1, "yamlio": 0, "templating": 0, "store": 2, "campaign": 3,
-    "logs": 2, "reward": 2, "records": 4, "report": 5, "serve": 5, "sim": 5, "device": 5, "robots": 6, "demo": 7, "cli": 8,
+    "errors": 0, "inputs": 0, "outputs": 0, "trials": 1, "protocols": 1, "yamlio": 0, "templating": 0, "store": 2, "search": 2, "campaign": 3,
+    "logs": 2, "reward": 2, "records": 4, "report": 5, "serve": 5, "sim": 5, "device": 5, "robots": 6, "demo": 7, "envs": 7, "train": 7, "cli": 8,
 }
 
 

@@ -119,8 +119,12 @@ def _validate_controllers(controllers: list[str]) -> None:
 def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_dir: str | Path, *,
                   seed: int = 0, robot: str | None = None, operator: str | None = None,
                   force: bool = False, protocols: list[Protocol] | None = None,
-                  max_trials: int = MAX_TRIALS) -> Campaign:
+                  max_trials: int = MAX_TRIALS, simulation: bool = False) -> Campaign:
     """Validate the protocols and write a campaign folder; returns the :class:`Campaign`.
+
+    ``simulation``: the campaign is planned to be simulated, so a push protocol with a
+    ``search:`` section plans adaptive search slots instead of its grid (see
+    :func:`~sawbench.campaign.schedule.build_schedule`).
 
     Everything is validated before anything is written; the folder is written to a
     temporary sibling and moved into place, so a failure leaves nothing half-written.
@@ -145,7 +149,7 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
         _refuse_if_recorded(out)
         refuse_foreign(out)
 
-    rows = build_schedule(loaded, controllers, seed, max_trials)
+    rows = build_schedule(loaded, controllers, seed, max_trials, simulation)
     meta = {
         "schema_version": CAMPAIGN_SCHEMA_VERSION,
         "campaign_id": uuid.uuid4().hex[:12],

@@ -7,7 +7,9 @@ the setting in the units of the schedule:
 - rotation: ``0.5rads-5s`` (yaw rate in rad/s, duration in s)
 - velocity and energy: ``1mps-0mps-10s`` (vx and vy in m/s, duration in s)
 
-e.g. ``push-baseline-+x-79N-200ms-r3``. Ids depend only on the protocol content and
+e.g. ``push-baseline-+x-79N-200ms-r3``. A slot of an adaptive push search (simulation
+only, see docs/search.md) has no force when it is planned: its condition names the search
+(``+x-search-200ms``) and its id ends in the step, ``push-baseline-+x-search-200ms-s03``. Ids depend only on the protocol content and
 the controller name, never on the order or the seed, so they stay valid when a
 campaign is re-planned in another order.
 """
@@ -27,6 +29,16 @@ def num(x: float) -> str:
 def push_condition(direction: str, force_n: float, duration_ms: float) -> str:
     """Condition id of a push: ``+x-79N-200ms``."""
     return f"{direction}-{num(force_n)}N-{num(duration_ms)}ms"
+
+
+def push_search_condition(direction: str, duration_ms: float) -> str:
+    """Condition id of the adaptive search of one direction and duration: ``+x-search-200ms``."""
+    return f"{direction}-search-{num(duration_ms)}ms"
+
+
+def search_trial_id(controller: str, condition: str, step: int) -> str:
+    """The trial id of step ``step`` of a push search: ``push-a-+x-search-200ms-s03``."""
+    return f"push-{controller}-{condition}-s{step:02d}"
 
 
 def rotation_condition(omega_rad_s: float, duration_s: float) -> str:

@@ -10,6 +10,12 @@ Order (the ``order`` column, 1-based, the order to run the trials in):
 - Several controllers are counterbalanced in ABBA blocks: the k-th condition is run by
   the controllers in the given order when k is even and in reverse order when k is odd,
   so slow drifts (battery, temperature, wear) do not fall on one controller.
+
+A push protocol with a ``search:`` section planned for simulation (``simulation=True``)
+plans, instead of its grid, per direction x duration ``budget`` search slots: trials whose
+force is left empty (the adaptive design chooses it when the slot runs, see
+:mod:`sawbench.sim.search_chain`), ``stop_rule`` ``search`` and ``search_step`` 1, 2, ...
+Planned for hardware, the same protocol plans its grid (the search applies to simulation only).
 """
 from __future__ import annotations
 
@@ -22,8 +28,8 @@ import numpy as np
 from ..errors import ValidationError
 from ..protocols import EnergyProtocol, Protocol, PushProtocol, RotationProtocol, VelocityProtocol
 from ..trials.trial import (
-    SCHEDULE_COLUMNS, TESTS, Trial, column_kinds, commanded_distance_m, commanded_rotation_deg, impulse_ns,
-    trials_from_columns,
+    OPTIONAL_COLUMNS, SCHEDULE_COLUMNS, TESTS, Trial, column_kinds, commanded_distance_m, commanded_rotation_deg,
+    impulse_ns, trials_from_columns,
 )
 from . import ids
 
@@ -39,6 +45,31 @@ class Condition:
     repeats: int
     stop_rule: str = "none"
     sort_key: tuple = field(default=())
+    search: bool = False  # slots of an adaptive push search (repeat = step)
+
+
+def plans_search(p: Protocol, simulation: bool) -> bool:
+    """True when ``p`` is planned as adaptive search slots: a push protocol with a ``search:``
+    section, planned for simulation."""
+    return simulation and isinstance(p, PushProtocol) and getattr(p, "search", None) is not None
+
+
+def search_budget(p: PushProtocol) -> int:
+    """Search slots per direction x duration (the search's trial budget)."""
+    return int(p.search.budget)
+
+
+def _push_search_conditions(p: PushProtocol, seed: int) -> list[Condition]:
+    out = []
+    for d_i, direction in enumerate(p.directions):
+        for dur in sorted(p.durations_ms):
+            out.append(Condition(
+                "push", p.name, ids.push_search_condition(direction, dur),
+                {"direction": direction, "duration_ms": float(dur)}, search_budget(p), "search",
+                (d_i, float(dur)), search=True))
+    if p.order == "random":
+        random.Random(f"{seed}:{p.name}").shuffle(out)
+    return out
 
 
 def _push_conditions(p: PushProtocol, seed: int) -> list[Condition]:
@@ -72,10 +103,10 @@ def _walk_condition(p: VelocityProtocol | EnergyProtocol, test: str, measures_en
                       "duration_s": float(p.duration_s), "measures_energy": measures_energy}, p.trials)
 
 
-def conditions_for(protocols: list[Protocol], seed: int) -> list[Condition]:
+def conditions_for(protocols: list[Protocol], seed: int, simulation: bool = False) -> list[Condition]:
     """All conditions of the campaign in run order (before controller interleaving).
 
-    An energy protocol whose walk equals a velocity protocol's (and that allows sharing)
+    ``simulation``: plan push protocols with a ``search:`` section as search slots. An energy protocol whose walk equals a velocity protocol's (and that allows sharing)
     adds no trials: the velocity trials are flagged ``measures_energy``.
     """
     velocity = [p for p in protocols if isinstance(p, VelocityProtocol)]
@@ -84,7 +115,9 @@ def conditions_for(protocols: list[Protocol], seed: int) -> list[Condition]:
     shared_walks = [p for p in protocols if isinstance(p, EnergyProtocol) and p.name in shared]
     out: list[Condition] = []
     for p in protocols:
-        if isinstance(p, PushProtocol):
+        if plans_search(p, simulation):
+            out.extend(_push_search_conditions(p, seed))
+        elif isinstance(p, PushProtocol):
             out.extend(_push_conditions(p, seed))
         elif isinstance(p, RotationProtocol):
             out.extend(_rotation_conditions(p))
@@ -99,12 +132,14 @@ def conditions_for(protocols: list[Protocol], seed: int) -> list[Condition]:
 MAX_TRIALS = 100_000
 
 
-def trials_per_controller(protocols: list[Protocol]) -> dict[str, int]:
+def trials_per_controller(protocols: list[Protocol], simulation: bool = False) -> dict[str, int]:
     """Trials each protocol adds per controller, counted without expanding anything."""
     velocity = [p for p in protocols if isinstance(p, VelocityProtocol)]
     out = {}
     for p in protocols:
-        if isinstance(p, PushProtocol):
+        if plans_search(p, simulation):
+            out[p.name] = len(p.directions) * len(p.durations_ms) * search_budget(p)
+        elif isinstance(p, PushProtocol):
             out[p.name] = len(p.directions) * len(p.forces) * len(p.durations_ms) * p.trials_per_condition
         elif isinstance(p, RotationProtocol):
             out[p.name] = len(p.durations_s) * p.trials
@@ -115,9 +150,10 @@ def trials_per_controller(protocols: list[Protocol]) -> dict[str, int]:
     return out
 
 
-def check_trial_count(protocols: list[Protocol], n_controllers: int, max_trials: int = MAX_TRIALS) -> int:
+def check_trial_count(protocols: list[Protocol], n_controllers: int, max_trials: int = MAX_TRIALS,
+                      simulation: bool = False) -> int:
     """The campaign's number of trials; refuses (before expansion) more than ``max_trials``."""
-    per = trials_per_controller(protocols)
+    per = trials_per_controller(protocols, simulation)
     total = sum(per.values()) * n_controllers
     if total > max_trials:
         parts = ", ".join(f"{name} {n:,}" for name, n in per.items())
@@ -128,18 +164,25 @@ def check_trial_count(protocols: list[Protocol], n_controllers: int, max_trials:
 
 
 def build_schedule(protocols: list[Protocol], controllers: list[str], seed: int = 0,
-                   max_trials: int = MAX_TRIALS) -> list[Trial]:
-    """The planned trials in run order (``order`` from 1); at most ``max_trials`` of them."""
-    check_trial_count(protocols, len(controllers), max_trials)
+                   max_trials: int = MAX_TRIALS, simulation: bool = False) -> list[Trial]:
+    """The planned trials in run order (``order`` from 1); at most ``max_trials`` of them.
+
+    ``simulation``: the campaign is planned for simulation, so push protocols with a
+    ``search:`` section plan search slots (see the module docstring) instead of their grid.
+    """
+    check_trial_count(protocols, len(controllers), max_trials, simulation)
     rows: list[Trial] = []
-    for k, cond in enumerate(conditions_for(protocols, seed)):
+    for k, cond in enumerate(conditions_for(protocols, seed, simulation)):
         block = controllers if k % 2 == 0 else list(reversed(controllers))
         for controller in block:
             for rep in range(1, cond.repeats + 1):
+                tid = (ids.search_trial_id(controller, cond.condition_id, rep) if cond.search
+                       else ids.trial_id(cond.test, controller, cond.condition_id, rep))
                 rows.append(Trial(
-                    order=len(rows) + 1, trial_id=ids.trial_id(cond.test, controller, cond.condition_id, rep),
+                    order=len(rows) + 1, trial_id=tid,
                     test=cond.test, protocol=cond.protocol, controller=controller, repeat=rep,
-                    condition_id=cond.condition_id, stop_rule=cond.stop_rule, **cond.params))
+                    condition_id=cond.condition_id, stop_rule=cond.stop_rule,
+                    search_step=rep if cond.search else None, **cond.params))
     seen: dict[str, Trial] = {}
     for row in rows:
         first = seen.setdefault(row.trial_id, row)
@@ -164,13 +207,23 @@ def read_schedule(path: Path) -> dict[str, np.ndarray]:
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
-    kinds = column_kinds()
-    arrow = {"int": pa.int64(), "float": pa.float64(), "bool": pa.string(), "text": pa.string()}
+    all_kinds = column_kinds()
+    absent = _absent_optional_columns(path)
+    kinds = {c: k for c, k in all_kinds.items() if c not in absent}
+    arrow = {"int": pa.int64(), "optional_int": pa.int64(), "float": pa.float64(), "bool": pa.string(),
+             "text": pa.string()}
     try:
         table = pacsv.read_csv(path, convert_options=pacsv.ConvertOptions(
             column_types={c: arrow[k] for c, k in kinds.items()}, include_columns=list(kinds),
             null_values=[""], strings_can_be_null=False, quoted_strings_can_be_null=False))
         cols = {c: table.column(c).to_numpy(zero_copy_only=False) for c in kinds}
+        for c in absent:  # a folder planned before the column existed: empty
+            cols[c] = np.full(table.num_rows, np.nan)
+        for c, k in kinds.items():
+            if k == "optional_int":
+                cols[c] = cols[c].astype(float)
+                if (cols[c][~np.isnan(cols[c])] < 1).any():
+                    raise ValueError(c)
         for c in ("order", "repeat"):
             if table.column(c).null_count:
                 raise ValueError(c)
@@ -187,12 +240,23 @@ def read_schedule(path: Path) -> dict[str, np.ndarray]:
     return cols
 
 
+def _absent_optional_columns(path: Path) -> set[str]:
+    """The optional schedule.csv columns (see ``OPTIONAL_COLUMNS``) the file's header lacks."""
+    import csv
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            header = next(csv.reader(fh), [])
+    except (OSError, UnicodeDecodeError):
+        return set()
+    return {c for c in OPTIONAL_COLUMNS if c not in header}
+
+
 def _locate_bad_cell(path: Path) -> None:
     """Parse schedule.csv row by row to name the first bad cell (raises ``ValueError``)."""
     import csv
     with open(path, newline="", encoding="utf-8") as fh:
         reader = csv.DictReader(fh)
-        missing = [c for c in column_kinds() if c not in (reader.fieldnames or [])]
+        missing = [c for c in column_kinds() if c not in (reader.fieldnames or []) and c not in OPTIONAL_COLUMNS]
         if missing:
             raise ValueError(f"{path}:1: missing column(s) {', '.join(missing)}")
         for row in reader:
@@ -207,6 +271,8 @@ def trials_of(columns: dict[str, np.ndarray]) -> list[Trial]:
         values = columns[c].tolist()
         if kind == "float":
             values = [None if v != v else v for v in values]  # NaN -> None
+        elif kind == "optional_int":
+            values = [None if v != v else int(v) for v in values]
         elif c == "direction":
             values = [v or None for v in values]
         lists[c] = values

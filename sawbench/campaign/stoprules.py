@@ -6,6 +6,9 @@
 - ``escalation``: as ``first_failure``, and every stronger impulse in the same
   direction and duration (same controller) is not run either.
 - ``none``: every planned trial is run.
+- ``search`` (the slots of an adaptive push search, simulation only): a fall does not end
+  the search; the search's own design decides when it stops, and the simulation records
+  the slots it leaves as ``not_run`` (:mod:`sawbench.sim.search_chain`). Nothing here skips them.
 """
 from __future__ import annotations
 
@@ -27,7 +30,7 @@ def trials_to_skip(schedule: Iterable[Trial], fell_by_trial: Mapping[str, bool],
     # pending (entered out of order) was meant to be run before the failure happened.
     failed = {}  # (controller, condition) -> first failed trial id (schedule order)
     for r in sorted(rows, key=lambda r: r.order):
-        if fell_by_trial.get(r.trial_id) is True:
+        if r.stop_rule != "search" and fell_by_trial.get(r.trial_id) is True:
             failed.setdefault((r.controller, r.condition_id), r)
     skip: dict[str, str] = {}
     for r in rows:
@@ -35,7 +38,7 @@ def trials_to_skip(schedule: Iterable[Trial], fell_by_trial: Mapping[str, bool],
         if tid in recorded or tid in fell_by_trial:
             continue
         rule = r.stop_rule
-        if rule == "none":
+        if rule in ("none", "search"):
             continue
         hit = failed.get((r.controller, r.condition_id))
         if hit is not None and r.order > hit.order:

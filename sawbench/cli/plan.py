@@ -26,20 +26,41 @@ def register(app: typer.Typer) -> None:
         force: bool = typer.Option(False, "--force", help="Replace an existing campaign folder."),
         max_trials: int = typer.Option(MAX_TRIALS, "--max-trials", min=1,
                                        help="Refuse a campaign of more trials (counted before planning)."),
+        sim: bool = typer.Option(False, "--sim", help="Plan for simulation: a push protocol with a `search:` "
+                                 "section plans adaptive search slots instead of its grid (run with `sawbench "
+                                 "simulate`)."),
     ):
         """Plan a campaign: schedule, printable trial sheets, results template and empty store.
 
         Example: `sawbench plan protocols/push.yaml --controller a --controller b --out out/c`
         """
         c = plan_campaign(protocols, controller, out, seed=seed, robot=robot, operator=operator, force=force,
-                          max_trials=max_trials)
+                          max_trials=max_trials, simulation=sim)
         counts: dict[str, int] = {}
         for r in c.schedule:
             counts[r.test] = counts.get(r.test, 0) + 1
         typer.echo(f"planned campaign {c.campaign_id} in {out}: {len(c.schedule)} trials ("
                    + ", ".join(f"{k} {v}" for k, v in counts.items()) + ")")
         typer.echo(f"  schedule: {out / 'schedule.csv'}\n  sheets:   {out / 'sheets'}\n  results:  {out / 'results.csv'}")
-        typer.echo("\n".join(next_steps(out, len(c.controllers))))
+        for line in search_notes(c, sim):
+            typer.echo(line)
+        if sim:
+            typer.echo(f"next: sawbench simulate {shlex.quote(str(out))}")
+        else:
+            typer.echo("\n".join(next_steps(out, len(c.controllers))))
+
+
+def search_notes(campaign, simulation: bool) -> list[str]:
+    """What ``plan`` says about push protocols with a ``search:`` section (simulation only)."""
+    names = [n for n, p in campaign.protocols.items() if getattr(p, "search", None) is not None]
+    if not names:
+        return []
+    which = ", ".join(names)
+    if simulation:
+        return [f"note: {which}: planned as adaptive search slots (forces chosen when simulated); "
+                "run them with `sawbench simulate`"]
+    return [f"note: {which}: the search: section applies to simulation only; the grid is planned for the "
+            "robot (plan with --sim, or `sawbench simulate PROTOCOL --out DIR`, to search)"]
 
 
 def next_steps(out: Path, n_controllers: int) -> list[str]:

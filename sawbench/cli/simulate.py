@@ -57,7 +57,9 @@ def register(app: typer.Typer) -> None:
         """Run a campaign (or protocols) in simulation; records go to the campaign's store.
 
         Recorded trials are skipped, so running the same command again resumes an
-        interrupted run. The stop rule applies as on hardware.
+        interrupted run. The stop rule applies as on hardware. Protocols planned here are
+        planned for simulation: a push protocol with a `search:` section runs its adaptive
+        search instead of its grid (docs/search.md).
 
         Example: `sawbench simulate protocols/velocity.yaml --robot digit --controller single-contact
         --out out/sim --workers 2`
@@ -80,7 +82,9 @@ def register(app: typer.Typer) -> None:
                                   scheduler=scheduler, progress=bar, seed=seed, traces=traces)
         typer.echo(f"simulated {s.trials_run} trial(s) of {s.trials_planned} in {s.wall_time_s:.1f} s "
                    f"({s.trials_already_recorded} already recorded): {s.done} done ({s.fell} fell), "
-                   f"{s.not_run} not run by the stop rule, {s.aborted} aborted")
+                   f"{s.not_run - s.search_not_run} not run by the stop rule, "
+                   + (f"{s.search_not_run} search slot(s) not needed (the search converged), " if s.search_not_run
+                      else "") + f"{s.aborted} aborted")
         for line in s.errors[:10]:
             typer.echo(f"  aborted: {line}")
         typer.echo(f"  records: {Path(s.campaign_dir) / 'store.sqlite'}  "

@@ -9,7 +9,7 @@ import math
 import re
 from typing import Annotated, Literal, Optional, Union
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_serializer, model_validator
 
 #: Standard gravity, used to turn a hung weight into a force (F = m·g).
 G_M_S2 = 9.80665
@@ -115,6 +115,39 @@ DurationMs = Annotated[float, AfterValidator(_check_ms)]
 DurationS = Annotated[float, AfterValidator(_check_s)]
 
 
+class PushSearch(Strict):
+    """Adaptive search for the push boundary (simulation only; see docs/search.md).
+
+    Per direction x duration, QUEST+ places each next push where it is most informative
+    about the force at which survival crosses 50 %, inside the protocol's force range and
+    its safety limit, until the J50 interval is narrow enough or the budget is spent.
+    """
+
+    method: Literal["quest_plus"] = Field("quest_plus", description="How the next push is chosen: QUEST+ (Watson 2017), minimum expected posterior entropy.")
+    budget: int = Field(ge=2, le=1000, strict=True, description="Most trials per direction x duration.")
+    min_trials: int = Field(4, ge=1, le=1000, strict=True, description="Fewest trials per direction x duration before the width rule may stop the search.")
+    stop_width_ns: float = Field(gt=0, le=1000, description="Stop when the 95 % credible interval of J50 is narrower than this (N·s).")
+    lapse: float = Field(0.02, ge=0, le=0.2, description="Fixed lapse rate: success probability runs from 1 - lapse (weak pushes) to lapse (strong pushes).")
+    force_step_n: float = Field(2.0, gt=0, le=100, description="Spacing of the forces the search may choose from (N).")
+    targets: Annotated[list[float], AfterValidator(_no_repeats)] = Field(
+        default_factory=lambda: [0.5, 0.9], min_length=1, max_length=10,
+        description="Success probabilities whose impulses are reported with credible intervals.")
+
+    @field_validator("targets")
+    @classmethod
+    def _probabilities(cls, v):
+        for p in v:
+            if not 0 < p < 1:
+                raise ValueError(f"target {p}: a success probability strictly between 0 and 1 (e.g. 0.5, 0.9)")
+        return v
+
+    @model_validator(mode="after")
+    def _min_within_budget(self):
+        if self.min_trials > self.budget:
+            raise ValueError(f"min_trials {self.min_trials} is larger than budget {self.budget}")
+        return self
+
+
 class PushProtocol(Strict):
     """Impulse pushes while standing (paper Metric 1, standing fall percentage)."""
 
@@ -135,6 +168,26 @@ class PushProtocol(Strict):
     recovery_window_s: float = Field(5.0, gt=0, le=120, description="Time after the push in which a fall counts.")
     rerun_aborted: bool = Field(True, description=RERUN_ABORTED_DESCRIPTION)
     sim: SimSettings = Field(default_factory=SimSettings)
+    search: Optional[PushSearch] = Field(None, description="Adaptive boundary search in simulation instead of the grid; the forces give its range.")
+
+    @model_serializer(mode="wrap")
+    def _without_absent_search(self, handler):
+        # A protocol without a search dumps (and hashes) exactly as before the field existed.
+        data = handler(self)
+        if self.search is None and isinstance(data, dict):
+            data.pop("search", None)
+        return data
+
+    @model_validator(mode="after")
+    def _search_has_a_range(self):
+        if self.search is not None:
+            forces = sorted(f.newtons for f in self.forces)
+            if len(forces) < 2:
+                raise ValueError("search: needs at least two forces (the lowest and highest give the search range)")
+            if self.search.force_step_n >= forces[-1] - forces[0]:
+                raise ValueError(f"search.force_step_n {self.search.force_step_n:g} N is not smaller than the force "
+                                 f"range {forces[0]:g} to {forces[-1]:g} N")
+        return self
 
     @model_validator(mode="after")
     def _safety(self):

@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 import sawbench
-from sawbench.errors import CampaignError
+from sawbench.errors import CampaignError, ValidationError
 from sawbench.report import (
     background,
     checks,
@@ -34,6 +34,7 @@ from sawbench.report import (
 )
 from sawbench.report.frame import EXCLUDED, NOT_RUN, PENDING, RUN, fill_source
 from sawbench.report.trace_links import trace_links
+from sawbench.report import search_figures, search_tolerance
 from sawbench.report.reward_audit import reward_audit_section
 from sawbench.report.stats import CONTINUOUS_TESTS
 
@@ -55,24 +56,46 @@ class ReportResult:
     summary_doc: dict = field(default_factory=dict)
 
 
-def compute_metrics(records: pd.DataFrame, continuous_test: str = "welch") -> dict[str, pd.DataFrame]:
-    """All metric and comparison tables for a records DataFrame (see each module)."""
+def compute_metrics(records: pd.DataFrame, continuous_test: str = "welch",
+                    searches: dict | None = None) -> dict[str, pd.DataFrame]:
+    """All metric and comparison tables for a records DataFrame (see each module).
+
+    ``searches``: push protocols with a ``search:`` section by hash (see
+    :func:`sawbench.report.search_tolerance.search_protocols`), for the searched conditions' tolerance."""
+    _check_test(continuous_test)
+    tables = metric_tables(records, searches)
+    tables.update(comparison_tables(records, continuous_test))
+    return tables
+
+
+def _check_test(continuous_test: str) -> None:
     if continuous_test not in CONTINUOUS_TESTS:
         raise ValueError(f"unknown continuous test {continuous_test!r}; available: {', '.join(CONTINUOUS_TESTS)}")
-    values = compare.trial_values(records)
-    source_rows = compare.compare_sources(records, continuous_test, values)
-    tables = {
+
+
+def metric_tables(records: pd.DataFrame, searches: dict | None = None) -> dict[str, pd.DataFrame]:
+    """The tables the figures are drawn from: push, impulse_tolerance, rotation, velocity, energy.
+
+    (:func:`compute_metrics` without the comparisons; a report starts drawing once these exist.)
+    """
+    return {
         "push": push.push_success(records),
-        "impulse_tolerance": tolerance.impulse_tolerance(records),
+        "impulse_tolerance": tolerance.impulse_tolerance(records, searches=searches),
         "rotation": continuous.rotation_accuracy(records),
         "velocity": continuous.velocity_accuracy(records),
         "energy": continuous.energy_efficiency(records),
     }
-    tables["comparisons"] = pd.concat(
+
+
+def comparison_tables(records: pd.DataFrame, continuous_test: str = "welch") -> dict[str, pd.DataFrame]:
+    """The ``comparisons`` and ``sim_vs_hardware`` tables of :func:`compute_metrics`."""
+    _check_test(continuous_test)
+    values = compare.trial_values(records)
+    source_rows = compare.compare_sources(records, continuous_test, values)
+    comparisons = pd.concat(
         [t for t in (compare.compare_controllers(records, continuous_test, values), source_rows) if not t.empty]
         or [pd.DataFrame(columns=compare.COMPARISON_COLUMNS)], ignore_index=True)
-    tables["sim_vs_hardware"] = compare.sim_vs_hardware(source_rows)
-    return tables
+    return {"comparisons": comparisons, "sim_vs_hardware": compare.sim_vs_hardware(source_rows)}
 
 
 def label_campaigns(records: pd.DataFrame, pool: bool = False) -> pd.DataFrame:
@@ -93,8 +116,10 @@ def label_campaigns(records: pd.DataFrame, pool: bool = False) -> pd.DataFrame:
     repeated = per_test.transform("nunique") > 1
     keys = records.loc[repeated, "controller"].unique()
     n = records["controller"].isin(keys).astype(int) + 1
-    out = records.copy()
     split = n > 1
+    if not split.any():  # nothing to tell apart: the frame as it is (copying 100 000 rows costs)
+        return records
+    out = records.copy()
     out.loc[split, "controller"] = out.loc[split, "controller"].astype(str) + " [" + \
         out.loc[split, "campaign_id"].astype(str) + "]"
     return out
@@ -127,7 +152,11 @@ def campaign_headers(records: pd.DataFrame, campaigns: dict | None = None) -> li
         if meta is not None and getattr(meta, "protocol_hashes", None):
             for name, h in dict(meta.protocol_hashes).items():
                 protos.setdefault(str(name), set()).add(str(h))
-        recorded = pd.to_datetime(df["recorded_at"], utc=True, errors="coerce") if "recorded_at" in df else pd.Series([], dtype="datetime64[ns, UTC]")
+        # each distinct time parsed once (a campaign repeats few of them per trial, a bulk import one)
+        recorded = pd.Series([], dtype="datetime64[ns, UTC]")
+        if "recorded_at" in df:
+            times = pd.Series(df["recorded_at"].dropna().unique(), dtype=object)
+            recorded = pd.to_datetime(times, utc=True, errors="coerce")
         heads.append({
             "campaign_id": str(cid),
             "robot": (str(meta.robot) if meta is not None and getattr(meta, "robot", None)
@@ -251,6 +280,7 @@ def figure_jobs_for(tables: dict[str, pd.DataFrame], colours: dict, labels: dict
                                      {}),
                             (p, tables["impulse_tolerance"], colours, labels), cost=3.0,
                             info={"caption": "Success rate against impulse with the pooled logistic fit"}))
+        jobs.extend(search_figures.search_jobs(records, tables["impulse_tolerance"], labels))
     if (tables["rotation"]["trials"] > 0).any() if not tables["rotation"].empty else False:
         jobs.append(Job("rotation", "rotation", lambda: (figures.rotation_figure(tables["rotation"], colours, labels), {}),
                         (tables["rotation"], colours, labels), cost=1.5,
@@ -385,27 +415,72 @@ def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns
                         summary_doc=result.summary_doc)
 
 
+def _html_tables(t: dict[str, pd.DataFrame]) -> dict[str, str]:
+    """The report's metric and comparison tables as HTML, by table name."""
+    return {
+        "push": html.html_table(t["push"], _columns(push.PUSH_COLUMNS), max_rows=MAX_TABLE_ROWS),
+        "impulse_tolerance": html.html_table(t["impulse_tolerance"], html.column_labels(
+            ["controller", "source", "direction", "duration_ms", "status", "trials", "levels",
+             "impulse_ns_50", "ci_low", "ci_high", "impulse_ns_90", "ci90_low", "ci90_high",
+             "bracket_low_ns", "bracket_high_ns", "extrapolated_50", "extrapolated_90"], html.TOLERANCE_HEADERS),
+            max_rows=MAX_TABLE_ROWS),
+        "rotation": html.html_table(t["rotation"], _columns(continuous.ROTATION_COLUMNS), max_rows=MAX_TABLE_ROWS),
+        "velocity": html.html_table(t["velocity"], _columns(continuous.VELOCITY_COLUMNS[:10]),
+                                    max_rows=MAX_TABLE_ROWS),
+        "energy": html.html_table(t["energy"], _columns(
+            ["controller", "source", "commanded_m_s", "duration_s", "work_definition", "trials",
+             "positive_work_j_mean", "positive_work_j_std", "energy_j_per_m_mean", "energy_j_per_m_std",
+             "robot_mass_kg", "cost_of_transport_mean", "cost_of_transport_std"]), max_rows=MAX_TABLE_ROWS),
+        "comparisons": html.html_table(t["comparisons"][t["comparisons"]["kind"] == "controllers"], _columns(
+            ["metric", "condition", "controller_a", "controller_b", "source_a", "n_a", "n_b", "value_a",
+             "value_b", "difference", "statistic_name", "statistic", "p_value", "p_value_holm", "test", "note"]),
+            max_rows=MAX_TABLE_ROWS, sort_by=["metric", "condition", "controller_a", "controller_b"]),
+        "sim_vs_hardware": html.html_table(t["sim_vs_hardware"], _columns(compare.SIM_HW_COLUMNS),
+                                           max_rows=MAX_TABLE_ROWS, sort_by=["metric", "condition", "controller"]),
+    }
+
+
+#: Tests whose prepared rows (:func:`sawbench.report.frame.prepare`) the tables and the verdict share.
+_PREPARED_TESTS = ("push", "rotation", "velocity", "energy")
+
+
 def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, step, generated_at, parallel):
+    _check_test(continuous_test)
+    step("computing metrics")
+    # each test's rows are prepared once, before the forks, so that no forked process prepares them again
+    tests = set(records["test"].dropna().astype(str).unique()) if "test" in records else set()
+    if "velocity" in tests:
+        tests.add("energy")  # the energy rows include velocity walks that measured work
+    for test in _PREPARED_TESTS:
+        if test in tests:
+            try:
+                frame.prepare(records, test)
+            except ValidationError:  # raised again, where the table that needs the rows asks for them
+                pass
     # the verdict needs only the records: a forked process computes it while the metric tables,
     # warnings and CSVs are computed here (and the figures drawn; see figure_jobs)
     verdict = background.start(lambda: compute_verdict(records, continuous_test), parallel)
     drawing = audit = None
     try:
-        step("computing metrics")
-        tables = compute_metrics(records, continuous_test)
+        tables = metric_tables(records, search_tolerance.search_protocols(campaigns))
         colours = figures.controller_colours(records["controller"].astype(str).unique()) if len(records) else {}
         labels = figures.series_labels(records)
         dirs = {str(k): Path(m.path) for k, m in (campaigns or {}).items() if getattr(m, "path", None) is not None}
+        # the figures are drawn by forked processes as soon as their tables exist, while the comparisons,
+        # warnings, CSVs and summary are computed here; then here too (see figure_jobs)
+        jobs = figure_jobs_for(tables, colours, labels, records, dirs)
+        drawing = figure_jobs.Drawing(jobs, out_dir / "figures", formats, parallel)
+        tables.update(comparison_tables(records, continuous_test))
         # the reward audit reads every simulated trace (tens of ms each): another forked process
         traced = any((d / "traces").is_dir() for d in dirs.values())
         audit = background.start(lambda: reward_audit_section(records, dirs), parallel and traced)
 
         generated_at = generated_at or datetime.now(timezone.utc)
-        # the figures are drawn by forked processes while the tables are written here, then here too
-        jobs = figure_jobs_for(tables, colours, labels, records, dirs)
-        drawing = figure_jobs.Drawing(jobs, out_dir / "figures", formats, parallel)
         warn, heads, table_paths, doc, summary_path = _write_tables_and_summary(
             records, tables, out_dir, campaigns, verdict.result, generated_at, step)
+        # the HTML tables are rendered while the forked processes still draw: the cores stay busy
+        html_tables = _html_tables(tables)
+        traces = trace_links(records, dirs, out_dir)
     except BaseException:
         verdict.cancel()
         if audit is not None:
@@ -435,37 +510,22 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
                     "empty": verdict_format.NO_VERDICT},
         "push": {
             "figures": figs["push"], "tolerance_figures": figs["tolerance"],
-            "table": html.html_table(t["push"], _columns(push.PUSH_COLUMNS), max_rows=MAX_TABLE_ROWS),
-            "tolerance_table": html.html_table(t["impulse_tolerance"], html.column_labels(
-                ["controller", "source", "direction", "duration_ms", "status", "trials", "levels",
-                 "impulse_ns_50", "ci_low", "ci_high", "impulse_ns_90", "ci90_low", "ci90_high",
-                 "bracket_low_ns", "bracket_high_ns", "extrapolated_50", "extrapolated_90"], html.TOLERANCE_HEADERS),
-                max_rows=MAX_TABLE_ROWS),
+            "table": html_tables["push"], "tolerance_table": html_tables["impulse_tolerance"],
         },
-        "rotation": {"figures": figs["rotation"], "table": html.html_table(
-            t["rotation"], _columns(continuous.ROTATION_COLUMNS), max_rows=MAX_TABLE_ROWS)},
-        "velocity": {"figures": figs["walk"], "table": html.html_table(
-            t["velocity"], _columns(continuous.VELOCITY_COLUMNS[:10]), max_rows=MAX_TABLE_ROWS)},
-        "energy": {"power_figures": figs["power"], "power_note": figs["power_note"],
-                   "table": html.html_table(t["energy"], _columns(
-            ["controller", "source", "commanded_m_s", "duration_s", "work_definition", "trials",
-             "positive_work_j_mean", "positive_work_j_std", "energy_j_per_m_mean", "energy_j_per_m_std",
-             "robot_mass_kg", "cost_of_transport_mean", "cost_of_transport_std"]), max_rows=MAX_TABLE_ROWS)},
+        "rotation": {"figures": figs["rotation"], "table": html_tables["rotation"]},
+        "velocity": {"figures": figs["walk"], "table": html_tables["velocity"]},
+        "energy": {"power_figures": figs["power"], "power_note": figs["power_note"], "table": html_tables["energy"]},
         "comparisons": {
             "note": f"{summary.METHODS['comparisons']}. Pairs of controllers are compared within one source.",
-            "table": html.html_table(t["comparisons"][t["comparisons"]["kind"] == "controllers"], _columns(
-                ["metric", "condition", "controller_a", "controller_b", "source_a", "n_a", "n_b", "value_a",
-                 "value_b", "difference", "statistic_name", "statistic", "p_value", "p_value_holm", "test", "note"]),
-                max_rows=MAX_TABLE_ROWS, sort_by=["metric", "condition", "controller_a", "controller_b"]),
+            "table": html_tables["comparisons"],
         },
         "sim_hw": {
             "note": summary.METHODS["sim_vs_hardware"] + ".",
             "straddle": compare.velocity_command_straddle(t["velocity"]),
-            "table": html.html_table(t["sim_vs_hardware"], _columns(compare.SIM_HW_COLUMNS), max_rows=MAX_TABLE_ROWS,
-                                     sort_by=["metric", "condition", "controller"]),
+            "table": html_tables["sim_vs_hardware"],
         },
         "methods": [(k.replace("_", " "), v) for k, v in summary.METHODS.items()],
-        "traces": trace_links(records, dirs, out_dir),
+        "traces": traces,
         "reward_audit": audit.result(),
     }
     html_path = out_dir / "report.html"

@@ -19,6 +19,8 @@ WARNING_COLUMNS = ["category", "test", "controller", "source", "condition", "mes
 
 def _condition(row) -> str:
     t = row["test"]
+    if t == "push" and pd.isna(row["force_n"]):  # slots of an adaptive search not run yet
+        return f"{row['direction']}, search, {row['duration_ms']:g} ms"
     if t == "push":
         return f"{row['direction']}, {row['force_n']:g} N, {row['duration_ms']:g} ms"
     if t == "rotation":
@@ -36,8 +38,14 @@ _KEYS = {
 
 def _status_warnings(df: pd.DataFrame) -> list[dict]:
     rows = []
+    # only the columns read here: filtering the full frame per test copies every column
+    cols = ["test", "status", "controller", "source"] + ["search_step"] * ("search_step" in df)
+    df = df[list(dict.fromkeys(cols + [k for keys in _KEYS.values() for k in keys]))]
     for test, keys in _KEYS.items():
         sub = df[df["test"] == test]
+        if test == "push" and "search_step" in sub:
+            # a search that stopped leaves its unneeded slots not_run: nothing is missing
+            sub = sub[~(sub["search_step"].notna() & sub["status"].eq(NOT_RUN))]
         if sub.empty:
             continue
         flags = pd.DataFrame({

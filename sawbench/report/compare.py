@@ -55,6 +55,13 @@ def _num(v: float) -> str:
     return f"{v:g}"
 
 
+def _nums(col: pd.Series) -> pd.Series:
+    """``col.map(_num)``, formatting each distinct value once."""
+    codes, uniques = pd.factorize(col, use_na_sentinel=True)
+    text = np.array([_num(u) for u in uniques] + [_num(np.nan)], dtype=object)
+    return pd.Series(text[codes], index=col.index, dtype=object)
+
+
 def trial_values(records: pd.DataFrame) -> pd.DataFrame:
     """Long table of per-trial values: controller, source, metric, condition, value.
 
@@ -63,24 +70,28 @@ def trial_values(records: pd.DataFrame) -> pd.DataFrame:
     """
     parts = []
     push = prepare(records, "push")
-    push = push[(push["status"] == RUN) & push["fell"].notna()]
+    # the rows of the columns used only: selecting rows of every (Arrow string) column is the slow part
+    push = push.loc[(push["status"] == RUN) & push["fell"].notna(),
+                    ["controller", "source", "direction", "force_n", "duration_ms", "fell"]]
     if not push.empty:
         parts.append(pd.DataFrame({
             "controller": push["controller"], "source": push["source"], "metric": "push_success",
             "direction": push["direction"],
-            "condition": push["direction"].astype(str) + ", " + push["force_n"].map(_num) + " N, "
-            + push["duration_ms"].map(_num) + " ms",
+            "condition": push["direction"].astype(str) + ", " + _nums(push["force_n"]) + " N, "
+            + _nums(push["duration_ms"]) + " ms",
             "value": (~push["fell"].astype(bool)).astype(float)}))
     rot = prepare(records, "rotation")
-    rot = rot[(rot["status"] == RUN) & rot["angle_error_deg"].notna()]
+    rot = rot.loc[(rot["status"] == RUN) & rot["angle_error_deg"].notna(),
+                  ["controller", "source", "omega_rad_s", "duration_s", "angle_error_deg", "drift_m"]]
     if not rot.empty:
-        cond = rot["omega_rad_s"].map(_num) + " rad/s x " + rot["duration_s"].map(_num) + " s"
+        cond = _nums(rot["omega_rad_s"]) + " rad/s x " + _nums(rot["duration_s"]) + " s"
         for metric, vals in (("rotation_abs_angle_error_deg", rot["angle_error_deg"].abs()),
                              ("rotation_drift_m", rot["drift_m"])):
             parts.append(pd.DataFrame({"controller": rot["controller"], "source": rot["source"],
                                        "metric": metric, "condition": cond, "value": vals}))
     vel = prepare(records, "velocity")
-    vel = vel[(vel["status"] == RUN) & vel["distance_m"].notna()]
+    vel = vel.loc[(vel["status"] == RUN) & vel["distance_m"].notna(),
+                  ["controller", "source", "velocity_x_m_s", "velocity_y_m_s", "duration_s", "distance_m"]]
     if not vel.empty:
         parts.append(pd.DataFrame({
             "controller": vel["controller"], "source": vel["source"], "metric": "velocity_m_s",
@@ -98,8 +109,8 @@ def trial_values(records: pd.DataFrame) -> pd.DataFrame:
 
 
 def _walk_condition(df: pd.DataFrame) -> pd.Series:
-    return ("vx " + df["velocity_x_m_s"].fillna(0).map(_num) + ", vy " + df["velocity_y_m_s"].fillna(0).map(_num)
-            + " m/s x " + df["duration_s"].map(_num) + " s")
+    return ("vx " + _nums(df["velocity_x_m_s"].fillna(0)) + ", vy " + _nums(df["velocity_y_m_s"].fillna(0))
+            + " m/s x " + _nums(df["duration_s"]) + " s")
 
 
 def _compare(a: np.ndarray, b: np.ndarray, metric: str, kind: str) -> dict:
@@ -133,11 +144,26 @@ def _fill_fisher(rows: list[dict]) -> list[dict]:
     return rows
 
 
+def group_arrays(values: pd.DataFrame, keys: list[str], column: str = "value") -> dict[tuple, np.ndarray]:
+    """``column`` as a float array per group of ``keys``: the same keys, order and arrays as
+    iterating ``values.groupby(keys, sort=True)``, from one stable sort instead of a frame per group.
+    """
+    gb = values.groupby(keys, sort=True)
+    labels = gb.size().index
+    codes = gb.ngroup().to_numpy(dtype=float, na_value=np.nan)
+    keep = ~np.isnan(codes)
+    codes = codes[keep].astype(np.int64)
+    vals = values[column].to_numpy(float)[keep]
+    order = np.argsort(codes, kind="stable")
+    counts = np.bincount(codes, minlength=len(labels))
+    parts = np.split(vals[order], np.cumsum(counts)[:-1]) if len(labels) else []
+    return {(k if isinstance(k, tuple) else (k,)): v for k, v in zip(labels, parts)}
+
+
 def _pairs_in(values: pd.DataFrame, pair_key: str, fixed_key: str, kind: str, pairs=None) -> list[dict]:
     """Compare every pair of ``pair_key`` groups within each (metric, condition, fixed_key)."""
     rows = []
-    arrays = {k: g["value"].to_numpy(float) for k, g in
-              values.groupby(["metric", "condition", fixed_key, pair_key], sort=True)}
+    arrays = group_arrays(values, ["metric", "condition", fixed_key, pair_key])
     by_cond: dict[tuple, list] = {}
     for (metric, cond, fixed, member) in arrays:
         by_cond.setdefault((metric, cond, fixed), []).append(member)

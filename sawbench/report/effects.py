@@ -23,10 +23,9 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy import stats as _st
 from statsmodels.stats.proportion import confint_proportions_2indep
 
-from sawbench.report.stats import CONFIDENCE, z_value
+from sawbench.report.stats import CONFIDENCE, welch_ttest, z_value
 
 NEWCOMBE = "Newcombe hybrid score interval (method 10, from Wilson intervals)"
 WELCH_INTERVAL = "Welch interval (Welch-Satterthwaite df)"
@@ -84,7 +83,7 @@ def mean_difference(a, b, confidence: float = CONFIDENCE) -> Effect:
     if np.ptp(x) == 0 and np.ptp(y) == 0:
         return Effect(d, math.nan, math.nan, WELCH_INTERVAL,
                       "both groups are constant: no variance, so no interval")
-    ci = _st.ttest_ind(x, y, equal_var=False).confidence_interval(confidence)
+    ci = welch_ttest(x, y).confidence_interval(confidence)
     return Effect(d, float(ci.low), float(ci.high), WELCH_INTERVAL)
 
 

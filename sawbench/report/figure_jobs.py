@@ -47,7 +47,7 @@ MAX_CHILDREN = 3
 #: Least drawing (in job cost units: a trade-off panel is 1) worth forking a process for.
 MIN_FORK_COST = 2.0
 #: Modules whose code decides what a figure looks like (their source is part of every key).
-_DRAWING_MODULES = ("figures.py", "tradeoff.py", "power.py", "figure_jobs.py")
+_DRAWING_MODULES = ("figures.py", "tradeoff.py", "power.py", "figure_jobs.py", "text_cache.py", "search_figures.py")
 
 
 @dataclass

@@ -19,7 +19,11 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
+from matplotlib.spines import Spine
+from PIL import Image
+from PIL.PngImagePlugin import PngInfo
 
+from sawbench.report.text_cache import TextCachingCanvas
 from sawbench.report.tolerance import fitted_curve
 
 OKABE_ITO = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#F0E442", "#000000"]
@@ -118,12 +122,18 @@ class PushGrids:
     the result is the same image as a figure built from scratch (:func:`push_grid_figure`),
     at a fraction of the cost. The returned Figure is the same object on every call: save
     it before asking for the next grid.
+
+    Its PNG is drawn in two layers (:meth:`draw_png`): what all grids share (frames, ticks,
+    axis labels, panel titles, colour bar) is drawn once per resolution and kept as pixels;
+    each grid then draws only its cells, their labels, the frames over the cells and its
+    title on a copy of those pixels.
     """
 
     def __init__(self, push: pd.DataFrame, colours: dict[str, str]):
         self.push, self.colours = push, colours
         self.fig: Figure | None = None
         self.panels: list = []   # (axes, direction, forces, durations, image)
+        self._background = None  # (canvas size and dpi, saved pixels) of the shared layer
 
     def _build(self, mine: pd.DataFrame) -> None:
         push = self.push
@@ -160,12 +170,47 @@ class PushGrids:
             fig.colorbar(image, cax=cax, label="success rate")
             cax.tick_params(labelsize=8)
         self.fig = fig
+        fig.sawbench_draw_png = self.draw_png  # write_png draws this figure in two layers
+
+    def _own_artists(self) -> list:
+        """What differs between grids, in drawing order: per panel the cells, not-run patches and
+        the frame (drawn again over the cells), their labels; then the title."""
+        out = []
+        for ax, *_rest, image in self.panels:
+            out += [image, *ax.patches, *ax.spines.values(), *ax.texts]
+        return out + ([self.fig._suptitle] if self.fig._suptitle is not None else [])
+
+    def draw_png(self, canvas) -> None:
+        """Draw the current grid into ``canvas`` (the figure's Agg canvas) for a PNG: the shared
+        layer from its saved pixels (drawn first when the size or resolution is new), the rest on it."""
+        fig = self.fig
+        key = (canvas.get_width_height(physical=True), fig.dpi)
+        own = self._own_artists()
+        cells = [a for a in own if not isinstance(a, Spine)]
+        if self._background is None or self._background[0] != key:
+            for a in cells:
+                a.set_visible(False)
+            try:
+                canvas.draw()
+            finally:
+                for a in cells:
+                    a.set_visible(True)
+            self._background = (key, canvas.get_renderer().copy_from_bbox(fig.bbox))
+        renderer = canvas.get_renderer()
+        renderer.restore_region(self._background[1])
+        for a in own:
+            a.draw(renderer)
 
     @staticmethod
-    def _cells(ax, sub: pd.DataFrame, forces, durations, cmap) -> np.ndarray:
-        """Draw the cell labels and not-run patches of one panel; the success rates to colour it by."""
+    def _cells(ax, sub: pd.DataFrame, forces, durations, cmap, texts: list | None = None) -> np.ndarray:
+        """Draw the cell labels and not-run patches of one panel; the success rates to colour it by.
+
+        ``texts``: the panel's cell labels from a previous fill, in cell order (updated in place:
+        creating a text costs more than changing one).
+        """
         grid = np.full((len(forces), len(durations)), np.nan)
         cells = {(r["force_n"], r["duration_ms"]): r for r in sub.to_dict("records")}
+        labels = iter(texts) if texts is not None else None
         for i, f in enumerate(forces):
             for j, t in enumerate(durations):
                 row = cells.get((f, t))
@@ -180,8 +225,13 @@ class PushGrids:
                                            hatch=NOT_RUN_HATCH if kind == "not_run" else None,
                                            linestyle=":" if kind == "pending" else "-",
                                            linewidth=0.6 if kind == "pending" else 0, gid=kind))
-                ax.text(j, i, text, ha="center", va="center", fontsize=CELL_FONT_PT, color=ink, gid="cell-label",
-                        linespacing=1.05)
+                if labels is None:
+                    ax.text(j, i, text, ha="center", va="center", fontsize=CELL_FONT_PT, color=ink,
+                            gid="cell-label", linespacing=1.05)
+                else:
+                    label = next(labels)
+                    label.set_text(text)
+                    label.set_color(ink)
         return grid
 
     def figure(self, controller: str, source: str, label: str | None = None) -> Figure:
@@ -193,10 +243,10 @@ class PushGrids:
         else:
             cmap = plt.get_cmap(SUCCESS_CMAP)
             for ax, d, forces, durations, image in self.panels:
-                for artist in [*ax.texts, *ax.patches]:
+                for artist in list(ax.patches):
                     artist.remove()
                 image.set_data(np.ma.masked_invalid(self._cells(ax, mine[mine["direction"] == d], forces, durations,
-                                                               cmap)))
+                                                               cmap, texts=list(ax.texts))))
         self.fig.suptitle(label or f"{controller} ({source})", color=self.colours.get(controller, "black"),
                           fontweight="bold", fontsize=10)
         return self.fig
@@ -400,19 +450,53 @@ def walk_figure(velocity: pd.DataFrame, energy: pd.DataFrame, colours: dict[str,
     return fig
 
 
+#: zlib level of the PNG files: 1 writes in half the time of the default 6, and the files
+#: (RGB: the figures are opaque) are no larger than matplotlib's RGBA at level 6.
+PNG_COMPRESS_LEVEL = 1
+
+
+def write_png(fig: Figure, path: Path, dpi: int = DPI) -> None:
+    """Draw ``fig`` at ``dpi`` and write it as a PNG.
+
+    Drawn by :class:`sawbench.report.text_cache.TextCachingCanvas` (each distinct label
+    rasterised once per process) and written by Pillow as RGB when the figure is opaque
+    (RGBA otherwise) at :data:`PNG_COMPRESS_LEVEL`.
+    """
+    canvas = fig.canvas if isinstance(fig.canvas, TextCachingCanvas) else TextCachingCanvas(fig)
+    saved_dpi = fig.dpi
+    try:
+        fig.dpi = dpi
+        draw = getattr(fig, "sawbench_draw_png", None)  # a figure that draws itself in layers (PushGrids)
+        if draw is not None:
+            draw(canvas)
+        else:
+            canvas.draw()
+        rgba = np.asarray(canvas.buffer_rgba())
+        pixels = rgba[..., :3] if rgba[..., 3].min() == 255 else rgba
+        info = PngInfo()
+        info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")
+        Image.fromarray(np.ascontiguousarray(pixels)).save(path, format="png", pnginfo=info, dpi=(dpi, dpi),
+                                                           compress_level=PNG_COMPRESS_LEVEL)
+    finally:
+        fig.dpi = saved_dpi
+
+
 def save_figure(fig: Figure, directory: Path, name: str, formats=("png",), dpi: int = DPI,
                 close: bool = True) -> dict[str, Path]:
     """Write ``fig`` as ``directory/name.<fmt>`` for each format and close it (unless not ``close``).
 
-    SVG keeps its text as text (smaller, searchable, and about a third faster to write
-    than text as outlines).
+    PNG: see :func:`write_png`. SVG keeps its text as text (smaller, searchable, and about
+    a third faster to write than text as outlines).
     """
     directory.mkdir(parents=True, exist_ok=True)
     paths = {}
     for fmt in formats:
         path = directory / f"{name}.{fmt}"
-        with matplotlib.rc_context({"svg.fonttype": "none"}):
-            fig.savefig(path, dpi=dpi, format=fmt, metadata={"Date": None} if fmt == "svg" else None)
+        if fmt == "png":
+            write_png(fig, path, dpi)
+        else:
+            with matplotlib.rc_context({"svg.fonttype": "none"}):
+                fig.savefig(path, dpi=dpi, format=fmt, metadata={"Date": None} if fmt == "svg" else None)
         paths[fmt] = path
     if close:
         plt.close(fig)

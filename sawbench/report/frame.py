@@ -30,7 +30,7 @@ TEST_COLUMNS = {t: SETTING_COLUMNS[t] + REQUIRED_OUTCOMES[t] for t in SETTING_CO
 OPTIONAL_COLUMNS = (
     "impulse_ns", "measures_energy", "robot_mass_kg", "work_definition", "protocol",
     "protocol_hash", "recorded_at", "measured_force_n", "measured_duration_ms", "robot",
-    "steps_taken",
+    "steps_taken", "search_step",
 )
 
 
@@ -65,11 +65,13 @@ def prepare(records: pd.DataFrame, test: str | None = None) -> pd.DataFrame:
         cache = memo[1]
         if test not in cache:
             cache[test] = _prepare(records, test)
-        return cache[test].copy()
+        # with copy-on-write (always on from pandas 3) a shallow copy is already independent
+        return cache[test].copy(deep=not _COPY_ON_WRITE)
     return _prepare(records, test)
 
 
 _LOCAL = threading.local()
+_COPY_ON_WRITE = int(pd.__version__.split(".")[0]) >= 3
 
 
 @contextmanager
@@ -120,6 +122,13 @@ def _prepare(records: pd.DataFrame, test: str | None) -> pd.DataFrame:
                 "measured_duration_ms"):
         df[col] = pd.to_numeric(df[col], errors="coerce")
     df["fell"] = _as_bool(df["fell"])
+    df["search_step"] = pd.to_numeric(df["search_step"], errors="coerce")
+    # An adaptive search slot has no planned force (the search chose it when it ran): its force is
+    # the one the record says was applied, and its impulse follows from it.
+    searched = df["search_step"].notna() & df["force_n"].isna()
+    if searched.any():
+        df.loc[searched, "force_n"] = df.loc[searched, "measured_force_n"]
+        df.loc[searched, "impulse_ns"] = np.nan
     # The impulse is F * dt (computed as the schedule computes it); recompute where the frame lacks it.
     computed = impulse_ns(df["force_n"], df["duration_ms"])
     df["impulse_ns"] = df["impulse_ns"].where(df["impulse_ns"].notna(), computed)

@@ -2,7 +2,9 @@
 
 A trial succeeds when the robot did not fall. Only trials that were run (status
 ``done``) count; trials the stop rule skipped (``not_run``) are excluded from the rate
-and reported in their own column, as are pending and aborted/invalid trials.
+and reported in their own column, as are pending and aborted/invalid trials. A push of an
+adaptive search counts at the force it was run with; its slots that never ran (no force) are
+not in this table.
 """
 from __future__ import annotations
 
@@ -29,6 +31,10 @@ def push_success(records: pd.DataFrame, confidence: float = CONFIDENCE) -> pd.Da
     A done trial without a ``fell`` value cannot be scored and counts as excluded.
     """
     df = prepare(records, "push")
+    # slots of an adaptive search that never ran have no force: no condition to count them in
+    unplaced = df["search_step"].notna() & df["force_n"].isna()
+    if unplaced.any():  # (a copy of every push row only when there is something to drop)
+        df = df[~unplaced]
     if df.empty:
         return pd.DataFrame(columns=PUSH_COLUMNS)
     unscored = (df["status"] == RUN) & df["fell"].isna()

@@ -50,6 +50,7 @@ import numpy as np
 import pandas as pd
 from firthmodels import FirthLogisticRegression, detect_separation
 from scipy import stats as _st
+from scipy.special import chdtrc as _chdtrc
 
 from sawbench.report.frame import RUN, prepare
 from sawbench.report.glm import fit_logit
@@ -208,7 +209,8 @@ def _lr_test(data: _Data, X: np.ndarray, fit: _Fit, idx: int) -> tuple[float, fl
     if reduced is None:
         return math.nan, math.nan
     stat = max(0.0, 2.0 * (fit.loglik - reduced.loglik))
-    return stat, float(_st.chi2.sf(stat, 1))
+    # scipy.stats.chi2.sf(stat, 1) is this function behind argument checks (the same value, also at 0)
+    return stat, float(_chdtrc(1, stat))
 
 
 def _separated(data: _Data, X: np.ndarray) -> bool:
@@ -294,11 +296,14 @@ def compare_pair(df: pd.DataFrame, side_col: str, a: str, b: str, *, kind: str =
     (see the module docstring); ``ratio`` is J50_a / J50_b.
     """
     row = _empty_row(kind, fixed, direction, a, b)
-    keep = (df[side_col].isin([a, b]) & df["fell"].notna() & df["impulse_ns"].notna()).to_numpy()
-    is_b = df[side_col].to_numpy(object)[keep] == b
-    impulse = df["impulse_ns"].to_numpy(float)[keep]
+    # NumPy arrays once (this runs for every pair): the same selection as the pandas masks
+    side, fell = df[side_col].to_numpy(object), df["fell"].to_numpy(object)
+    impulse = df["impulse_ns"].to_numpy(float)
+    keep = ((side == a) | (side == b)) & ~pd.isna(fell) & ~np.isnan(impulse)
+    is_b = side[keep] == b
+    impulse = impulse[keep]
     duration = df["duration_ms"].to_numpy(float)[keep]
-    ok = ~df["fell"].to_numpy(object)[keep].astype(bool)
+    ok = ~fell[keep].astype(bool)
     for side, mine in (("a", ~is_b), ("b", is_b)):
         row[f"n_{side}"] = int(mine.sum())
         row[f"successes_{side}"] = int(ok[mine].sum())

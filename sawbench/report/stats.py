@@ -163,6 +163,30 @@ def _binary_search_many(a, d, lo, hi, active) -> np.ndarray:
     return np.where(found >= 0, found, end)
 
 
+_WELCH_LAST: list = [None, None]
+#: scipy's ``ttest_ind`` without its NaN-policy and broadcasting wrapper (the same function
+#: underneath; about half of a call on small samples). The public function where scipy has none.
+_TTEST_IND = getattr(_st.ttest_ind, "__wrapped__", _st.ttest_ind)
+
+
+def welch_ttest(x: np.ndarray, y: np.ndarray):
+    """``scipy.stats.ttest_ind(x, y, equal_var=False)`` for 1-D float arrays without NaN, each of
+    at least two values; the last result kept.
+
+    The verdict asks for Welch's test and for its interval of the same two samples one after
+    the other (:func:`continuous_test`, :func:`sawbench.report.effects.mean_difference`):
+    the second call returns the first's result instead of computing it again. The samples
+    are matched by their bytes, so the result is exactly the one scipy gives. The callers
+    drop NaN and check the sizes first, which is all scipy's wrapper would do for such
+    samples (``tests/report/test_report_fast_paths.py`` checks the numbers against the
+    public function).
+    """
+    key = (x.tobytes(), y.tobytes())
+    if _WELCH_LAST[0] != key:
+        _WELCH_LAST[:] = [key, _TTEST_IND(x, y, equal_var=False)]
+    return _WELCH_LAST[1]
+
+
 def continuous_test(a, b, kind: str = "welch") -> TestResult:
     """Compare two samples with Welch's t-test (``kind="welch"``) or Mann-Whitney U.
 
@@ -187,7 +211,7 @@ def continuous_test(a, b, kind: str = "welch") -> TestResult:
                 return TestResult(name, 0.0, 1.0, "both groups constant and equal")
             return TestResult(name, math.nan, math.nan,
                               "both groups constant with different values: Welch's t is undefined (zero variance)")
-        res = _st.ttest_ind(x, y, equal_var=False)
+        res = welch_ttest(x, y)
     else:
         res = _st.mannwhitneyu(x, y, alternative="two-sided")
     return TestResult(name, float(res.statistic), float(res.pvalue))

@@ -100,7 +100,34 @@ def table_rows(name: str, table: pd.DataFrame) -> list[dict]:
     """Rows of one metric table as dicts, contract fields first, NaN as None."""
     first = [c for c in CONTRACT_FIELDS.get(name, []) if c in table.columns]
     cols = first + [c for c in table.columns if c not in first]
-    return [{c: jsonable(v) for c, v in zip(cols, row)} for row in table[cols].itertuples(index=False)]
+    if table.columns.has_duplicates:  # a column label twice: take the rows as they come
+        return [{c: jsonable(v) for c, v in zip(cols, row)} for row in table[cols].itertuples(index=False)]
+    values = [_column_values(table[c]) for c in cols]
+    return [dict(zip(cols, row)) for row in zip(*values)]
+
+
+def _column_values(col: pd.Series) -> list:
+    """One column as JSON values, the same as :func:`jsonable` on each value, converted per column.
+
+    Plain NumPy float, integer and bool columns are converted at once (``tolist`` gives the
+    same Python numbers as ``float``/``int``/``bool`` of each value); other columns value by value.
+    """
+    dtype = col.dtype
+    if not isinstance(dtype, np.dtype):
+        return [jsonable(v) for v in col.tolist()]
+    arr = col.to_numpy()
+    if dtype.kind == "f":
+        out = arr.astype(float).tolist()
+        bad = ~np.isfinite(arr)
+        for i in np.flatnonzero(bad):
+            v = arr[i]
+            out[i] = None if np.isnan(v) else (INF if v > 0 else NEG_INF)
+        return out
+    if dtype.kind in "iu":
+        return [int(v) for v in arr.tolist()]
+    if dtype.kind == "b":
+        return [bool(v) for v in arr.tolist()]
+    return [jsonable(v) for v in arr.tolist()]
 
 
 def _undefined(value) -> bool:
@@ -187,6 +214,28 @@ def build_summary(tables: dict[str, pd.DataFrame], campaigns: list[dict], warnin
 
 
 def write_summary(doc: dict, path: Path) -> Path:
-    """Write ``doc`` as strict JSON (no NaN literals)."""
-    path.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    """Write ``doc`` as strict JSON (no NaN literals), readable: one top-level entry, table row or
+    method per line.
+
+    Each line is written by the JSON module's C encoder (``indent`` would switch it to its
+    pure-Python encoder, several times slower on a large campaign); the values are the same.
+    """
+    path.write_text(summary_text(doc), encoding="utf-8")
     return path
+
+
+def summary_text(doc: dict) -> str:
+    """``doc`` as the text of ``summary.json``: top-level lists one element a line, top-level
+    objects one member a line, everything else on the line of its key."""
+    enc = json.JSONEncoder(allow_nan=False, separators=(", ", ": ")).encode
+    entries = []
+    for key, value in doc.items():
+        head = f"  {enc(str(key))}: "
+        if isinstance(value, list) and value:
+            entries.append(head + "[\n" + ",\n".join("    " + enc(v) for v in value) + "\n  ]")
+        elif isinstance(value, dict) and value:
+            entries.append(head + "{\n" + ",\n".join(f"    {enc(str(k))}: {enc(v)}" for k, v in value.items())
+                           + "\n  }")
+        else:
+            entries.append(head + enc(value))
+    return "{\n" + ",\n".join(entries) + "\n}\n"

@@ -15,6 +15,11 @@ the bracketing impulses are given), ``slope_not_negative`` (success does not fal
 impulse). An estimate outside the tested impulse range is kept but flagged
 (``extrapolated_50`` / ``extrapolated_90``).
 
+Conditions found by adaptive search in simulation (a protocol's ``search:`` section) take,
+per direction and duration, the search's posterior instead (``method`` says so, and
+``search_stopped`` why the search ended): :mod:`sawbench.report.search_tolerance`. Without
+the protocols (``searches``) their rows are logistic fits like any other.
+
 An impulse cannot be negative. A weak fit can put J_p below zero: then J_p is not given
 (NaN, with ``note``); when that is J50 the status is ``below_tested_range`` (the fit puts
 the success probability below 50 % at every tested impulse; ``bracket_high_ns`` is the
@@ -24,6 +29,7 @@ intersected with the impulses that exist, which keeps its coverage) and ``note``
 from __future__ import annotations
 
 import math
+from typing import Mapping
 
 import numpy as np
 import pandas as pd
@@ -37,7 +43,7 @@ TOLERANCE_COLUMNS = [
     "controller", "source", "direction", "duration_ms", "impulse_ns_50", "ci_low", "ci_high",
     "impulse_ns_90", "ci90_low", "ci90_high", "status", "levels", "trials", "successes",
     "impulse_min_ns", "impulse_max_ns", "bracket_low_ns", "bracket_high_ns",
-    "extrapolated_50", "extrapolated_90", "intercept", "slope_per_ns", "method", "note",
+    "extrapolated_50", "extrapolated_90", "intercept", "slope_per_ns", "method", "note", "search_stopped",
 ]
 
 
@@ -196,13 +202,25 @@ def tolerance_from_levels(levels: pd.DataFrame, confidence: float = CONFIDENCE) 
     return {**row, "status": "ok"}
 
 
-def impulse_tolerance(records: pd.DataFrame, confidence: float = CONFIDENCE) -> pd.DataFrame:
+def impulse_tolerance(records: pd.DataFrame, confidence: float = CONFIDENCE,
+                      searches: "Mapping[str, object] | None" = None) -> pd.DataFrame:
     """Impulse tolerance per controller x source x direction, pooled and per duration.
 
     Pooled rows (over all durations) have ``duration_ms`` NaN (null in JSON). Only run
     trials enter the fit. See the module docstring for the method and status values.
+    ``searches``: protocols with a ``search:`` section by protocol hash
+    (:func:`sawbench.report.search_tolerance.search_protocols`); the per-duration rows of
+    their searched conditions give the search's posterior.
     """
     df = prepare(records, "push")
+    table = _logistic_tolerance(df, confidence)
+    if searches:
+        from sawbench.report.search_tolerance import apply_search_estimates
+        table = apply_search_estimates(table, df, searches)
+    return table
+
+
+def _logistic_tolerance(df: pd.DataFrame, confidence: float) -> pd.DataFrame:
     run = df.loc[(df["status"] == RUN) & df["fell"].notna() & df["impulse_ns"].notna(),
                  ["controller", "source", "direction", "duration_ms", "impulse_ns", "fell"]]
     # the trials and successes per impulse of every fit, counted in two group-bys (pooled over
@@ -220,7 +238,9 @@ def impulse_tolerance(records: pd.DataFrame, confidence: float = CONFIDENCE) -> 
                          "duration_ms": float(dur), **tolerance_from_levels(sub, confidence)})
     if not rows:
         return pd.DataFrame(columns=TOLERANCE_COLUMNS)
-    return pd.DataFrame(rows)[TOLERANCE_COLUMNS]
+    out = pd.DataFrame(rows)
+    out["search_stopped"] = None
+    return out[TOLERANCE_COLUMNS]
 
 
 def fitted_curve(row: pd.Series | dict, num: int = 100) -> tuple[np.ndarray, np.ndarray]:

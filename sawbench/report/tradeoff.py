@@ -201,12 +201,14 @@ def panel_figure(points: pd.DataFrame, metric: str, colours: dict[str, str],
                         bottom=(PANEL_BOTTOM * PANEL_SIZE[1] + extra) / height,
                         top=1 - (1 - PANEL_TOP) * PANEL_SIZE[1] / height)
     width = 0.8 / max(1, len(series))
+    by_series: dict[tuple, list] = {}  # each series' points in table order, split in one pass
+    for r in mine.itertuples(index=False):
+        by_series.setdefault((r.controller, r.source), []).append(r)
     for k, (ctrl, src) in enumerate(series):
         colour = colours.get(ctrl, "black")
         face = colour if src == "hardware" else "white"
         label = names[k]
-        sub = mine[(mine["controller"] == ctrl) & (mine["source"] == src)]
-        for r in sub.itertuples(index=False):
+        for r in by_series.get((ctrl, src), []):
             x = groups.index(r.group) - 0.4 + width * (k + 0.5)
             gid = f"{metric}:{ctrl}:{src}:{r.group}"
             if r.kind == "at_least" or r.kind == "at_most":

@@ -48,7 +48,8 @@ from sawbench.report.effects import Effect, hodges_lehmann, mean_difference, rat
 from sawbench.report.frame import RUN, prepare
 from sawbench.report.pushmodel import push_model_comparisons
 from sawbench.report.reasons import join_side_notes, split_notes
-from sawbench.report.stats import CONFIDENCE, CONTINUOUS_TESTS, continuous_test as run_test, fisher_exact, holm_adjust
+from sawbench.report.stats import (CONFIDENCE, CONTINUOUS_TESTS, FISHER, TestResult, continuous_test as run_test,
+                                   fisher_exact, fisher_exact_many, holm_adjust)
 
 VERDICT_FIELDS = ["metric", "group", "a", "b", "value_a", "value_b", "unit", "effect", "estimate", "ci_low",
                   "ci_high", "test", "p_value", "p_value_holm", "better", "statement", "reason"]
@@ -96,9 +97,15 @@ def _reason(*texts) -> str | None:
     return "; ".join(dict.fromkeys(parts)) or None
 
 
+def _tests(records: pd.DataFrame) -> set[str]:
+    """The tests present in ``records`` (each distinct value converted once)."""
+    return {str(t) for t in records["test"].dropna().unique()}
+
+
 def _pairs(samples: pd.DataFrame):
     """(kind, (ctrl_a, src_a), (ctrl_b, src_b)) for every pair of sides present in ``samples``."""
-    sides = set(zip(samples["controller"], samples["source"]))
+    keys = samples[["controller", "source"]].drop_duplicates()
+    sides = set(zip(keys["controller"], keys["source"]))
     out = []
     for src in sorted({s for _, s in sides}):
         ctrls = sorted(c for c, s in sides if s == src)
@@ -138,30 +145,50 @@ def _push_tolerance_rows(records: pd.DataFrame, confidence: float) -> list[dict]
     return rows
 
 
+def _fisher_tests(tables: list[tuple[int, int, int, int]]) -> list[TestResult]:
+    """:func:`fisher_exact` of each (ka, na, kb, nb): the tables with trials on both sides in one
+    call of :func:`fisher_exact_many` (the same numbers), the others one by one (they carry a note)."""
+    both = [i for i, (_, na, _, nb) in enumerate(tables) if na > 0 and nb > 0]
+    some = set(both)
+    out = [None if i in some else fisher_exact(*t) for i, t in enumerate(tables)]
+    if both:
+        odds, p = fisher_exact_many(*np.array([tables[i] for i in both], dtype=np.int64).T)
+        for i, o, pv in zip(both, odds, p):
+            out[i] = TestResult(FISHER, float(o), float(pv))
+    return out
+
+
 def _push_success_rows(records: pd.DataFrame, confidence: float) -> list[dict]:
     df = prepare(records, "push")
-    run = df[(df["status"] == RUN) & df["fell"].notna()].copy()
+    # only the columns used below: selecting rows of every (Arrow string) column is the slow part
+    run = df.loc[(df["status"] == RUN) & df["fell"].notna(),
+                 ["controller", "source", "direction", "force_n", "duration_ms", "fell"]].copy()
     if run.empty:
         return []
     run["ok"] = (~run["fell"].astype(bool)).astype(int)
     # successes and trials per side and condition: all a pooled comparison needs
     counts = run.groupby(["controller", "source", "direction", "force_n", "duration_ms"], sort=True,
                          observed=True)["ok"].agg(["sum", "size"])
-    by_side = {side: g.droplevel([0, 1]) for side, g in counts.groupby(level=[0, 1], sort=True)}
-    rows = []
+    # per side: condition -> (successes, trials), as Python ints (the sums below are exact)
+    by_side: dict[tuple, dict] = {}
+    for (ctrl, src, *cond), k, n in zip(counts.index, counts["sum"].tolist(), counts["size"].tolist()):
+        by_side.setdefault((ctrl, src), {})[tuple(cond)] = (int(k), int(n))
+    pooled = []
     for kind, a, b in _pairs(run):
         ga, gb = by_side[a], by_side[b]
-        shared = ga.index.intersection(gb.index)
-        ka, na = int(ga.loc[shared, "sum"].sum()), int(ga.loc[shared, "size"].sum())
-        kb, nb = int(gb.loc[shared, "sum"].sum()), int(gb.loc[shared, "size"].sum())
+        shared = [c for c in ga if c in gb]
+        pooled.append((kind, a, b, len(shared), sum(ga[c][0] for c in shared), sum(ga[c][1] for c in shared),
+                       sum(gb[c][0] for c in shared), sum(gb[c][1] for c in shared)))
+    tests = _fisher_tests([p[4:] for p in pooled])
+    rows = []
+    for (kind, a, b, n_shared, ka, na, kb, nb), test in zip(pooled, tests):
         eff = rate_difference(ka, na, kb, nb, confidence)
-        test = fisher_exact(ka, na, kb, nb)
         rows.append(_row("push_success", "all", kind, a, b, value_a=ka / na if na else math.nan,
                          value_b=kb / nb if nb else math.nan, estimate=eff.estimate, ci_low=eff.ci_low,
                          ci_high=eff.ci_high, test=test.test, p_value=test.p_value, n_a=na, n_b=nb,
-                         method=f"{eff.method}; pooled over the {len(shared)} push conditions both sides ran",
+                         method=f"{eff.method}; pooled over the {n_shared} push conditions both sides ran",
                          reason=_reason(eff.reason, test.note,
-                                        None if len(shared) else "no push condition was run by both sides")))
+                                        None if n_shared else "no push condition was run by both sides")))
     return rows
 
 
@@ -187,10 +214,11 @@ def verdict_samples(records: pd.DataFrame) -> pd.DataFrame:
     Only run trials; a walk with no forward distance has no energy per metre.
     """
     parts = []
-    tests = set(records["test"].dropna().astype(str))
+    tests = _tests(records)
     rot = prepare(records, "rotation") if "rotation" in tests else pd.DataFrame()
     if not rot.empty:
-        rot = rot[(rot["status"] == RUN) & rot["angle_error_deg"].notna()]
+        rot = rot.loc[(rot["status"] == RUN) & rot["angle_error_deg"].notna(),
+                      ["controller", "source", "omega_rad_s", "duration_s", "angle_error_deg", "drift_m"]]
     if not rot.empty:
         one_rate = rot["omega_rad_s"].nunique() == 1
         group = rot["duration_s"].map("{:g} s".format)
@@ -202,7 +230,8 @@ def verdict_samples(records: pd.DataFrame) -> pd.DataFrame:
                                        "source": rot["source"], "value": vals, "command_m_s": math.nan}))
     vel = prepare(records, "velocity") if "velocity" in tests else pd.DataFrame()
     if not vel.empty:
-        vel = vel[(vel["status"] == RUN) & vel["distance_m"].notna() & (vel["duration_s"] > 0)]
+        vel = vel.loc[(vel["status"] == RUN) & vel["distance_m"].notna() & (vel["duration_s"] > 0),
+                      ["controller", "source", "velocity_x_m_s", "velocity_y_m_s", "duration_s", "distance_m"]]
     if not vel.empty:
         parts.append(pd.DataFrame({
             "metric": "velocity_m_s", "group": _walk_labels(vel, False), "controller": vel["controller"],
@@ -395,7 +424,7 @@ def verdict_rows(records: pd.DataFrame, continuous_test: str = "welch",
     """
     if continuous_test not in CONTINUOUS_TESTS:
         raise ValueError(f"unknown continuous test {continuous_test!r}; available: {', '.join(CONTINUOUS_TESTS)}")
-    tests = set(records["test"].dropna().astype(str)) if "test" in records else set()
+    tests = _tests(records) if "test" in records else set()
     rows = []
     if "push" in tests:
         rows += _push_tolerance_rows(records, confidence) + _push_success_rows(records, confidence)

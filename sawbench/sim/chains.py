@@ -1,8 +1,10 @@
 """Chains: the trials the stop rule links, which therefore run one after another.
 
 The repeats of a push condition (``first_failure``) form one chain, and so do all
-conditions of one direction and duration in ascending impulse (``escalation``); every
-other trial is a chain of its own. A chain runs one trial at a time, and after each result
+conditions of one direction and duration in ascending impulse (``escalation``), and so do
+the slots of one adaptive push search (controller x direction x duration, ``search``: each
+next force depends on the outcomes so far, :mod:`sawbench.sim.search_chain`); every other
+trial is a chain of its own. A chain runs one trial at a time, and after each result
 the campaign's stop rule decides what is skipped, exactly as on hardware; different
 chains run in parallel (:func:`sawbench.sim.runner.simulate_campaign`).
 """
@@ -18,6 +20,8 @@ def chain_key(trial: Trial) -> tuple:
             return ("push", trial.controller, trial.condition_id)
         if trial.stop_rule == "escalation":
             return ("push", trial.controller, trial.direction, trial.duration_ms)
+        if trial.stop_rule == "search":
+            return ("search", trial.protocol, trial.controller, trial.direction, trial.duration_ms)
     return ("trial", trial.trial_id)
 
 

@@ -6,7 +6,8 @@ How a run is organised (each job in a module of its own):
   trial id), never from execution order, so one worker and many workers give the same
   records; the seed draws the trial's variation, stored in the record's ``sim`` section;
 - chains (:mod:`sawbench.sim.chains`): trials the stop rule links run one after
-  another, different chains in parallel;
+  another, different chains in parallel; the slots of an adaptive push search are a chain
+  whose next force its design chooses at submission (:mod:`sawbench.sim.search_chain`);
 - targets (:mod:`sawbench.sim.targets`): the campaign folder, the robot and the
   controller spec of each campaign controller;
 - the worker (:mod:`sawbench.sim.worker`): one trial in whatever process runs it,
@@ -24,6 +25,7 @@ How a run is organised (each job in a module of its own):
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import time
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from pathlib import Path
@@ -33,7 +35,8 @@ from pydantic import BaseModel, ConfigDict
 
 from ..errors import CampaignError, SawbenchError, ValidationError
 from ..trials.trial import Trial
-from .chains import build_chains, chain_key  # noqa: F401 (chain_key: importable from here as before)
+from .chains import build_chains, chain_key
+from .search_chain import SearchChain, is_search_chain
 from .seeding import push_onset_jitter_s, trial_seed  # noqa: F401 (importable from here as before)
 from .targets import (  # noqa: F401 (importable from here as before)
     DEFAULT_CONTROLLER,
@@ -74,6 +77,8 @@ class SimulationSummary(BaseModel):
     done: int
     fell: int
     not_run: int
+    #: of ``not_run``: slots of adaptive searches that stopped before their budget (converged)
+    search_not_run: int = 0
     aborted: int
     errors: list[str] = []
     wall_time_s: float
@@ -103,6 +108,7 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
     """
     from ..campaign import load_campaign
     from ..records import Entry, Store, write_entries
+    from ..records.api import WriteResult  # noqa: F401 (the annotation of write)
     from .executors import make_executor
 
     started = time.perf_counter()
@@ -121,7 +127,7 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
 
     summary = dict(campaign_dir=str(campaign.path), robot=records_robot, controllers=specs, workers=workers,
                    scheduler=scheduler, trials_planned=len(rows), trials_run=0, done=0, fell=0,
-                   not_run=0, aborted=0, errors=[], simulated_time_s=0.0, physics_steps=0)
+                   not_run=0, search_not_run=0, aborted=0, errors=[], simulated_time_s=0.0, physics_steps=0)
 
     with Store.open(campaign.path) as store:
         current = store.current()
@@ -134,6 +140,9 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
                 "both folders together")
         recorded = set(current)
         summary["trials_already_recorded"] = sum(1 for t in rows if t.trial_id in recorded)
+        # every slot of each search (recorded ones included): a resumed search replays them
+        search_slots = {chain_key(c[0]): c for c in build_chains(
+            [t for t in campaign.schedule if t.controller in specs and t.stop_rule == "search"])}
         chains = [[t for t in chain if t.trial_id not in recorded] for chain in build_chains(rows)]
         chains = [c for c in chains if c]
         todo = sum(len(c) for c in chains)
@@ -141,7 +150,7 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
         def make_task(trial: Trial) -> TrialTask:
             return task_for(campaign, trial, robot_spec, specs[trial.controller], campaign_seed, traces)
 
-        def write(entries: list[Entry]) -> None:
+        def write(entries: list[Entry]) -> "WriteResult":
             # the one write path: screened like every other source, the stop rule applied in the same
             # transaction; trials still running keep their own result
             # a simulated value that looks like a unit slip is kept, flagged in the notes: it was measured
@@ -162,6 +171,22 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
                     pending_ids.discard(rec.trial_id)
                     summary["not_run"] += 1
                     bar.advance()
+            return result
+
+        def close_search(search: SearchChain) -> None:
+            # a stopped search: its unrun slots are recorded not_run, saying why
+            left = search.leftover(pending_ids)
+            if not left:
+                return
+            note = search.leftover_note()
+            write_entries(campaign, [Entry(t.trial_id, measured={"status": "not_run", "notes": note}) for t in left],
+                          source="sim", operator=operator, robot=records_robot, running=in_flight_ids, store=store)
+            for t in left:
+                recorded.add(t.trial_id)
+                pending_ids.discard(t.trial_id)
+                summary["not_run"] += 1
+                summary["search_not_run"] += 1
+                bar.advance()
 
         pending_ids = {t.trial_id for c in chains for t in c}
         in_flight_ids: set[str] = set()
@@ -172,10 +197,16 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
             summary["workers"] = slots
             bar.start()
             write([])  # a resumed run may have falls whose consequences are unrecorded
-            queues = [list(c) for c in chains]
+            queues: list = [list(c) for c in chains]
+            for i, c in enumerate(chains):
+                if is_search_chain(c):  # the design replayed from the chain's recorded slots
+                    queues[i] = SearchChain(campaign.protocol_of(c[0]), search_slots[chain_key(c[0])], current)
+                    close_search(queues[i])  # a resumed search may have stopped already
             running: dict[Future, tuple[int, Trial]] = {}
 
-            def next_row(q: list[Trial]) -> Trial | None:
+            def next_row(q) -> Trial | None:
+                if isinstance(q, SearchChain):
+                    return q.next_trial(pending_ids)
                 while q and q[0].trial_id not in pending_ids:
                     q.pop(0)
                 return q.pop(0) if q else None
@@ -205,7 +236,15 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
                         pending_ids.discard(row.trial_id)
                         entry = _collect(fut, row, summary, campaign.path)
                         bar.advance()
-                        write([entry])
+                        q = queues[i]
+                        if isinstance(q, SearchChain):
+                            entry = dataclasses.replace(entry, sim={**(entry.sim or {}), "search": q.search_info(row)})
+                        result = write([entry])
+                        if isinstance(q, SearchChain):
+                            for rec in result.stored:
+                                if rec.trial_id == row.trial_id:
+                                    q.learn(row, rec)
+                            close_search(q)
             except BaseException:
                 for fut in running:
                     fut.cancel()

@@ -120,5 +120,5 @@ def campaign_for(targets: list[str | Path], out_dir: str | Path | None, robot: s
             return out
         raise CampaignError(f"{out} holds a different campaign (other protocols or controllers); "
                             "choose another --out or give the campaign folder itself")
-    plan_campaign(paths, labels, out, seed=seed, robot=robot or DEFAULT_ROBOT)
+    plan_campaign(paths, labels, out, seed=seed, robot=robot or DEFAULT_ROBOT, simulation=True)
     return out

@@ -21,8 +21,10 @@ SCHEDULE_COLUMNS = [
     "direction", "force_n", "mass_kg", "duration_ms", "impulse_ns",
     "omega_rad_s", "duration_s", "commanded_rotation_deg",
     "velocity_x_m_s", "velocity_y_m_s", "commanded_distance_m", "measures_energy",
-    "stop_rule",
+    "stop_rule", "search_step",
 ]
+#: schedule.csv columns a folder planned by an older sawbench may lack (read as empty).
+OPTIONAL_COLUMNS = ("search_step",)
 #: schedule.csv columns computed from the others (written for people and other tools, never read back).
 DERIVED_COLUMNS = ("impulse_ns", "commanded_rotation_deg", "commanded_distance_m")
 
@@ -73,6 +75,9 @@ class Trial:
     velocity_x_m_s: float | None = None
     velocity_y_m_s: float | None = None
     measures_energy: bool = False
+    #: The step (1, 2, ...) of an adaptive push search slot (``stop_rule`` ``search``): its force
+    #: is chosen when the trial runs, so ``force_n`` is None in the schedule. None for every other trial.
+    search_step: int | None = None
 
     # -- derived quantities (the one place each is computed) -----------------------------
     @property
@@ -81,6 +86,11 @@ class Trial:
         if self.force_n is None or self.duration_ms is None:
             return None
         return impulse_ns(self.force_n, self.duration_ms)
+
+    @property
+    def is_search_slot(self) -> bool:
+        """A slot of an adaptive push search (the force is chosen when it runs)."""
+        return self.search_step is not None
 
     @property
     def commanded_rotation_deg(self) -> float | None:
@@ -155,8 +165,8 @@ def column_kinds() -> dict[str, str]:
     """The kind of each schedule.csv column a :class:`Trial` is read from: int, float, bool or text."""
     kinds = {}
     for f in fields(Trial):
-        kinds[f.name] = ("int" if f.name in _INTS else "float" if f.name in _FLOATS
-                         else "bool" if f.name == "measures_energy" else "text")
+        kinds[f.name] = ("int" if f.name in _INTS else "optional_int" if f.name in _OPTIONAL_INTS
+                         else "float" if f.name in _FLOATS else "bool" if f.name == "measures_energy" else "text")
     return kinds
 
 
@@ -167,6 +177,7 @@ def trials_from_columns(columns: Mapping[str, list]) -> list[Trial]:
 
 
 _INTS = {"order", "repeat"}
+_OPTIONAL_INTS = {"search_step"}
 _FLOATS = {"force_n", "mass_kg", "duration_ms", "omega_rad_s", "duration_s", "velocity_x_m_s", "velocity_y_m_s"}
 _OPTIONAL_TEXT = {"direction"}
 
@@ -177,6 +188,16 @@ def _parse(name: str, text: str) -> Any:
             return int(text)
         except ValueError:
             raise ValueError(f"expected a whole number, got {text!r}") from None
+    if name in _OPTIONAL_INTS:
+        if text == "":
+            return None
+        try:
+            v = int(text)
+        except ValueError:
+            raise ValueError(f"expected a whole number or empty, got {text!r}") from None
+        if v < 1:
+            raise ValueError(f"expected a step of 1 or more, got {text!r}")
+        return v
     if name in _FLOATS:
         if text == "":
             return None

@@ -20,7 +20,7 @@ def columns_of(trials) -> dict:
     out = {}
     for c, kind in column_kinds().items():
         values = [getattr(t, c) for t in trials]
-        if kind == "float":
+        if kind in ("float", "optional_int"):  # an optional whole number reads as float, NaN where empty
             out[c] = np.array([np.nan if v is None else v for v in values], dtype=float)
         elif kind == "int":
             out[c] = np.array(values, dtype=np.int64)

@@ -1,0 +1,184 @@
+"""An Agg canvas that rasterises each distinct text once per process and reuses the pixels.
+
+Most of the time of drawing a report figure goes to its text: matplotlib's Agg renderer
+lays out and rasterises every glyph of every label anew (tick labels, the cell labels of
+the push grids, legends), although a report draws the same strings ("0.5", "5/5",
+"duration (ms)") hundreds of times at the same font and size. :class:`TextCachingCanvas`
+draws with a renderer whose ``draw_text`` keeps the coverage bitmap of a string (font,
+size, angle, resolution) and composites it in one call the next time.
+
+The only difference to the stock renderer is that a string is placed on whole pixels
+(matplotlib places it to 1/64 pixel): at most half a pixel, invisible at the report's
+resolution. Math text, unantialiased text, and any matplotlib whose private text API
+differs from the one this was written against are drawn by the stock code
+(:data:`ENABLED` is False then), so the output is never worse than matplotlib's own.
+"""
+from __future__ import annotations
+
+import math
+import threading
+from collections import OrderedDict
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
+from matplotlib.font_manager import fontManager, get_font
+
+try:  # private API of matplotlib >= 3.11 (glyph-by-glyph rendering); checked once here
+    from matplotlib.backends.backend_agg import get_hinting_flag
+    from matplotlib.ft2font import RenderMode
+
+    ENABLED = all(hasattr(RendererAgg, name) for name in ("_prepare_font", "_draw_text_glyphs_and_boxes")) \
+        and hasattr(__import__("matplotlib.ft2font", fromlist=["FT2Font"]).FT2Font, "_render_glyph")
+except ImportError:  # another matplotlib: the stock renderer draws all text
+    ENABLED = False
+
+#: Most strings kept (LRU); a report needs a few thousand.
+MAX_ENTRIES = 8192
+
+#: Renderers kept per thread, one per pixel size and resolution.
+MAX_RENDERERS = 8
+
+_CACHE: OrderedDict = OrderedDict()
+_LOCK = threading.Lock()  # the cache is shared by the threads of a process; each thread has its renderers
+_MISSING = object()
+
+
+def _key(s: str, prop, angle: float, dpi: float, mtext) -> tuple:
+    features = mtext.get_fontfeatures() if mtext is not None and hasattr(mtext, "get_fontfeatures") else None
+    language = mtext.get_language() if mtext is not None and hasattr(mtext, "get_language") else None
+    return (s, tuple(prop.get_family()), prop.get_style(), prop.get_variant(), prop.get_weight(),
+            prop.get_stretch(), prop.get_size_in_points(), prop.get_file(), float(angle), float(dpi),
+            None if features is None else tuple(features), language)
+
+
+def _rasterise(renderer: RendererAgg, s: str, prop, angle: float, mtext):
+    """(coverage uint8 array, column offset, row offset) of ``s`` drawn with its origin at (0, 0).
+
+    Rows run downwards from the origin; glyphs that overlap combine as the renderer would
+    blend them one over the other (1 - (1 - a)(1 - b)).
+    """
+    font = renderer._prepare_font(prop)
+    items = font._layout(
+        s, flags=get_hinting_flag(),
+        features=mtext.get_fontfeatures() if mtext is not None else None,
+        language=mtext.get_language() if mtext is not None else None)
+    size = prop.get_size_in_points()
+    cos, sin = math.cos(math.radians(angle)), math.sin(math.radians(angle))
+    matrix = (0x10000 * np.array([[cos, -sin], [sin, cos]])).round().astype(int)
+    glyphs = []
+    for item in items:
+        ft = item.ft_object
+        ft.set_size(size, renderer.dpi)
+        dx, dy = item.x, item.y
+        ft._set_transform(matrix, [round(0x40 * (dx * cos - dy * sin)), round(0x40 * (dx * sin + dy * cos))])
+        bitmap = ft._render_glyph(item.glyph_index, get_hinting_flag(), RenderMode.NORMAL)
+        buf = np.asarray(bitmap.buffer)
+        if buf.size:
+            glyphs.append((buf.copy(), int(bitmap.left), -int(bitmap.top)))  # row offset downwards
+    if not glyphs:
+        return None
+    c0 = min(c for _, c, _ in glyphs)
+    r0 = min(r for _, _, r in glyphs)
+    c1 = max(c + b.shape[1] for b, c, _ in glyphs)
+    r1 = max(r + b.shape[0] for b, _, r in glyphs)
+    free = np.ones((r1 - r0, c1 - c0), dtype=np.float32)  # 1 - coverage
+    for b, c, r in glyphs:
+        free[r - r0:r - r0 + b.shape[0], c - c0:c - c0 + b.shape[1]] *= 1.0 - b.astype(np.float32) / 255.0
+    cover = np.rint((1.0 - free) * 255.0).astype(np.uint8)
+    return cover, c0, r0
+
+
+_HEIGHTS: dict = {}
+
+
+def _font_heights(prop, dpi: float):
+    """(ascent, descent, line gap) in pixels of the font of ``prop``, as matplotlib's text layout computes
+    them from the font's OS/2 (else hhea) table; None when the font has neither."""
+    key = (tuple(prop.get_family()), prop.get_style(), prop.get_variant(), prop.get_weight(), prop.get_stretch(),
+           prop.get_size_in_points(), prop.get_file(), prop.get_math_fontfamily(), float(dpi))
+    if key not in _HEIGHTS:
+        font = get_font(fontManager._find_fonts_by_props(prop))
+        found = None
+        for table_name, gap_key, ascent_key, descent_key in (
+                ("OS/2", "sTypoLineGap", "sTypoAscender", "sTypoDescender"), ("hhea", "lineGap", "ascent", "descent")):
+            table = font.get_sfnt_table(table_name)
+            if table is None:
+                continue
+            scale = 1 / font.get_sfnt_table("head")["unitsPerEm"] * prop.get_size_in_points() * dpi / 72
+            found = (table[ascent_key] * scale, -table[descent_key] * scale, table[gap_key] * scale)
+            break
+        _HEIGHTS[key] = found
+    return _HEIGHTS[key]
+
+
+class TextCachingRenderer(RendererAgg):
+    """:class:`RendererAgg` whose plain text comes from a per-process cache of rasterised strings."""
+
+    def _get_font_height_metrics(self, prop):
+        # asked by matplotlib's text layout for every text it measures; the font tables read once per font
+        found = _font_heights(prop, self.dpi) if ENABLED else None
+        return found if found is not None else (None, None, None)
+
+    def draw_text(self, gc, x, y, s, prop, angle, ismath=False, mtext=None):
+        # docstring inherited
+        if ismath or not ENABLED or not gc.get_antialiased():
+            return super().draw_text(gc, x, y, s, prop, angle, ismath=ismath, mtext=mtext)
+        key = _key(s, prop, angle, self.dpi, mtext)
+        with _LOCK:
+            entry = _CACHE.get(key, _MISSING)
+            if entry is not _MISSING:
+                _CACHE.move_to_end(key)
+        if entry is _MISSING:
+            entry = _rasterise(self, s, prop, angle, mtext)
+            with _LOCK:
+                _CACHE[key] = entry
+                while len(_CACHE) > MAX_ENTRIES:
+                    _CACHE.popitem(last=False)
+        if entry is None:  # nothing visible (spaces)
+            return None
+        cover, c0, r0 = entry
+        # the origin on whole pixels: x to the right, y downwards from the top (as matplotlib passes y)
+        col = round(x) + c0
+        top = int(self.height) - round(self.height - y) + r0
+        self._renderer.draw_text_image(cover, col, top + cover.shape[0], 0, gc)
+        return None
+
+
+_POOL = threading.local()
+
+
+class TextCachingCanvas(FigureCanvasAgg):
+    """A :class:`FigureCanvasAgg` drawing with :class:`TextCachingRenderer` (PNG and the RGBA buffer).
+
+    Canvases of the same pixel size and resolution share one renderer per thread (a figure
+    is drawn on a cleared renderer in any case): matplotlib keeps the text metrics it
+    measured per renderer, so the figures of a report also share those. So read a canvas's
+    pixels right after drawing it (as :func:`sawbench.report.figures.write_png` does), not
+    after drawing another figure of the same size.
+    """
+
+    def get_renderer(self):
+        # docstring inherited
+        w, h = self.get_width_height(physical=True)
+        key = w, h, self.figure.dpi
+        if self._lastKey != key:
+            pool = getattr(_POOL, "renderers", None)
+            if pool is None:
+                pool = _POOL.renderers = OrderedDict()
+            renderer = pool.pop(key, None) or TextCachingRenderer(w, h, self.figure.dpi)
+            pool[key] = renderer
+            while len(pool) > MAX_RENDERERS:
+                pool.popitem(last=False)
+            self.renderer = renderer
+            self._lastKey = key
+        return self.renderer
+
+
+def clear() -> None:
+    """Forget every rasterised string and pooled renderer (e.g. after the fonts changed)."""
+    with _LOCK:
+        _CACHE.clear()
+    getattr(_POOL, "renderers", {}).clear()
+
+
+__all__ = ["ENABLED", "MAX_ENTRIES", "TextCachingCanvas", "TextCachingRenderer", "clear"]

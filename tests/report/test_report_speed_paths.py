@@ -1,0 +1,191 @@
+"""The report's faster paths give what the plain paths give.
+
+- text drawn from the rasterised-string cache looks like matplotlib's own text (same ink,
+  within half a pixel), is the same bytes whether the cache is cold or warm, and math text
+  is left to matplotlib;
+- PNG files hold exactly the drawn pixels (RGB when opaque, RGBA when not);
+- the metric tables and the comparison tables together are ``compute_metrics``;
+- each test's rows are prepared once, before the forks: no forked process prepares them;
+- campaign headers and campaign labels are what they were.
+"""
+from __future__ import annotations
+
+import io
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from PIL import Image
+
+from sawbench.report import build, figures, frame, text_cache
+from sawbench.report.build import campaign_headers, comparison_tables, compute_metrics, label_campaigns, metric_tables
+
+needs_fork = pytest.mark.skipif(not hasattr(os, "fork") or (os.cpu_count() or 1) < 2,
+                                reason="runs in this process without fork or with one CPU")
+needs_cache = pytest.mark.skipif(not text_cache.ENABLED, reason="this matplotlib draws all text itself")
+
+
+def _text_figure(labels=("5/5\n+2 not run", "duration (ms)", "0.25", "impulse (N·s)"), rotate=(0, 0, 0, 90)):
+    fig = plt.figure(figsize=(3.0, 2.0), dpi=100)
+    for k, (s, angle) in enumerate(zip(labels, rotate)):
+        fig.text(0.1 + 0.2 * k, 0.3 + 0.1 * k, s, fontsize=8, rotation=angle, color="black")
+    return fig
+
+
+def _pixels(fig, canvas_cls) -> np.ndarray:
+    canvas = canvas_cls(fig)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].astype(int).copy()
+
+
+def _ink(img: np.ndarray) -> np.ndarray:
+    return img.min(axis=2) < 128  # dark pixels: the glyphs' cores
+
+
+@needs_cache
+def test_cached_text_has_matplotlibs_ink_within_a_pixel():
+    fig = _text_figure()
+    stock, cached = _pixels(fig, FigureCanvasAgg), _pixels(fig, text_cache.TextCachingCanvas)
+    plt.close(fig)
+    a, b = _ink(stock), _ink(cached)
+    assert a.sum() > 300  # there is text to compare
+    # the same amount of ink (glyphs are rasterised by the same FreeType calls)...
+    assert abs(int(a.sum()) - int(b.sum())) <= 0.15 * a.sum()
+    # ...at the same place: every dark pixel of one has a dark pixel of the other within one pixel
+    grown = np.zeros_like(b)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            grown |= np.roll(np.roll(b, dy, axis=0), dx, axis=1)
+    assert (a & ~grown).sum() <= 0.02 * a.sum()
+    ys, xs = np.nonzero(a)
+    ys2, xs2 = np.nonzero(b)
+    assert abs(ys.min() - ys2.min()) <= 1 and abs(xs.max() - xs2.max()) <= 1
+
+
+@needs_cache
+def test_cached_text_is_the_same_bytes_cold_and_warm():
+    text_cache.clear()
+    fig = _text_figure()
+    cold = _pixels(fig, text_cache.TextCachingCanvas)
+    warm = _pixels(fig, text_cache.TextCachingCanvas)
+    text_cache.clear()
+    again = _pixels(fig, text_cache.TextCachingCanvas)
+    plt.close(fig)
+    assert np.array_equal(cold, warm) and np.array_equal(cold, again)
+    assert cold.min() < 100  # something was drawn
+
+
+def test_math_text_is_drawn_by_matplotlib():
+    fig = _text_figure(labels=("$x^2$", r"$\alpha$"), rotate=(0, 0))
+    assert np.array_equal(_pixels(fig, FigureCanvasAgg), _pixels(fig, text_cache.TextCachingCanvas))
+    plt.close(fig)
+
+
+@pytest.mark.parametrize("transparent", [False, True])
+def test_png_holds_the_drawn_pixels(tmp_path, transparent):
+    fig, ax = plt.subplots(figsize=(2.0, 1.5))
+    ax.plot([0, 1], [0, 1], color="#0072B2")
+    ax.set_title("velocity (m/s)")
+    if transparent:
+        fig.patch.set_alpha(0.0)
+        ax.patch.set_alpha(0.0)
+    figures.write_png(fig, tmp_path / "f.png", dpi=90)
+    canvas = text_cache.TextCachingCanvas(fig)
+    fig.dpi = 90
+    canvas.draw()
+    drawn = np.asarray(canvas.buffer_rgba())
+    plt.close(fig)
+    with Image.open(tmp_path / "f.png") as im:
+        assert im.mode == ("RGBA" if transparent else "RGB")
+        assert im.size == (drawn.shape[1], drawn.shape[0]) == (180, 135)
+        assert round(im.info["dpi"][0]) == 90
+        got = np.asarray(im)
+    assert np.array_equal(got, drawn if transparent else drawn[..., :3])
+
+
+def test_metric_and_comparison_tables_are_compute_metrics(golden):
+    whole = compute_metrics(golden)
+    parts = {**metric_tables(golden), **comparison_tables(golden)}
+    assert list(parts) == list(whole)
+    for name, table in whole.items():
+        pd.testing.assert_frame_equal(parts[name], table, obj=name)
+    with pytest.raises(ValueError, match="unknown continuous test"):
+        comparison_tables(golden, "ttest")
+
+
+@needs_fork
+def test_no_forked_process_prepares_the_records_again(golden, tmp_path, monkeypatch):
+    log = tmp_path / "prepared.txt"
+    real = frame._prepare
+
+    def logged(records, test):
+        with open(log, "a", encoding="utf-8") as f:  # appended by whichever process prepares
+            f.write(f"{os.getpid()} {test}\n")
+        return real(records, test)
+
+    monkeypatch.setattr(frame, "_prepare", logged)
+    build.build_report_from_records(golden, tmp_path / "rep", parallel=True)
+    lines = [line.split() for line in log.read_text(encoding="utf-8").splitlines()]
+    assert lines
+    assert {pid for pid, _ in lines} == {str(os.getpid())}
+    tests = [t for _, t in lines if t != "None"]
+    assert sorted(tests) == sorted(set(tests))  # and each test once
+    assert set(tests) >= {"push", "rotation", "velocity"}
+
+
+def test_labels_are_kept_without_a_copy_when_nothing_is_repeated(golden):
+    assert label_campaigns(golden) is golden
+    twice = pd.concat([golden, golden.assign(campaign_id="later")], ignore_index=True)
+    labelled = label_campaigns(twice)
+    assert labelled is not twice and twice["controller"].isin(["a", "b"]).all()  # the input is left alone
+    assert set(labelled["controller"]) == {"a [" + str(golden["campaign_id"].iloc[0]) + "]", "a [later]",
+                                           "b [" + str(golden["campaign_id"].iloc[0]) + "]", "b [later]"}
+
+
+def test_headers_give_the_first_and_last_record_times(golden):
+    times = pd.Series(["2025-03-01T10:00:00+00:00", "2025-03-02T09:30:00+01:00", "2025-02-28T23:00:00-02:00"])
+    df = golden.assign(recorded_at=[times[i % 3] for i in range(len(golden))])
+    df.loc[df.index[:2], "recorded_at"] = None
+    (head,) = campaign_headers(df)
+    # by hand, in UTC: 2025-03-01 10:00, 2025-03-02 08:30, 2025-03-01 01:00
+    assert head["first_recorded_at"] == "2025-03-01T01:00:00+00:00"
+    assert head["last_recorded_at"] == "2025-03-02T08:30:00+00:00"
+    (none,) = campaign_headers(golden.assign(recorded_at=None))
+    assert none["first_recorded_at"] is None and none["last_recorded_at"] is None
+
+
+def test_push_grid_in_layers_is_the_full_drawing_but_for_the_frames(golden, tmp_path):
+    push = compute_metrics(golden)["push"]
+    colours = figures.controller_colours(golden["controller"].unique())
+    grids = figures.PushGrids(push, colours)
+    series = figures._series(push)
+    for ctrl, src in series:  # the second grid comes from the saved shared layer
+        fig = grids.figure(ctrl, src)
+        figures.write_png(fig, tmp_path / f"{ctrl}.png", dpi=80)
+        with Image.open(tmp_path / f"{ctrl}.png") as im:
+            layered = np.asarray(im).astype(int)
+        fig.dpi = 80
+        canvas = text_cache.TextCachingCanvas(fig)
+        canvas.draw()  # one plain drawing of everything
+        full = np.asarray(canvas.buffer_rgba())[..., :3].astype(int)
+        differs = np.abs(layered - full).max(axis=2) > 0
+        # allowed: the axes frames, drawn a second time over the cells (within 2 px of each frame)
+        frames = np.zeros_like(differs)
+        height = differs.shape[0]
+        for ax in fig.axes:
+            x0, y0, x1, y1 = ax.get_window_extent().extents
+            top, bottom = int(height - y1), int(height - y0)
+            for cols, rows in ((slice(int(x0) - 2, int(x0) + 3), slice(top - 2, bottom + 3)),
+                               (slice(int(x1) - 2, int(x1) + 3), slice(top - 2, bottom + 3)),
+                               (slice(int(x0) - 2, int(x1) + 3), slice(top - 2, top + 3)),
+                               (slice(int(x0) - 2, int(x1) + 3), slice(bottom - 2, bottom + 3))):
+                frames[rows, cols] = True
+        assert not (differs & ~frames).any(), (ctrl, src)
+        assert layered.min() < 60  # labels and cells were drawn
+    plt.close(grids.fig)
