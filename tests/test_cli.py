@@ -23,8 +23,19 @@ def _main(argv, capsys):
     return code, out.out, out.err
 
 
-@pytest.mark.parametrize("command", ["plan", "validate", "schema", "record", "status", "history", "export",
-                                     "report", "simulate", "serve", "demo"])
+def _commands() -> list[str]:
+    """Every command of the CLI (from the app itself, so a new command is checked too), groups aside."""
+    import click
+    import typer.main
+    group = typer.main.get_command(app)
+    return sorted(name for name, cmd in group.commands.items() if not isinstance(cmd, click.Group))
+
+
+def test_the_command_list_is_complete():
+    assert {"plan", "validate", "record", "report", "simulate", "serve", "demo", "trace", "train"} <= set(_commands())
+
+
+@pytest.mark.parametrize("command", _commands())
 def test_every_command_has_help_with_an_example(command):
     result = runner.invoke(app, [command, "--help"])
     assert result.exit_code == 0, result.output

@@ -106,12 +106,35 @@ def _args(cmd: str, where: dict[str, Path]) -> list[str]:
     return [_fill(a, where) for a in shlex.split(cmd)]
 
 
+#: Runs ``argv[2:]`` as a child of a small process and writes the child's peak RSS (KiB) to
+#: the pipe ``argv[1]``; ends as the child ended (its exit code, or the same signal). Linux
+#: keeps a process's peak RSS across exec, and a process forked from the test runner starts
+#: with the runner's pages resident; a child forked by this small launcher starts small, so
+#: its peak is the command's own.
+_LAUNCHER = """import os, signal, sys
+fd = int(sys.argv[1])
+pid = os.fork()
+if pid == 0:
+    os.close(fd)
+    os.execv(sys.argv[2], sys.argv[2:])
+_, status, usage = os.wait4(pid, 0)
+os.write(fd, str(usage.ru_maxrss).encode())
+if os.WIFSIGNALED(status):
+    signal.signal(os.WTERMSIG(status), signal.SIG_DFL)
+    os.kill(os.getpid(), os.WTERMSIG(status))
+sys.exit(os.waitstatus_to_exitcode(status))
+"""
+
+
 def _run(args: list[str], timeout: float) -> tuple[int | None, str, float, float]:
     """Run ``sawbench args``; (exit code or None on timeout, output, seconds, peak RSS in MiB)."""
     env = dict(os.environ, COLUMNS="120", NO_COLOR="1", MPLBACKEND="Agg")
     start = time.perf_counter()
-    proc = subprocess.Popen(sawbench_command() + args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            stdin=subprocess.DEVNULL, env=env, start_new_session=True)
+    rss_read, rss_write = os.pipe()
+    command = [sys.executable, "-S", "-c", _LAUNCHER, str(rss_write), *sawbench_command(), *args]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL, env=env, start_new_session=True, pass_fds=(rss_write,))
+    os.close(rss_write)
     timed_out = threading.Event()
 
     def _kill():
@@ -128,14 +151,17 @@ def _run(args: list[str], timeout: float) -> tuple[int | None, str, float, float
         for chunk in iter(lambda: proc.stdout.read(65536), b""):
             if sum(map(len, chunks)) < 1_000_000:
                 chunks.append(chunk)
-        _, status, usage = os.wait4(proc.pid, 0)
+        _, status, _ = os.wait4(proc.pid, 0)
+        peak_kib = os.read(rss_read, 64)
     finally:
         timer.cancel()
         proc.stdout.close()
+        os.close(rss_read)
     proc.returncode = os.waitstatus_to_exitcode(status)
     seconds = time.perf_counter() - start
     output = b"".join(chunks).decode("utf-8", "replace")
-    return (None if timed_out.is_set() else proc.returncode), output, seconds, usage.ru_maxrss / 1024
+    rss_mib = int(peak_kib) / 1024 if peak_kib else float("nan")
+    return (None if timed_out.is_set() else proc.returncode), output, seconds, rss_mib
 
 
 def run_case(case: dict, base: Path, scratch: Path, timeout: float = TIMEOUT_S) -> Outcome:
