@@ -35,7 +35,11 @@ def register(app: typer.Typer) -> None:
                     continue
                 p = load_protocol(f)
                 n = check_trial_count([p], 1, max_trials)
-                typer.echo(f"{f}: ok ({p.test} protocol {p.name!r}, {n:,} trials per controller)")
+                searched = getattr(p, "search", None) is not None
+                sim = f"; in simulation the search: at most {check_trial_count([p], 1, max_trials, simulation=True):,}" \
+                    if searched else ""
+                typer.echo(f"{f}: ok ({p.test} protocol {p.name!r}, {n:,} trials per controller"
+                           f"{' on hardware (the grid)' if searched else ''}{sim})")
             except SawbenchError as exc:
                 failures.append(f"{f}: {exc}" if not str(exc).startswith(str(f)) else str(exc))
         if failures:

@@ -125,7 +125,7 @@ class PushSearch(Strict):
 
     method: Literal["quest_plus"] = Field("quest_plus", description="How the next push is chosen: QUEST+ (Watson 2017), minimum expected posterior entropy.")
     budget: int = Field(ge=2, le=1000, strict=True, description="Most trials per direction x duration.")
-    min_trials: int = Field(4, ge=1, le=1000, strict=True, description="Fewest trials per direction x duration before the width rule may stop the search.")
+    min_trials: int = Field(4, ge=1, le=1000, strict=True, description="Fewest trials per direction x duration before the width rule may stop the search (default: 4, or the budget if smaller).")
     stop_width_ns: float = Field(gt=0, le=1000, description="Stop when the 95 % credible interval of J50 is narrower than this (N·s).")
     lapse: float = Field(0.02, ge=0, le=0.2, description="Fixed lapse rate: success probability runs from 1 - lapse (weak pushes) to lapse (strong pushes).")
     force_step_n: float = Field(2.0, gt=0, le=100, description="Spacing of the forces the search may choose from (N).")
@@ -140,6 +140,14 @@ class PushSearch(Strict):
             if not 0 < p < 1:
                 raise ValueError(f"target {p}: a success probability strictly between 0 and 1 (e.g. 0.5, 0.9)")
         return v
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_min_trials(cls, data):
+        # 4, or the budget when that is smaller (a budget of 2 or 3 needs no min_trials of its own)
+        if isinstance(data, dict) and data.get("min_trials") is None and isinstance(data.get("budget"), int):
+            data = {**data, "min_trials": min(4, data["budget"])}
+        return data
 
     @model_validator(mode="after")
     def _min_within_budget(self):

@@ -11,7 +11,9 @@ replays the recorded history (force, success) in step order through
 extra is stored) and gives its posterior J50, J90 and 95 % credible intervals in the
 ``impulse_tolerance`` row of that direction and duration, with ``method``
 :data:`SEARCH_METHOD` and ``search_stopped`` (why the search ended: ``converged``,
-``budget``, or null while it is unfinished).
+``budget``, ``aborted`` (a slot was aborted or invalid), or null while it is unfinished).
+A condition searched by several campaigns pooled into one report keeps its logistic row:
+their histories are separate searches.
 
 The replay needs the protocol's ``search:`` section, which the report takes from the
 campaigns (:func:`search_protocols`, keyed by protocol hash as the records are). Rows pooled
@@ -24,7 +26,7 @@ from typing import Mapping
 
 import pandas as pd
 
-from sawbench.report.frame import RUN
+from sawbench.report.frame import PENDING, RUN
 
 #: ``method`` of an ``impulse_tolerance`` row found by adaptive search.
 SEARCH_METHOD = ("adaptive search (QUEST+, Watson 2017): posterior median J50/J90 of a logistic boundary "
@@ -48,8 +50,12 @@ def search_histories(push: pd.DataFrame) -> dict[tuple, dict]:
     """Per (controller, source, direction, duration_ms): the run search slots' history.
 
     ``push``: prepared push rows (:func:`sawbench.report.frame.prepare`). Returns
-    ``{key: {"history": [(force_n, success), ...], "hashes": [...], "slots": n}}``, the
-    history in (campaign, step) order; ``slots`` counts every planned slot.
+    ``{key: {"history": [(force_n, success), ...], "hashes": [...], "slots": n, "pending": n,
+    "uninformative": n, "searches": n}}``, the history in step order; ``slots`` counts every
+    planned slot, ``pending`` those without a record, ``uninformative`` the aborted or invalid
+    ones, ``searches`` the campaigns that searched the condition (reports pooled over
+    campaigns may hold several; their histories are separate searches and are not replayed
+    as one).
     """
     slots = push[push["search_step"].notna()]
     if slots.empty:
@@ -60,7 +66,9 @@ def search_histories(push: pd.DataFrame) -> dict[tuple, dict]:
         run = g[(g["status"] == RUN) & g["fell"].notna() & g["force_n"].notna()]
         out[key] = {"history": [(float(f), not bool(fell)) for f, fell in zip(run["force_n"], run["fell"])],
                     "hashes": list(dict.fromkeys(g["protocol_hash"].dropna().astype(str))),
-                    "slots": len(g)}
+                    "slots": len(g), "pending": int((g["status"] == PENDING).sum()),
+                    "uninformative": int(g["status"].isin(("aborted", "invalid")).sum()),
+                    "searches": int(g["campaign_id"].nunique())}
     return out
 
 
@@ -72,9 +80,18 @@ def search_estimate(protocol, duration_ms: float, history: list[tuple[float, boo
     return design.estimate()
 
 
-def search_row(estimate, slots: int) -> dict:
-    """The ``impulse_tolerance`` fields a search's estimate sets (see :data:`SEARCH_METHOD`)."""
+def search_row(estimate, slots: int, pending: int = 0, uninformative: int = 0) -> dict:
+    """The ``impulse_tolerance`` fields a search's estimate sets (see :data:`SEARCH_METHOD`).
+
+    A search with every slot recorded is over even if its design did not stop: it ``aborted``
+    when a slot was aborted or invalid (the run ends a search there), else its ``budget`` ran out.
+    """
     notes = [f"{estimate.trials} of {slots} search slots run"]
+    stopped = estimate.stopped
+    if stopped is None and pending == 0:
+        stopped = "aborted" if uninformative else "budget"
+    if uninformative:
+        notes.append(f"{uninformative} slot(s) aborted or invalid")
     if estimate.at_range_end:
         notes.append(f"the J50 interval reaches the {estimate.at_range_end} end of the search range "
                      f"({estimate.force_range_n[0]:g} to {estimate.force_range_n[1]:g} N): the boundary may lie "
@@ -83,7 +100,7 @@ def search_row(estimate, slots: int) -> dict:
                 impulse_ns_90=estimate.j90_ns, ci90_low=estimate.ci90_low_ns, ci90_high=estimate.ci90_high_ns,
                 status="ok", intercept=math.nan, slope_per_ns=math.nan, extrapolated_50=False,
                 extrapolated_90=False, bracket_low_ns=math.nan, bracket_high_ns=math.nan,
-                method=SEARCH_METHOD, search_stopped=estimate.stopped, note="; ".join(notes))
+                method=SEARCH_METHOD, search_stopped=stopped, note="; ".join(notes))
 
 
 def apply_search_estimates(table: pd.DataFrame, push: pd.DataFrame, protocols: Mapping[str, object]) -> pd.DataFrame:
@@ -96,14 +113,18 @@ def apply_search_estimates(table: pd.DataFrame, push: pd.DataFrame, protocols: M
     table = table.copy()
     for key, h in histories.items():
         protocol = next((protocols[k] for k in h["hashes"] if k in protocols), None)
-        if protocol is None or not h["history"]:
-            continue
+        if protocol is None or not h["history"] or h["searches"] > 1 or len(h["hashes"]) > 1:
+            continue  # several searches pooled: their records keep the logistic fit of the row
         c, src, d, dur = key
         sel = ((table["controller"] == c) & (table["source"] == src) & (table["direction"] == d)
                & (table["duration_ms"] == dur))
         if not sel.any():
             continue
-        fields = search_row(search_estimate(protocol, dur, h["history"]), h["slots"])
+        try:
+            estimate = search_estimate(protocol, dur, h["history"])
+        except ValueError:  # a recorded force outside the protocol's search range: keep the logistic row
+            continue
+        fields = search_row(estimate, h["slots"], h["pending"], h["uninformative"])
         for col, v in fields.items():
             if isinstance(v, str) or v is None:
                 table[col] = table[col].astype(object)

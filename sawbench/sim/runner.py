@@ -77,7 +77,7 @@ class SimulationSummary(BaseModel):
     done: int
     fell: int
     not_run: int
-    #: of ``not_run``: slots of adaptive searches that stopped before their budget (converged)
+    #: of ``not_run``: slots of adaptive searches that stopped before their budget (converged or aborted)
     search_not_run: int = 0
     aborted: int
     errors: list[str] = []

@@ -9,8 +9,9 @@ and :class:`SearchChain` runs it:
   force and the slot runs as a copy of the planned trial with that force
   (``dataclasses.replace``); the record then carries the force applied
   (``measured_force_n``) and ``sim.search = {step, force_n, method}``;
-- after each stored result the design is updated with it (success = done and did not fall;
-  an aborted or invalid trial uses its slot and tells the design nothing);
+- after each stored result the design is updated with it (success = done and did not fall);
+  an aborted or invalid trial tells the design nothing, so it would choose the same force
+  again: it ends the search (``aborted``);
 - once the design stops (``converged``: the J50 interval is narrow enough; ``budget``), the
   slots left are recorded ``not_run`` with a note saying why, through the same records API;
 - a resumed run rebuilds the design with :meth:`SearchDesign.replay` from the recorded slots
@@ -67,7 +68,8 @@ def design_for(protocol, duration_ms: float, history: list[tuple[float, bool]]):
 def stop_note(stopped: str | None, used: int, budget: int) -> str:
     """The note of a slot the search leaves unrun."""
     why = {"converged": "the J50 interval is narrower than the protocol's stop_width_ns",
-           "budget": "the trial budget is spent"}.get(str(stopped), str(stopped))
+           "budget": "the trial budget is spent",
+           "aborted": "a slot was aborted or invalid, and the design would push again at the same force"}.get(str(stopped), str(stopped))
     return f"search stopped after {used} of {budget} slots ({stopped}: {why}); not needed"
 
 
@@ -86,11 +88,14 @@ class SearchChain:
         self.design = design_for(protocol, self.duration_ms, search_history(self.slots, records))
         self.waiting = [t for t in self.slots if t.trial_id not in records]
         self.used = len(self.slots) - len(self.waiting)
+        # an aborted or invalid slot ends the search: the design would push again at the same force
+        self._halted = "aborted" if any(
+            getattr(records.get(t.trial_id), "status", None) in _UNINFORMATIVE for t in self.slots) else None
 
     @property
     def stopped(self) -> str | None:
-        """Why the design stopped (``converged``, ``budget``), or None while it goes on."""
-        return self.design.stopped
+        """Why the search stopped (``converged``, ``budget``, ``aborted``), or None while it goes on."""
+        return self._halted or self.design.stopped
 
     def next_trial(self, pending: set[str]) -> Trial | None:
         """The next slot to run, with the force the design chooses; None when the search is over.
@@ -99,7 +104,7 @@ class SearchChain:
         """
         while self.waiting and self.waiting[0].trial_id not in pending:
             self.waiting.pop(0)
-        if not self.waiting or self.design.stopped:
+        if not self.waiting or self.stopped:
             return None
         force = self.design.next_force()
         if force is None:
@@ -114,13 +119,16 @@ class SearchChain:
 
     def learn(self, trial: Trial, record: Any) -> None:
         """Update the design with the stored record of ``trial`` (nothing for an aborted or invalid one)."""
-        if record.status in _UNINFORMATIVE or getattr(record, "fell", None) is None:
+        if record.status in _UNINFORMATIVE:
+            self._halted = "aborted"
+            return
+        if getattr(record, "fell", None) is None:
             return
         self.design.update(float(trial.force_n), not record.fell)
 
     def leftover(self, pending: set[str]) -> list[Trial]:
         """The slots left unrun once the design stopped (empty while it goes on)."""
-        if not self.design.stopped:
+        if not self.stopped:
             return []
         left = [t for t in self.waiting if t.trial_id in pending]
         self.waiting = []
@@ -128,4 +136,4 @@ class SearchChain:
 
     def leftover_note(self) -> str:
         """The note the leftover slots are recorded ``not_run`` with."""
-        return stop_note(self.design.stopped, self.used, len(self.slots))
+        return stop_note(self.stopped, self.used, len(self.slots))

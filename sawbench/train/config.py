@@ -16,6 +16,16 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError as PydanticEr
 from ..errors import ValidationError
 
 
+#: The ``sawbench train`` option of each field (errors name both).
+OPTIONS = {"steps": "--steps", "seed": "--seed", "n_envs": "--envs", "n_steps": "--rollout-steps",
+           "batch_size": "--batch-size", "n_epochs": "--epochs", "checkpoint_every": "--checkpoint-every"}
+
+
+def _name(field: str) -> str:
+    """``field`` with its command-line option, e.g. ``n_steps (--rollout-steps)``."""
+    return f"{field} ({OPTIONS[field]})" if field in OPTIONS else field
+
+
 class TrainConfig(BaseModel):
     """Everything that decides a training run besides the robot, the recipe and the reward."""
 
@@ -47,8 +57,9 @@ class TrainConfig(BaseModel):
     @model_validator(mode="after")
     def _batch(self):
         if self.batch_size > self.rollout_steps:
-            raise ValueError(f"batch_size {self.batch_size} is larger than a rollout "
-                             f"(n_steps {self.n_steps} x n_envs {self.n_envs} = {self.rollout_steps})")
+            raise ValueError(f"{_name('batch_size')} {self.batch_size} is larger than a rollout "
+                             f"({_name('n_steps')} {self.n_steps} x {_name('n_envs')} {self.n_envs} = "
+                             f"{self.rollout_steps})")
         return self
 
     @property
@@ -71,7 +82,7 @@ class TrainConfig(BaseModel):
         try:
             return cls(**{k: v for k, v in values.items() if v is not None})
         except PydanticError as exc:
-            problems = [f"{'.'.join(str(p) for p in e['loc']) or 'config'}: {e['msg']}" for e in exc.errors()]
+            problems = [f"{_name('.'.join(str(p) for p in e['loc'])) or 'options'}: {e['msg']}" for e in exc.errors()]
             raise ValidationError("training options", problems) from None
 
     def policy_kwargs(self) -> dict:

@@ -65,7 +65,7 @@ def test_bad_options_exit_2_naming_the_option(tmp_path, capsys):
         main(["train", "default-biped", "--steps", "100", "--out", str(tmp_path / "o"), "--envs", "2",
               "--rollout-steps", "16", "--batch-size", "64"])
     assert exit_.value.code == 2
-    assert "batch_size 64" in capsys.readouterr().err
+    assert "--batch-size) 64" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
 

@@ -16,13 +16,16 @@ def test_the_network_is_the_papers_two_layer_64_unit_lstm():
 def test_a_minibatch_larger_than_a_rollout_is_refused_naming_both():
     with pytest.raises(ValidationError) as err:
         TrainConfig.build(steps=100, n_envs=2, n_steps=64, batch_size=256)
-    assert "batch_size 256" in str(err.value) and "2 = 128" in str(err.value)
+    assert "batch_size (--batch-size) 256" in str(err.value) and "(--envs) 2 = 128" in str(err.value)
 
 
 def test_bad_values_name_the_option():
     with pytest.raises(ValidationError) as err:
         TrainConfig.build(steps=0, n_envs=4)
-    assert "steps" in str(err.value)
+    assert "steps (--steps): Input should be greater than or equal to 1" in str(err.value)
+    with pytest.raises(ValidationError) as err:
+        TrainConfig.build(steps=10, n_steps=1)
+    assert "n_steps (--rollout-steps)" in str(err.value)
 
 
 def test_none_means_the_default():
