@@ -7,20 +7,14 @@ import re
 import pytest
 from typer.testing import CliRunner
 
+from cli_run import run_cli
 from paths import PROTOCOLS
-from sawbench.cli.main import app, main
+from sawbench.cli.main import app
 
 runner = CliRunner()
 
 
-def _main(argv, capsys):
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as exc:
-        code = exc.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
+_main = run_cli
 
 
 def _commands() -> list[str]:

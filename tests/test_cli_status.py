@@ -8,7 +8,7 @@ from datetime import datetime, timedelta
 
 import pytest
 
-from sawbench.cli.main import main
+from cli_run import run_cli
 from sawbench.campaign import plan_campaign
 
 PUSH = """\
@@ -25,14 +25,7 @@ VELOCITY = "test: velocity\nname: velocity\ntrials: 2\n"
 FIRST = "push-baseline-+x-79N-200ms-r1"
 
 
-def _main(argv, capsys):
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as exc:
-        code = exc.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
+_main = run_cli
 
 
 @pytest.fixture

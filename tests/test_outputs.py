@@ -7,7 +7,7 @@ import sqlite3
 import pytest
 
 from sawbench.campaign import plan_campaign
-from sawbench.cli.main import main
+from cli_run import run_cli
 from sawbench.errors import CampaignError
 from sawbench.records import record_trial
 
@@ -15,12 +15,8 @@ from sawbench.records import record_trial
 
 def run(argv, capsys) -> tuple[int, str]:
     """The command line as a user runs it: exit code and stderr."""
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as exc:
-        code = exc.code
-    return code, capsys.readouterr().err
+    code, _, err = run_cli(argv, capsys)
+    return code, err
 
 
 def _count(folder) -> int:

@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from sawbench.cli.main import app, main
+from sawbench.cli.main import app
 from sawbench.records import Store
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # toy_robots
 import toy_robots as toys  # noqa: E402
+from cli_run import run_cli  # noqa: E402
 
 GLIDE = "toy_robots:GliderController"
 WALK = ("test: velocity\nvelocity_x_m_s: 0.6\nduration_s: 2\ntrials: 1\nsettle_s: 0.5\nsettle_after_s: 1.0\n"
@@ -28,12 +29,8 @@ def invoke(*args):
 
 def run_main(capsys, *args) -> tuple[int, str]:
     """Exit code and stderr of the command line as ``sawbench`` runs it (errors translated)."""
-    try:
-        main([str(a) for a in args])
-        code = 0
-    except SystemExit as exc:
-        code = exc.code
-    return code, capsys.readouterr().err
+    code, _, err = run_cli(args, capsys)
+    return code, err
 
 
 @pytest.fixture(scope="module")
