@@ -30,7 +30,7 @@ def trials_to_skip(schedule: Iterable[Trial], fell_by_trial: Mapping[str, bool],
     # pending (entered out of order) was meant to be run before the failure happened.
     failed = {}  # (controller, condition) -> first failed trial id (schedule order)
     for r in sorted(rows, key=lambda r: r.order):
-        if r.stop_rule != "search" and fell_by_trial.get(r.trial_id) is True:
+        if not r.is_search_slot and fell_by_trial.get(r.trial_id) is True:
             failed.setdefault((r.controller, r.condition_id), r)
     skip: dict[str, str] = {}
     for r in rows:

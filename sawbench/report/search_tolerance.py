@@ -73,11 +73,10 @@ def search_histories(push: pd.DataFrame) -> dict[tuple, dict]:
 
 
 def search_estimate(protocol, duration_ms: float, history: list[tuple[float, bool]]):
-    """The search's estimate after ``history`` (a :class:`sawbench.search.SearchEstimate`)."""
-    from sawbench.search import SearchDesign, search_force_range
-    design = SearchDesign.replay(protocol.search, float(duration_ms), search_force_range(protocol, float(duration_ms)),
-                                 history)
-    return design.estimate()
+    """The search's estimate after ``history`` (a :class:`sawbench.search.SearchEstimate`): the
+    design the run used (:meth:`sawbench.search.SearchDesign.for_protocol`), replayed."""
+    from sawbench.search import SearchDesign
+    return SearchDesign.for_protocol(protocol, duration_ms, history).estimate()
 
 
 def search_row(estimate, slots: int, pending: int = 0, uninformative: int = 0) -> dict:

@@ -206,3 +206,11 @@ class SearchDesign:
         for force, success in history:
             design.update(force, success)
         return design
+
+    @classmethod
+    def for_protocol(cls, protocol: PushProtocol, duration_ms: float,
+                     history: Sequence[tuple[float, bool]] = ()) -> "SearchDesign":
+        """The design of ``protocol``'s search for one duration (its force range and safety limit),
+        replayed through ``history``: what a run resumes from and what the report estimates with."""
+        duration_ms = float(duration_ms)
+        return cls.replay(protocol.search, duration_ms, search_force_range(protocol, duration_ms), history)

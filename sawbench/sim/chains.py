@@ -20,7 +20,7 @@ def chain_key(trial: Trial) -> tuple:
             return ("push", trial.controller, trial.condition_id)
         if trial.stop_rule == "escalation":
             return ("push", trial.controller, trial.direction, trial.duration_ms)
-        if trial.stop_rule == "search":
+        if trial.is_search_slot:
             return ("search", trial.protocol, trial.controller, trial.direction, trial.duration_ms)
     return ("trial", trial.trial_id)
 

@@ -29,7 +29,7 @@ import dataclasses
 import time
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import TYPE_CHECKING, Callable, Mapping
 
 from pydantic import BaseModel, ConfigDict
 
@@ -55,6 +55,9 @@ from .worker import (  # noqa: F401 (importable from here as before)
     execute_trial,
     run_task,
 )
+
+if TYPE_CHECKING:
+    from ..records import Entry, WriteResult
 
 #: ``progress(finished, total)``: called once before the first trial (0, total) and after
 #: every trial that finished or that the stop rule skipped.
@@ -108,7 +111,6 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
     """
     from ..campaign import load_campaign
     from ..records import Entry, Store, write_entries
-    from ..records.api import WriteResult  # noqa: F401 (the annotation of write)
     from .executors import make_executor
 
     started = time.perf_counter()
@@ -142,7 +144,7 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
         summary["trials_already_recorded"] = sum(1 for t in rows if t.trial_id in recorded)
         # every slot of each search (recorded ones included): a resumed search replays them
         search_slots = {chain_key(c[0]): c for c in build_chains(
-            [t for t in campaign.schedule if t.controller in specs and t.stop_rule == "search"])}
+            [t for t in campaign.schedule if t.controller in specs and t.is_search_slot])}
         chains = [[t for t in chain if t.trial_id not in recorded] for chain in build_chains(rows)]
         chains = [c for c in chains if c]
         todo = sum(len(c) for c in chains)

@@ -33,15 +33,7 @@ _UNINFORMATIVE = ("aborted", "invalid")
 
 def is_search_chain(chain: list[Trial]) -> bool:
     """True when the chain is the slots of one adaptive push search."""
-    return bool(chain) and chain[0].test == "push" and chain[0].stop_rule == "search"
-
-
-def recorded_force(record: Any) -> float | None:
-    """The force a recorded search slot was run with: ``measured_force_n``, else ``sim.search.force_n``."""
-    force = getattr(record, "measured_force_n", None)
-    if force is None:
-        force = ((getattr(record, "sim", None) or {}).get("search") or {}).get("force_n")
-    return None if force is None else float(force)
+    return bool(chain) and chain[0].is_search_slot
 
 
 def search_history(slots: Iterable[Trial], records: Mapping[str, Any]) -> list[tuple[float, bool]]:
@@ -52,17 +44,10 @@ def search_history(slots: Iterable[Trial], records: Mapping[str, Any]) -> list[t
         rec = records.get(t.trial_id)
         if rec is None or rec.status != "done" or getattr(rec, "fell", None) is None:
             continue
-        force = recorded_force(rec)
+        force = getattr(rec, "measured_force_n", None)  # the force applied, as the report reads it
         if force is not None:
-            out.append((force, not rec.fell))
+            out.append((float(force), not rec.fell))
     return out
-
-
-def design_for(protocol, duration_ms: float, history: list[tuple[float, bool]]):
-    """The search design of ``protocol`` for one duration, replayed through ``history``."""
-    from ..search import SearchDesign, search_force_range
-    return SearchDesign.replay(protocol.search, float(duration_ms), search_force_range(protocol, float(duration_ms)),
-                               history)
 
 
 def stop_note(stopped: str | None, used: int, budget: int) -> str:
@@ -85,7 +70,8 @@ class SearchChain:
         self.protocol = protocol
         self.method = str(protocol.search.method)
         self.duration_ms = float(self.slots[0].duration_ms)
-        self.design = design_for(protocol, self.duration_ms, search_history(self.slots, records))
+        from ..search import SearchDesign
+        self.design = SearchDesign.for_protocol(protocol, self.duration_ms, search_history(self.slots, records))
         self.waiting = [t for t in self.slots if t.trial_id not in records]
         self.used = len(self.slots) - len(self.waiting)
         # an aborted or invalid slot ends the search: the design would push again at the same force

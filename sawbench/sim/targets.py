@@ -118,7 +118,7 @@ def campaign_for(targets: list[str | Path], out_dir: str | Path | None, robot: s
         wanted = sorted(protocol_hash(load_protocol(p)) for p in paths)
         if sorted(existing.protocol_hashes.values()) == wanted and set(labels) <= set(existing.controllers):
             searched = any(getattr(load_protocol(p), "search", None) is not None for p in paths)
-            if searched and not any(t.stop_rule == "search" for t in existing.schedule):
+            if searched and not any(t.is_search_slot for t in existing.schedule):
                 raise CampaignError(f"{out} was planned for hardware (the grid of the push protocol, not its "
                                     "search); choose another --out to simulate the search, or give the folder "
                                     "itself to simulate its grid")
