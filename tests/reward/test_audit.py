@@ -11,6 +11,7 @@ import pytest
 from sawbench.errors import ValidationError
 from sawbench.reward import RewardTargets, paper_reward_spec
 from sawbench.reward.audit import MISSING_INPUTS, NO_TORQUE_LIMITS, audit_rows, audit_trace, control_rows
+from sim_campaigns import SIM, simulate_biped
 
 DT = 0.02
 N = 100
@@ -171,7 +172,6 @@ def test_bad_traces_are_refused_clearly():
 
 # -- a real simulated trial of the default biped, end to end --------------------------------
 
-SIM = "sim: {init_qpos_noise: 0.002, friction_range: [0.9, 1.1], mass_scale_range: [0.97, 1.03]}\n"
 PROTOCOLS = {
     "velocity.yaml": "test: velocity\nvelocity_x_m_s: 0.5\nduration_s: 1\ntrials: 1\nsettle_s: 0.5\n"
                      "settle_after_s: 0.5\n" + SIM,
@@ -183,15 +183,8 @@ PROTOCOLS = {
 @pytest.fixture(scope="module")
 def biped(tmp_path_factory):
     """A default-biped campaign of one short walk and one push, simulated."""
-    from sawbench.campaign import plan_campaign
-    from sawbench.sim import runner
-
-    root = tmp_path_factory.mktemp("audit")
-    for name, text in PROTOCOLS.items():
-        (root / name).write_text(text)
-    camp = plan_campaign([root / n for n in PROTOCOLS], ["default"], root / "camp", seed=3, robot="default-biped")
-    runner.simulate_campaign(camp.path, progress=False)
-    return camp.path
+    path, _ = simulate_biped(tmp_path_factory.mktemp("audit"), PROTOCOLS, seed=3)
+    return path
 
 
 def test_audit_of_a_simulated_campaign(biped):

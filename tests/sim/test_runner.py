@@ -190,11 +190,7 @@ def test_velocity_and_energy_share_the_walk(tmp_path):
 
 
 def test_blowup_is_recorded_as_aborted(tmp_path):
-    profile = toys.write_glider(tmp_path / "glider")
-    (tmp_path / "r.yaml").write_text("test: rotation\ndurations_s: [1]\ntrials: 1\nsettle_s: 1\n")
-    c = plan_campaign([tmp_path / "r.yaml"], ["boom"], tmp_path / "camp")
-    s = runner.simulate_campaign(c.path, robot=str(profile), controller="toy_robots:ExplodingController",
-                                 progress=False)
+    c, s = toys.simulate_exploding_glider(tmp_path)
     assert s.aborted == 1 and s.done == 0
     with Store.open(c.path) as st:
         (rec,) = st.current().values()

@@ -18,7 +18,7 @@ from sawbench.sim.trace import read_trace, trace_path, write_trace_bytes
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # toy_robots, also for worker processes
 import toy_robots as toys  # noqa: E402
 
-SIM = "sim: {init_qpos_noise: 0.002, friction_range: [0.9, 1.1], mass_scale_range: [0.97, 1.03]}\n"
+from sim_campaigns import SIM, simulate_biped  # noqa: E402
 PROTOCOLS = {
     "velocity.yaml": "test: velocity\nvelocity_x_m_s: 1.0\nduration_s: 2\ntrials: 1\nsettle_s: 0.5\n"
                      "settle_after_s: 1.0\n" + SIM,
@@ -35,14 +35,10 @@ PROTOCOLS = {
 @pytest.fixture(scope="module")
 def biped(tmp_path_factory):
     """A small default-biped campaign (velocity+energy walk, two pushes, a rotation), simulated."""
-    root = tmp_path_factory.mktemp("traces")
-    for name, text in PROTOCOLS.items():
-        (root / name).write_text(text)
-    camp = plan_campaign([root / n for n in PROTOCOLS], ["default"], root / "camp", seed=5, robot="default-biped")
-    summary = runner.simulate_campaign(camp.path, progress=False)
-    with Store.open(camp.path) as st:
+    path, summary = simulate_biped(tmp_path_factory.mktemp("traces"), PROTOCOLS, seed=5)
+    with Store.open(path) as st:
         records = st.current()
-    return camp.path, summary, records
+    return path, summary, records
 
 
 def test_every_simulated_trial_has_its_trace(biped):
@@ -152,11 +148,7 @@ def test_no_traces_writes_none_and_the_same_records(biped, tmp_path):
 
 
 def test_aborted_trial_keeps_its_trace(tmp_path):
-    profile = toys.write_glider(tmp_path / "glider")
-    (tmp_path / "r.yaml").write_text("test: rotation\ndurations_s: [1]\ntrials: 1\nsettle_s: 1\n")
-    c = plan_campaign([tmp_path / "r.yaml"], ["boom"], tmp_path / "camp")
-    s = runner.simulate_campaign(c.path, robot=str(profile), controller="toy_robots:ExplodingController",
-                                 progress=False)
+    c, s = toys.simulate_exploding_glider(tmp_path)
     assert s.aborted == 1
     with Store.open(c.path) as st:
         (rec,) = st.current().values()

@@ -287,3 +287,17 @@ class ExplodingController(GliderController):
         if obs.time_s > 0.5:
             return np.full(3, np.nan)
         return super().act(obs, command)
+
+
+def simulate_exploding_glider(folder: Path):
+    """One rotation trial of the glider under :class:`ExplodingController`, simulated in
+    ``folder``: (campaign, simulation summary). The trial aborts on a numerical blow-up."""
+    from sawbench.campaign import plan_campaign
+    from sawbench.sim import runner
+
+    profile = write_glider(folder / "glider")
+    (folder / "r.yaml").write_text("test: rotation\ndurations_s: [1]\ntrials: 1\nsettle_s: 1\n")
+    c = plan_campaign([folder / "r.yaml"], ["boom"], folder / "camp")
+    s = runner.simulate_campaign(c.path, robot=str(profile), controller="toy_robots:ExplodingController",
+                                 progress=False)
+    return c, s
