@@ -12,12 +12,14 @@ or from a daemon process (which may not have children).
 """
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import pickle
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 #: Longest wait (s) for the child before it is stopped and the work is done here instead.
@@ -86,6 +88,23 @@ def _child(conn, fn: Callable[[], Any]) -> None:
         conn.close()
 
 
+@contextmanager
+def collector_paused() -> Iterator[None]:
+    """Within the block the cyclic garbage collector does not run (as it was, after).
+
+    A report makes many objects and few reference cycles (the figures' are freed when the
+    collector runs again): the collections its allocations trigger would walk the records'
+    objects over and over, about a tenth of a report's CPU time for 100 000 records.
+    """
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
 def start(fn: Callable[[], Any], enabled: bool = True) -> Background:
     """Start ``fn()`` in a forked child when ``enabled`` and it can help; else defer it.
 
@@ -110,4 +129,4 @@ def start(fn: Callable[[], Any], enabled: bool = True) -> Background:
     return Background(fn, proc, recv)
 
 
-__all__ = ["Background", "TIMEOUT_S", "start"]
+__all__ = ["Background", "TIMEOUT_S", "collector_paused", "start"]

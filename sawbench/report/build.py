@@ -142,7 +142,10 @@ def campaign_headers(records: pd.DataFrame, campaigns: dict | None = None) -> li
     """One header per campaign: protocols and hashes, controllers, sources, dates, counts."""
     campaigns = campaigns or {}
     heads = []
-    for cid, df in records.groupby("campaign_id", sort=True):
+    # the columns read here only: splitting every column of 100 000 rows by campaign is the slow part
+    cols = [c for c in ("campaign_id", "protocol", "protocol_hash", "recorded_at", "robot", "controller", "status",
+                        "source") if c in records]
+    for cid, df in records[cols].groupby("campaign_id", sort=True):
         meta = campaigns.get(cid)
         protos = {}
         if "protocol" in df:
@@ -180,14 +183,15 @@ def load_campaign_records(campaign_dirs: list[Path], robot_mass_kg: float | None
     from sawbench.records import load_records
 
     frames, metas = [], {}
-    for d in campaign_dirs:
-        d = Path(d)
-        if not d.is_dir():
-            raise CampaignError(f"campaign folder {str(d)!r} does not exist")
-        meta = load_campaign(d)
-        df = load_records(d, robot_mass_kg=robot_mass_kg, campaign=meta)
-        metas[str(meta.campaign_id)] = meta
-        frames.append(df)
+    with background.collector_paused():  # the records' rows are many objects and no cycles
+        for d in campaign_dirs:
+            d = Path(d)
+            if not d.is_dir():
+                raise CampaignError(f"campaign folder {str(d)!r} does not exist")
+            meta = load_campaign(d)
+            df = load_records(d, robot_mass_kg=robot_mass_kg, campaign=meta)
+            metas[str(meta.campaign_id)] = meta
+            frames.append(df)
     ids = [str(m) for m in metas]
     if len(set(ids)) < len(campaign_dirs):
         raise CampaignError("the same campaign was given twice: " + ", ".join(str(d) for d in campaign_dirs))
@@ -401,7 +405,9 @@ def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns
     try:
         (stage / "tables").mkdir(parents=True, exist_ok=True)
         records = label_campaigns(records, pool_campaigns)
-        with frame.shared(records):  # each test's rows prepared once for every table and the verdict
+        # each test's rows prepared once for every table and the verdict; no cyclic garbage collection
+        # (here or in the forked processes) until the report is done
+        with frame.shared(records), background.collector_paused():
             result = _build(records, stage, campaigns, continuous_test, template_dir, formats, step, generated_at,
                             parallel)
         output.finish(stage, out_dir)

@@ -7,7 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from sawbench.report.frame import EXCLUDED, NOT_RUN, PENDING, RUN, prepare
+from sawbench.report.frame import (BASE_COLUMNS, EXCLUDED, NOT_RUN, OPTIONAL_COLUMNS, PENDING, RUN, TEST_COLUMNS,
+                                   prepare)
 
 #: Thresholds for "suspicious" values (documented in docs/report.md).
 MAX_ABS_ANGLE_ERROR_DEG = 90.0  # a quarter turn off: likely a sign or unit slip
@@ -74,9 +75,17 @@ def _status_warnings(df: pd.DataFrame) -> list[dict]:
 
 def _value_warnings(df: pd.DataFrame) -> list[dict]:
     rows = []
-    run = df[df["status"] == RUN]
+    # only the columns read here, and rows copied only where a check fires: a copy of the full
+    # frame per check is the slow part
+    cols = ["trial_id", "test", "status", "controller", "source", "direction", "force_n", "duration_ms",
+            "omega_rad_s", "duration_s", "fell", "measured_force_n", "measured_duration_ms", "angle_error_deg",
+            "drift_m", "velocity_x_m_s", "velocity_y_m_s", "distance_m", "positive_work_j"]
+    run = df.loc[(df["status"] == RUN).to_numpy(), cols]
 
     def add(mask, test, category, text):
+        mask = np.asarray(mask, dtype=bool)
+        if not mask.any():
+            return
         for _, r in run[mask].iterrows():
             rows.append(dict(category=category, test=test, controller=r["controller"], source=r["source"],
                              condition=_condition(r), message=f"trial {r['trial_id']}: " + text(r)))
@@ -131,6 +140,8 @@ def _consistency_warnings(df: pd.DataFrame) -> list[dict]:
 
 def report_warnings(records: pd.DataFrame) -> pd.DataFrame:
     """All warnings for a records table (see the module docstring)."""
-    df = prepare(records)
+    # the columns the checks read only (preparing a copy of every column of every row is the slow part)
+    read = BASE_COLUMNS + OPTIONAL_COLUMNS + tuple(c for cols in TEST_COLUMNS.values() for c in cols)
+    df = prepare(records[[c for c in dict.fromkeys(read) if c in records.columns]])
     rows = _status_warnings(df) + _value_warnings(df) + _consistency_warnings(df)
     return pd.DataFrame(rows, columns=WARNING_COLUMNS)

@@ -14,6 +14,7 @@ import re
 from pathlib import Path
 
 import jinja2
+import numpy as np
 import pandas as pd
 
 from sawbench.errors import SawbenchError
@@ -129,14 +130,21 @@ def column_labels(names: list[str], overrides: dict[str, str] | None = None) -> 
     return [(n, column_label(n, overrides)) for n in names]
 
 
+_MISSING_KEY = ((2, ""),)
+
+
+def _missing(value) -> bool:
+    return value is None or value is pd.NA or (isinstance(value, float) and math.isnan(value))
+
+
 def natural_key(value) -> tuple:
     """Sort key that orders numbers inside text by value: "79 N" before "214 N", "-x" after "+x".
 
     Numbers (int or float) sort by value; text is split into runs of digits (compared as
     numbers) and of other characters; missing values sort last.
     """
-    if value is None or value is pd.NA or (isinstance(value, float) and math.isnan(value)):
-        return ((2, ""),)
+    if _missing(value):
+        return _MISSING_KEY
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return ((0, float(value)),)
     return tuple((0, float(part)) if part[0].isdigit() else (1, part)
@@ -148,9 +156,29 @@ def sort_rows(table: pd.DataFrame, columns: list[str]) -> pd.DataFrame:
     cols = [c for c in columns if c in table.columns]
     if not cols or len(table) < 2:
         return table
-    keys = [tuple(natural_key(v) for v in row) for row in table[cols].itertuples(index=False)]
-    order = sorted(range(len(table)), key=keys.__getitem__)
-    return table.iloc[order]
+    try:
+        # each column's distinct values ranked by natural_key once, then one stable lexsort of the ranks
+        ranks = [_natural_ranks(table[c].to_numpy(dtype=object)) for c in cols]
+    except TypeError:  # an unhashable value: key every cell
+        keys = [tuple(natural_key(v) for v in row) for row in table[cols].itertuples(index=False)]
+        return table.iloc[sorted(range(len(table)), key=keys.__getitem__)]
+    return table.iloc[np.lexsort(ranks[::-1])]
+
+
+def _natural_ranks(values: np.ndarray) -> np.ndarray:
+    """The rank of each value in :func:`natural_key` order (equal keys share a rank)."""
+    memo: dict = {}
+    cells = []
+    for v in values:
+        if _missing(v):
+            cells.append(_MISSING_KEY)
+            continue
+        k = memo.get((type(v), v))  # keyed by type too: True == 1 but they sort apart
+        if k is None:
+            k = memo[(type(v), v)] = natural_key(v)
+        cells.append(k)
+    rank = {k: r for r, k in enumerate(sorted(set(cells)))}
+    return np.fromiter((rank[k] for k in cells), dtype=np.int64, count=len(cells))
 
 
 def html_table(table: pd.DataFrame, columns: list[tuple[str, str]], p_columns=("p_value", "p_value_holm"),

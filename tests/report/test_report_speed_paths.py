@@ -6,12 +6,17 @@
 - PNG files hold exactly the drawn pixels (RGB when opaque, RGBA when not);
 - the metric tables and the comparison tables together are ``compute_metrics``;
 - each test's rows are prepared once, before the forks: no forked process prepares them;
-- campaign headers and campaign labels are what they were.
+- campaign headers and campaign labels are what they were;
+- table rows sorted by ranks per column are in the order of sorting by every cell's key;
+- the warnings are those of a row-by-row check, and the collector paused for a report is
+  running again after it, also when the report fails.
 """
 from __future__ import annotations
 
+import gc
 import io
 import os
+import random
 
 import matplotlib
 
@@ -23,7 +28,7 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
 
-from sawbench.report import build, figures, frame, text_cache
+from sawbench.report import build, checks, figures, frame, html, text_cache
 from sawbench.report.build import campaign_headers, comparison_tables, compute_metrics, label_campaigns, metric_tables
 
 needs_fork = pytest.mark.skipif(not hasattr(os, "fork") or (os.cpu_count() or 1) < 2,
@@ -189,3 +194,57 @@ def test_push_grid_in_layers_is_the_full_drawing_but_for_the_frames(golden, tmp_
         assert not (differs & ~frames).any(), (ctrl, src)
         assert layered.min() < 60  # labels and cells were drawn
     plt.close(grids.fig)
+
+
+def test_rows_sorted_by_ranks_are_in_the_order_of_every_cells_key():
+    rng = random.Random(7)
+    # ties, numbers in text, numbers as numbers, True beside 1, missing values of three kinds
+    values = ["79 N", "214 N", "+x", "-x", None, np.nan, pd.NA, 1, 1.0, True, 2.5, "a10", "a9", "", "b"]
+    for _ in range(200):
+        n = rng.randint(2, 40)
+        t = pd.DataFrame({"a": [rng.choice(values) for _ in range(n)], "b": [rng.choice(values) for _ in range(n)],
+                          "row": range(n)})
+        keys = [(html.natural_key(a), html.natural_key(b)) for a, b in zip(t["a"], t["b"])]
+        expected = sorted(range(n), key=keys.__getitem__)  # stable, as sort_rows promises
+        assert html.sort_rows(t, ["a", "b"])["row"].tolist() == expected
+
+
+def test_warnings_are_those_of_a_row_by_row_check(golden):
+    df = golden.copy()
+    run = df.index[df["status"] == "done"]
+    push = [i for i in run if df.at[i, "test"] == "push"][:2]
+    rot = [i for i in run if df.at[i, "test"] == "rotation"][:1]
+    df["measured_force_n"] = df["force_n"].astype(float)
+    df.loc[push[0], "measured_force_n"] = df.at[push[0], "force_n"] * 1.5  # 50 % off the nominal
+    df.loc[push[1], "fell"] = None
+    df.loc[rot[0], "drift_m"] = -0.1
+    got = checks.report_warnings(df)
+    suspicious = got[got["category"] == "suspicious value"]["message"].tolist()
+    ids = [df.at[i, "trial_id"] for i in (push[0], push[1], rot[0])]
+    # by hand: one warning per altered trial, in the order of the checks
+    assert [m.split(":")[0] for m in suspicious] == [f"trial {ids[1]}", f"trial {ids[0]}", f"trial {ids[2]}"]
+    assert "differs from nominal" in suspicious[1] and "negative drift -0.1 m" in suspicious[2]
+
+
+def test_a_report_leaves_the_collector_running(golden, tmp_path, monkeypatch):
+    seen = []
+    real = build.comparison_tables
+    monkeypatch.setattr(build, "comparison_tables", lambda *a, **k: (seen.append(gc.isenabled()), real(*a, **k))[1])
+    assert gc.isenabled()
+    build.build_report_from_records(golden, tmp_path / "rep", parallel=False)
+    assert seen == [False] and gc.isenabled()
+
+    def fail(*a, **k):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(build, "comparison_tables", fail)
+    with pytest.raises(RuntimeError, match="boom"):
+        build.build_report_from_records(golden, tmp_path / "rep2", parallel=False)
+    assert gc.isenabled()
+    gc.disable()  # a caller that keeps it off finds it off
+    try:
+        monkeypatch.setattr(build, "comparison_tables", real)
+        build.build_report_from_records(golden, tmp_path / "rep3", parallel=False)
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
