@@ -303,23 +303,28 @@ def success_impulse_figure(push: pd.DataFrame, tolerance: pd.DataFrame, colours:
     fig, axes = plt.subplots(1, len(dirs), figsize=(width, 3.2), squeeze=False, sharey=True)
     fig.subplots_adjust(left=0.7 / width, right=right, bottom=0.17, top=0.88, wspace=0.12)
     biggest = max(1, int(run["trials"].max())) if not run.empty else 1
+    # each series' rows and pooled fit per direction, split once (a pair of masks per panel and series was
+    # most of this figure's building)
+    keys = ["direction", "controller", "source"]
+    parts = {k: g for k, g in run.groupby(keys, sort=False)} if not run.empty else {}
+    pooled = tolerance[tolerance["duration_ms"].isna()] if "duration_ms" in tolerance else tolerance.iloc[:0]
+    fits = {k: g.iloc[0].to_dict() for k, g in pooled.groupby(keys, sort=False)} if not pooled.empty else {}
     for ax, d in zip(axes[0], dirs):
         if run.empty:
             _no_data(ax)
             continue
         for ctrl, src in _series(run):
-            sub = run[(run["direction"] == d) & (run["controller"] == ctrl) & (run["source"] == src)]
-            if sub.empty:
+            sub = parts.get((d, ctrl, src))
+            if sub is None:
                 continue
             colour = colours[ctrl]
             hollow = src != "hardware"
             ax.scatter(sub["impulse_ns"], sub["success_rate"], s=10 + 50 * sub["trials"] / biggest,
                        facecolors="none" if hollow else colour, edgecolors=colour, label=_label(labels, ctrl, src),
                        gid=f"points:{ctrl}:{src}")
-            fit = tolerance[(tolerance["controller"] == ctrl) & (tolerance["source"] == src)
-                            & (tolerance["direction"] == d) & tolerance["duration_ms"].isna()]
-            if not fit.empty:
-                xs, ys = fitted_curve(fit.iloc[0].to_dict())
+            fit = fits.get((d, ctrl, src))
+            if fit is not None:
+                xs, ys = fitted_curve(fit)
                 if xs.size:
                     ax.plot(xs, ys, color=colour, linestyle="--" if hollow else "-", gid=f"fit:{ctrl}:{src}")
         ax.set_title(f"push {d}")

@@ -208,6 +208,8 @@ def panel_figure(points: pd.DataFrame, metric: str, colours: dict[str, str],
         colour = colours.get(ctrl, "black")
         face = colour if src == "hardware" else "white"
         label = names[k]
+        points = {True: ([], [], [], []), False: ([], [], [], [])}  # by "has an interval": x, y, below, above
+        last_has_ci, targets = None, []
         for r in by_series.get((ctrl, src), []):
             x = groups.index(r.group) - 0.4 + width * (k + 0.5)
             gid = f"{metric}:{ctrl}:{src}:{r.group}"
@@ -222,15 +224,27 @@ def panel_figure(points: pd.DataFrame, metric: str, colours: dict[str, str],
                             ecolor=colour, elinewidth=3, capsize=4, label=label, gid=gid)
             else:
                 has_ci = not (math.isnan(r.low) or math.isnan(r.high))
-                yerr = [[r.value - r.low], [r.high - r.value]] if has_ci else None
-                ax.errorbar([x], [r.value], yerr=yerr, fmt="o", color=colour, markerfacecolor=face,
-                            markeredgecolor=colour, ecolor=colour, capsize=3, markersize=6, label=label, gid=gid)
+                xs, ys, below, above = points[has_ci]
+                xs.append(x), ys.append(r.value), below.append(r.value - r.low), above.append(r.high - r.value)
+                last_has_ci = has_ci
                 note = "n = 1" if r.n == 1 else ("interval unbounded" if not has_ci and r.n > 1 else "")
                 if note:
                     ax.annotate(note, (x, r.value), xytext=(5, 4), textcoords="offset points", fontsize=8,
                                 color="#333333", gid="note")
             if not math.isnan(r.target):
-                ax.hlines(r.target, x - width / 2, x + width / 2, colors="black", linestyles=":", gid="commanded")
+                targets.append((r.target, x - width / 2, x + width / 2))
+        # the series' points in one call per kind (with an interval, without), then its commanded values
+        # over them: a call per point was half of a panel's drawing. The kind of the series' last point
+        # comes last: its mark is the one the legend shows.
+        if last_has_ci is not None:
+            for has_ci in (not last_has_ci, last_has_ci):
+                xs, ys, below, above = points[has_ci]
+                if xs:
+                    ax.errorbar(xs, ys, yerr=[below, above] if has_ci else None, fmt="o", color=colour,
+                                markerfacecolor=face, markeredgecolor=colour, ecolor=colour, capsize=3, markersize=6,
+                                label=label, gid=f"{metric}:{ctrl}:{src}")
+        if targets:
+            ax.hlines(*zip(*targets), colors="black", linestyles=":", gid="commanded")
     ax.set_xticks(range(len(groups)), groups, fontsize=9)
     ax.set_xlim(-0.6, len(groups) - 0.4)
     ax.tick_params(axis="y", labelsize=9)
