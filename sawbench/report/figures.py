@@ -252,14 +252,20 @@ class PushGrids:
         return self.fig
 
 
-def _legend_beside(fig: Figure, axes, right: float) -> None:
-    """One legend for the figure, right of the axes (never over data); ``right``: axes' right edge."""
+def legend_entries(axes) -> tuple[list, list[str]]:
+    """The (handles, labels) of ``axes`` for one figure legend: each label once, first seen first."""
     handles, labels = [], []
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels()):
             if lab not in labels:
                 handles.append(h)
                 labels.append(lab)
+    return handles, labels
+
+
+def _legend_beside(fig: Figure, axes, right: float) -> None:
+    """One legend for the figure, right of the axes (never over data); ``right``: axes' right edge."""
+    handles, labels = legend_entries(axes)
     if handles:
         fig.legend(handles, labels, loc="center left", bbox_to_anchor=(right + 0.01, 0.5), fontsize=8,
                    frameon=False, borderaxespad=0.0)

@@ -78,12 +78,7 @@ def search_path_figure(paths: pd.DataFrame, f50: dict[tuple, float], controller:
         if not sub.empty:
             ax.set_xticks(range(1, int(sub["step"].max()) + 1))
     axes[0].set_ylabel("force tried (N)")
-    handles, names = [], []
-    for ax in axes:
-        for h, n in zip(*ax.get_legend_handles_labels()):
-            if n not in names:
-                handles.append(h)
-                names.append(n)
+    handles, names = figures.legend_entries(axes)
     from matplotlib.lines import Line2D
     handles += [Line2D([], [], color="0.3", marker="o", linestyle="none"),
                 Line2D([], [], color="0.3", marker="x", linestyle="none"),
