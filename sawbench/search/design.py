@@ -72,12 +72,17 @@ def _questplus_class() -> type:
 def search_force_range(protocol: PushProtocol, duration_ms: float) -> tuple[float, float]:
     """The forces a search at ``duration_ms`` may use: the protocol's force range, capped by
     its safety limit (F <= max_impulse_ns / duration). Raises ``ValidationError`` when the
-    cap leaves no range."""
-    forces = [f.newtons for f in protocol.forces]
+    cap leaves no range.
+
+    The ends have four decimals, as the forces a run pushes with (and the grid's planned
+    forces) have: a force given as a mass (8.2 kg: 80.41453 N) is pushed at 80.4145 N, which
+    must lie in the range. A cap is rounded down, never above the safety limit.
+    """
+    forces = [round(f.newtons, 4) for f in protocol.forces]
     lo, hi = min(forces), max(forces)
     cap = protocol.max_impulse_ns / (duration_ms / 1000.0)
     if cap < hi:
-        hi = cap
+        hi = math.floor(cap * 1e4) / 1e4
     if hi <= lo:
         raise ValidationError(
             f"protocol {protocol.name}: at {duration_ms:g} ms the safety limit max_impulse_ns = "

@@ -64,6 +64,22 @@ def test_the_safety_limit_caps_the_range_per_duration():
         search_force_range(protocol, 2000)
 
 
+def test_a_force_given_as_a_mass_is_in_the_range_as_it_is_pushed():
+    # 8.2 kg is 80.41453 N; a run pushes with four decimals (80.4145 N), as the grid plans it
+    protocol = parse_protocol("test: push\nforces: [{mass_kg: 8.2}, {force_n: 214}]\ndurations_ms: [200]\n"
+                              "max_impulse_ns: 130\nsearch: {budget: 30, force_step_n: 10, stop_width_ns: 1}\n")
+    lo, hi = search_force_range(protocol, 200)
+    assert (lo, hi) == (80.4145, 214.0)
+    design = SearchDesign(protocol.search, 200, (lo, hi))
+    for force in search_forces(protocol, 200):  # every force the search may choose, as a slot carries it
+        design.update(round(force, 4), False)
+    assert len(design.history) == len(search_forces(protocol, 200))
+    # a cap is rounded down: 130 N·s / 0.3 s = 433.33... N
+    capped = parse_protocol("test: push\nforces: [{force_n: 79}, {force_n: 500}]\ndurations_ms: [200]\n"
+                            "max_impulse_ns: 130\nsearch: {budget: 7, stop_width_ns: 1}\n")
+    assert search_force_range(capped, 300)[1] == 433.3333
+
+
 def test_the_first_push_is_questplus_minimum_expected_entropy():
     # Expected posterior entropy after one push, computed here by hand for every force.
     design = SearchDesign(_search(), 300, RANGE)
