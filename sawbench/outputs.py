@@ -79,25 +79,22 @@ def swap_into_place(stage: Path, final: Path) -> None:
         os.replace(stage, final)
 
 
-def write_manifest(folder: Path, written: list[Path]) -> None:
-    """List the files ``plan`` wrote into ``folder`` (paths relative to it), one per line."""
+def write_manifest(folder: Path, written: list[Path], name: str = MANIFEST) -> None:
+    """List the files a command wrote into ``folder`` (paths relative to it), one per line, in
+    the manifest ``name`` (``plan``'s by default)."""
     names = sorted({p.relative_to(folder).as_posix() for p in written})
-    (folder / MANIFEST).write_text("\n".join(names) + "\n", encoding="utf-8")
+    (folder / name).write_text("\n".join(names) + "\n", encoding="utf-8")
 
 
-def foreign_files(folder: Path) -> list[str]:
-    """Files and folders in a campaign folder that ``plan`` did not write (relative paths, sorted).
+def read_manifest(folder: Path, name: str = MANIFEST) -> set[str] | None:
+    """The files the manifest ``name`` in ``folder`` lists, or None without one."""
+    manifest = folder / name
+    return set(manifest.read_text(encoding="utf-8").split()) if manifest.is_file() else None
 
-    Without a manifest (a campaign planned by an older sawbench) only the files ``plan``
-    always writes count as its own.
-    """
-    manifest = folder / MANIFEST
-    if manifest.is_file():
-        own = set(manifest.read_text(encoding="utf-8").split())
-    else:
-        own = {"campaign.yaml", "schedule.csv", "results.csv", "store.sqlite"}
-        own |= {f"sheets/{p.name}" for p in (folder / "sheets").glob("*.html")}
-    own |= {MANIFEST, "store.sqlite-wal", "store.sqlite-shm"}
+
+def files_not_in(folder: Path, own: set[str]) -> list[str]:
+    """Files and folders in ``folder`` that are not in ``own`` (relative paths, sorted; a folder
+    holding none of ``own`` is listed once, as ``name/``)."""
     found = []
     for p in sorted(folder.rglob("*")):
         rel = p.relative_to(folder).as_posix()
@@ -109,10 +106,27 @@ def foreign_files(folder: Path) -> list[str]:
     return [f for f in found if not any(f != g and f.startswith(g) for g in found if g.endswith("/"))]
 
 
+def foreign_files(folder: Path) -> list[str]:
+    """Files and folders in a campaign folder that ``plan`` did not write (relative paths, sorted).
+
+    Without a manifest (a campaign planned by an older sawbench) only the files ``plan``
+    always writes count as its own.
+    """
+    own = read_manifest(folder)
+    if own is None:
+        own = {"campaign.yaml", "schedule.csv", "results.csv", "store.sqlite"}
+        own |= {f"sheets/{p.name}" for p in (folder / "sheets").glob("*.html")}
+    return files_not_in(folder, own | {MANIFEST, "store.sqlite-wal", "store.sqlite-shm"})
+
+
+def listing(paths: list[str], most: int = 10) -> str:
+    """``paths`` as one line for a message: the first ``most``, then how many more."""
+    return ", ".join(paths[:most]) + (f" and {len(paths) - most} more" if len(paths) > most else "")
+
+
 def refuse_foreign(folder: Path) -> None:
     """``plan --force``: refuse when the folder holds anything ``plan`` did not write, listing it."""
     foreign = foreign_files(folder)
     if foreign:
-        shown = ", ".join(foreign[:10]) + (f" and {len(foreign) - 10} more" if len(foreign) > 10 else "")
-        raise CampaignError(f"{folder} holds files that `sawbench plan` did not write ({shown}); --force only "
+        raise CampaignError(f"{folder} holds files that `sawbench plan` did not write ({listing(foreign)}); --force only "
                             "replaces a campaign's own files. Move them out, or plan into another folder")

@@ -17,7 +17,7 @@ import yaml
 
 from .. import __version__
 from ..errors import ValidationError
-from ..outputs import staging_folder, swap_into_place
+from ..outputs import files_not_in, listing, read_manifest, staging_folder, swap_into_place, write_manifest
 from .config import TrainConfig
 from .extras import require_training_extras
 
@@ -65,6 +65,11 @@ def check_output_folder(out: Path, force: bool) -> None:
         return
     if not force:
         raise ValidationError(f"{out}: holds a previous training run; pass --force to replace it")
+    foreign = files_not_in(out, (read_manifest(out, MANIFEST) or set()) | {MANIFEST})
+    if foreign:  # --force replaces the folder whole: never with a file of the user's in it
+        raise ValidationError(f"{out}: holds files that `sawbench train` did not write ({listing(foreign)}); "
+                              "--force only replaces a training run's own files. Move them out, or train into "
+                              "another folder")
 
 
 def _template(venv, kwargs: dict) -> dict:
@@ -138,8 +143,7 @@ def train_policy(robot: str, recipe: str = "sc", steps: int = 100_000, out: str 
         last = callback.rows[-1] if callback.rows else {}
         _write_run_file(stage / RUN_FILE, robot, recipe, reward, config, final_step, callback.episodes, compute, last)
         venv.close()
-        files = sorted(p.relative_to(stage).as_posix() for p in stage.rglob("*") if p.is_file())
-        (stage / MANIFEST).write_text("\n".join(files) + "\n", encoding="utf-8")
+        write_manifest(stage, [p for p in stage.rglob("*") if p.is_file()], MANIFEST)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise

@@ -78,3 +78,19 @@ def test_an_unknown_recipe_exits_2_listing_the_recipes_and_leaves_nothing(tmp_pa
     err = capsys.readouterr().err
     assert "unknown recipe 'bogus'" in err and "sc_pp" in err
     assert list(tmp_path.iterdir()) == []     # neither the folder nor its staging folder
+
+
+def test_force_refuses_a_previous_run_holding_files_of_the_users(tmp_path):
+    (tmp_path / MANIFEST).write_text("policy.onnx\ncontroller.yaml\n")
+    (tmp_path / "policy.onnx").write_bytes(b"onnx")
+    (tmp_path / "controller.yaml").write_text("kind: onnx\n")
+    (tmp_path / "sim").mkdir()
+    (tmp_path / "sim" / "campaign.yaml").write_text("a campaign simulated with the policy\n")
+    (tmp_path / "notes.txt").write_text("keep me")
+    with pytest.raises(ValidationError, match=r"did not write \(notes.txt, sim/\)"):
+        check_output_folder(tmp_path, force=True)
+    assert (tmp_path / "notes.txt").read_text() == "keep me" and (tmp_path / "sim" / "campaign.yaml").is_file()
+    (tmp_path / "notes.txt").unlink()
+    (tmp_path / "sim" / "campaign.yaml").unlink()
+    (tmp_path / "sim").rmdir()
+    check_output_folder(tmp_path, force=True)  # only the run's own files: replaced
