@@ -127,7 +127,9 @@ def _column_values(col: pd.Series) -> list:
         return [int(v) for v in arr.tolist()]
     if dtype.kind == "b":
         return [bool(v) for v in arr.tolist()]
-    return [jsonable(v) for v in arr.tolist()]
+    # other kinds (times, objects) value by value as the Series gives them: NumPy's tolist turns
+    # datetime64[ns] into integer nanoseconds
+    return [jsonable(v) for v in col.tolist()]
 
 
 def _undefined(value) -> bool:

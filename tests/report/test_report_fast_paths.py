@@ -109,7 +109,9 @@ def test_table_rows_per_column_equal_jsonable_value_by_value():
         "controller": ["a", "b", None], "trials": np.array([3, 0, 7], np.int64),
         "success_rate": [0.5, np.nan, 1 / 3], "statistic": [np.inf, -np.inf, 2.0],
         "flag": [True, False, True], "count": pd.array([1, None, 3], dtype="Int64"),
-        "label": pd.Series(["x", None, "z"], dtype="string"), "when": pd.to_datetime(["2025-01-01"] * 3)})
+        "label": pd.Series(["x", None, "z"], dtype="string"), "when": pd.to_datetime(["2025-01-01"] * 3),
+        # nanosecond times, which NumPy's tolist would turn into integers
+        "at_ns": pd.Series(pd.to_datetime(["2025-01-01T10:00:00.123456789"] * 3)).astype("datetime64[ns]")})
     rows = summary.table_rows("push", table)
     cols = [c for c in summary.CONTRACT_FIELDS["push"] if c in table] + \
         [c for c in table if c not in summary.CONTRACT_FIELDS["push"]]
