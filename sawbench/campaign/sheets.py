@@ -35,7 +35,7 @@ _DIR_TEXT = {"+x": "+x (pull forward)", "-x": "-x (pull backward)",
 def setting_texts(trial: Trial) -> list[str]:
     """The settings to apply for a trial, in words (one string per sheet column)."""
     t = trial
-    if t.test == "push" and t.force_n is None:  # an adaptive search slot: the search chooses the force
+    if t.is_search_slot:  # the search chooses the force
         return [_DIR_TEXT[t.direction], f"force chosen by the search (step {t.search_step})",
                 f"set {t.duration_ms:g} ms", "-"]
     if t.test == "push":
@@ -96,7 +96,7 @@ _SHEET_DIR_TEXT = {"+x": "+x forward", "-x": "-x backward", "+y": "+y left", "-y
 def sheet_setting_texts(trial: Trial) -> list[str]:
     """The settings of a trial as printed in a sheet's columns (compact, one line each)."""
     t = trial
-    if t.test == "push" and t.force_n is None:  # an adaptive search slot: the search chooses the force
+    if t.is_search_slot:  # the search chooses the force
         return [_SHEET_DIR_TEXT[t.direction], f"search step {t.search_step}", f"{t.duration_ms:g} ms", "-"]
     if t.test == "push":
         weight = f"{t.mass_kg:g} kg" if t.mass_kg is not None else f"{t.force_n / G:.2f} kg"

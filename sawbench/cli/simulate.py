@@ -83,7 +83,7 @@ def register(app: typer.Typer) -> None:
         typer.echo(f"simulated {s.trials_run} trial(s) of {s.trials_planned} in {s.wall_time_s:.1f} s "
                    f"({s.trials_already_recorded} already recorded): {s.done} done ({s.fell} fell), "
                    f"{s.not_run - s.search_not_run} not run by the stop rule, "
-                   + (f"{s.search_not_run} search slot(s) not needed (the search converged), " if s.search_not_run
+                   + (f"{s.search_not_run} search slot(s) not needed (the search stopped early), " if s.search_not_run
                       else "") + f"{s.aborted} aborted")
         for line in s.errors[:10]:
             typer.echo(f"  aborted: {line}")

@@ -19,8 +19,8 @@ import gymnasium as gym
 import numpy as np
 
 from ..errors import SimulationError
-from ..reward import (RECIPE_NAMES, Recipe, RewardSpec, RewardState, compute_reward, load_recipe, load_reward_spec,
-                      resolve_reward_spec, shipped_recipe)
+from ..reward import (RECIPE_NAMES, Recipe, RewardSpec, RewardState, compute_reward, load_recipe, resolve_reward_spec,
+                      shipped_recipe)
 from ..sim.adapters.policy_spec import PolicyController, PolicySpec
 from ..sim.controller import Command, Observation
 from ..sim.robot import SimRobot
@@ -49,10 +49,7 @@ def resolve_reward(reward: "RewardSpec | str | Path | None", recipe: Recipe, rec
         return reward
     if reward is None:
         return resolve_reward_spec(recipe.reward, recipe_path)
-    text = str(reward)
-    if text.endswith((".yaml", ".yml")):
-        return load_reward_spec(text)
-    return resolve_reward_spec(text)
+    return resolve_reward_spec(str(reward))
 
 
 class SaWEnv(gym.Env):

@@ -40,11 +40,11 @@ _KEYS = {
 def _status_warnings(df: pd.DataFrame) -> list[dict]:
     rows = []
     # only the columns read here: filtering the full frame per test copies every column
-    cols = ["test", "status", "controller", "source"] + ["search_step"] * ("search_step" in df)
+    cols = ["test", "status", "controller", "source", "search_step"]  # (prepare gives every frame search_step)
     df = df[list(dict.fromkeys(cols + [k for keys in _KEYS.values() for k in keys]))]
     for test, keys in _KEYS.items():
         sub = df[df["test"] == test]
-        if test == "push" and "search_step" in sub:
+        if test == "push":
             # a search that stopped leaves its unneeded slots not_run: nothing is missing
             sub = sub[~(sub["search_step"].notna() & sub["status"].eq(NOT_RUN))]
         if sub.empty:

@@ -96,6 +96,7 @@ def campaign_for(targets: list[str | Path], out_dir: str | Path | None, robot: s
     reused (resume), otherwise planning refuses to overwrite it.
     """
     from ..campaign import load_campaign, plan_campaign
+    from ..campaign.schedule import plans_search
     from ..protocols import load_protocol, protocol_hash
 
     paths = [Path(t) for t in targets]
@@ -115,9 +116,10 @@ def campaign_for(targets: list[str | Path], out_dir: str | Path | None, robot: s
         labels = [controller_label(controller or DEFAULT_CONTROLLER)]
     if (out / "campaign.yaml").exists():
         existing = load_campaign(out)
-        wanted = sorted(protocol_hash(load_protocol(p)) for p in paths)
+        protocols = [load_protocol(p) for p in paths]
+        wanted = sorted(protocol_hash(p) for p in protocols)
         if sorted(existing.protocol_hashes.values()) == wanted and set(labels) <= set(existing.controllers):
-            searched = any(getattr(load_protocol(p), "search", None) is not None for p in paths)
+            searched = any(plans_search(p, simulation=True) for p in protocols)
             if searched and not any(t.is_search_slot for t in existing.schedule):
                 raise CampaignError(f"{out} was planned for hardware (the grid of the push protocol, not its "
                                     "search); choose another --out to simulate the search, or give the folder "
