@@ -28,7 +28,7 @@ from scipy import stats as _st
 
 from sawbench.report.continuous import energy_trials
 from sawbench.report.frame import RUN, prepare
-from sawbench.report.stats import FISHER, continuous_test, fisher_exact_many, holm_adjust
+from sawbench.report.stats import FISHER, continuous_test, fisher_exact_tests, holm_adjust
 
 ALPHA = 0.05
 GAP_THRESHOLD = 0.10
@@ -136,11 +136,8 @@ def _success_row(ka: int, na: int, kb: int, nb: int) -> dict:
 def _fill_fisher(rows: list[dict]) -> list[dict]:
     """Fisher's exact test for every success row at once (:func:`fisher_exact_many`)."""
     todo = [r for r in rows if "_table" in r]
-    if todo:
-        odds, p = fisher_exact_many(*np.array([r["_table"] for r in todo]).T)
-        for r, o, pv in zip(todo, odds, p):
-            del r["_table"]
-            r.update(statistic=float(o), p_value=float(pv), test=FISHER, note="")
+    for r, res in zip(todo, fisher_exact_tests([r.pop("_table") for r in todo])):
+        r.update(statistic=res.statistic, p_value=res.p_value, test=res.test, note=res.note)
     return rows
 
 

@@ -80,6 +80,21 @@ def fisher_exact(successes_a: int, trials_a: int, successes_b: int, trials_b: in
     return TestResult(FISHER, float(res.statistic), float(res.pvalue))
 
 
+def fisher_exact_tests(tables) -> list[TestResult]:
+    """:func:`fisher_exact` of each table (ka, na, kb, nb): those with trials on both sides in
+    one call of :func:`fisher_exact_many` (the same numbers), the others one by one (they
+    carry a note)."""
+    tables = [tuple(int(x) for x in t) for t in tables]
+    both = [i for i, (_, na, _, nb) in enumerate(tables) if na > 0 and nb > 0]
+    some = set(both)
+    out = [None if i in some else fisher_exact(*t) for i, t in enumerate(tables)]
+    if both:
+        odds, p = fisher_exact_many(*np.array([tables[i] for i in both], dtype=np.int64).T)
+        for i, o, pv in zip(both, odds, p):
+            out[i] = TestResult(FISHER, float(o), float(pv))
+    return out
+
+
 def fisher_exact_many(successes_a, trials_a, successes_b, trials_b) -> tuple[np.ndarray, np.ndarray]:
     """Fisher's exact test (two-sided) on many 2x2 tables at once: (odds ratios, p-values).
 

@@ -48,8 +48,8 @@ from sawbench.report.effects import Effect, hodges_lehmann, mean_difference, rat
 from sawbench.report.frame import RUN, prepare
 from sawbench.report.pushmodel import push_model_comparisons
 from sawbench.report.reasons import join_side_notes, split_notes
-from sawbench.report.stats import (CONFIDENCE, CONTINUOUS_TESTS, FISHER, TestResult, continuous_test as run_test,
-                                   fisher_exact, fisher_exact_many, holm_adjust)
+from sawbench.report.stats import (CONFIDENCE, CONTINUOUS_TESTS, continuous_test as run_test,
+                                   fisher_exact_tests, holm_adjust)
 
 VERDICT_FIELDS = ["metric", "group", "a", "b", "value_a", "value_b", "unit", "effect", "estimate", "ci_low",
                   "ci_high", "test", "p_value", "p_value_holm", "better", "statement", "reason"]
@@ -145,19 +145,6 @@ def _push_tolerance_rows(records: pd.DataFrame, confidence: float) -> list[dict]
     return rows
 
 
-def _fisher_tests(tables: list[tuple[int, int, int, int]]) -> list[TestResult]:
-    """:func:`fisher_exact` of each (ka, na, kb, nb): the tables with trials on both sides in one
-    call of :func:`fisher_exact_many` (the same numbers), the others one by one (they carry a note)."""
-    both = [i for i, (_, na, _, nb) in enumerate(tables) if na > 0 and nb > 0]
-    some = set(both)
-    out = [None if i in some else fisher_exact(*t) for i, t in enumerate(tables)]
-    if both:
-        odds, p = fisher_exact_many(*np.array([tables[i] for i in both], dtype=np.int64).T)
-        for i, o, pv in zip(both, odds, p):
-            out[i] = TestResult(FISHER, float(o), float(pv))
-    return out
-
-
 def _push_success_rows(records: pd.DataFrame, confidence: float) -> list[dict]:
     df = prepare(records, "push")
     # only the columns used below: selecting rows of every (Arrow string) column is the slow part
@@ -179,7 +166,7 @@ def _push_success_rows(records: pd.DataFrame, confidence: float) -> list[dict]:
         shared = [c for c in ga if c in gb]
         pooled.append((kind, a, b, len(shared), sum(ga[c][0] for c in shared), sum(ga[c][1] for c in shared),
                        sum(gb[c][0] for c in shared), sum(gb[c][1] for c in shared)))
-    tests = _fisher_tests([p[4:] for p in pooled])
+    tests = fisher_exact_tests([p[4:] for p in pooled])
     rows = []
     for (kind, a, b, n_shared, ka, na, kb, nb), test in zip(pooled, tests):
         eff = rate_difference(ka, na, kb, nb, confidence)

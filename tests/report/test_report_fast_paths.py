@@ -15,8 +15,7 @@ from sawbench.report import summary
 from sawbench.report.compare import _num, _nums, group_arrays
 from sawbench.report.effects import mean_difference
 from sawbench.report.pushmodel import compare_pair
-from sawbench.report.stats import continuous_test, fisher_exact, welch_ttest
-from sawbench.report.verdict import _fisher_tests
+from sawbench.report.stats import continuous_test, fisher_exact, fisher_exact_tests, welch_ttest
 
 
 def _same(x, y) -> bool:
@@ -27,7 +26,7 @@ def _same(x, y) -> bool:
 def test_fisher_tests_in_one_call_equal_fisher_exact_table_by_table():
     tables = [(5, 5, 0, 5), (0, 5, 5, 5), (3, 7, 3, 7), (0, 0, 2, 4), (4, 4, 4, 4), (96, 100, 80, 100),
               (0, 3, 0, 0), (12, 40, 30, 41), (1, 1, 0, 1)]
-    got = _fisher_tests(tables)
+    got = fisher_exact_tests(tables)
     for t, g in zip(tables, got):
         ref = fisher_exact(*t)
         assert g.test == ref.test and g.note == ref.note, t
