@@ -76,7 +76,7 @@ def search_estimate(protocol, duration_ms: float, history: list[tuple[float, boo
     """The search's estimate after ``history`` (a :class:`sawbench.search.SearchEstimate`): the
     design the run used (:meth:`sawbench.search.SearchDesign.for_protocol`), replayed."""
     from sawbench.search import SearchDesign
-    return SearchDesign.for_protocol(protocol, duration_ms, history).estimate()
+    return SearchDesign.for_protocol(protocol, duration_ms, history, choose=False).estimate()
 
 
 def search_row(estimate, slots: int, pending: int = 0, uninformative: int = 0) -> dict:

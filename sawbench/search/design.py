@@ -100,9 +100,17 @@ def search_forces(protocol: PushProtocol, duration_ms: float) -> list[float]:
 
 
 class SearchDesign:
-    """Adaptive search of one direction x duration (see the module docstring)."""
+    """Adaptive search of one direction x duration (see the module docstring).
 
-    def __init__(self, search: PushSearch, duration_ms: float, force_range_n: tuple[float, float]):
+    The posterior is kept here, updated by Bayes' rule with the same likelihood table and the
+    same operations as ``questplus`` (its ``update``); QUEST+ itself is asked only for the next
+    force. A design made with ``choose=False`` only estimates (what a report does with recorded
+    outcomes) and needs no ``questplus``; with ``choose=True`` (the default) it needs it, and
+    says which extra to install when it is missing.
+    """
+
+    def __init__(self, search: PushSearch, duration_ms: float, force_range_n: tuple[float, float], *,
+                 choose: bool = True):
         lo, hi = (float(x) for x in force_range_n)
         if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
             raise ValueError(f"force range {force_range_n}: expected (low, high) with 0 < low < high")
@@ -116,8 +124,14 @@ class SearchDesign:
         self.forces_n = stimulus_grid(self.force_range_n, search.force_step_n)
         self.f50_grid_n = f50_grid(self.force_range_n)
         self.spread_grid_n = spread_grid(self.force_range_n, search.force_step_n)
-        self._qp = _questplus_class()(forces_n=self.forces_n, f50_n=self.f50_grid_n,
-                                      spread_n=self.spread_grid_n, lapse=search.lapse)
+        self._qp_class = _questplus_class() if choose else None  # (raises NotAvailable without the extra)
+        self._qp = None
+        # the table questplus builds (LogisticQuestPlus._gen_likelihoods): [outcome, force, F50, spread]
+        p = success_probability(self.forces_n[:, None, None], self.f50_grid_n[None, :, None],
+                                self.spread_grid_n[None, None, :], search.lapse)
+        self._likelihood = np.stack([p, 1.0 - p])
+        prior = np.ones((self.f50_grid_n.size, self.spread_grid_n.size))  # uniform, as questplus's default
+        self._posterior = prior / prior.sum()
         self._history: list[tuple[float, bool]] = []
         self._stopped: Optional[str] = None
         self._next: Optional[float] = None
@@ -138,7 +152,13 @@ class SearchDesign:
         """The force (N) of the next push, or None once the search has stopped."""
         if self._stopped is not None:
             return None
+        if self._qp_class is None:
+            raise ValueError("this search design only estimates (made with choose=False): it chooses no force")
         if self._next is None:
+            if self._qp is None:
+                self._qp = self._qp_class(forces_n=self.forces_n, f50_n=self.f50_grid_n,
+                                          spread_n=self.spread_grid_n, lapse=self.search.lapse)
+            self._qp.posterior = self._qp.posterior.copy(data=self._posterior)
             self._next = float(self._qp.next_stim["force_n"])
         return self._next
 
@@ -153,15 +173,16 @@ class SearchDesign:
         lo, hi = self.force_range_n
         if not (math.isfinite(force) and lo - _ON_GRID_N <= force <= hi + _ON_GRID_N):
             raise ValueError(f"force {force_n} N is outside the search range {lo:g} to {hi:g} N")
-        outcome = SUCCESS if bool(success) else FALL
         i = int(np.argmin(np.abs(self.forces_n - force)))
         if abs(self.forces_n[i] - force) <= _ON_GRID_N:
-            self._qp.update(stim={"force_n": self.forces_n[i]}, outcome={"outcome": outcome})
+            likelihood = self._likelihood[0 if success else 1, i]
         else:
             p = success_probability(force, self.f50_grid_n[:, None], self.spread_grid_n[None, :], self.search.lapse)
-            posterior = self._qp.posterior * (p if success else 1.0 - p)
-            self._qp.posterior = posterior / posterior.sum()
-        total = float(self._qp.posterior.sum())
+            likelihood = p if success else 1.0 - p
+        posterior = self._posterior * likelihood
+        posterior /= posterior.sum()
+        self._posterior = posterior
+        total = float(posterior.sum())
         if not (math.isfinite(total) and total > 0):
             raise ArithmeticError("the posterior vanished: the outcomes contradict every boundary on the grid "
                                   "(a lapse of 0 allows no unexpected outcome)")
@@ -181,7 +202,7 @@ class SearchDesign:
 
     def posterior(self) -> np.ndarray:
         """Posterior probabilities on the grid, indexed [F50, spread]."""
-        return np.asarray(self._qp.posterior.transpose("f50_n", "spread_n").values, float)
+        return self._posterior.copy()
 
     def estimate_j50_width(self) -> float:
         """Width (N·s) of the current 95 % credible interval of J50."""
@@ -205,17 +226,19 @@ class SearchDesign:
 
     @classmethod
     def replay(cls, search: PushSearch, duration_ms: float, force_range_n: tuple[float, float],
-               history: Sequence[tuple[float, bool]]) -> "SearchDesign":
+               history: Sequence[tuple[float, bool]], *, choose: bool = True) -> "SearchDesign":
         """A design that has seen ``history`` (force N, success) in order; continues identically."""
-        design = cls(search, duration_ms, force_range_n)
+        design = cls(search, duration_ms, force_range_n, choose=choose)
         for force, success in history:
             design.update(force, success)
         return design
 
     @classmethod
     def for_protocol(cls, protocol: PushProtocol, duration_ms: float,
-                     history: Sequence[tuple[float, bool]] = ()) -> "SearchDesign":
+                     history: Sequence[tuple[float, bool]] = (), *, choose: bool = True) -> "SearchDesign":
         """The design of ``protocol``'s search for one duration (its force range and safety limit),
-        replayed through ``history``: what a run resumes from and what the report estimates with."""
+        replayed through ``history``: what a run resumes from and (``choose=False``) what the
+        report estimates with."""
         duration_ms = float(duration_ms)
-        return cls.replay(protocol.search, duration_ms, search_force_range(protocol, duration_ms), history)
+        return cls.replay(protocol.search, duration_ms, search_force_range(protocol, duration_ms), history,
+                          choose=choose)
