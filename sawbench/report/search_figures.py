@@ -13,8 +13,8 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from sawbench.report import figure_jobs, figures
-from sawbench.report.frame import RUN, prepare
-from sawbench.report.search_tolerance import SEARCH_METHOD
+from sawbench.report.frame import prepare
+from sawbench.report.search_tolerance import SEARCH_METHOD, learned_from
 
 #: Colours of the durations (distinct from one another; the controller is named in the title).
 DURATION_COLOURS = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#000000"]
@@ -27,7 +27,7 @@ def search_paths(records: pd.DataFrame) -> pd.DataFrame:
     if records.empty or "search_step" not in records or not records["search_step"].notna().any():
         return pd.DataFrame(columns=cols)
     df = prepare(records, "push")
-    run = df[df["search_step"].notna() & (df["status"] == RUN) & df["fell"].notna() & df["force_n"].notna()]
+    run = df[learned_from(df)]
     run = run.sort_values(["controller", "source", "direction", "duration_ms", "campaign_id", "search_step"],
                           kind="stable")
     out = run[cols].copy()

@@ -46,6 +46,13 @@ def search_protocols(campaigns: Mapping | None) -> dict[str, object]:
     return out
 
 
+def learned_from(push: pd.DataFrame) -> pd.Series:
+    """Which of the prepared push rows are search slots the design learned from: run (done),
+    with a ``fell`` value and the force applied (as :func:`sawbench.sim.search_chain.search_history`
+    takes them from the records)."""
+    return push["search_step"].notna() & (push["status"] == RUN) & push["fell"].notna() & push["force_n"].notna()
+
+
 def search_histories(push: pd.DataFrame) -> dict[tuple, dict]:
     """Per (controller, source, direction, duration_ms): the run search slots' history.
 
@@ -63,7 +70,7 @@ def search_histories(push: pd.DataFrame) -> dict[tuple, dict]:
     out = {}
     for key, g in slots.groupby(GROUP, sort=True, dropna=False):
         g = g.sort_values(["campaign_id", "search_step"], kind="stable")
-        run = g[(g["status"] == RUN) & g["fell"].notna() & g["force_n"].notna()]
+        run = g[learned_from(g)]
         out[key] = {"history": [(float(f), not bool(fell)) for f, fell in zip(run["force_n"], run["fell"])],
                     "hashes": list(dict.fromkeys(g["protocol_hash"].dropna().astype(str))),
                     "slots": len(g), "pending": int((g["status"] == PENDING).sum()),
