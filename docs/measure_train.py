@@ -61,12 +61,12 @@ def main() -> None:
     import gymnasium
 
     import sawbench.envs  # noqa: F401  (registers sawbench/SaW-v0)
-    from sawbench.train.onnx_check import OnnxActor
+    from sawbench.sim.adapters.network import NetworkRunner
     from sawbench.train.spec import check_controller_spec
 
     run = yaml.safe_load((args.run / "training.yaml").read_text())
     spec = check_controller_spec(args.run / "controller.yaml")
-    runtime = OnnxActor(args.run / "policy.onnx", spec.recurrent.hidden_state[0].shape)
+    runtime = NetworkRunner(args.run / "policy.onnx", "onnx", spec.recurrent)
     env = gymnasium.make("sawbench/SaW-v0", robot=run["robot"], recipe=run["recipe"])
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
 

@@ -2,7 +2,8 @@
 
 Observations from the environment (the first environment of the vector, the policy acting)
 go through ``model.predict(..., deterministic=True)`` with its state carried, and through
-``policy.onnx`` in ONNX Runtime with ``h``/``c`` fed back; the actions must agree.
+``policy.onnx`` as ``simulate`` runs it (the generic adapter's
+:class:`~sawbench.sim.adapters.network.NetworkRunner`, ``h``/``c`` fed back); the actions must agree.
 """
 from __future__ import annotations
 
@@ -11,39 +12,25 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SawbenchError
-from .export import ACTION_OUTPUT, HIDDEN_STATE, OBS_INPUT, hidden_shape, normalize_for_predict
+from .export import HIDDEN_STATE, hidden_shape, normalize_for_predict
 
 #: Largest difference between the ONNX and the PyTorch action accepted.
 TOLERANCE = 1e-5
 
 
-class OnnxActor:
-    """ONNX Runtime on one observation at a time, carrying the LSTM states like the generic adapter."""
+def exported_actor(path: Path, shape: list[int]):
+    """``policy.onnx`` run as ``simulate`` runs it: the generic adapter's network runner, with the
+    export's hidden and cell states (``shape`` each) zeroed at :meth:`reset` and fed back."""
+    from ..sim.adapters.network import NetworkRunner, RecurrentSpec
 
-    def __init__(self, path: Path, shape: list[int]):
-        import onnxruntime
-
-        opts = onnxruntime.SessionOptions()
-        opts.intra_op_num_threads = 1
-        self.runtime = onnxruntime.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
-        self.shape = shape
-        self.reset()
-
-    def reset(self) -> None:
-        """Zero the hidden and cell states (a new episode)."""
-        self.states = [np.zeros(self.shape, np.float32) for _ in HIDDEN_STATE]
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        feed = {OBS_INPUT: np.asarray(obs, np.float32).reshape(1, -1)}
-        feed.update({i: s for (i, _), s in zip(HIDDEN_STATE, self.states)})
-        out = self.runtime.run([ACTION_OUTPUT] + [o for _, o in HIDDEN_STATE], feed)
-        self.states = list(out[1:])
-        return np.asarray(out[0]).reshape(-1)
+    recurrent = RecurrentSpec(reset="hidden_state", hidden_state=[
+        {"input": i, "output": o, "shape": list(shape)} for i, o in HIDDEN_STATE])
+    return NetworkRunner(Path(path), "onnx", recurrent)
 
 
 def max_action_difference(model, normalizer, path: Path, observations: np.ndarray) -> float:
     """Largest |ONNX − predict| over a sequence of raw observations of one episode (states carried)."""
-    runtime = OnnxActor(path, hidden_shape(model))
+    runtime = exported_actor(path, hidden_shape(model))
     state = None
     worst = 0.0
     for t, obs in enumerate(observations):

@@ -8,13 +8,13 @@ pytest.importorskip("sb3_contrib")
 pytest.importorskip("onnxruntime")
 
 from sawbench.train import train_policy  # noqa: E402
-from sawbench.train.onnx_check import OnnxActor  # noqa: E402
+from sawbench.train.onnx_check import exported_actor  # noqa: E402
 
 TINY = {"n_envs": 1, "n_steps": 256, "batch_size": 128, "n_epochs": 1}
 
 
 def _actions(path) -> np.ndarray:
-    runtime = OnnxActor(path, [2, 1, 64])
+    runtime = exported_actor(path, [2, 1, 64])
     obs = np.linspace(-1, 1, 45)
     return np.array([runtime(obs * k) for k in (0.1, 0.5, 1.0)])
 
