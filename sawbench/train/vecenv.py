@@ -9,8 +9,7 @@ environment runs in Gymnasium's same-step autoreset mode, which returns exactly 
 (the final observation and info under ``final_obs`` / ``final_info``).
 
 Every info also carries ``reward_terms`` of the step taken (for a finished episode: of
-its last step), and a finished episode's ``episode`` has ``terms``: the mean per step of
-each reward term over the episode.
+its last step); the training callback averages them (:mod:`sawbench.train.ppo`).
 """
 from __future__ import annotations
 
@@ -66,7 +65,6 @@ class GymnasiumVecEnv(VecEnv):
         self._actions: Optional[np.ndarray] = None
         self._return = np.zeros(self.num_envs)
         self._length = np.zeros(self.num_envs, dtype=int)
-        self._terms: list[dict[str, float]] = [{} for _ in range(self.num_envs)]
         self._start = time.time()
 
     def reset(self) -> np.ndarray:
@@ -77,7 +75,6 @@ class GymnasiumVecEnv(VecEnv):
         self.reset_infos = [split_info(info, i) for i in range(self.num_envs)]
         self._return[:] = 0.0
         self._length[:] = 0
-        self._terms = [{} for _ in range(self.num_envs)]
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -90,23 +87,17 @@ class GymnasiumVecEnv(VecEnv):
         infos = [split_info(own, i) for i in range(self.num_envs)]
         final = info.get("final_info", {})
         for i in range(self.num_envs):
-            step_info = split_info(final, i) if dones[i] else infos[i]
-            terms = flat_terms(step_info.get("reward_terms"))
             self._return[i] += float(rewards[i])
             self._length[i] += 1
-            for name, value in terms.items():
-                self._terms[i][name] = self._terms[i].get(name, 0.0) + value
             if not dones[i]:
                 continue
             length = int(self._length[i])
-            infos[i] = dict(step_info)
+            infos[i] = dict(split_info(final, i))
             infos[i]["terminal_observation"] = info["final_obs"][i]
             infos[i]["TimeLimit.truncated"] = bool(truncated[i]) and not bool(terminated[i])
-            infos[i]["episode"] = {"r": float(self._return[i]), "l": length, "t": round(time.time() - self._start, 6),
-                                   "terms": {k: v / length for k, v in self._terms[i].items()}}
+            infos[i]["episode"] = {"r": float(self._return[i]), "l": length, "t": round(time.time() - self._start, 6)}
             self._return[i] = 0.0
             self._length[i] = 0
-            self._terms[i] = {}
         return obs, np.asarray(rewards, dtype=np.float32), dones, infos
 
     def close(self) -> None:
