@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 import sawbench
-from sawbench.errors import CampaignError, ValidationError
+from sawbench.errors import CampaignError
 from sawbench.report import (
     background,
     checks,
@@ -400,14 +400,15 @@ def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns
     ``out_dir`` is taken from its files instead of drawn again.
     """
     step = progress or (lambda _msg: None)
+    _check_test(continuous_test)
     out_dir = Path(out_dir)
     stage = output.begin(out_dir)  # built aside and moved into place whole (see sawbench.report.output)
     try:
         (stage / "tables").mkdir(parents=True, exist_ok=True)
         records = label_campaigns(records, pool_campaigns)
-        # each test's rows prepared once for every table and the verdict; no cyclic garbage collection
-        # (here or in the forked processes) until the report is done
-        with frame.shared(records), background.collector_paused():
+        # each test's rows prepared once for every table and the verdict, before the forks; no cyclic
+        # garbage collection (here or in the forked processes) until the report is done
+        with background.collector_paused(), frame.shared(records, eager=True):
             result = _build(records, stage, campaigns, continuous_test, template_dir, formats, step, generated_at,
                             parallel)
         output.finish(stage, out_dir)
@@ -446,23 +447,8 @@ def _html_tables(t: dict[str, pd.DataFrame]) -> dict[str, str]:
     }
 
 
-#: Tests whose prepared rows (:func:`sawbench.report.frame.prepare`) the tables and the verdict share.
-_PREPARED_TESTS = ("push", "rotation", "velocity", "energy")
-
-
 def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, step, generated_at, parallel):
-    _check_test(continuous_test)
     step("computing metrics")
-    # each test's rows are prepared once, before the forks, so that no forked process prepares them again
-    tests = set(records["test"].dropna().astype(str).unique()) if "test" in records else set()
-    if "velocity" in tests:
-        tests.add("energy")  # the energy rows include velocity walks that measured work
-    for test in _PREPARED_TESTS:
-        if test in tests:
-            try:
-                frame.prepare(records, test)
-            except ValidationError:  # raised again, where the table that needs the rows asks for them
-                pass
     # the verdict needs only the records: a forked process computes it while the metric tables,
     # warnings and CSVs are computed here (and the figures drawn; see figure_jobs)
     verdict = background.start(lambda: compute_verdict(records, continuous_test), parallel)

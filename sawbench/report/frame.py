@@ -75,16 +75,28 @@ _COPY_ON_WRITE = int(pd.__version__.split(".")[0]) >= 3
 
 
 @contextmanager
-def shared(records: pd.DataFrame):
+def shared(records: pd.DataFrame, eager: bool = False):
     """Within the block, :func:`prepare` of ``records`` is computed once per test.
 
     A report prepares the same records a dozen times (each metric, comparison and the
     verdict asks for its test's rows); inside this block the first call does the work and
-    later calls copy its result. ``records`` must not be changed inside the block.
+    later calls copy its result. ``records`` must not be changed inside the block. With
+    ``eager``, every test present (and the energy rows, which velocity walks give too) is
+    prepared on entering: a report does so before it forks, so that no forked process
+    prepares the rows again. A test whose rows lack columns is left to raise where its
+    table asks for it.
     """
     previous = getattr(_LOCAL, "memo", None)
     _LOCAL.memo = (records, {})
     try:
+        if eager:
+            tests = set(records["test"].dropna().astype(str).unique()) if "test" in records else set()
+            for test in TEST_COLUMNS:
+                if test in tests or (test == "energy" and "velocity" in tests):
+                    try:
+                        prepare(records, test)
+                    except ValidationError:
+                        pass
         yield records
     finally:
         _LOCAL.memo = previous
