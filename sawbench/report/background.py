@@ -9,6 +9,9 @@ called in this process, so the result is always the same as a plain call. Nor is
 forked while other non-daemon Python threads run (fork copies only the calling thread; a
 progress bar's daemon refresh thread is fine, the child writes through streams of its own)
 or from a daemon process (which may not have children).
+
+:func:`collector_paused` is the other half of a report's speed on a big heap: it keeps the
+cyclic garbage collector off while the report is built (forked processes inherit it).
 """
 from __future__ import annotations
 
@@ -92,9 +95,11 @@ def _child(conn, fn: Callable[[], Any]) -> None:
 def collector_paused() -> Iterator[None]:
     """Within the block the cyclic garbage collector does not run (as it was, after).
 
-    A report makes many objects and few reference cycles (the figures' are freed when the
-    collector runs again): the collections its allocations trigger would walk the records'
-    objects over and over, about a tenth of a report's CPU time for 100 000 records.
+    A report makes many objects and few reference cycles: the collections its allocations
+    trigger would walk the records' objects over and over, about a tenth of a report's CPU
+    time for 100 000 records. The cost: a drawn figure's cycles wait for the collector's next
+    run, about 3 MiB a figure, so a report drawn in one process (``parallel=False`` or one CPU)
+    holds some 60 MiB more at its end (peak memory with the default split: 573 → 590 MB).
     """
     was = gc.isenabled()
     gc.disable()
