@@ -9,7 +9,7 @@ import typer
 
 from ..campaign import plan_campaign
 from ..campaign.sheets import RUN_ORDER_SHEET
-from ..campaign.schedule import MAX_TRIALS
+from ..campaign.schedule import MAX_TRIALS, plans_search
 
 
 def register(app: typer.Typer) -> None:
@@ -52,7 +52,7 @@ def register(app: typer.Typer) -> None:
 
 def search_notes(campaign, simulation: bool) -> list[str]:
     """What ``plan`` says about push protocols with a ``search:`` section (simulation only)."""
-    names = [n for n, p in campaign.protocols.items() if getattr(p, "search", None) is not None]
+    names = [n for n, p in campaign.protocols.items() if plans_search(p, simulation=True)]
     if not names:
         return []
     which = ", ".join(names)

@@ -6,7 +6,7 @@ from typing import List
 
 import typer
 
-from ..campaign.schedule import MAX_TRIALS, check_trial_count
+from ..campaign.schedule import MAX_TRIALS, check_trial_count, plans_search
 from ..errors import SawbenchError, ValidationError
 from ..protocols import load_protocol
 from ..reward import document_kind, load_recipe, load_reward_spec
@@ -35,7 +35,7 @@ def register(app: typer.Typer) -> None:
                     continue
                 p = load_protocol(f)
                 n = check_trial_count([p], 1, max_trials)
-                searched = getattr(p, "search", None) is not None
+                searched = plans_search(p, simulation=True)
                 sim = f"; in simulation the search: at most {check_trial_count([p], 1, max_trials, simulation=True):,}" \
                     if searched else ""
                 typer.echo(f"{f}: ok ({p.test} protocol {p.name!r}, {n:,} trials per controller"

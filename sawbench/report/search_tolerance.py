@@ -26,6 +26,7 @@ from typing import Mapping
 
 import pandas as pd
 
+from sawbench.campaign.schedule import plans_search
 from sawbench.report.frame import PENDING, RUN
 
 #: ``method`` of an ``impulse_tolerance`` row found by adaptive search.
@@ -41,7 +42,7 @@ def search_protocols(campaigns: Mapping | None) -> dict[str, object]:
         protocols = getattr(meta, "protocols", {}) or {}
         hashes = getattr(meta, "protocol_hashes", {}) or {}
         for name, p in protocols.items():
-            if getattr(p, "search", None) is not None and name in hashes:
+            if plans_search(p, simulation=True) and name in hashes:
                 out[hashes[name]] = p
     return out
 
