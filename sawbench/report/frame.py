@@ -117,11 +117,14 @@ def _prepare(records: pd.DataFrame, test: str | None) -> pd.DataFrame:
         if test == "energy":
             walk = records["test"].isin(["energy", "velocity"])
             work = records["positive_work_j"].notna() if "positive_work_j" in records.columns else False
-            df = records[walk & (records["test"].eq("energy") | work)].copy()
+            df = records[walk & (records["test"].eq("energy") | work)]
         else:
-            df = records[records["test"] == test].copy()
+            df = records[records["test"] == test]
+        # selecting rows already made new columns; copying them again (without copy-on-write only
+        # a copy is safe to change) costs as much as the selection
+        df = df if _COPY_ON_WRITE else df.copy()
     else:
-        df = records.copy()
+        df = records.copy(deep=not _COPY_ON_WRITE)
     for col in OPTIONAL_COLUMNS + tuple(c for cols in TEST_COLUMNS.values() for c in cols):
         if col not in df.columns:
             df[col] = np.nan

@@ -28,11 +28,15 @@ def trace_links(records: pd.DataFrame, campaign_dirs: dict[str, Path], out_dir: 
     empty = {"rows": [], "more": 0, "traced": 0}
     if records.empty or "source" not in records or not campaign_dirs:
         return empty
-    sim = records[records["source"].astype(str).eq("sim")]
-    fell = sim["fell"].fillna(False).astype(bool) if "fell" in sim else pd.Series(False, index=sim.index)
-    aborted = sim["status"].astype(str).eq("aborted")
     # one listing of each campaign's traces folder, not a file check (nor a row dict) per trial
     listed = {str(cid): _trace_files(Path(folder) / "traces") for cid, folder in campaign_dirs.items()}
+    if not any(listed.values()):
+        return empty
+    # only the columns read here (a copy of every column of the simulated rows costs more than the rest)
+    used = [c for c in ("campaign_id", "trial_id", "controller", "fell", "status") if c in records]
+    sim = records.loc[records["source"].astype(str).eq("sim"), used]
+    fell = sim["fell"].fillna(False).astype(bool) if "fell" in sim else pd.Series(False, index=sim.index)
+    aborted = sim["status"].astype(str).eq("aborted")
     ids = sim["trial_id"].astype(str).to_numpy(object)
     cids = sim["campaign_id"].astype(str).to_numpy(object) if "campaign_id" in sim else [None] * len(sim)
     has = np.array([f"{t}.parquet" in listed.get(c, ()) for t, c in zip(ids, cids)], dtype=bool)
