@@ -50,6 +50,25 @@ def test_wide_terminal_shows_each_statement_on_one_line():
     assert holm  # Holm p 4e-5 printed as "< 0.001"
 
 
+def test_narrow_console_gets_blocks_that_lose_no_word():
+    """80 columns (a standard terminal, and rich's width for a file or pipe): a table would crop the sentences."""
+    rows = verdict_rows(ROWS)
+    text = _render(rows, 80)
+    lines = text.splitlines()
+    assert max(len(line) for line in lines) <= 80
+    assert "statement" not in text  # no table header
+    words = re.findall(r"\S+", text)
+    for row in rows:
+        for word in row["statement"].split():
+            assert word in words, word
+    # each row: what is compared, then its effect with the interval and the Holm p, indented
+    assert "impulse tolerance (J50), +y: single_contact (sim) vs clock (sim)" in text
+    at = lines.index(next(line for line in lines if line.startswith("impulse tolerance (J50), +y")))
+    assert lines[at + 1].startswith("  ratio 1.82× (95 % CI 1.6–2); Holm p < 0.001")
+    assert lines[at + 2].startswith("  " + ROWS[0]["statement"].split()[0])
+    assert "difference -0.01 m/s (95 % CI -0.04 to 0.02)" in text
+
+
 def test_rows_from_the_computation_and_from_summary_json_print_alike(tmp_path):
     path = tmp_path / "summary.json"
     path.write_text(json.dumps({"verdict": verdict_rows(ROWS)}))
