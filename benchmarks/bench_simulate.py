@@ -7,9 +7,10 @@
 2. Two local workers against one on a 40-trial Digit push campaign, warm and cold
    (target >= 1.9x).
 3. Levers: on the T1, the PD law inside MuJoCo's actuators (one ``mj_step(model, data,
-   n)`` per policy period) against the drive law in Python; the start-up of a pool's
-   workers with ``spawn`` and with ``fork`` after one build here; the cost of a worker
-   switching between two controllers with one pair cached and with four.
+   n)`` per policy period) against the drive law in Python; one batched policy call for
+   several lock-step trials against one call each (``bench_policy_batching.py``); the
+   start-up of a pool's workers with ``spawn`` and with ``fork`` after one build here; the
+   cost of a worker switching between two controllers with one pair cached and with four.
 4. Wall time of the full paper campaign (protocols/push, rotation, velocity, energy)
    for Digit with both policies (single-contact and clock; skipped with --quick).
 
@@ -376,6 +377,12 @@ def main() -> int:
             rows.append(("T1 lever: PD in MuJoCo actuators", f"{lever['actuator_pd_s']:.2f} s",
                          f"{lever['actuator_pd_s'] * per:.1f} us/step, one mj_step(m, d, n) per period; "
                          f"final state differs by {lever['max_joint_diff_rad']:.1e} rad, {lever['base_diff_m']:.1e} m"))
+        # lock-step batches of trials: what one batched policy call would save, and whether it keeps
+        # each trial's actions its own (benchmarks/bench_policy_batching.py)
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        import bench_policy_batching
+        rows += [(f"policy batching, {name}", value, note)
+                 for name, value, note in bench_policy_batching.report(500 if args.quick else 2000)]
         up = worker_startup(robot, controller, args.workers)
         for method, r in up.items():
             rows.append((f"worker start-up, {method}", f"{r['ready_s']:.2f} s",
