@@ -17,7 +17,9 @@ is drawn from motor logs on disk and is never cached.
 Drawing: the jobs not in the cache are drawn largest first from one shared queue, by
 forked processes (one fewer than the CPUs, at most ``MAX_CHILDREN``) while the report's
 process computes the verdict and the tables, and then by the report's process too
-(:meth:`Drawing.finish`). The files are the same bytes whichever process draws them. A
+(:meth:`Drawing.finish`). The files are the same bytes whichever process draws them; the
+text a child rasterised is kept by the report's process (:mod:`sawbench.report.text_cache`),
+so the next report's children draw it from the cache. A
 figure a child did not deliver (the child died) is drawn in the report's process; without
 ``fork`` everything is drawn there (:mod:`sawbench.report.background`).
 """
@@ -38,7 +40,7 @@ import numpy as np
 import pandas as pd
 
 import sawbench
-from sawbench.report import background, figures
+from sawbench.report import background, figures, text_cache
 
 #: The cache's file in the figures folder.
 MANIFEST = ".figure-cache.json"
@@ -211,7 +213,7 @@ class Drawing:
         # a process of its own only pays for more than one small figure's drawing
         worth = sum(self.jobs[i].cost for i in self.queue) > MIN_FORK_COST
         n_children = min(len(self.queue), max(0, (os.cpu_count() or 1) - 1), MAX_CHILDREN) if parallel and worth else 0
-        self._children = [background.start(self._work, True) for _ in range(n_children)]
+        self._children = [background.start(self._child_work, True) for _ in range(n_children)]
         self._children = [c for c in self._children if c.forked]
 
     def _work(self) -> list[tuple[int, DrawnFigure]]:
@@ -225,6 +227,12 @@ class Drawing:
                 out.append((i, _draw(self.jobs[i], self.fig_dir, self.fmts)))
         finally:
             self._release()
+
+    def _child_work(self) -> tuple[list, dict]:
+        """A drawing process's figures, and the text it rasterised (which the report's process keeps)."""
+        before = text_cache.mark()
+        drawn = self._work()
+        return drawn, text_cache.added_since(before)
 
     def _release(self) -> None:
         for job in self.jobs:
@@ -243,7 +251,9 @@ class Drawing:
             for i, drawn in self._work():
                 self.done[i] = drawn
             for c in self._children:
-                for i, drawn in c.result():
+                figures_drawn, learned = c.result()
+                text_cache.merge(learned)  # the next report's drawing processes start with this text
+                for i, drawn in figures_drawn:
                     self.done[i] = drawn
         except BaseException:
             self.cancel()

@@ -5,7 +5,14 @@ lays out and rasterises every glyph of every label anew (tick labels, the cell l
 the push grids, legends), although a report draws the same strings ("0.5", "5/5",
 "duration (ms)") hundreds of times at the same font and size. :class:`TextCachingCanvas`
 draws with a renderer whose ``draw_text`` keeps the coverage bitmap of a string (font,
-size, angle, resolution) and composites it in one call the next time.
+size, angle, resolution) and composites it in one call the next time, and whose text
+metrics (what matplotlib's layout asks of every label) are kept per process too, not per
+renderer as matplotlib keeps them.
+
+The report draws most figures in forked processes, whose caches end with them:
+:func:`mark` and :func:`added_since` give what a process learned after a point, and
+:func:`merge` adds it to this process's caches, so the next report's forked processes
+start with the strings the last one rasterised.
 
 The only difference to the stock renderer is that a string is placed on whole pixels
 (matplotlib places it to 1/64 pixel): at most half a pixel, invisible at the report's
@@ -39,6 +46,7 @@ MAX_ENTRIES = 8192
 MAX_RENDERERS = 8
 
 _CACHE: OrderedDict = OrderedDict()
+_METRICS: OrderedDict = OrderedDict()  # (width, height, descent) of plain text, by font, size and resolution
 _LOCK = threading.Lock()  # the cache is shared by the threads of a process; each thread has its renderers
 _MISSING = object()
 
@@ -111,8 +119,49 @@ def _font_heights(prop, dpi: float):
     return _HEIGHTS[key]
 
 
+def _remember(cache: OrderedDict, key, value) -> None:
+    with _LOCK:
+        cache[key] = value
+        while len(cache) > MAX_ENTRIES:
+            cache.popitem(last=False)
+
+
+def mark() -> tuple[frozenset, frozenset]:
+    """The strings the caches hold now, for :func:`added_since`."""
+    with _LOCK:
+        return frozenset(_CACHE), frozenset(_METRICS)
+
+
+def added_since(before: tuple[frozenset, frozenset]) -> dict:
+    """The entries added to the caches since :func:`mark` returned ``before`` (picklable)."""
+    with _LOCK:
+        return {"text": [(k, v) for k, v in _CACHE.items() if k not in before[0]],
+                "metrics": [(k, v) for k, v in _METRICS.items() if k not in before[1]]}
+
+
+def merge(entries: dict | None) -> None:
+    """Add entries of :func:`added_since` (from another process) to this process's caches."""
+    for name, cache in (("text", _CACHE), ("metrics", _METRICS)):
+        for key, value in (entries or {}).get(name, ()):
+            _remember(cache, key, value)
+
+
 class TextCachingRenderer(RendererAgg):
-    """:class:`RendererAgg` whose plain text comes from a per-process cache of rasterised strings."""
+    """:class:`RendererAgg` whose plain text and its metrics come from per-process caches."""
+
+    def get_text_width_height_descent(self, s, prop, ismath):
+        # docstring inherited; plain text only (math and TeX as matplotlib measures them)
+        if ismath or not ENABLED:
+            return super().get_text_width_height_descent(s, prop, ismath)
+        # what the stock method reads: the font of prop, its size, the resolution and the hinting
+        key = (s, tuple(prop.get_family()), prop.get_style(), prop.get_variant(), prop.get_weight(),
+               prop.get_stretch(), prop.get_size_in_points(), prop.get_file(), float(self.dpi), get_hinting_flag())
+        with _LOCK:
+            found = _METRICS.get(key)
+        if found is None:
+            found = super().get_text_width_height_descent(s, prop, ismath)
+            _remember(_METRICS, key, found)
+        return found
 
     def _get_font_height_metrics(self, prop):
         # asked by matplotlib's text layout for every text it measures; the font tables read once per font
@@ -130,10 +179,7 @@ class TextCachingRenderer(RendererAgg):
                 _CACHE.move_to_end(key)
         if entry is _MISSING:
             entry = _rasterise(self, s, prop, angle, mtext)
-            with _LOCK:
-                _CACHE[key] = entry
-                while len(_CACHE) > MAX_ENTRIES:
-                    _CACHE.popitem(last=False)
+            _remember(_CACHE, key, entry)
         if entry is None:  # nothing visible (spaces)
             return None
         cover, c0, r0 = entry
@@ -178,7 +224,9 @@ def clear() -> None:
     """Forget every rasterised string and pooled renderer (e.g. after the fonts changed)."""
     with _LOCK:
         _CACHE.clear()
+        _METRICS.clear()
     getattr(_POOL, "renderers", {}).clear()
 
 
-__all__ = ["ENABLED", "MAX_ENTRIES", "TextCachingCanvas", "TextCachingRenderer", "clear"]
+__all__ = ["ENABLED", "MAX_ENTRIES", "TextCachingCanvas", "TextCachingRenderer", "added_since", "clear", "mark",
+           "merge"]

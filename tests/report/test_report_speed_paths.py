@@ -14,9 +14,12 @@
 from __future__ import annotations
 
 import gc
-import io
+import multiprocessing
 import os
+import pickle
 import random
+import subprocess
+import sys
 
 import matplotlib
 
@@ -84,6 +87,67 @@ def test_cached_text_is_the_same_bytes_cold_and_warm():
     plt.close(fig)
     assert np.array_equal(cold, warm) and np.array_equal(cold, again)
     assert cold.min() < 100  # something was drawn
+
+
+@needs_cache
+def test_text_learned_elsewhere_is_merged_and_drawn_the_same(monkeypatch):
+    """What one process rasterised and measured, merged into another's caches, draws the same bytes."""
+    text_cache.clear()
+    fig = _text_figure()
+    before = text_cache.mark()
+    first = _pixels(fig, text_cache.TextCachingCanvas)
+    learned = text_cache.added_since(before)
+    drawn = {k[0] for k, _ in learned["text"]}
+    assert {"duration (ms)", "0.25", "impulse (N·s)"} <= drawn
+    assert learned["metrics"] and all(len(v) == 3 for _, v in learned["metrics"])
+    assert text_cache.added_since(text_cache.mark()) == {"text": [], "metrics": []}
+    text_cache.clear()
+    text_cache.merge(pickle.loads(pickle.dumps(learned)))  # as it crosses from a forked process
+
+    def nothing_new(*args, **kwargs):
+        raise AssertionError("a merged string was rasterised or measured again")
+
+    monkeypatch.setattr(text_cache, "_rasterise", nothing_new)
+    monkeypatch.setattr(text_cache.RendererAgg, "get_text_width_height_descent", nothing_new)
+    again = _pixels(fig, text_cache.TextCachingCanvas)
+    plt.close(fig)
+    assert np.array_equal(first, again)
+
+
+_CHILD_TEXT_CHECK = """
+import os, sys, time
+from pathlib import Path
+from matplotlib.figure import Figure
+from sawbench.report import figure_jobs, text_cache
+
+def labelled(label):
+    fig = Figure(figsize=(2.0, 1.0), dpi=100)
+    fig.text(0.1, 0.5, label, fontsize=9)
+    return fig, {"pid": os.getpid()}
+
+labels = [f"label drawn by job {k}" for k in range(6)]
+jobs = [figure_jobs.FigureJob("push", f"job-{k}", (lambda s=s: labelled(s)), None, cost=2.0)
+        for k, s in enumerate(labels)]
+drawing = figure_jobs.Drawing(jobs, Path(sys.argv[1]), ("png",), parallel=True)
+time.sleep(2.0)  # the forked process takes the jobs meanwhile
+drawn = drawing.finish()
+by_child = [s for s, d in zip(labels, drawn) if d.info["pid"] != os.getpid()]
+assert by_child, "no figure was drawn by a forked process"
+assert set(by_child) <= {k[0] for k in text_cache._CACHE}, "the children's text is not kept here"
+assert set(by_child) <= {k[0] for k in text_cache._METRICS}, "the children's text metrics are not kept here"
+print("kept", len(by_child))
+"""
+
+
+@needs_cache
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods() or (os.cpu_count() or 1) < 2,
+                    reason="figures are drawn by forked processes only with fork and two CPUs")
+def test_text_the_drawing_processes_rasterised_is_kept_here(tmp_path):
+    # in a process of its own: a browser test's threads would keep this one from forking
+    done = subprocess.run([sys.executable, "-c", _CHILD_TEXT_CHECK, str(tmp_path / "figures")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("kept ")
 
 
 def test_math_text_is_drawn_by_matplotlib():
