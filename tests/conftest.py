@@ -56,9 +56,14 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networki
                  "--no-first-run", "--disable-sync", "--disable-quic"]
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def browser():
-    """Debian's headless Chromium driven by playwright (skipped if either is missing)."""
+    """Debian's headless Chromium driven by playwright (skipped if either is missing).
+
+    One per test module: playwright's event loop runs in a thread that is not a daemon, and
+    while it runs, a report draws in one process (it never forks beside a working thread,
+    see ``sawbench.report.background``); stopped after each module, the tests that follow
+    exercise the forked processes again."""
     sync_api = pytest.importorskip("playwright.sync_api")
     if not CHROMIUM.exists():
         pytest.skip("Debian's chromium is not installed (apt-get install chromium)")
