@@ -60,10 +60,10 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networki
 def browser():
     """Debian's headless Chromium driven by playwright (skipped if either is missing).
 
-    One per test module: playwright's event loop runs in a thread that is not a daemon, and
-    while it runs, a report draws in one process (it never forks beside a working thread,
-    see ``sawbench.report.background``); stopped after each module, the tests that follow
-    exercise the forked processes again."""
+    One per test module: while playwright's event loop is open, the worker thread of its
+    default executor (``asyncio_0``, not a daemon) may be alive, and beside a working thread a
+    report draws in one process (it never forks then, see ``sawbench.report.background``).
+    Closed after each module, it leaves the tests that follow to exercise the forked processes."""
     sync_api = pytest.importorskip("playwright.sync_api")
     if not CHROMIUM.exists():
         pytest.skip("Debian's chromium is not installed (apt-get install chromium)")

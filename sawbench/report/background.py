@@ -4,9 +4,9 @@ The figures need only the metric tables, while the verdict, the CSV tables and
 ``summary.json`` need no figure: on a machine with two cores or more the two halves run at
 the same time. :func:`start` forks a child that calls the function and sends back its
 result; :meth:`Background.result` waits for it. Where ``fork`` is not available (Windows),
-with a single CPU, or when the child dies or cannot send its result, the function is simply
-called in this process, so the result is always the same as a plain call. Nor is a child
-forked while other non-daemon Python threads run (fork copies only the calling thread; a
+with a single CPU, or when the child dies, cannot send its result or sends one that cannot be
+read back here, the function is simply called in this process, so the result is always the
+same as a plain call. Nor is a child forked while other non-daemon Python threads run (fork copies only the calling thread; a
 progress bar's daemon refresh thread is fine, the child writes through streams of its own)
 or from a daemon process (which may not have children).
 
@@ -18,7 +18,6 @@ from __future__ import annotations
 import gc
 import multiprocessing
 import os
-import pickle
 import sys
 import threading
 from collections.abc import Callable, Iterator
@@ -48,7 +47,7 @@ class Background:
         try:
             if self._conn.poll(TIMEOUT_S):
                 status, value = self._conn.recv()
-        except (EOFError, OSError, pickle.PickleError):
+        except Exception:  # noqa: BLE001 -- nothing came, or what came cannot be read back: do the work here
             status = "lost"
         finally:
             self._conn.close()

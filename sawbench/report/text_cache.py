@@ -26,6 +26,7 @@ import math
 import threading
 from collections import OrderedDict
 
+import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.font_manager import fontManager, get_font
@@ -35,7 +36,8 @@ try:  # private API of matplotlib >= 3.11 (glyph-by-glyph rendering); checked on
     from matplotlib.ft2font import RenderMode
 
     ENABLED = all(hasattr(RendererAgg, name) for name in ("_prepare_font", "_draw_text_glyphs_and_boxes")) \
-        and hasattr(__import__("matplotlib.ft2font", fromlist=["FT2Font"]).FT2Font, "_render_glyph")
+        and hasattr(__import__("matplotlib.ft2font", fromlist=["FT2Font"]).FT2Font, "_render_glyph") \
+        and hasattr(fontManager, "_find_fonts_by_props")
 except ImportError:  # another matplotlib: the stock renderer draws all text
     ENABLED = False
 
@@ -51,12 +53,24 @@ _LOCK = threading.Lock()  # the cache is shared by the threads of a process; eac
 _MISSING = object()
 
 
+def _font_key(prop, dpi: float) -> tuple:
+    """What decides how a plain string is measured and drawn, but the string itself.
+
+    The font files matplotlib resolves ``prop`` to (as the renderer's ``_prepare_font``
+    does: through the rcParams font lists and the font manager's fonts), their size, the
+    resolution, the hinting and the rcParams that ``get_font`` reads.
+    """
+    rc = matplotlib.rcParams
+    # plain (path, face) pairs: matplotlib's FontPath does not survive pickling, and keys cross processes
+    fonts = tuple((str(f), getattr(f, "face_index", 0)) for f in fontManager._find_fonts_by_props(prop))
+    return (fonts, prop.get_size_in_points(), float(dpi), get_hinting_flag(),
+            rc["text.hinting_factor"], rc["text.kerning_factor"], rc["font.enable_last_resort"])
+
+
 def _key(s: str, prop, angle: float, dpi: float, mtext) -> tuple:
     features = mtext.get_fontfeatures() if mtext is not None and hasattr(mtext, "get_fontfeatures") else None
     language = mtext.get_language() if mtext is not None and hasattr(mtext, "get_language") else None
-    return (s, tuple(prop.get_family()), prop.get_style(), prop.get_variant(), prop.get_weight(),
-            prop.get_stretch(), prop.get_size_in_points(), prop.get_file(), float(angle), float(dpi),
-            None if features is None else tuple(features), language)
+    return (s, _font_key(prop, dpi), float(angle), None if features is None else tuple(features), language)
 
 
 def _rasterise(renderer: RendererAgg, s: str, prop, angle: float, mtext):
@@ -153,11 +167,11 @@ class TextCachingRenderer(RendererAgg):
         # docstring inherited; plain text only (math and TeX as matplotlib measures them)
         if ismath or not ENABLED:
             return super().get_text_width_height_descent(s, prop, ismath)
-        # what the stock method reads: the font of prop, its size, the resolution and the hinting
-        key = (s, tuple(prop.get_family()), prop.get_style(), prop.get_variant(), prop.get_weight(),
-               prop.get_stretch(), prop.get_size_in_points(), prop.get_file(), float(self.dpi), get_hinting_flag())
+        key = (s, _font_key(prop, self.dpi))  # what the stock method reads
         with _LOCK:
             found = _METRICS.get(key)
+            if found is not None:
+                _METRICS.move_to_end(key)
         if found is None:
             found = super().get_text_width_height_descent(s, prop, ismath)
             _remember(_METRICS, key, found)

@@ -59,6 +59,28 @@ def test_an_unpicklable_result_is_computed_here():
     assert background.start(work).result() == "picklable here"
 
 
+def _refuse_to_load():
+    raise TypeError("this value cannot be read back")
+
+
+class _Unreadable:
+    """Pickles, but does not unpickle (as matplotlib's FontPath does)."""
+
+    def __reduce__(self):
+        return _refuse_to_load, ()
+
+
+@needs_fork
+def test_a_result_that_cannot_be_read_back_is_computed_here():
+    def work():
+        return os.getpid(), _Unreadable()
+
+    job = background.start(work)
+    assert job.forked
+    pid, value = job.result()
+    assert pid == os.getpid() and isinstance(value, _Unreadable)
+
+
 def test_disabled_runs_in_this_process():
     parent = os.getpid()
     job = background.start(os.getpid, enabled=False)

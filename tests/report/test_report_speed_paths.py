@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import gc
-import multiprocessing
 import os
 import pickle
 import random
@@ -100,7 +99,6 @@ def test_text_learned_elsewhere_is_merged_and_drawn_the_same(monkeypatch):
     drawn = {k[0] for k, _ in learned["text"]}
     assert {"duration (ms)", "0.25", "impulse (N·s)"} <= drawn
     assert learned["metrics"] and all(len(v) == 3 for _, v in learned["metrics"])
-    assert text_cache.added_since(text_cache.mark()) == {"text": [], "metrics": []}
     text_cache.clear()
     text_cache.merge(pickle.loads(pickle.dumps(learned)))  # as it crosses from a forked process
 
@@ -129,7 +127,9 @@ labels = [f"label drawn by job {k}" for k in range(6)]
 jobs = [figure_jobs.FigureJob("push", f"job-{k}", (lambda s=s: labelled(s)), None, cost=2.0)
         for k, s in enumerate(labels)]
 drawing = figure_jobs.Drawing(jobs, Path(sys.argv[1]), ("png",), parallel=True)
-time.sleep(2.0)  # the forked process takes the jobs meanwhile
+deadline = time.monotonic() + 60.0
+while drawing._counter._value.value < len(drawing.queue) and time.monotonic() < deadline:
+    time.sleep(0.01)  # until the forked process has taken every job
 drawn = drawing.finish()
 by_child = [s for s, d in zip(labels, drawn) if d.info["pid"] != os.getpid()]
 assert by_child, "no figure was drawn by a forked process"
@@ -140,10 +140,10 @@ print("kept", len(by_child))
 
 
 @needs_cache
-@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods() or (os.cpu_count() or 1) < 2,
-                    reason="figures are drawn by forked processes only with fork and two CPUs")
+@needs_fork
 def test_text_the_drawing_processes_rasterised_is_kept_here(tmp_path):
-    # in a process of its own: a browser test's threads would keep this one from forking
+    # in a process of its own: a thread that is not a daemon (one a browser or device test left
+    # running) keeps a report from forking
     done = subprocess.run([sys.executable, "-c", _CHILD_TEXT_CHECK, str(tmp_path / "figures")],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
