@@ -6,9 +6,9 @@ the same time. :func:`start` forks a child that calls the function and sends bac
 result; :meth:`Background.result` waits for it. Where ``fork`` is not available (Windows),
 with a single CPU, or when the child dies, cannot send its result or sends one that cannot be
 read back here, the function is simply called in this process, so the result is always the
-same as a plain call. Nor is a child forked while other non-daemon Python threads run (fork copies only the calling thread; a
-progress bar's daemon refresh thread is fine, the child writes through streams of its own)
-or from a daemon process (which may not have children).
+same as a plain call. Nor is a child forked while other non-daemon Python threads run (fork
+copies only the calling thread; a progress bar's daemon refresh thread is fine, the child
+writes through streams of its own) or from a daemon process (which may not have children).
 
 :func:`collector_paused` is the other half of a report's speed on a big heap: it keeps the
 cyclic garbage collector off while the report is built (forked processes inherit it).

@@ -116,8 +116,7 @@ _HEIGHTS: dict = {}
 def _font_heights(prop, dpi: float):
     """(ascent, descent, line gap) in pixels of the font of ``prop``, as matplotlib's text layout computes
     them from the font's OS/2 (else hhea) table; None when the font has neither."""
-    key = (tuple(prop.get_family()), prop.get_style(), prop.get_variant(), prop.get_weight(), prop.get_stretch(),
-           prop.get_size_in_points(), prop.get_file(), prop.get_math_fontfamily(), float(dpi))
+    key = _font_key(prop, dpi)
     if key not in _HEIGHTS:
         font = get_font(fontManager._find_fonts_by_props(prop))
         found = None
