@@ -76,7 +76,7 @@ def tolerance_rows(folder: Path) -> list[dict]:
     each with the report's ``push`` rows of its direction and duration under ``cells``."""
     from sawbench.report import compute_metrics
     from sawbench.report.build import load_campaign_records
-    from sawbench.report.search_tolerance import search_protocols
+    from sawbench.report.metrics.search_tolerance import search_protocols
 
     records, metas = load_campaign_records([folder])
     tables = compute_metrics(records, searches=search_protocols(metas))

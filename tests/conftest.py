@@ -62,7 +62,7 @@ def browser():
 
     One per test module: while playwright's event loop is open, the worker thread of its
     default executor (``asyncio_0``, not a daemon) may be alive, and beside a working thread a
-    report draws in one process (it never forks then, see ``sawbench.report.background``).
+    report draws in one process (it never forks then, see ``sawbench.report.render.background``).
     Closed after each module, it leaves the tests that follow to exercise the forked processes."""
     sync_api = pytest.importorskip("playwright.sync_api")
     if not CHROMIUM.exists():

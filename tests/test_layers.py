@@ -71,3 +71,36 @@ def test_the_checker_sees_relative_imports():
     # a check that cannot fail is no check: the parser must resolve "from ..records import x"
     found = dict((mod, line) for line, mod in _imports(ROOT / "campaign" / "folder.py"))
     assert "sawbench.store" in found and "sawbench.trials.trial" in found
+
+
+#: The rooms of the report package, in layers (docs/architecture.md): a room imports only from
+#: its own layer or the ones below; the top modules (build, summary) may import every room.
+REPORT_LAYERS = {"output": 0, "stats": 0, "metrics": 1, "verdict": 2, "render": 3, "summary": 4, "build": 5}
+
+
+def _report_room(module: str) -> str | None:
+    parts = module.split(".")
+    if parts[:2] != ["sawbench", "report"] or len(parts) < 3:
+        return None
+    return parts[2]
+
+
+def test_report_rooms_import_only_from_lower_rooms():
+    problems = []
+    report = ROOT / "report"
+    for path in sorted(report.rglob("*.py")):
+        own = _report_room(".".join(path.relative_to(ROOT.parent).with_suffix("").parts))
+        if own == "__init__":
+            continue  # the package's __init__: the public API, which may import anything of it
+        assert own in REPORT_LAYERS, f"{path}: a module of the report outside its rooms ({own})"
+        for line, mod in _imports(path):
+            other = _report_room(mod)
+            if other in REPORT_LAYERS and REPORT_LAYERS[other] > REPORT_LAYERS[own]:
+                problems.append(f"{path.relative_to(ROOT.parent)}:{line}: {own} imports {mod} (a higher room)")
+    assert not problems, "\n".join(problems)
+
+
+def test_every_report_room_says_what_it_holds_and_may_import():
+    for room in ("stats", "metrics", "verdict", "render"):
+        doc = (ROOT / "report" / room / "__init__.py").read_text(encoding="utf-8")
+        assert "May import" in doc, room

@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from sawbench.report.reward_audit import TABLE_PHASES, audit_campaign, controller_tables
+from sawbench.report.render.reward_audit import TABLE_PHASES, audit_campaign, controller_tables
 
 
 def _cell(term: str, v: float) -> str:

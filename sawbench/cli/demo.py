@@ -29,5 +29,5 @@ def register(app: typer.Typer) -> None:
         skipped = result.trials_not_run
         typer.echo(f"          {skipped} trial{'' if skipped == 1 else 's'} not run by the stop rule")
         typer.echo(f"report:   {result.report_html}")
-        from ..report.terminal import print_verdict_from_summary
+        from ..report.render.terminal import print_verdict_from_summary
         print_verdict_from_summary(result.report_dir / "summary.json")

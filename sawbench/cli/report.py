@@ -44,7 +44,7 @@ def register(app: typer.Typer) -> None:
         Example: `sawbench report out/c --out out/c-report`
         """
         from sawbench.report.build import build_report
-        from sawbench.report.terminal import print_verdict
+        from sawbench.report.render.terminal import print_verdict
 
         console = Console()
         with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),

@@ -37,7 +37,7 @@ def register(app: typer.Typer) -> None:
         Example: `sawbench trace out/sim push-default-+x-120N-200ms-r1 --out push.png --mcap push.mcap`
         """
         if reward:
-            from ..report.reward_audit import audit_trial, format_audit
+            from ..report.render.reward_audit import audit_trial, format_audit
 
             audit = audit_trial(campaign_dir, trial_id)
             for line in ([json.dumps(audit)] if as_json else format_audit(audit)):

@@ -9,19 +9,19 @@ from sawbench.report.build import (
     build_report_from_records,
     compute_metrics,
 )
-from sawbench.report.compare import (
+from sawbench.report.verdict.compare import (
     compare_controllers,
     compare_sources,
     sim_vs_hardware,
 )
-from sawbench.report.continuous import (
+from sawbench.report.metrics.continuous import (
     energy_efficiency,
     rotation_accuracy,
     velocity_accuracy,
 )
-from sawbench.report.push import push_success
-from sawbench.report.stats import wilson_interval
-from sawbench.report.tolerance import impulse_tolerance
+from sawbench.report.metrics.push import push_success
+from sawbench.report.stats.core import wilson_interval
+from sawbench.report.metrics.tolerance import impulse_tolerance
 
 __all__ = [
     "ReportResult",

@@ -15,28 +15,26 @@ import pandas as pd
 
 import sawbench
 from sawbench.errors import CampaignError
-from sawbench.report import (
-    background,
-    checks,
-    compare,
-    continuous,
-    figure_jobs,
-    figures,
-    frame,
-    html,
-    output,
-    power,
-    push,
-    summary,
-    tolerance,
-    tradeoff,
-    verdict_format,
-)
-from sawbench.report.frame import EXCLUDED, NOT_RUN, PENDING, RUN, fill_source
-from sawbench.report.trace_links import trace_links
-from sawbench.report import search_figures, search_tolerance
-from sawbench.report.reward_audit import reward_audit_section
-from sawbench.report.stats import CONTINUOUS_TESTS
+from sawbench.report import output, summary
+from sawbench.report.render import background
+from sawbench.report.metrics import checks
+from sawbench.report.verdict import compare
+from sawbench.report.metrics import continuous
+from sawbench.report.render import figure_jobs
+from sawbench.report.render import figures
+from sawbench.report.metrics import frame
+from sawbench.report.render import html
+from sawbench.report.render import walk_power as power
+from sawbench.report.metrics import push
+from sawbench.report.metrics import tolerance
+from sawbench.report.render import tradeoff
+from sawbench.report.render import verdict_text as verdict_format
+from sawbench.report.metrics.frame import EXCLUDED, NOT_RUN, PENDING, RUN, fill_source
+from sawbench.report.render.trace_links import trace_links
+from sawbench.report.render import search_figures
+from sawbench.report.metrics import search_tolerance
+from sawbench.report.render.reward_audit import reward_audit_section
+from sawbench.report.stats.core import CONTINUOUS_TESTS
 
 TABLES = ("push", "impulse_tolerance", "rotation", "velocity", "energy", "comparisons", "sim_vs_hardware")
 MAX_WARNINGS_SHOWN = 50
@@ -61,7 +59,7 @@ def compute_metrics(records: pd.DataFrame, continuous_test: str = "welch",
     """All metric and comparison tables for a records DataFrame (see each module).
 
     ``searches``: push protocols with a ``search:`` section by hash (see
-    :func:`sawbench.report.search_tolerance.search_protocols`), for the searched conditions' tolerance."""
+    :func:`sawbench.report.metrics.search_tolerance.search_protocols`), for the searched conditions' tolerance."""
     _check_test(continuous_test)
     tables = metric_tables(records, searches)
     tables.update(comparison_tables(records, continuous_test))
@@ -256,7 +254,7 @@ class _SharedGrids:
 def figure_jobs_for(tables: dict[str, pd.DataFrame], colours: dict, labels: dict | None = None,
                     records: pd.DataFrame | None = None, campaign_dirs: dict | None = None
                     ) -> list[figure_jobs.FigureJob]:
-    """The report's figures as drawing jobs, in report order (see :mod:`sawbench.report.figure_jobs`).
+    """The report's figures as drawing jobs, in report order (see :mod:`sawbench.report.render.figure_jobs`).
 
     Each job names the tables it is drawn from (its cache key): a push grid its own
     controller's rows and the conditions of all (the grids share axes), the other metric
@@ -348,8 +346,8 @@ def _figure_sections(drawn: list[figure_jobs.DrawnFigure], jobs: list[figure_job
 
 
 def compute_verdict(records: pd.DataFrame, continuous_test: str = "welch") -> list[dict]:
-    """The verdict rows of :func:`sawbench.report.verdict.verdict_rows`, as a list of dicts."""
-    from sawbench.report.verdict import verdict_rows
+    """The verdict rows of :func:`sawbench.report.verdict.rows.verdict_rows`, as a list of dicts."""
+    from sawbench.report.verdict.rows import verdict_rows
 
     rows = verdict_rows(records, continuous_test=continuous_test)
     return rows.to_dict("records") if isinstance(rows, pd.DataFrame) else list(rows)
@@ -395,7 +393,7 @@ def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns
     ``formats``: the figure files to keep ("png", "svg"; the PNG is always drawn, for the HTML).
     With ``parallel`` (the default) the figures are drawn by forked processes while the
     warnings, tables, verdict and ``summary.json`` are computed here, and by this process
-    when that is done (:mod:`sawbench.report.figure_jobs`); the files and numbers are the
+    when that is done (:mod:`sawbench.report.render.figure_jobs`); the files and numbers are the
     same either way. A figure whose inputs did not change since the last report into
     ``out_dir`` is taken from its files instead of drawn again.
     """

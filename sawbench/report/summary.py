@@ -16,7 +16,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from sawbench.report import stats, tolerance, verdict
+from sawbench.report.stats import core as stats
+from sawbench.report.metrics import tolerance
+from sawbench.report.verdict import rows as verdict
 
 SCHEMA = "sawbench.summary"
 SCHEMA_VERSION = 2
@@ -70,7 +72,7 @@ VERDICT_FIELDS = verdict.VERDICT_FIELDS
 #: The metrics a verdict row may name (docs/summary-json.md).
 VERDICT_METRICS = tuple(verdict.METRICS)
 #: Verdict fields that hold numbers: each is a number, "inf"/"-inf", or null with a ``reason``.
-VERDICT_NUMBERS = ("value_a", "value_b", "estimate", "ci_low", "ci_high", "p_value", "p_value_holm")
+VERDICT_NUMBERS = verdict.VERDICT_NUMBERS
 VERDICT_EFFECTS = ("difference", "ratio")
 
 

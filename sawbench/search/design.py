@@ -24,7 +24,7 @@ from .estimate import SearchEstimate, range_end, target_estimate
 from .psychometric import f50_grid, spread_grid, stimulus_grid, success_probability
 
 #: ``method`` of every estimate (the report's rows name the method in a text of their own,
-#: :data:`sawbench.report.search_tolerance.SEARCH_METHOD`).
+#: :data:`sawbench.report.metrics.search_tolerance.SEARCH_METHOD`).
 METHOD = "adaptive search: QUEST+ (questplus), logistic with fixed lapse; 95% credible interval"
 #: Outcome names in the QUEST+ outcome domain.
 SUCCESS, FALL = "success", "fall"

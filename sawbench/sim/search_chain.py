@@ -18,7 +18,7 @@ and :class:`SearchChain` runs it:
   in step order (force from the record), so it continues exactly as the interrupted run would.
 
 Nothing but the records is stored: the report replays the same history to give the
-search's posterior (:mod:`sawbench.report.search_tolerance`).
+search's posterior (:mod:`sawbench.report.metrics.search_tolerance`).
 """
 from __future__ import annotations
 

@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 
 from sawbench.campaign import plan_campaign
-from sawbench.report.checks import report_warnings
-from sawbench.report.continuous import G, energy_efficiency
+from sawbench.report.metrics.checks import report_warnings
+from sawbench.report.metrics.continuous import G, energy_efficiency
 from sawbench.records import load_records
 from sawbench.store import Store
 from sawbench.trials.models import RECORD_TYPES

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 from scipy.special import expit
 
-from sawbench.report.frame import BASE_COLUMNS, OPTIONAL_COLUMNS, TEST_COLUMNS
+from sawbench.report.metrics.frame import BASE_COLUMNS, OPTIONAL_COLUMNS, TEST_COLUMNS
 
 #: Every column a records table has (as load_records returns it), whichever test it holds.
 COLUMNS = list(dict.fromkeys(list(BASE_COLUMNS) + [c for cols in TEST_COLUMNS.values() for c in cols]

@@ -3,7 +3,7 @@ import os
 
 import pytest
 
-from sawbench.report import background
+from sawbench.report.render import background
 
 needs_fork = pytest.mark.skipif(not hasattr(os, "fork") or (os.cpu_count() or 1) < 2,
                                 reason="runs in this process without fork or with one CPU")

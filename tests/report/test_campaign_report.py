@@ -10,7 +10,7 @@ from sawbench.campaign import load_campaign, plan_campaign
 from sawbench.records import record_trial
 from sawbench.report import build_report
 from sawbench.report.build import label_campaigns
-from sawbench.report.checks import report_warnings
+from sawbench.report.metrics.checks import report_warnings
 
 PUSH = """schema_version: 1
 test: push

@@ -6,14 +6,14 @@ import pandas as pd
 import pytest
 from scipy import stats as st
 
-from sawbench.report.compare import (
+from sawbench.report.verdict.compare import (
     DESCRIPTIVE_NOTE,
     compare_controllers,
     compare_sources,
     sim_vs_hardware,
     velocity_command_straddle,
 )
-from sawbench.report.stats import holm_adjust
+from sawbench.report.stats.core import holm_adjust
 
 from .synth import campaign, push_records, rotation_records
 

@@ -7,7 +7,7 @@ import pytest
 from scipy import stats as st
 from statsmodels.stats.weightstats import CompareMeans, DescrStatsW
 
-from sawbench.report.effects import (
+from sawbench.report.stats.effects import (
     HODGES_LEHMANN_EXACT,
     HODGES_LEHMANN_NORMAL,
     hodges_lehmann,
@@ -15,7 +15,7 @@ from sawbench.report.effects import (
     mean_difference,
     rate_difference,
 )
-from sawbench.report.stats import wilson_interval
+from sawbench.report.stats.core import wilson_interval
 
 
 # -- Newcombe ---------------------------------------------------------------------------------

@@ -5,9 +5,11 @@ import matplotlib.pyplot as plt
 import pandas as pd
 import pytest
 
-from sawbench.report import build_report_from_records, compute_metrics, figures, frame
-from sawbench.report.figure_jobs import MANIFEST, FigureJob, figure_key
-from sawbench.report.tradeoff import panel_data
+from sawbench.report import build_report_from_records, compute_metrics
+from sawbench.report.render import figures
+from sawbench.report.metrics import frame
+from sawbench.report.render.figure_jobs import MANIFEST, FigureJob, figure_key
+from sawbench.report.render.tradeoff import panel_data
 
 WHEN = datetime(2025, 4, 1, tzinfo=timezone.utc)
 

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from sawbench.report import compute_metrics
-from sawbench.report.figures import (
+from sawbench.report.render.figures import (
     A4_PRINT_WIDTH_IN,
     OKABE_ITO,
     SUCCESS_CMAP,
@@ -16,7 +16,7 @@ from sawbench.report.figures import (
     success_impulse_figure,
     walk_figure,
 )
-from sawbench.report.html import column_label, natural_key, sort_rows
+from sawbench.report.render.html import column_label, natural_key, sort_rows
 
 
 @pytest.fixture

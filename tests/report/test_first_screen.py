@@ -1,6 +1,6 @@
 """The first screen of report.html answers the question: the decisive findings first.
 
-- the headline (:func:`sawbench.report.verdict_format.headline`) lists the rows with a
+- the headline (:func:`sawbench.report.render.verdict_text.headline`) lists the rows with a
   better side, smallest Holm p first, then one line for the rest;
 - a push comparison whose intervals are all unbounded says so in one short sentence;
 - in a real headless Chromium at 390 x 844 the first finding is on screen without
@@ -19,12 +19,12 @@ import pandas as pd
 import pytest
 
 from sawbench.report import build_report_from_records, compute_metrics
-from sawbench.report.figures import controller_colours
-from sawbench.report.pushmodel import push_model_comparisons
-from sawbench.report.reasons import join_side_notes
-from sawbench.report.tradeoff import panel_data, panel_figure
-from sawbench.report.verdict import verdict_rows
-from sawbench.report.verdict_format import display_rows, finding_detail, headline, statement_head
+from sawbench.report.render.figures import controller_colours
+from sawbench.report.verdict.pushmodel import push_model_comparisons
+from sawbench.report.verdict.reasons import join_side_notes
+from sawbench.report.render.tradeoff import panel_data, panel_figure
+from sawbench.report.verdict.rows import verdict_rows
+from sawbench.report.render.verdict_text import display_rows, finding_detail, headline, statement_head
 
 from .synth import _frame, campaign, push_records, rotation_records, walk_records
 from .verdict_fixture import CLOCK, ROWS, SINGLE

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats as st
 
-from sawbench.report.stats import fisher_exact, fisher_exact_many
+from sawbench.report.stats.core import fisher_exact, fisher_exact_many
 
 
 def _same(x: float, y: float) -> bool:

@@ -8,7 +8,7 @@ import statsmodels.api as sm
 from scipy import optimize
 from statsmodels.tools.sm_exceptions import ConvergenceWarning, PerfectSeparationWarning
 
-from sawbench.report.glm import fit_logit, loglik
+from sawbench.report.stats.glm import fit_logit, loglik
 
 
 def _statsmodels(X, k, n):

@@ -40,7 +40,7 @@ def test_a_failed_report_leaves_the_previous_one_untouched(tmp_path, monkeypatch
     build_report_from_records(load_golden(), out, generated_at=WHEN)
     before = _tree(out)
 
-    from sawbench.report import html
+    from sawbench.report.render import html
 
     def broken(*a, **k):
         raise KeyboardInterrupt  # as Ctrl-C would, in the last step

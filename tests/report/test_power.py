@@ -12,7 +12,7 @@ from sawbench.campaign import plan_campaign
 from sawbench.cli.main import main
 from sawbench.records import Store, load_records
 from sawbench.report import build_report
-from sawbench.report.power import PowerTrace, mean_band, note, power_figure, total_power, walk_power_traces
+from sawbench.report.render.walk_power import PowerTrace, mean_band, note, power_figure, total_power, walk_power_traces
 
 W = 2 * np.pi
 PHI = 0.6
@@ -122,7 +122,7 @@ def test_a_simulated_trace_source_plugs_in(walked):
             return None
         return PowerTrace(row["trial_id"], row["controller"], "sim", t, np.full(t.size, 50.0), (0.0, 10.0))
 
-    from sawbench.report.power import hardware_log_trace
+    from sawbench.report.render.walk_power import hardware_log_trace
     found = walk_power_traces(both, {walked.campaign_id: walked.path}, sources=[hardware_log_trace, sim_source])
     assert sorted((tr.source, tr.trial_id) for tr in found.traces)[-1] == ("sim", "sim-1")
     fig = power_figure(found, {"a": "#0072B2"})

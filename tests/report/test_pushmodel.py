@@ -7,9 +7,9 @@ import pytest
 from scipy import optimize
 from scipy import stats as st
 
-from sawbench.report.frame import prepare
-from sawbench.report.pushmodel import FIRTH, LR_TEST, ML, PENALISED_LR_TEST, compare_pair, push_model_comparisons
-from sawbench.report.stats import z_value
+from sawbench.report.metrics.frame import prepare
+from sawbench.report.verdict.pushmodel import FIRTH, LR_TEST, ML, PENALISED_LR_TEST, compare_pair, push_model_comparisons
+from sawbench.report.stats.core import z_value
 
 from .synth import campaign, push_records
 

@@ -12,10 +12,10 @@ import pytest
 from scipy import stats as st
 
 from sawbench.report import summary
-from sawbench.report.compare import _num, _nums, group_arrays
-from sawbench.report.effects import mean_difference
-from sawbench.report.pushmodel import compare_pair
-from sawbench.report.stats import continuous_test, fisher_exact, fisher_exact_tests, welch_ttest
+from sawbench.report.verdict.compare import _num, _nums, group_arrays
+from sawbench.report.stats.effects import mean_difference
+from sawbench.report.verdict.pushmodel import compare_pair
+from sawbench.report.stats.core import continuous_test, fisher_exact, fisher_exact_tests, welch_ttest
 
 
 def _same(x, y) -> bool:

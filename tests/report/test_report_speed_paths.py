@@ -30,7 +30,12 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
 
-from sawbench.report import build, checks, figures, frame, html, text_cache
+from sawbench.report import build
+from sawbench.report.metrics import checks
+from sawbench.report.render import figures
+from sawbench.report.metrics import frame
+from sawbench.report.render import html
+from sawbench.report.render import text_cache
 from sawbench.report.build import campaign_headers, comparison_tables, compute_metrics, label_campaigns, metric_tables
 
 needs_fork = pytest.mark.skipif(not hasattr(os, "fork") or (os.cpu_count() or 1) < 2,
@@ -116,7 +121,7 @@ _CHILD_TEXT_CHECK = """
 import os, sys, time
 from pathlib import Path
 from matplotlib.figure import Figure
-from sawbench.report import figure_jobs, text_cache
+from sawbench.report.render import figure_jobs, text_cache
 
 def labelled(label):
     fig = Figure(figsize=(2.0, 1.0), dpi=100)

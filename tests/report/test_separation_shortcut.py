@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from firthmodels import detect_separation
 
-from sawbench.report import pushmodel
+from sawbench.report.verdict import pushmodel
 
 
 def _lp(data, X) -> bool:

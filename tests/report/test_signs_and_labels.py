@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from sawbench.report.build import label_campaigns
-from sawbench.report.continuous import rotation_accuracy
+from sawbench.report.metrics.continuous import rotation_accuracy
 
 
 def _rot(omega, errors):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import stats as st
 
-from sawbench.report.stats import (
+from sawbench.report.stats.core import (
     continuous_test,
     fisher_exact,
     holm_adjust,

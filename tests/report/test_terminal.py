@@ -6,7 +6,7 @@ import re
 from rich.console import Console
 
 from sawbench.report.summary import verdict_rows
-from sawbench.report.terminal import NO_VERDICT, print_verdict, print_verdict_from_summary, verdict_table
+from sawbench.report.render.terminal import NO_VERDICT, print_verdict, print_verdict_from_summary, verdict_table
 
 from .verdict_fixture import ROWS
 
@@ -161,7 +161,7 @@ def test_demo_command_ends_with_the_verdict(tmp_path, monkeypatch):
 
 
 def test_repeated_reason_parts_are_said_once():
-    from sawbench.report.verdict_format import reason_text
+    from sawbench.report.render.verdict_text import reason_text
 
     row = {"reason": "J50 interval unbounded (Fieller: slope; not below zero); extrapolated; "
                      "J50 interval unbounded (Fieller: slope; not below zero)"}

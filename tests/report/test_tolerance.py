@@ -5,13 +5,9 @@ import pandas as pd
 import pytest
 from scipy import optimize
 
-from sawbench.report.stats import z_value
-from sawbench.report.tolerance import (
-    fieller_interval,
-    fit_logistic,
-    impulse_tolerance,
-    tolerance_from_levels,
-)
+from sawbench.report.stats.core import z_value
+from sawbench.report.metrics.tolerance import impulse_tolerance, tolerance_from_levels
+from sawbench.report.stats.logistic import fieller_interval, fit_logistic
 
 
 def levels(x, n, k):

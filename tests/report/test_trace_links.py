@@ -1,7 +1,7 @@
 """The report's links to the traces of simulated trials that fell or were aborted."""
 import pandas as pd
 
-from sawbench.report.trace_links import MAX_LINKS, trace_links
+from sawbench.report.render.trace_links import MAX_LINKS, trace_links
 
 
 def _records(rows):

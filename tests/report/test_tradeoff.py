@@ -7,9 +7,9 @@ import pytest
 from bs4 import BeautifulSoup
 
 from sawbench.report import build_report_from_records, compute_metrics
-from sawbench.report.figures import controller_colours
-from sawbench.report.compare import mean_t_interval
-from sawbench.report.tradeoff import PANELS, panel_data, render_tradeoff, tradeoff_panels
+from sawbench.report.render.figures import controller_colours
+from sawbench.report.verdict.compare import mean_t_interval
+from sawbench.report.render.tradeoff import PANELS, panel_data, render_tradeoff, tradeoff_panels
 
 from .conftest import load_golden
 

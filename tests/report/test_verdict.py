@@ -6,8 +6,8 @@ import pytest
 from scipy import stats as st
 
 from sawbench.report import summary
-from sawbench.report.stats import holm_adjust
-from sawbench.report.verdict import METRICS, VERDICT_FIELDS, verdict_rows
+from sawbench.report.stats.core import holm_adjust
+from sawbench.report.verdict.rows import METRICS, VERDICT_FIELDS, verdict_rows
 
 from .conftest import load_golden
 from .synth import campaign, push_records, rotation_records, walk_records

@@ -1,4 +1,4 @@
-"""Hand-written verdict rows with the contract of ``sawbench.report.verdict.verdict_rows``.
+"""Hand-written verdict rows with the contract of ``sawbench.report.verdict.rows.verdict_rows``.
 
 They cover what the presentation must handle: a ratio with a finite interval, a ratio whose
 interval is unbounded above (inf), a difference that is not significant, and a row whose

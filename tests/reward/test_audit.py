@@ -188,7 +188,7 @@ def biped(tmp_path_factory):
 
 
 def test_audit_of_a_simulated_campaign(biped):
-    from sawbench.report.reward_audit import audit_campaign, audit_trial, controller_tables
+    from sawbench.report.render.reward_audit import audit_campaign, audit_trial, controller_tables
     from sawbench.sim.trace import read_trace, trace_path
 
     frame = audit_campaign(biped)

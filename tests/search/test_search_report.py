@@ -16,10 +16,10 @@ from sawbench.cli.main import app
 from sawbench.records import Store, load_records
 from sawbench.report import build_report, compute_metrics
 from sawbench.report.build import load_campaign_records
-from sawbench.report.checks import report_warnings as warnings_table
-from sawbench.report.search_figures import final_f50, search_path_figure, search_paths
-from sawbench.report.search_tolerance import SEARCH_METHOD, search_protocols
-from sawbench.report.tolerance import METHOD
+from sawbench.report.metrics.checks import report_warnings as warnings_table
+from sawbench.report.render.search_figures import final_f50, search_path_figure, search_paths
+from sawbench.report.metrics.search_tolerance import SEARCH_METHOD, search_protocols
+from sawbench.report.metrics.tolerance import METHOD
 from sawbench.search import SearchDesign, search_force_range
 from sawbench.sim import runner
 
@@ -52,7 +52,7 @@ def history_from_store(campaign, direction, duration_ms):
 
 
 def test_the_frame_takes_a_search_trials_force_from_its_record(searched):
-    from sawbench.report.frame import prepare
+    from sawbench.report.metrics.frame import prepare
     df = prepare(load_records(searched.path), "push")
     run = df[df["status"] == "done"]
     assert run["force_n"].notna().all()

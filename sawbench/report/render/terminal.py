@@ -18,8 +18,8 @@ from rich.padding import Padding
 from rich.table import Table
 from rich.text import Text
 
-from sawbench.report.summary import VERDICT_NUMBERS
-from sawbench.report.verdict_format import (
+from sawbench.report.verdict.rows import VERDICT_NUMBERS
+from sawbench.report.render.verdict_text import (
     NO_VERDICT,
     effect_text,
     metric_label,

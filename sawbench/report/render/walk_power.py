@@ -30,7 +30,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from sawbench.errors import SawbenchError
-from sawbench.report.frame import RUN
+from sawbench.report.metrics.frame import RUN
 
 #: Longest grid of a figure (points); the step is the median sample step of the traces.
 MAX_GRID_POINTS = 2000
@@ -176,7 +176,7 @@ def power_figure(found: PowerTraces | list[PowerTrace], colours: dict[str, str],
     """
     import matplotlib.pyplot as plt
 
-    from sawbench.report.figures import legend_width_in
+    from sawbench.report.render.figures import legend_width_in
 
     traces = found.traces if isinstance(found, PowerTraces) else list(found)
     groups = _groups(traces)

@@ -12,9 +12,10 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from sawbench.report import figure_jobs, figures
-from sawbench.report.frame import prepare
-from sawbench.report.search_tolerance import SEARCH_METHOD, learned_from
+from sawbench.report.render import figure_jobs
+from sawbench.report.render import figures
+from sawbench.report.metrics.frame import prepare
+from sawbench.report.metrics.search_tolerance import SEARCH_METHOD, learned_from
 
 #: Colours of the durations (distinct from one another; the controller is named in the title).
 DURATION_COLOURS = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#000000"]

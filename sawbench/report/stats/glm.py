@@ -1,6 +1,6 @@
 """Maximum-likelihood fits of small grouped binomial logistic regressions, by IRLS.
 
-The push comparison model (:mod:`sawbench.report.pushmodel`) fits about four logistic
+The push comparison model (:mod:`sawbench.report.verdict.pushmodel`) fits about four logistic
 regressions per pair of sides and direction: a campaign of five controllers on hardware
 and in simulation asks for some 400 fits of a few dozen grouped rows each. A
 general-purpose GLM (``statsmodels``) spends most of such a fit on setting up its model

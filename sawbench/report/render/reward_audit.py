@@ -14,9 +14,9 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-from ..errors import SawbenchError
-from ..reward.audit import MISSING_INPUTS, NO_TORQUE_LIMITS, PHASES, audit_rows, audit_trace
-from ..reward.spec import RewardSpec, paper_reward_spec
+from sawbench.errors import SawbenchError
+from sawbench.reward.audit import MISSING_INPUTS, NO_TORQUE_LIMITS, PHASES, audit_rows, audit_trace
+from sawbench.reward.spec import RewardSpec, paper_reward_spec
 
 #: Columns of :func:`audit_campaign`'s frame.
 AUDIT_COLUMNS = ["campaign_id", "trial_id", "controller", "test", "phase", "steps", "term", "mean", "weighted"]
@@ -27,8 +27,8 @@ TABLE_PHASES = ("trial",) + PHASES
 def audit_trial(campaign_dir: str | Path, trial_id: str, spec: Optional[RewardSpec] = None) -> dict:
     """The audit (:func:`sawbench.reward.audit.audit_trace`) of one simulated trial of a campaign,
     with the after-push phase as long as the trial's protocol's recovery window."""
-    from ..campaign import load_campaign
-    from ..sim.trace import load_trial_trace
+    from sawbench.campaign import load_campaign
+    from sawbench.sim.trace import load_trial_trace
 
     campaign = load_campaign(campaign_dir)
     trial = campaign.trial(trial_id)
@@ -50,8 +50,8 @@ def audit_campaign(campaign_dir: str | Path, spec: Optional[RewardSpec] = None) 
     term's mean over the phase's steps (``NaN`` for a term the trace cannot give),
     ``weighted`` the mean times the term's weight.
     """
-    from ..campaign import load_campaign
-    from ..sim.trace import read_trace, trace_path
+    from sawbench.campaign import load_campaign
+    from sawbench.sim.trace import read_trace, trace_path
 
     spec = spec or paper_reward_spec()
     campaign = load_campaign(campaign_dir)

@@ -1,6 +1,6 @@
 """The caveats of a push comparison, said once for both sides.
 
-The push comparison model (:mod:`sawbench.report.pushmodel`) notes per side why an
+The push comparison model (:mod:`sawbench.report.verdict.pushmodel`) notes per side why an
 interval or an estimate needs care ("base: J50 interval unbounded (Fieller: slope not
 clearly below zero)", "base: J90 interval unbounded (...)", and the same for the other
 side). :func:`join_side_notes` turns the notes of both sides into the verdict row's
@@ -53,7 +53,7 @@ def join_side_notes(*texts: str | None, sides=()) -> str | None:
     """One reason from the per-side notes of a push comparison (see the module docstring).
 
     ``texts`` are "; "-joined notes, e.g. ``reason_a`` and ``reason_b`` of
-    :func:`sawbench.report.pushmodel.compare_pair`. Sides whose unbounded intervals are the
+    :func:`sawbench.report.verdict.pushmodel.compare_pair`. Sides whose unbounded intervals are the
     same share one phrase; sides with different ones get a phrase each, e.g. "J50 Fieller
     interval unbounded for hardware (...); J50 and J90 Fieller intervals unbounded for sim
     (...)". With ``sides`` (the side names the notes start with, "a: ...") a note that

@@ -212,7 +212,7 @@ class TextCachingCanvas(FigureCanvasAgg):
     Canvases of the same pixel size and resolution share one renderer per thread (a figure
     is drawn on a cleared renderer in any case): matplotlib keeps the text metrics it
     measured per renderer, so the figures of a report also share those. So read a canvas's
-    pixels right after drawing it (as :func:`sawbench.report.figures.write_png` does), not
+    pixels right after drawing it (as :func:`sawbench.report.render.figures.write_png` does), not
     after drawing another figure of the same size.
     """
 

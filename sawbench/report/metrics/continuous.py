@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from sawbench.report.frame import RUN, prepare, status_counts
+from sawbench.report.metrics.frame import RUN, prepare, status_counts
 
 G = 9.80665  # standard gravity, m/s^2, for the cost of transport
 

@@ -10,7 +10,7 @@ docs/summary-json.md) followed by ``kind``, ``method``, ``n_a``, ``n_b`` and ``c
 Metrics, groups and effects:
 
 - ``push_impulse_tolerance`` per direction: J50 of each side and their ratio from the
-  push comparison model (:mod:`sawbench.report.pushmodel`), likelihood-ratio test of the
+  push comparison model (:mod:`sawbench.report.verdict.pushmodel`), likelihood-ratio test of the
   side term (penalised under separation). Higher is better.
 - ``push_success``, group ``all``: success rate over the push conditions both sides ran,
   difference with Newcombe's hybrid score interval, Fisher's exact test. Higher is better.
@@ -43,16 +43,18 @@ from itertools import combinations
 import numpy as np
 import pandas as pd
 
-from sawbench.report.continuous import energy_trials
-from sawbench.report.effects import Effect, hodges_lehmann, mean_difference, rate_difference
-from sawbench.report.frame import RUN, prepare
-from sawbench.report.pushmodel import push_model_comparisons
-from sawbench.report.reasons import join_side_notes, split_notes
-from sawbench.report.stats import (CONFIDENCE, CONTINUOUS_TESTS, continuous_test as run_test,
+from sawbench.report.metrics.continuous import energy_trials
+from sawbench.report.stats.effects import Effect, hodges_lehmann, mean_difference, rate_difference
+from sawbench.report.metrics.frame import RUN, prepare
+from sawbench.report.verdict.pushmodel import push_model_comparisons
+from sawbench.report.verdict.reasons import join_side_notes, split_notes
+from sawbench.report.stats.core import (CONFIDENCE, CONTINUOUS_TESTS, continuous_test as run_test,
                                    fisher_exact_tests, holm_adjust)
 
 VERDICT_FIELDS = ["metric", "group", "a", "b", "value_a", "value_b", "unit", "effect", "estimate", "ci_low",
                   "ci_high", "test", "p_value", "p_value_holm", "better", "statement", "reason"]
+#: Verdict fields that hold numbers: each is a number, "inf"/"-inf", or null with a ``reason``.
+VERDICT_NUMBERS = ("value_a", "value_b", "estimate", "ci_low", "ci_high", "p_value", "p_value_holm")
 EXTRA_FIELDS = ["kind", "method", "n_a", "n_b", "command_m_s"]
 METRICS = ("push_impulse_tolerance", "push_success", "rotation_abs_error_deg", "rotation_drift_m",
            "velocity_m_s", "energy_j_per_m", "cost_of_transport")

@@ -25,7 +25,7 @@ from functools import lru_cache
 import numpy as np
 from statsmodels.stats.proportion import confint_proportions_2indep
 
-from sawbench.report.stats import CONFIDENCE, welch_ttest, z_value
+from sawbench.report.stats.core import CONFIDENCE, welch_ttest, z_value
 
 NEWCOMBE = "Newcombe hybrid score interval (method 10, from Wilson intervals)"
 WELCH_INTERVAL = "Welch interval (Welch-Satterthwaite df)"

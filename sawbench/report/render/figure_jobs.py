@@ -18,10 +18,10 @@ Drawing: the jobs not in the cache are drawn largest first from one shared queue
 forked processes (one fewer than the CPUs, at most ``MAX_CHILDREN``) while the report's
 process computes the verdict and the tables, and then by the report's process too
 (:meth:`Drawing.finish`). The files are the same bytes whichever process draws them; the
-text a child rasterised is kept by the report's process (:mod:`sawbench.report.text_cache`),
+text a child rasterised is kept by the report's process (:mod:`sawbench.report.render.text_cache`),
 so the next report's children draw it from the cache. A
 figure a child did not deliver (the child died) is drawn in the report's process; without
-``fork`` everything is drawn there (:mod:`sawbench.report.background`).
+``fork`` everything is drawn there (:mod:`sawbench.report.render.background`).
 """
 from __future__ import annotations
 
@@ -40,7 +40,9 @@ import numpy as np
 import pandas as pd
 
 import sawbench
-from sawbench.report import background, figures, text_cache
+from sawbench.report.render import background
+from sawbench.report.render import figures
+from sawbench.report.render import text_cache
 
 #: The cache's file in the figures folder.
 MANIFEST = ".figure-cache.json"
@@ -49,7 +51,7 @@ MAX_CHILDREN = 3
 #: Least drawing (in job cost units: a trade-off panel is 1) worth forking a process for.
 MIN_FORK_COST = 2.0
 #: Modules whose code decides what a figure looks like (their source is part of every key).
-_DRAWING_MODULES = ("figures.py", "tradeoff.py", "power.py", "figure_jobs.py", "text_cache.py", "search_figures.py")
+_DRAWING_MODULES = ("figures.py", "tradeoff.py", "walk_power.py", "figure_jobs.py", "text_cache.py", "search_figures.py")
 
 
 @dataclass

@@ -3,7 +3,7 @@
 A push protocol with a ``search:`` section, simulated, runs per controller x direction x
 duration a sequence of pushes chosen by the search (:mod:`sawbench.sim.search_chain`). Each
 is an ordinary record (its force is the applied ``measured_force_n``), so the logistic fit
-of :mod:`sawbench.report.tolerance` works on them unchanged; but a handful of adaptively
+of :mod:`sawbench.report.metrics.tolerance` works on them unchanged; but a handful of adaptively
 placed pushes often separates successes from falls, which leaves the logistic fit without a
 finite estimate. The search's own posterior is the estimate it was designed for: the report
 replays the recorded history (force, success) in step order through
@@ -27,7 +27,7 @@ from typing import Mapping
 import pandas as pd
 
 from sawbench.campaign.schedule import plans_search
-from sawbench.report.frame import PENDING, RUN
+from sawbench.report.metrics.frame import PENDING, RUN
 
 #: ``method`` of an ``impulse_tolerance`` row found by adaptive search.
 SEARCH_METHOD = ("adaptive search (QUEST+, Watson 2017): posterior median J50/J90 of a logistic boundary "
@@ -57,7 +57,7 @@ def learned_from(push: pd.DataFrame) -> pd.Series:
 def search_histories(push: pd.DataFrame) -> dict[tuple, dict]:
     """Per (controller, source, direction, duration_ms): the run search slots' history.
 
-    ``push``: prepared push rows (:func:`sawbench.report.frame.prepare`). Returns
+    ``push``: prepared push rows (:func:`sawbench.report.metrics.frame.prepare`). Returns
     ``{key: {"history": [(force_n, success), ...], "hashes": [...], "slots": n, "pending": n,
     "uninformative": n, "searches": n}}``, the history in step order; ``slots`` counts every
     planned slot, ``pending`` those without a record, ``uninformative`` the aborted or invalid

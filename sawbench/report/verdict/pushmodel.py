@@ -24,7 +24,7 @@ common slope; when that test rejects it (``slopes_differ``) the row's ``reason``
 ratio summarises a difference that changes with impulse.
 
 Per side, J50 and J90 (the impulses survived with probability 0.5 and 0.9) come from the
-side's intercept and slope, with Fieller's interval (:func:`tolerance.fieller_interval`);
+side's intercept and slope, with Fieller's interval (:func:`sawbench.report.stats.logistic.fieller_interval`);
 their ratio J50_a / J50_b has a 95 % interval from the delta method on the log of the
 ratio (``RATIO_METHOD``).
 
@@ -52,10 +52,10 @@ from firthmodels import FirthLogisticRegression, detect_separation
 from scipy import stats as _st
 from scipy.special import chdtrc as _chdtrc
 
-from sawbench.report.frame import RUN, prepare
-from sawbench.report.glm import fit_logit
-from sawbench.report.stats import CONFIDENCE, z_value
-from sawbench.report.tolerance import fieller_interval
+from sawbench.report.metrics.frame import RUN, prepare
+from sawbench.report.stats.glm import fit_logit
+from sawbench.report.stats.core import CONFIDENCE, z_value
+from sawbench.report.stats.logistic import fieller_interval
 
 ALPHA_TERM = 0.05
 ML = "maximum likelihood (IRLS, binomial, logit; checked against statsmodels GLM)"

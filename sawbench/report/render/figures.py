@@ -23,8 +23,8 @@ from matplotlib.spines import Spine
 from PIL import Image
 from PIL.PngImagePlugin import PngInfo
 
-from sawbench.report.text_cache import TextCachingCanvas
-from sawbench.report.tolerance import fitted_curve
+from sawbench.report.render.text_cache import TextCachingCanvas
+from sawbench.report.metrics.tolerance import fitted_curve
 
 OKABE_ITO = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#F0E442", "#000000"]
 #: Success-rate colour scale: perceptually uniform, readable with colour-vision deficiency, and
@@ -469,7 +469,7 @@ PNG_COMPRESS_LEVEL = 1
 def write_png(fig: Figure, path: Path, dpi: int = DPI) -> None:
     """Draw ``fig`` at ``dpi`` and write it as a PNG.
 
-    Drawn by :class:`sawbench.report.text_cache.TextCachingCanvas` (each distinct label
+    Drawn by :class:`sawbench.report.render.text_cache.TextCachingCanvas` (each distinct label
     rasterised once per process) and written by Pillow as RGB when the figure is opaque
     (RGBA otherwise) at :data:`PNG_COMPRESS_LEVEL`.
     """

@@ -189,7 +189,7 @@ def welch_ttest(x: np.ndarray, y: np.ndarray):
     at least two values; the last result kept.
 
     The verdict asks for Welch's test and for its interval of the same two samples one after
-    the other (:func:`continuous_test`, :func:`sawbench.report.effects.mean_difference`):
+    the other (:func:`continuous_test`, :func:`sawbench.report.stats.effects.mean_difference`):
     the second call returns the first's result instead of computing it again. The samples
     are matched by their bytes, so the result is exactly the one scipy gives. The callers
     drop NaN and check the sizes first, which is all scipy's wrapper would do for such

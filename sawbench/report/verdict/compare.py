@@ -26,9 +26,9 @@ import pandas as pd
 
 from scipy import stats as _st
 
-from sawbench.report.continuous import energy_trials
-from sawbench.report.frame import RUN, prepare
-from sawbench.report.stats import FISHER, continuous_test, fisher_exact_tests, holm_adjust
+from sawbench.report.metrics.continuous import energy_trials
+from sawbench.report.metrics.frame import RUN, prepare
+from sawbench.report.stats.core import FISHER, continuous_test, fisher_exact_tests, holm_adjust
 
 ALPHA = 0.05
 GAP_THRESHOLD = 0.10

@@ -1,7 +1,7 @@
 """How a verdict row reads: metric names, the effect with its interval, the p-values.
 
 Shared by report.html (:mod:`sawbench.report.build`) and the terminal table
-(:mod:`sawbench.report.terminal`), so both show the same text. Rows may come straight
+(:mod:`sawbench.report.render.terminal`), so both show the same text. Rows may come straight
 from the verdict computation (floats, NaN, inf) or from ``summary.json`` (null and the
 strings ``"inf"`` / ``"-inf"``); both read the same.
 
@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import math
 
-from sawbench.report.html import fmt, fmt_p
-from sawbench.report.reasons import split_notes
+from sawbench.report.render.html import fmt, fmt_p
+from sawbench.report.verdict.reasons import split_notes
 
 #: Display name of each verdict metric, in the order the verdict lists them.
 METRIC_LABELS = {

@@ -17,7 +17,7 @@ report's own metric tables give:
 A single trial gets no interval: the point is labelled "n = 1". The better direction is
 written on every panel ("better ↑", "better ↓"; velocity: on the commanded speed, dotted).
 A metric without data has no panel, and the figure is left out when no metric has data.
-Colours are :func:`sawbench.report.figures.controller_colours`; hardware is filled,
+Colours are :func:`sawbench.report.render.figures.controller_colours`; hardware is filled,
 simulation hollow, as in the report's other figures.
 """
 from __future__ import annotations
@@ -33,11 +33,12 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from sawbench.report import figures, html
-from sawbench.report.compare import mean_t_interval
-from sawbench.report.push import pooled_push
-from sawbench.report.stats import wilson_interval
-from sawbench.report.verdict_format import metric_label
+from sawbench.report.render import figures
+from sawbench.report.render import html
+from sawbench.report.verdict.compare import mean_t_interval
+from sawbench.report.metrics.push import pooled_push
+from sawbench.report.stats.core import wilson_interval
+from sawbench.report.render.verdict_text import metric_label
 
 #: Panel order, y-axis label and better direction ("up", "down", or "target": the command).
 PANELS = {

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from sawbench.report.frame import (BASE_COLUMNS, EXCLUDED, NOT_RUN, OPTIONAL_COLUMNS, PENDING, RUN, TEST_COLUMNS,
+from sawbench.report.metrics.frame import (BASE_COLUMNS, EXCLUDED, NOT_RUN, OPTIONAL_COLUMNS, PENDING, RUN, TEST_COLUMNS,
                                    prepare)
 
 #: Thresholds for "suspicious" values (documented in docs/report.md).

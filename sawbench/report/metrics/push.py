@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from sawbench.report.frame import RUN, prepare, status_counts
-from sawbench.report.stats import CONFIDENCE, wilson_interval
+from sawbench.report.metrics.frame import RUN, prepare, status_counts
+from sawbench.report.stats.core import CONFIDENCE, wilson_interval
 from sawbench.trials.trial import impulse_ns
 
 PUSH_KEYS = ["controller", "source", "direction", "force_n", "duration_ms"]

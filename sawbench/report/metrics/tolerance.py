@@ -17,7 +17,7 @@ impulse). An estimate outside the tested impulse range is kept but flagged
 
 Conditions found by adaptive search in simulation (a protocol's ``search:`` section) take,
 per direction and duration, the search's posterior instead (``method`` says so, and
-``search_stopped`` why the search ended): :mod:`sawbench.report.search_tolerance`. Without
+``search_stopped`` why the search ended): :mod:`sawbench.report.metrics.search_tolerance`. Without
 the protocols (``searches``) their rows are logistic fits like any other.
 
 An impulse cannot be negative. A weak fit can put J_p below zero: then J_p is not given
@@ -34,8 +34,9 @@ from typing import Mapping
 import numpy as np
 import pandas as pd
 
-from sawbench.report.frame import RUN, prepare
-from sawbench.report.stats import CONFIDENCE, z_value
+from sawbench.report.metrics.frame import RUN, prepare
+from sawbench.report.stats.core import CONFIDENCE
+from sawbench.report.stats.logistic import fieller_interval, fit_logistic, impulse_at
 
 METHOD = "logistic regression (maximum likelihood, Newton-Raphson); Fieller 95% interval"
 MIN_LEVELS = 3
@@ -45,78 +46,6 @@ TOLERANCE_COLUMNS = [
     "impulse_min_ns", "impulse_max_ns", "bracket_low_ns", "bracket_high_ns",
     "extrapolated_50", "extrapolated_90", "intercept", "slope_per_ns", "method", "note", "search_stopped",
 ]
-
-
-def fit_logistic(impulse, trials, successes, max_iter: int = 100, tol: float = 1e-10):
-    """Maximum-likelihood fit of logit p = b0 + b1 * x on grouped binomial data.
-
-    Returns ``(b0, b1, cov)`` where ``cov`` is the 2x2 inverse observed information.
-    The impulse is standardised internally for conditioning. Raises ``ArithmeticError``
-    when Newton-Raphson does not converge (separation should be excluded beforehand).
-    """
-    x = np.asarray(impulse, float)
-    n = np.asarray(trials, float)
-    k = np.asarray(successes, float)
-    mu, sd = np.average(x, weights=n), np.sqrt(np.cov(x, aweights=n)) if len(x) > 1 else 1.0
-    sd = float(sd) if sd > 0 else 1.0
-    X = np.column_stack([np.ones_like(x), (x - mu) / sd])
-    beta = np.zeros(2)
-
-    def loglik(b):
-        eta = X @ b
-        return float(np.sum(k * eta - n * np.logaddexp(0.0, eta)))
-
-    ll = loglik(beta)
-    for _ in range(max_iter):
-        p = 1.0 / (1.0 + np.exp(-(X @ beta)))
-        grad = X.T @ (k - n * p)
-        info = (X * (n * p * (1 - p))[:, None]).T @ X
-        step = np.linalg.solve(info, grad)
-        t = 1.0
-        while True:  # step halving keeps every iteration an ascent step
-            cand = beta + t * step
-            ll_c = loglik(cand)
-            if ll_c >= ll - 1e-12 or t < 1e-8:
-                break
-            t /= 2
-        beta, ll_prev, ll = cand, ll, ll_c
-        if np.max(np.abs(t * step)) < tol or abs(ll - ll_prev) < tol * 1e-3:
-            break
-    else:
-        raise ArithmeticError("logistic fit did not converge")
-    p = 1.0 / (1.0 + np.exp(-(X @ beta)))
-    info = (X * (n * p * (1 - p))[:, None]).T @ X
-    cov_s = np.linalg.inv(info)
-    # Back to the original impulse scale: b1 = a1/sd, b0 = a0 - a1*mu/sd.
-    J = np.array([[1.0, -mu / sd], [0.0, 1.0 / sd]])
-    b = J @ beta
-    cov = J @ cov_s @ J.T
-    return float(b[0]), float(b[1]), cov
-
-
-def impulse_at(p: float, b0: float, b1: float) -> float:
-    """The impulse where the fitted success probability equals ``p``."""
-    return (math.log(p / (1 - p)) - b0) / b1
-
-
-def fieller_interval(p: float, b0: float, b1: float, cov, confidence: float = CONFIDENCE):
-    """Fieller's interval for J_p = (logit(p) - b0) / b1; ``(nan, nan)`` when unbounded.
-
-    The interval is the set of J with (b0 + b1 J - L)^2 <= z^2 Var(b0 + b1 J), a
-    quadratic inequality in J; it is a finite interval only when b1^2 > z^2 Var(b1).
-    """
-    z2 = z_value(confidence) ** 2
-    c = b0 - math.log(p / (1 - p))
-    v00, v01, v11 = cov[0][0], cov[0][1], cov[1][1]
-    a = b1 * b1 - z2 * v11
-    bq = 2.0 * (c * b1 - z2 * v01)
-    cq = c * c - z2 * v00
-    disc = bq * bq - 4 * a * cq
-    if a <= 0 or disc < 0:
-        return math.nan, math.nan
-    r = math.sqrt(disc)
-    lo, hi = sorted(((-bq - r) / (2 * a), (-bq + r) / (2 * a)))
-    return lo, hi
 
 
 def _level_groups(run: pd.DataFrame, keys: list[str]) -> dict:
@@ -209,13 +138,13 @@ def impulse_tolerance(records: pd.DataFrame, confidence: float = CONFIDENCE,
     Pooled rows (over all durations) have ``duration_ms`` NaN (null in JSON). Only run
     trials enter the fit. See the module docstring for the method and status values.
     ``searches``: protocols with a ``search:`` section by protocol hash
-    (:func:`sawbench.report.search_tolerance.search_protocols`); the per-duration rows of
+    (:func:`sawbench.report.metrics.search_tolerance.search_protocols`); the per-duration rows of
     their searched conditions give the search's posterior.
     """
     df = prepare(records, "push")
     table = _logistic_tolerance(df, confidence)
     if searches:
-        from sawbench.report.search_tolerance import apply_search_estimates
+        from sawbench.report.metrics.search_tolerance import apply_search_estimates
         table = apply_search_estimates(table, df, searches)
     return table
 
