@@ -60,4 +60,4 @@ def register(app: typer.Typer) -> None:
         console.print(f"report: {result.html}")
         console.print(f"summary: {result.summary} ({len(result.figures)} figure files, "
                       f"{len(result.warnings)} warnings)")
-        print_verdict(result.summary_doc.get("verdict", []), console)
+        print_verdict(result.summary_doc.get("verdict", []), console, result.summary_doc.get("verdict_empty_reason"))

@@ -17,7 +17,7 @@ import sawbench
 from sawbench.errors import CampaignError
 from sawbench.report import output, summary
 from sawbench.report.render import background
-from sawbench.report.metrics import checks
+from sawbench.report.metrics import checks, registry
 from sawbench.report.verdict import compare
 from sawbench.report.metrics import continuous
 from sawbench.report.render import figure_jobs
@@ -59,10 +59,12 @@ def compute_metrics(records: pd.DataFrame, continuous_test: str = "welch",
     """All metric and comparison tables for a records DataFrame (see each module).
 
     ``searches``: push protocols with a ``search:`` section by hash (see
-    :func:`sawbench.report.metrics.search_tolerance.search_protocols`), for the searched conditions' tolerance."""
+    :func:`sawbench.report.metrics.search_tolerance.search_protocols`), for the searched conditions' tolerance.
+    The ``sim_vs_hardware`` table comes from the verdict's rows, computed here too."""
     _check_test(continuous_test)
     tables = metric_tables(records, searches)
-    tables.update(comparison_tables(records, continuous_test))
+    tables.update(comparison_tables(records))
+    tables["sim_vs_hardware"] = compare.sim_vs_hardware(compute_verdict(records, continuous_test))
     return tables
 
 
@@ -85,15 +87,9 @@ def metric_tables(records: pd.DataFrame, searches: dict | None = None) -> dict[s
     }
 
 
-def comparison_tables(records: pd.DataFrame, continuous_test: str = "welch") -> dict[str, pd.DataFrame]:
-    """The ``comparisons`` and ``sim_vs_hardware`` tables of :func:`compute_metrics`."""
-    _check_test(continuous_test)
-    values = compare.trial_values(records)
-    source_rows = compare.compare_sources(records, continuous_test, values)
-    comparisons = pd.concat(
-        [t for t in (compare.compare_controllers(records, continuous_test, values), source_rows) if not t.empty]
-        or [pd.DataFrame(columns=compare.COMPARISON_COLUMNS)], ignore_index=True)
-    return {"comparisons": comparisons, "sim_vs_hardware": compare.sim_vs_hardware(source_rows)}
+def comparison_tables(records: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """The descriptive ``comparisons`` table of :func:`compute_metrics` (push, condition by condition)."""
+    return {"comparisons": compare.push_condition_comparisons(records)}
 
 
 def label_campaigns(records: pd.DataFrame, pool: bool = False) -> pd.DataFrame:
@@ -303,12 +299,12 @@ def figure_jobs_for(tables: dict[str, pd.DataFrame], colours: dict, labels: dict
             return power.power_figure(traces, colours, labels), {**info, "caption": power.caption(traces)}
 
         jobs.append(Job("power", "power", draw_power, None, cost=1.0))
-    points = tradeoff.panel_data(tables)
-    for metric in tradeoff.PANELS:
+    points = tradeoff.panel_data(tables, records)
+    for metric in registry.METRIC_IDS:
         mine = points[points["metric"] == metric]
         if mine.empty:
             continue
-        title = verdict_format.metric_label(metric)
+        title = registry.label(metric)
         jobs.append(Job("tradeoff", f"tradeoff-{metric}",
                         lambda metric=metric: (tradeoff.panel_figure(points, metric, colours, labels), {}),
                         (mine, colours, labels), cost=1.0,
@@ -365,6 +361,8 @@ def _write_tables_and_summary(records, tables, out_dir, campaigns, verdict_rows,
     warn = checks.report_warnings(records)
     heads = campaign_headers(records, campaigns)
 
+    verdict = verdict_rows()
+    tables["sim_vs_hardware"] = compare.sim_vs_hardware(verdict)
     step("writing tables")
     table_paths = {}
     for name in TABLES:
@@ -374,8 +372,10 @@ def _write_tables_and_summary(records, tables, out_dir, campaigns, verdict_rows,
     warn_path = out_dir / "tables" / "warnings.csv"
     warn.to_csv(warn_path, index=False)
     table_paths["warnings"] = warn_path
-    doc = summary.build_summary(tables, heads, warn, sawbench.__version__, generated_at,
-                                verdict=verdict_rows())
+    from sawbench.report.verdict.rows import why_no_verdict
+
+    doc = summary.build_summary(tables, heads, warn, sawbench.__version__, generated_at, verdict=verdict,
+                                verdict_empty_reason=None if verdict else why_no_verdict(records))
     summary_path = summary.write_summary(doc, out_dir / "summary.json")
     verdict_path = out_dir / "tables" / "verdict.csv"
     pd.DataFrame(doc["verdict"], columns=summary.VERDICT_FIELDS).to_csv(verdict_path, index=False)
@@ -436,10 +436,10 @@ def _html_tables(t: dict[str, pd.DataFrame]) -> dict[str, str]:
             ["controller", "source", "commanded_m_s", "duration_s", "work_definition", "trials",
              "positive_work_j_mean", "positive_work_j_std", "energy_j_per_m_mean", "energy_j_per_m_std",
              "robot_mass_kg", "cost_of_transport_mean", "cost_of_transport_std"]), max_rows=MAX_TABLE_ROWS),
-        "comparisons": html.html_table(t["comparisons"][t["comparisons"]["kind"] == "controllers"], _columns(
-            ["metric", "condition", "controller_a", "controller_b", "source_a", "n_a", "n_b", "value_a",
-             "value_b", "difference", "statistic_name", "statistic", "p_value", "p_value_holm", "test", "note"]),
-            max_rows=MAX_TABLE_ROWS, sort_by=["metric", "condition", "controller_a", "controller_b"]),
+        "comparisons": html.html_table(t["comparisons"], _columns(
+            ["condition", "controller_a", "source_a", "controller_b", "source_b", "n_a", "n_b", "value_a", "value_b",
+             "difference", "statistic", "p_value", "note"]),
+            max_rows=MAX_TABLE_ROWS, sort_by=["condition", "controller_a", "controller_b"]),
         "sim_vs_hardware": html.html_table(t["sim_vs_hardware"], _columns(compare.SIM_HW_COLUMNS),
                                            max_rows=MAX_TABLE_ROWS, sort_by=["metric", "condition", "controller"]),
     }
@@ -460,7 +460,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         # warnings, CSVs and summary are computed here; then here too (see figure_jobs)
         jobs = figure_jobs_for(tables, colours, labels, records, dirs)
         drawing = figure_jobs.Drawing(jobs, out_dir / "figures", formats, parallel)
-        tables.update(comparison_tables(records, continuous_test))
+        tables.update(comparison_tables(records))
         # the reward audit reads every simulated trace (tens of ms each): another forked process
         traced = any((d / "traces").is_dir() for d in dirs.values())
         audit = background.start(lambda: reward_audit_section(records, dirs), parallel and traced)
@@ -485,7 +485,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
     step("rendering HTML")
     t = tables
     context = {
-        "title": "sawbench report: " + ", ".join(h["campaign_id"] for h in heads),
+        "title": verdict_format.title(doc["verdict"], heads),
         "generated_at": generated_at.strftime("%Y-%m-%d %H:%M UTC"),
         "sawbench_version": sawbench.__version__,
         "campaigns": heads,
@@ -497,7 +497,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         "verdict": {"rows": verdict_format.display_rows(doc["verdict"]), "panels": panels,
                     "headline": verdict_format.headline(doc["verdict"]),
                     "caption": tradeoff.CAPTION, "note": verdict_format.VERDICT_NOTE,
-                    "empty": verdict_format.NO_VERDICT},
+                    "empty": doc.get("verdict_empty_reason") or verdict_format.NO_VERDICT},
         "push": {
             "figures": figs["push"], "tolerance_figures": figs["tolerance"],
             "table": html_tables["push"], "tolerance_table": html_tables["impulse_tolerance"],
@@ -506,7 +506,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         "velocity": {"figures": figs["walk"], "table": html_tables["velocity"]},
         "energy": {"power_figures": figs["power"], "power_note": figs["power_note"], "table": html_tables["energy"]},
         "comparisons": {
-            "note": f"{summary.METHODS['comparisons']}. Pairs of controllers are compared within one source.",
+            "note": f"{summary.METHODS['comparisons']}.",
             "table": html_tables["comparisons"],
         },
         "sim_hw": {

@@ -16,12 +16,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from sawbench.report.metrics import registry, tolerance
 from sawbench.report.stats import core as stats
-from sawbench.report.metrics import tolerance
+from sawbench.report.verdict import claims
+from sawbench.report.verdict import compare
 from sawbench.report.verdict import rows as verdict
 
 SCHEMA = "sawbench.summary"
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 INF, NEG_INF = "inf", "-inf"
 
 #: The contract's row fields per table; extra columns of the metric tables follow them.
@@ -37,7 +39,9 @@ CONTRACT_FIELDS = {
     "energy": ["controller", "source", "trials", "positive_work_j_mean", "energy_j_per_m_mean",
                "energy_j_per_m_std"],
     "comparisons": ["kind", "metric", "condition", "controller_a", "source_a", "controller_b", "source_b",
-                    "statistic_name", "statistic", "p_value", "test"],
+                    "n_a", "n_b", "value_a", "value_b", "difference", "statistic_name", "statistic", "p_value", "test"],
+    "sim_vs_hardware": ["controller", "metric", "group", "hardware", "sim", "difference", "relative_difference",
+                        "n_hardware", "n_sim", "p_value", "p_value_holm", "claim", "flagged"],
 }
 
 METHODS = {
@@ -54,23 +58,23 @@ METHODS = {
                 "commanded speed",
     "energy": "J/m = positive work / distance per trial (distance > 0), then mean and std; cost of "
               "transport = W / (m g d) with g = 9.80665 m/s^2 where the robot mass is known",
-    "comparisons": f"{stats.FISHER} on success per condition and pooled over shared conditions; "
-                   f"{stats.WELCH} or {stats.MANN_WHITNEY} on per-trial values (named per row); "
-                   "p_value_holm = Holm-adjusted over the rows of the same kind in the Holm family "
-                   "(in_holm_family); per-condition Fisher tests are descriptive, outside it (at most one "
-                   "failure per condition with stop-at-first-failure, so p >= 1/6 with 5 trials)",
-    "verdict": "per metric, group and pair of sides: both values, the effect (a - b, or a / b for impulse "
-               "tolerance) with its 95% interval, the named test and its Holm-adjusted p over the headline "
-               "tests of one kind; a side is named better only when the interval excludes no difference",
-    "sim_vs_hardware": "difference = hardware - sim; flagged when p_value_holm < 0.05 or |difference| / |hardware| "
-                       ">= 0.10",
+    "comparisons": f"push success of two sides per condition and pooled per direction, {stats.FISHER}; "
+                   + compare.DESCRIPTIVE_NOTE,
+    "verdict": "per metric, group and pair of sides: both values and trial counts, the effect (a - b, or a / b "
+               "for impulse tolerance) with its interval at the level of the row's claim (ci_level), the named "
+               "test, its Holm-adjusted p over the family of one kind (one row per concept: in_family), the "
+               "claim (finding only when Holm p < 0.05; suggestive when only the raw p is; no_difference; "
+               "cannot_tell; identical), the better side of a finding, and the smallest effect the design could "
+               "detect with 80% power (detectable)",
+    "sim_vs_hardware": "the verdict's hardware-against-simulation rows; difference = hardware - sim; flagged when "
+                       "the row is a finding or |difference| / |hardware| >= 0.10",
 }
 
 
 #: The fields of a ``verdict`` row, in order (docs/summary-json.md); defined with the rows, in verdict.py.
 VERDICT_FIELDS = verdict.VERDICT_FIELDS
-#: The metrics a verdict row may name (docs/summary-json.md).
-VERDICT_METRICS = tuple(verdict.METRICS)
+#: The metrics a verdict row may name (docs/summary-json.md): the ids of the metric registry.
+VERDICT_METRICS = registry.METRIC_IDS
 #: Verdict fields that hold numbers: each is a number, "inf"/"-inf", or null with a ``reason``.
 VERDICT_NUMBERS = verdict.VERDICT_NUMBERS
 VERDICT_EFFECTS = ("difference", "ratio")
@@ -192,6 +196,18 @@ def verdict_problems(rows: list[dict]) -> list[str]:
         better = row.get("better")
         if better is not None and better not in (row.get("a"), row.get("b")):
             problems.append(f"{where}: better {better!r} is neither a ({row.get('a')!r}) nor b ({row.get('b')!r})")
+        if row.get("claim") not in claims.CLAIMS:
+            problems.append(f"{where}: claim {row.get('claim')!r} is not one of {', '.join(claims.CLAIMS)}")
+        if (better is not None) != (row.get("claim") == "finding"):
+            problems.append(f"{where}: better is set exactly when the claim is a finding")
+        level = row.get("ci_level")
+        if not (isinstance(level, (int, float)) and 0.0 < level < 1.0):
+            problems.append(f"{where}: ci_level must be a confidence level in (0, 1), got {level!r}")
+        for f in ("n_a", "n_b"):
+            if not isinstance(row.get(f), int) or isinstance(row.get(f), bool):
+                problems.append(f"{where}: {f} must be an integer, got {row.get(f)!r}")
+        if not isinstance(row.get("in_family"), bool):
+            problems.append(f"{where}: in_family must be true or false")
         for f in ("p_value", "p_value_holm"):
             v = row.get(f)
             if isinstance(v, (int, float)) and not isinstance(v, bool) and not 0.0 <= v <= 1.0:
@@ -200,8 +216,12 @@ def verdict_problems(rows: list[dict]) -> list[str]:
 
 
 def build_summary(tables: dict[str, pd.DataFrame], campaigns: list[dict], warnings: pd.DataFrame,
-                  sawbench_version: str, generated_at: datetime | None = None, verdict=None) -> dict:
-    """Assemble the summary document from the metric tables, campaign headers and verdict rows."""
+                  sawbench_version: str, generated_at: datetime | None = None, verdict=None,
+                  verdict_empty_reason: str | None = None) -> dict:
+    """Assemble the summary document from the metric tables, campaign headers and verdict rows.
+
+    ``verdict_empty_reason``: why there is no verdict row (written only when there is none)."""
+    rows = verdict_rows(verdict)
     doc = {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
@@ -209,7 +229,8 @@ def build_summary(tables: dict[str, pd.DataFrame], campaigns: list[dict], warnin
         "generated_at": (generated_at or datetime.now(timezone.utc)).isoformat(),
         "campaigns": jsonable(campaigns),
         "methods": METHODS,
-        "verdict": verdict_rows(verdict),
+        "verdict": rows,
+        "verdict_empty_reason": None if rows else verdict_empty_reason,
     }
     for name in ("push", "impulse_tolerance", "rotation", "velocity", "energy", "comparisons", "sim_vs_hardware"):
         doc[name] = table_rows(name, tables.get(name, pd.DataFrame()))

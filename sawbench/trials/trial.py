@@ -9,11 +9,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
+from enum import Enum
 from typing import Any, Mapping
 
 import numpy as np
 
-TESTS = ("push", "rotation", "velocity", "energy")
+
+class TestName(str, Enum):
+    """The paper's four tests. Members are strings ("push" == TestName.PUSH), so they compare
+    equal to the names stored in schedules, records and DataFrames."""
+
+    PUSH = "push"
+    ROTATION = "rotation"
+    VELOCITY = "velocity"
+    ENERGY = "energy"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+TESTS = tuple(t.value for t in TestName)
 
 #: Columns of schedule.csv, in order. Parameters not used by a test are left empty.
 SCHEDULE_COLUMNS = [

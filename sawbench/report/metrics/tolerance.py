@@ -12,19 +12,22 @@ extrapolating: ``no_trials``, ``no_failures`` / ``no_successes`` (with the teste
 ``too_few_levels`` (fewer than three distinct impulses), ``separated`` (some impulse
 splits all successes from all failures, so no finite maximum-likelihood estimate exists;
 the bracketing impulses are given), ``slope_not_negative`` (success does not fall with
-impulse). An estimate outside the tested impulse range is kept but flagged
-(``extrapolated_50`` / ``extrapolated_90``).
+impulse), ``above_tested_range`` / ``below_tested_range`` (the fitted J50 lies beyond the
+tested impulses: the bound is ``bracket_low_ns`` / ``bracket_high_ns``, and no J50 is
+given). A fitted J90 outside the tested impulses is not given either (``note`` says where
+it lies); ``extrapolated_50`` / ``extrapolated_90`` mark the fits that were withheld so.
+No impulse tolerance is ever a number outside the impulses tested. The verdict takes each
+side's status from this table (:func:`sawbench.report.verdict.pushmodel.side_of`), so the
+two agree on every side.
 
 Conditions found by adaptive search in simulation (a protocol's ``search:`` section) take,
 per direction and duration, the search's posterior instead (``method`` says so, and
 ``search_stopped`` why the search ended): :mod:`sawbench.report.metrics.search_tolerance`. Without
 the protocols (``searches``) their rows are logistic fits like any other.
 
-An impulse cannot be negative. A weak fit can put J_p below zero: then J_p is not given
-(NaN, with ``note``); when that is J50 the status is ``below_tested_range`` (the fit puts
-the success probability below 50 % at every tested impulse; ``bracket_high_ns`` is the
-lowest impulse tested). A Fieller lower bound below zero is clipped to 0 (the interval
-intersected with the impulses that exist, which keeps its coverage) and ``note`` says so.
+A weak fit can put J_p below zero: then J_p is not given (NaN, with ``note``). A Fieller
+lower bound below zero is clipped to 0 (the interval intersected with the impulses that
+exist, which keeps its coverage) and ``note`` says so.
 """
 from __future__ import annotations
 
@@ -113,20 +116,30 @@ def tolerance_from_levels(levels: pd.DataFrame, confidence: float = CONFIDENCE) 
     if b1 >= 0:
         return {**row, "status": "slope_not_negative"}
     notes = []
+    rng = f"{x.min():g}-{x.max():g} N·s"
     for p, key, lo_key, hi_key, ex_key in ((0.5, "impulse_ns_50", "ci_low", "ci_high", "extrapolated_50"),
                                            (0.9, "impulse_ns_90", "ci90_low", "ci90_high", "extrapolated_90")):
+        label = f"J{round(p * 100)}"
         jp = impulse_at(p, b0, b1)
         if jp <= 0:
-            notes.append(f"fitted J{round(p * 100)} is {jp:.3g} N·s, below zero: not an impulse, not given")
+            notes.append(f"fitted {label} is {jp:.3g} N·s, below zero: not an impulse, not given")
+            row[ex_key] = True
+            continue
+        if jp < x.min() or jp > x.max():
+            # never a point beyond the tested impulses: the status (J50) or the note (J90) says where it lies
+            notes.append(f"fitted {label} lies {'above' if jp > x.max() else 'below'} the tested impulses ({rng}): "
+                         "not given")
+            row[ex_key] = True
             continue
         lo, hi = fieller_interval(p, b0, b1, cov, confidence)
         if lo < 0:
-            notes.append(f"J{round(p * 100)} interval lower bound {lo:.3g} N·s clipped to 0")
+            notes.append(f"{label} interval lower bound {lo:.3g} N·s clipped to 0")
             lo = 0.0
         row[key], row[lo_key], row[hi_key] = jp, lo, hi
-        row[ex_key] = bool(jp < x.min() or jp > x.max())
     row["note"] = "; ".join(notes)
     if math.isnan(row["impulse_ns_50"]):
+        if impulse_at(0.5, b0, b1) > x.max():
+            return {**row, "status": "above_tested_range", "bracket_low_ns": float(x.max())}
         return {**row, "status": "below_tested_range", "bracket_high_ns": float(x.min())}
     return {**row, "status": "ok"}
 

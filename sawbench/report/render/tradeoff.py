@@ -1,24 +1,27 @@
-"""The trade-off figure: one small panel per metric, the controllers side by side.
+"""The trade-off figure: one small panel per metric of the verdict, the controllers side by side.
 
-Each panel shows one metric of the verdict (impulse tolerance per direction, push success
-per direction, |angular error| and drift per rotation condition, velocity, energy per
-metre, cost of transport) for every controller and source, with the 95 % interval the
-report's own metric tables give:
+Each panel shows one metric of the metric registry (:mod:`sawbench.report.metrics.registry`:
+impulse tolerance per direction, push success per direction, |angular error|, its median
+and drift per rotation condition, |velocity error| per walk, energy per metre, cost of
+transport) for every controller and source, in the registry's order, with its label and
+its better direction, and a 95 % interval:
 
 - impulse tolerance: J50 with its Fieller interval (``impulse_tolerance``, pooled over
-  durations); where no fit exists the bracket is drawn instead (``no_failures``: an
-  upward triangle at the largest impulse survived, J50 is at least that; ``no_successes``:
-  a downward triangle; ``separated``: a bar between the bracketing impulses);
+  durations); where the table gives a bound instead the bound is drawn, never a point
+  (``no_failures`` / ``above_tested_range``: an upward triangle at the largest impulse
+  tested, J50 is more than that; ``no_successes`` / ``below_tested_range``: a downward
+  triangle; ``separated``: a bar between the bracketing impulses);
 - push success: successes / trials per direction, pooled over the conditions every
   controller and source that pushed in that direction ran there, Wilson interval;
-- the continuous metrics: the mean with the t-interval mean ± t(0.975, n-1)·s/√n from
-  the table's mean, sample std and trial count.
+- the continuous metrics: from the same per-trial values the verdict compares
+  (:mod:`sawbench.report.metrics.values`): the mean with its t-interval, or for a median
+  metric the median with the distribution-free interval of order statistics.
 
-A single trial gets no interval: the point is labelled "n = 1". The better direction is
-written on every panel ("better ↑", "better ↓"; velocity: on the commanded speed, dotted).
-A metric without data has no panel, and the figure is left out when no metric has data.
-Colours are :func:`sawbench.report.render.figures.controller_colours`; hardware is filled,
-simulation hollow, as in the report's other figures.
+A single trial gets no interval: the point is labelled "n = 1". Every interval is clamped
+to the metric's domain and never drawn past its own point (a Wilson bound of 1.4e-17 at
+0/24 successes is 0). A metric without data has no panel. Colours are
+:func:`sawbench.report.render.figures.controller_colours`; hardware is filled, simulation
+hollow, as in the report's other figures.
 """
 from __future__ import annotations
 
@@ -33,24 +36,15 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from sawbench.report.render import figures
-from sawbench.report.render import html
-from sawbench.report.verdict.compare import mean_t_interval
-from sawbench.report.metrics.push import pooled_push
-from sawbench.report.stats.core import wilson_interval
-from sawbench.report.render.verdict_text import metric_label
+from scipy import stats as _st
 
-#: Panel order, y-axis label and better direction ("up", "down", or "target": the command).
-PANELS = {
-    "push_impulse_tolerance": ("J50 (N·s)", "up"),
-    "push_success": ("success rate", "up"),
-    "rotation_abs_error_deg": ("|angular error| (deg)", "down"),
-    "rotation_drift_m": ("drift (m)", "down"),
-    "velocity_m_s": ("velocity (m/s)", "target"),
-    "energy_j_per_m": ("energy (J/m)", "down"),
-    "cost_of_transport": ("cost of transport", "down"),
-}
-BETTER_TEXT = {"up": "better ↑", "down": "better ↓", "target": "better: on the command (dotted)"}
+from sawbench.report.metrics import registry
+from sawbench.report.metrics.push import pooled_push
+from sawbench.report.render import figures, html
+from sawbench.report.stats.core import wilson_interval
+from sawbench.report.verdict.compare import mean_t_interval
+
+BETTER_TEXT = {registry.Better.HIGHER: "better ↑", registry.Better.LOWER: "better ↓"}
 #: Columns of :func:`panel_data` rows.
 POINT_COLUMNS = ["metric", "group", "controller", "source", "kind", "value", "low", "high", "n", "target"]
 PANEL_SIZE = (4.2, 2.8)  # inches: readable at phone width with one panel per row
@@ -72,38 +66,29 @@ def legend_layout(names) -> tuple[str, int, float]:
     return "below", columns, math.ceil(len(names) / columns) * LEGEND_ROW_IN + 0.1
 
 
-def _g(v) -> str:
-    return f"{float(v):g}"
-
-
-def _label(row, parts: list[tuple[str, str]], varying: set[str]) -> str:
-    """A group label from the columns that vary in the table (the first one always)."""
-    shown = [(c, unit) for i, (c, unit) in enumerate(parts) if i == 0 or c in varying]
-    return ", ".join(f"{_g(row[c])} {unit}".strip() if unit != "str" else str(row[c]) for c, unit in shown)
-
-
-def _varying(table: pd.DataFrame, cols: list[str]) -> set[str]:
-    return {c for c in cols if c in table and table[c].nunique(dropna=False) > 1}
-
-
 def _point(metric, group, ctrl, src, kind, value, low=math.nan, high=math.nan, n=0, target=math.nan) -> dict:
-    return {"metric": metric, "group": group, "controller": str(ctrl), "source": str(src), "kind": kind,
-            "value": float(value), "low": float(low), "high": float(high), "n": int(n), "target": float(target)}
+    value, low, high = float(value), float(low), float(high)
+    if kind == "estimate" and not math.isnan(value):
+        # an interval never reaches past its own point (rounding in a bound: 1.4e-17 at 0/24)
+        low = min(low, value) if not math.isnan(low) else low
+        high = max(high, value) if not math.isnan(high) else high
+    return {"metric": str(metric), "group": group, "controller": str(ctrl), "source": str(src), "kind": kind,
+            "value": value, "low": low, "high": high, "n": int(n), "target": float(target)}
 
 
 def _tolerance_points(tol: pd.DataFrame) -> list[dict]:
     out = []
     if tol.empty:
         return out
+    m = registry.MetricId.PUSH_IMPULSE_TOLERANCE
     pooled = tol[tol["duration_ms"].isna()]
     for r in pooled.itertuples(index=False):
-        m = "push_impulse_tolerance"
         if r.status == "ok" and not pd.isna(r.impulse_ns_50):
             out.append(_point(m, r.direction, r.controller, r.source, "estimate", r.impulse_ns_50, r.ci_low,
                               r.ci_high, r.trials))
-        elif r.status == "no_failures" and not pd.isna(r.bracket_low_ns):
+        elif r.status in ("no_failures", "above_tested_range") and not pd.isna(r.bracket_low_ns):
             out.append(_point(m, r.direction, r.controller, r.source, "at_least", r.bracket_low_ns, n=r.trials))
-        elif r.status == "no_successes" and not pd.isna(r.bracket_high_ns):
+        elif r.status in ("no_successes", "below_tested_range") and not pd.isna(r.bracket_high_ns):
             out.append(_point(m, r.direction, r.controller, r.source, "at_most", r.bracket_high_ns, n=r.trials))
         elif r.status == "separated" and not (pd.isna(r.bracket_low_ns) or pd.isna(r.bracket_high_ns)):
             mid = (r.bracket_low_ns + r.bracket_high_ns) / 2.0
@@ -125,54 +110,55 @@ def _success_points(push: pd.DataFrame) -> list[dict]:
     out = []
     for r in g.itertuples(index=False):
         low, high = wilson_interval(int(r.successes), int(r.trials))
-        out.append(_point("push_success", r.direction, r.controller, r.source, "estimate", r.success_rate, low,
-                          high, r.trials))
+        out.append(_point(registry.MetricId.PUSH_SUCCESS, r.direction, r.controller, r.source, "estimate",
+                          r.success_rate, max(0.0, low), min(1.0, high), r.trials))
     return out
 
 
-def _mean_points(metric: str, table: pd.DataFrame, mean_col: str, std_col: str, parts, target_col=None,
-                 n_col: str = "trials") -> list[dict]:
-    if table.empty or mean_col not in table:
-        return []
-    rows = table[(table[n_col] > 0) & table[mean_col].notna()]
-    varying = _varying(rows, [c for c, _ in parts])
+def median_interval(values, confidence: float = 0.95) -> tuple[float, float]:
+    """Distribution-free interval of the median from order statistics (binomial); NaN when too few values."""
+    v = np.sort(np.asarray(values, float))
+    n, tail = v.size, (1 - confidence) / 2.0
+    # the largest k with P(B <= k - 1) <= tail, B ~ Binomial(n, 1/2): [v_(k), v_(n + 1 - k)]
+    k = 0
+    while k < n // 2 and _st.binom.cdf(k, n, 0.5) <= tail:
+        k += 1
+    if k < 1:
+        return math.nan, math.nan
+    return float(v[k - 1]), float(v[n - k])
+
+
+def _value_points(metric: registry.Metric, records: pd.DataFrame) -> list[dict]:
+    values = metric.values(records)
     out = []
-    for _, r in rows.iterrows():
-        low, high = mean_t_interval(r[mean_col], r[std_col], r[n_col])
-        target = r[target_col] if target_col else math.nan
-        out.append(_point(metric, _label(r, parts, varying), r["controller"], r["source"], "estimate",
-                          r[mean_col], low, high, r[n_col], target))
+    for (group, ctrl, src), g in values.groupby(["group", "controller", "source"], sort=False):
+        v = g["value"].to_numpy(float)
+        if metric.centre == "median":
+            centre, (low, high) = float(np.median(v)), median_interval(v)
+        else:
+            centre = float(v.mean())
+            low, high = mean_t_interval(centre, float(v.std(ddof=1)) if v.size > 1 else math.nan, v.size)
+        if not math.isnan(low) and (v >= 0).all():
+            low = max(low, 0.0)   # the interval of a quantity that cannot be negative stays at or above 0
+        out.append(_point(metric.id, str(group), ctrl, src, "estimate", centre, low, high, v.size))
     return out
 
 
-def panel_data(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
+def panel_data(tables: dict[str, pd.DataFrame], records: pd.DataFrame | None = None) -> pd.DataFrame:
     """The points of every panel: one row per metric x group x controller x source.
 
     ``kind`` is ``estimate`` (value with interval ``low``-``high``, NaN when undefined),
-    ``at_least`` / ``at_most`` (a one-sided bracket of J50) or ``between`` (J50 inside
-    ``low``-``high``, a separated fit); ``n`` is the number of trials; ``target`` the
-    commanded speed of a velocity point.
+    ``at_least`` / ``at_most`` (a one-sided bound of J50) or ``between`` (J50 inside
+    ``low``-``high``, a separated fit); ``n`` is the number of trials. The push panels come
+    from the ``impulse_tolerance`` and ``push`` tables, the others from ``records`` (none
+    without them).
     """
     empty = pd.DataFrame()
-    get = lambda name: tables.get(name, empty)  # noqa: E731
-    rot_parts = [("duration_s", "s"), ("omega_rad_s", "rad/s")]
-    walk_parts = [("commanded_m_s", "m/s"), ("duration_s", "s")]
-    energy = get("energy")
-    energy_parts = walk_parts + [("work_definition", "str")]
-    points = (
-        _tolerance_points(get("impulse_tolerance"))
-        + _success_points(get("push"))
-        + _mean_points("rotation_abs_error_deg", get("rotation"), "angle_error_deg_mean_abs",
-                       "angle_error_deg_std", rot_parts)
-        + _mean_points("rotation_drift_m", get("rotation"), "drift_m_mean", "drift_m_std", rot_parts)
-        + _mean_points("velocity_m_s", get("velocity"), "velocity_m_s_mean", "velocity_m_s_std", walk_parts,
-                       target_col="commanded_m_s")
-        + _mean_points("energy_j_per_m", energy, "energy_j_per_m_mean", "energy_j_per_m_std", energy_parts)
-    )
-    if not energy.empty and "cost_of_transport_mean" in energy:
-        cot = energy[energy["cost_of_transport_mean"].notna()]
-        points += _mean_points("cost_of_transport", cot, "cost_of_transport_mean", "cost_of_transport_std",
-                               energy_parts)
+    points = _tolerance_points(tables.get("impulse_tolerance", empty)) + _success_points(tables.get("push", empty))
+    if records is not None and len(records):
+        for metric in registry.METRICS:
+            if metric.values is not None:
+                points += _value_points(metric, records)
     return pd.DataFrame(points, columns=POINT_COLUMNS)
 
 
@@ -189,7 +175,8 @@ def panel_figure(points: pd.DataFrame, metric: str, colours: dict[str, str],
     ``labels``: legend label per (controller, source), as :func:`figures.series_labels`
     gives them (default "controller (source)").
     """
-    ylabel, better = PANELS.get(metric, (metric_label(metric), "up"))
+    declared = registry.metric(metric)
+    ylabel, better = declared.panel_label, BETTER_TEXT[declared.better]
     mine = points[points["metric"] == metric]
     groups = _groups(mine)
     series = sorted(mine[["controller", "source"]].drop_duplicates().itertuples(index=False),
@@ -221,12 +208,14 @@ def panel_figure(points: pd.DataFrame, metric: str, colours: dict[str, str],
                             xytext=(7, 0),
                             textcoords="offset points", va="center", fontsize=8, color="#333333")
             elif r.kind == "between":
-                ax.errorbar([x], [r.value], yerr=[[r.value - r.low], [r.high - r.value]], fmt="none",
+                ax.errorbar([x], [r.value], yerr=[[max(0.0, r.value - r.low)], [max(0.0, r.high - r.value)]],
+                            fmt="none",
                             ecolor=colour, elinewidth=3, capsize=4, label=label, gid=gid)
             else:
                 has_ci = not (math.isnan(r.low) or math.isnan(r.high))
                 xs, ys, below, above = points[has_ci]
-                xs.append(x), ys.append(r.value), below.append(r.value - r.low), above.append(r.high - r.value)
+                xs.append(x), ys.append(r.value)
+                below.append(max(0.0, r.value - r.low)), above.append(max(0.0, r.high - r.value))
                 last_has_ci = has_ci
                 note = "n = 1" if r.n == 1 else ("interval unbounded" if not has_ci and r.n > 1 else "")
                 if note:
@@ -250,17 +239,17 @@ def panel_figure(points: pd.DataFrame, metric: str, colours: dict[str, str],
     ax.set_xlim(-0.6, len(groups) - 0.4)
     ax.tick_params(axis="y", labelsize=9)
     ax.set_ylabel(ylabel, fontsize=10)
-    if metric == "push_success":
+    if metric == registry.MetricId.PUSH_SUCCESS:
         ax.set_ylim(-0.03, 1.05)
-    elif metric != "velocity_m_s":
+    else:
         values = np.concatenate([mine["value"].to_numpy(), mine["low"].to_numpy(), mine["high"].to_numpy()])
         top, bottom = np.nanmax(values), min(0.0, float(np.nanmin(values)))
         span = top - bottom if np.isfinite(top) and top > bottom else 1.0
         ax.set_ylim(bottom - (0.05 * span if bottom < 0 else 0.0), bottom + span * 1.15)
     # a plain text, not set_title: the title's automatic placement measures every tick label
-    ax.text(0.0, 1.11, metric_label(metric), transform=ax.transAxes, ha="left", va="bottom", fontsize=11,
+    ax.text(0.0, 1.11, declared.label, transform=ax.transAxes, ha="left", va="bottom", fontsize=11,
             gid="title")
-    ax.text(0.0, 1.03, BETTER_TEXT[better], transform=ax.transAxes, ha="left", va="bottom", fontsize=9,
+    ax.text(0.0, 1.03, better, transform=ax.transAxes, ha="left", va="bottom", fontsize=9,
             fontweight="bold", color="#006b4f", gid="better")
     ax.grid(axis="y", color="#e6e6e6", linewidth=0.6)
     ax.set_axisbelow(True)
@@ -276,22 +265,24 @@ def panel_figure(points: pd.DataFrame, metric: str, colours: dict[str, str],
 
 
 def tradeoff_panels(tables: dict[str, pd.DataFrame], colours: dict[str, str],
-                    labels: dict[tuple[str, str], str] | None = None) -> list[tuple[str, Figure]]:
-    """The figure's panels, ``(metric, Figure)`` in ``PANELS`` order; metrics without data are left out."""
-    points = panel_data(tables)
-    metrics = [m for m in PANELS if (points["metric"] == m).any()]
+                    labels: dict[tuple[str, str], str] | None = None,
+                    records: pd.DataFrame | None = None) -> list[tuple[str, Figure]]:
+    """The figure's panels, ``(metric, Figure)`` in registry order; metrics without data are left out."""
+    points = panel_data(tables, records)
+    metrics = [m for m in registry.METRIC_IDS if (points["metric"] == m).any()]
     return [(m, panel_figure(points, m, colours, labels)) for m in metrics]
 
 
-CAPTION = ("Trade-offs: each panel one metric, the controllers (filled: hardware, hollow: simulation) side by side "
-           "with 95 % intervals (J50: Fieller; triangles: J50 at least / below the tested impulse; a bar "
-           "without a point: successes and failures separated, J50 lies between the two impulses; success: "
-           "Wilson, pooled over the conditions all ran; means: t-interval); the better direction is marked")
+CAPTION = ("Trade-offs: each panel one metric of the verdict, the controllers (filled: hardware, hollow: simulation) "
+           "side by side with 95 % intervals (J50: Fieller; triangles: J50 more than / less than the tested impulse, "
+           "a bound, not a point; a bar without a point: successes and failures separated, J50 lies between the two "
+           "impulses; success: Wilson, pooled over the conditions all ran; means: t-interval; medians: order "
+           "statistics); the better direction is marked. The verdict's own intervals are at its Holm levels")
 
 
 def render_tradeoff(tables: dict[str, pd.DataFrame], fig_dir: Path, colours: dict[str, str],
-                    formats=("png", "svg"), labels: dict[tuple[str, str], str] | None = None
-                    ) -> tuple[list[dict], list[Path]]:
+                    formats=("png", "svg"), labels: dict[tuple[str, str], str] | None = None,
+                    records: pd.DataFrame | None = None) -> tuple[list[dict], list[Path]]:
     """Draw the panels into ``fig_dir`` as ``tradeoff-<metric>.<fmt>`` (one file per panel and format).
 
     Returns the panel entries for report.html (``name``, ``metric``, ``title``, ``src``: the PNG
@@ -300,12 +291,12 @@ def render_tradeoff(tables: dict[str, pd.DataFrame], fig_dir: Path, colours: dic
     """
     fmts = tuple(dict.fromkeys(("png",) + tuple(formats)))
     entries, written = [], []
-    for metric, fig in tradeoff_panels(tables, colours, labels):
+    for metric, fig in tradeoff_panels(tables, colours, labels, records):
         name = f"tradeoff-{metric}"
         paths = figures.save_figure(fig, Path(fig_dir), name, fmts)
-        entries.append({"name": name, "metric": metric, "title": metric_label(metric),
-                        "src": html.embed_png(paths["png"]),
-                        "alt": f"{metric_label(metric)} per controller with 95 % intervals"})
+        title = registry.label(metric)
+        entries.append({"name": name, "metric": metric, "title": title, "src": html.embed_png(paths["png"]),
+                        "alt": f"{title} per controller with 95 % intervals"})
         for f, path in paths.items():
             if f in formats:
                 written.append(path)

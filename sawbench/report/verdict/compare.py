@@ -1,21 +1,19 @@
-"""Comparisons: controller against controller, and simulation against hardware.
+"""The descriptive comparisons beside the verdict: push condition by condition, and hardware against simulation.
 
-Success (push) is compared with Fisher's exact test per condition and pooled over the
-conditions both groups ran; continuous metrics (|angular error|, drift, velocity, J/m)
-with Welch's t-test or the Mann-Whitney U test, named in every row.
+The verdict compares every metric once per group (:mod:`sawbench.report.verdict.rows`);
+these tables add what it does not say.
 
-Holm family: ``p_value_holm`` adjusts over the rows of one kind (controllers, or
-simulation against hardware) that are in the family (``in_holm_family``): the pooled push
-tests and the continuous metrics. Per-condition Fisher tests are descriptive and stay
-outside the family (``p_value_holm`` empty, ``note`` says why): a condition has at most 5
-trials and, with stop-at-first-failure, at most one failure, so its p-value cannot go
-below 1/6; in the family such tests only dilute the tests that can find something. The
-raw p-value is the test's own.
+- ``comparisons`` (:func:`push_condition_comparisons`): push success of two sides in
+  each push condition, and pooled over the conditions both ran in each direction, with
+  Fisher's exact test. These are descriptive, outside the Holm family: one condition has at
+  most 5 trials and, with stop-at-first-failure, at most one failure, so its p-value cannot
+  go below 1/6 (``DESCRIPTIVE_NOTE``, stated once for the table).
+- ``sim_vs_hardware`` (:func:`sim_vs_hardware`): the verdict's hardware-against-simulation
+  rows of each controller side by side; a gap is *flagged* when the row is a finding (its
+  Holm-adjusted p is below ``ALPHA``) or when the relative difference |hw - sim| / |hw|
+  reaches ``GAP_THRESHOLD`` (10 %), e.g. 1.13 m/s on hardware against 0.97 m/s in simulation.
 
-Simulation against hardware puts the two sources of one controller side by side; a gap
-is *flagged* when the test finds it significant after Holm's adjustment
-(``p_value_holm`` < ``ALPHA``) or when the relative difference |hw - sim| / |hw| reaches
-``GAP_THRESHOLD`` (10 %), e.g. 1.13 m/s on hardware against 0.97 m/s in simulation.
+Every difference is a minus b (hardware minus simulation), as in the verdict.
 """
 from __future__ import annotations
 
@@ -23,32 +21,24 @@ from itertools import combinations
 
 import numpy as np
 import pandas as pd
-
 from scipy import stats as _st
 
-from sawbench.report.metrics.continuous import energy_trials
-from sawbench.report.metrics.frame import RUN, prepare
-from sawbench.report.stats.core import FISHER, continuous_test, fisher_exact_tests, holm_adjust
+from sawbench.report.metrics.values import push_trials
+from sawbench.report.stats.core import FISHER, fisher_exact_tests
 
 ALPHA = 0.05
 GAP_THRESHOLD = 0.10
 COMPARISON_COLUMNS = [
     "kind", "metric", "condition", "controller_a", "source_a", "controller_b", "source_b",
-    "n_a", "n_b", "value_a", "value_b", "difference", "statistic_name", "statistic", "p_value",
-    "p_value_holm", "test", "note", "in_holm_family",
+    "n_a", "n_b", "value_a", "value_b", "difference", "statistic_name", "statistic", "p_value", "test", "note",
 ]
-SIM_HW_COLUMNS = ["controller", "metric", "condition", "hardware", "sim", "difference",
-                  "relative_difference", "n_hardware", "n_sim", "p_value", "p_value_holm", "test",
-                  "significant", "exceeds_threshold", "flagged", "note"]
-#: Why a per-condition Fisher test is outside the Holm family (the row's ``note``).
+SIM_HW_COLUMNS = ["controller", "metric", "group", "hardware", "sim", "difference", "relative_difference",
+                  "n_hardware", "n_sim", "p_value", "p_value_holm", "claim", "significant", "exceeds_threshold",
+                  "flagged", "note"]
+#: Why the per-condition Fisher tests are descriptive (said once, for the whole table).
 DESCRIPTIVE_NOTE = ("descriptive, outside the Holm family: one condition has at most 5 trials and, with "
-                    "stop-at-first-failure, at most one failure, so p cannot go below 1/6")
-CONTINUOUS_METRICS = {
-    "rotation_abs_angle_error_deg": "|angular error| (deg)",
-    "rotation_drift_m": "drift (m)",
-    "velocity_m_s": "velocity (m/s)",
-    "energy_j_per_m": "energy (J/m)",
-}
+                    "stop-at-first-failure, at most one failure, so p cannot go below 1/6; the verdict compares "
+                    "each metric once")
 
 
 def _num(v: float) -> str:
@@ -62,228 +52,81 @@ def _nums(col: pd.Series) -> pd.Series:
     return pd.Series(text[codes], index=col.index, dtype=object)
 
 
-def trial_values(records: pd.DataFrame) -> pd.DataFrame:
-    """Long table of per-trial values: controller, source, metric, condition, value.
-
-    Push trials give value 1 (did not fall) or 0; the other metrics their measurement.
-    Only run trials appear.
-    """
-    parts = []
-    push = prepare(records, "push")
-    # the rows of the columns used only: selecting rows of every (Arrow string) column is the slow part
-    push = push.loc[(push["status"] == RUN) & push["fell"].notna(),
-                    ["controller", "source", "direction", "force_n", "duration_ms", "fell"]]
-    if not push.empty:
-        parts.append(pd.DataFrame({
-            "controller": push["controller"], "source": push["source"], "metric": "push_success",
-            "direction": push["direction"],
-            "condition": push["direction"].astype(str) + ", " + _nums(push["force_n"]) + " N, "
-            + _nums(push["duration_ms"]) + " ms",
-            "value": (~push["fell"].astype(bool)).astype(float)}))
-    rot = prepare(records, "rotation")
-    rot = rot.loc[(rot["status"] == RUN) & rot["angle_error_deg"].notna(),
-                  ["controller", "source", "omega_rad_s", "duration_s", "angle_error_deg", "drift_m"]]
-    if not rot.empty:
-        cond = _nums(rot["omega_rad_s"]) + " rad/s x " + _nums(rot["duration_s"]) + " s"
-        for metric, vals in (("rotation_abs_angle_error_deg", rot["angle_error_deg"].abs()),
-                             ("rotation_drift_m", rot["drift_m"])):
-            parts.append(pd.DataFrame({"controller": rot["controller"], "source": rot["source"],
-                                       "metric": metric, "condition": cond, "value": vals}))
-    vel = prepare(records, "velocity")
-    vel = vel.loc[(vel["status"] == RUN) & vel["distance_m"].notna(),
-                  ["controller", "source", "velocity_x_m_s", "velocity_y_m_s", "duration_s", "distance_m"]]
-    if not vel.empty:
-        parts.append(pd.DataFrame({
-            "controller": vel["controller"], "source": vel["source"], "metric": "velocity_m_s",
-            "condition": _walk_condition(vel), "value": vel["distance_m"] / vel["duration_s"]}))
-    en = energy_trials(records)
-    if not en.empty:
-        parts.append(pd.DataFrame({
-            "controller": en["controller"], "source": en["source"], "metric": "energy_j_per_m",
-            "condition": _walk_condition(en) + ", " + en["work_definition"].astype(str),
-            "value": en["energy_j_per_m"]}))
-    if not parts:
-        return pd.DataFrame(columns=["controller", "source", "metric", "condition", "value", "direction"])
-    out = pd.concat(parts, ignore_index=True)
-    return out[out["value"].notna()]
+def _counts(run: pd.DataFrame) -> pd.DataFrame:
+    """Successes and trials per side and condition, with the condition's label and direction."""
+    run = run.assign(ok=(~run["fell"].astype(bool)).astype(int),
+                     condition=run["direction"].astype(str) + ", " + _nums(run["force_n"]) + " N, "
+                     + _nums(run["duration_ms"]) + " ms")
+    return run.groupby(["controller", "source", "direction", "condition"], sort=True).agg(
+        k=("ok", "sum"), n=("ok", "size")).reset_index()
 
 
-def _walk_condition(df: pd.DataFrame) -> pd.Series:
-    return ("vx " + _nums(df["velocity_x_m_s"].fillna(0)) + ", vy " + _nums(df["velocity_y_m_s"].fillna(0))
-            + " m/s x " + _nums(df["duration_s"]) + " s")
-
-
-def _compare(a: np.ndarray, b: np.ndarray, metric: str, kind: str) -> dict:
-    if metric == "push_success":
-        return _success_row(int(a.sum()), int(a.size), int(b.sum()), int(b.size))
-    r = continuous_test(a, b, kind)
-    va, vb = float(np.mean(a)), float(np.mean(b))
-    return dict(n_a=int(a.size), n_b=int(b.size), value_a=va, value_b=vb, difference=va - vb,
-                statistic_name="t" if kind == "welch" else "U", statistic=r.statistic, p_value=r.p_value,
-                test=r.test, note=r.note)
-
-
-def _success_row(ka: int, na: int, kb: int, nb: int) -> dict:
-    """A success comparison from its counts; its Fisher test is filled in by :func:`_fill_fisher`.
-
-    The success rates are ``k / n`` (the mean of the 0/1 values, exactly).
-    """
-    va, vb = ka / na, kb / nb
-    return dict(n_a=na, n_b=nb, value_a=va, value_b=vb, difference=va - vb, statistic_name="odds ratio",
-                _table=(ka, na, kb, nb))
-
-
-def _fill_fisher(rows: list[dict]) -> list[dict]:
-    """Fisher's exact test for every success row at once (:func:`fisher_exact_many`)."""
-    todo = [r for r in rows if "_table" in r]
-    for r, res in zip(todo, fisher_exact_tests([r.pop("_table") for r in todo])):
-        r.update(statistic=res.statistic, p_value=res.p_value, test=res.test, note=res.note)
-    return rows
-
-
-def group_arrays(values: pd.DataFrame, keys: list[str], column: str = "value") -> dict[tuple, np.ndarray]:
-    """``column`` as a float array per group of ``keys``: the same keys, order and arrays as
-    iterating ``values.groupby(keys, sort=True)``, from one stable sort instead of a frame per group.
-    """
-    gb = values.groupby(keys, sort=True)
-    labels = gb.size().index
-    codes = gb.ngroup().to_numpy(dtype=float, na_value=np.nan)
-    keep = ~np.isnan(codes)
-    codes = codes[keep].astype(np.int64)
-    vals = values[column].to_numpy(float)[keep]
-    order = np.argsort(codes, kind="stable")
-    counts = np.bincount(codes, minlength=len(labels))
-    parts = np.split(vals[order], np.cumsum(counts)[:-1]) if len(labels) else []
-    return {(k if isinstance(k, tuple) else (k,)): v for k, v in zip(labels, parts)}
-
-
-def _pairs_in(values: pd.DataFrame, pair_key: str, fixed_key: str, kind: str, pairs=None) -> list[dict]:
-    """Compare every pair of ``pair_key`` groups within each (metric, condition, fixed_key)."""
-    rows = []
-    arrays = group_arrays(values, ["metric", "condition", fixed_key, pair_key])
-    by_cond: dict[tuple, list] = {}
-    for (metric, cond, fixed, member) in arrays:
-        by_cond.setdefault((metric, cond, fixed), []).append(member)
-    for (metric, cond, fixed), members in by_cond.items():
-        candidate = pairs if pairs is not None else combinations(sorted(members), 2)
-        for a, b in candidate:
-            if a not in members or b not in members:
-                continue
-            res = _compare(arrays[(metric, cond, fixed, a)], arrays[(metric, cond, fixed, b)], metric, kind)
-            rows.append(dict(metric=metric, condition=cond, a=a, b=b, fixed=fixed, **res))
-    return rows
-
-
-def _pooled_push(values: pd.DataFrame, pair_key: str, fixed_key: str, pairs=None) -> list[dict]:
-    """Fisher's test on push success pooled over the conditions both groups ran.
-
-    Per pair, over all shared conditions and over the shared conditions of each direction.
-    Only the successes and trials per condition matter, so they are counted once.
-    """
-    push = values[values["metric"] == "push_success"]
-    rows = []
-    if push.empty:
-        return rows
-    counts = push.groupby([fixed_key, pair_key, "condition"], sort=True, observed=True).agg(
-        k=("value", "sum"), n=("value", "size"), direction=("direction", "first"))
-    for fixed, grp in counts.groupby(level=0, sort=True):
-        by_member = {m: g.droplevel([0, 1]) for m, g in grp.groupby(level=1, sort=True)}
-        members = sorted(by_member)
-        candidate = pairs if pairs is not None else combinations(members, 2)
-        for a, b in candidate:
-            if a not in by_member or b not in by_member:
-                continue
-            ga, gb = by_member[a], by_member[b]
-            shared = ga.index.intersection(gb.index)
-            if shared.empty:
-                continue
-            ga, gb = ga.loc[shared], gb.loc[shared]
-            scopes = [("all shared conditions", np.ones(len(shared), bool))]
-            dirs = ga["direction"].to_numpy()
-            for d in sorted(set(dirs)):
-                scopes.append((f"{d}, all shared conditions", dirs == d))
-            ka, na, kb, nb = (g[c].to_numpy() for g in (ga, gb) for c in ("k", "n"))
-            for label, sel in scopes:
-                res = _success_row(int(ka[sel].sum()), int(na[sel].sum()), int(kb[sel].sum()), int(nb[sel].sum()))
-                rows.append(dict(metric="push_success_pooled", condition=label, a=a, b=b, fixed=fixed, **res))
-    return rows
-
-
-def compare_controllers(records: pd.DataFrame, continuous: str = "welch",
-                        values: pd.DataFrame | None = None) -> pd.DataFrame:
-    """Every pair of controllers within each source, per condition and pooled (push).
-
-    ``values`` (from :func:`trial_values`) may be passed to avoid recomputing them.
-    """
-    values = trial_values(records) if values is None else values
-    rows = _fill_fisher(_pairs_in(values, "controller", "source", continuous)
-                        + _pooled_push(values, "controller", "source"))
-    out = pd.DataFrame([{**r, "kind": "controllers", "controller_a": r["a"], "controller_b": r["b"],
-                         "source_a": r["fixed"], "source_b": r["fixed"]} for r in rows],
-                       columns=COMPARISON_COLUMNS)
-    return with_holm_family(out)[COMPARISON_COLUMNS]
-
-
-def with_holm_family(rows: pd.DataFrame) -> pd.DataFrame:
-    """Mark the Holm family and adjust over it (see the module docstring).
-
-    Per-condition push rows (``metric == "push_success"``) are descriptive: outside the
-    family, ``p_value_holm`` NaN, and ``DESCRIPTIVE_NOTE`` in ``note``.
-    """
-    out = rows.copy()
-    if out.empty:
-        out["in_holm_family"] = pd.Series(dtype=bool)
-        out["p_value_holm"] = pd.Series(dtype=float)
-        return out
-    family = (out["metric"] != "push_success").to_numpy()
-    out["in_holm_family"] = family
-    p = out["p_value"].astype(float).to_numpy()
-    out["p_value_holm"] = holm_adjust(np.where(family, p, np.nan))
-    note = out["note"].fillna("").astype(str)
-    out["note"] = np.where(family, note, np.where(note == "", DESCRIPTIVE_NOTE, note + "; " + DESCRIPTIVE_NOTE))
+def _pairs(counts: pd.DataFrame) -> list[tuple[str, tuple[str, str], tuple[str, str]]]:
+    sides = set(zip(counts["controller"], counts["source"]))
+    out = []
+    for src in sorted({s for _, s in sides}):
+        out += [("controllers", (a, src), (b, src)) for a, b in combinations(sorted(c for c, s in sides if s == src), 2)]
+    for ctrl in sorted({c for c, _ in sides}):
+        if (ctrl, "hardware") in sides and (ctrl, "sim") in sides:
+            out.append(("sim_vs_hardware", (ctrl, "hardware"), (ctrl, "sim")))
     return out
 
 
-def compare_sources(records: pd.DataFrame, continuous: str = "welch",
-                    values: pd.DataFrame | None = None) -> pd.DataFrame:
-    """Hardware against simulation for each controller that has both, as comparison rows."""
-    values = trial_values(records) if values is None else values
-    pairs = [("hardware", "sim")]
-    rows = _fill_fisher(_pairs_in(values, "source", "controller", continuous, pairs)
-                        + _pooled_push(values, "source", "controller", pairs))
-    out = pd.DataFrame([{**r, "kind": "sim_vs_hardware", "source_a": r["a"], "source_b": r["b"],
-                         "controller_a": r["fixed"], "controller_b": r["fixed"]} for r in rows],
-                       columns=COMPARISON_COLUMNS)
-    return with_holm_family(out)[COMPARISON_COLUMNS]
+def push_condition_comparisons(records: pd.DataFrame) -> pd.DataFrame:
+    """Push success of every pair of sides per condition and pooled per direction (see the module docstring).
 
-
-def sim_vs_hardware(source_rows: pd.DataFrame, alpha: float = ALPHA,
-                    threshold: float = GAP_THRESHOLD) -> pd.DataFrame:
-    """Side-by-side table from :func:`compare_sources` rows, with the gap flags.
-
-    ``difference`` = hardware - sim; ``relative_difference`` = difference / |hardware|.
-    ``significant`` uses the Holm-adjusted p-value (``p_value_holm`` < ``alpha``), so
-    descriptive per-condition rows (outside the family) are never called significant.
-    ``note`` carries the test's note (e.g. too few trials for a test).
+    Pairs are those of the verdict: two controllers within one source, and one controller's
+    hardware against its simulation.
     """
-    if source_rows.empty:
+    run = push_trials(records)
+    if run.empty:
+        return pd.DataFrame(columns=COMPARISON_COLUMNS)
+    counts = _counts(run)
+    by_side = {side: g.set_index("condition") for side, g in counts.groupby(["controller", "source"], sort=True)}
+    rows, tables = [], []
+    for kind, a, b in _pairs(counts):
+        ga, gb = by_side[a], by_side[b]
+        shared = ga.index.intersection(gb.index)
+        if shared.empty:
+            continue
+        ga, gb = ga.loc[shared], gb.loc[shared]
+        scopes = [(cond, np.asarray(shared == cond)) for cond in shared]
+        for d in sorted(set(ga["direction"])):
+            scopes.append((f"{d}, pooled over the conditions both ran", (ga["direction"] == d).to_numpy()))
+        for label, sel in scopes:
+            ka, na, kb, nb = (int(g[c].to_numpy()[sel].sum()) for g in (ga, gb) for c in ("k", "n"))
+            rows.append({"kind": kind, "metric": "push_success", "condition": label, "controller_a": a[0],
+                         "source_a": a[1], "controller_b": b[0], "source_b": b[1], "n_a": na, "n_b": nb,
+                         "value_a": ka / na, "value_b": kb / nb, "difference": ka / na - kb / nb,
+                         "statistic_name": "odds ratio"})
+            tables.append((ka, na, kb, nb))
+    for row, res in zip(rows, fisher_exact_tests(tables)):
+        row.update(statistic=res.statistic, p_value=res.p_value, test=res.test, note=res.note or "")
+    return pd.DataFrame(rows, columns=COMPARISON_COLUMNS)
+
+
+def sim_vs_hardware(verdict_rows, threshold: float = GAP_THRESHOLD) -> pd.DataFrame:
+    """The verdict's hardware-against-simulation rows side by side, with the gap flags.
+
+    ``difference`` = hardware - sim; ``relative_difference`` = difference / |hardware|;
+    ``significant``: the row is a finding of its Holm family; ``note``: the row's reason.
+    """
+    rows = [r for r in (verdict_rows or []) if r.get("kind") == "sim_vs_hardware"]
+    if not rows:
         return pd.DataFrame(columns=SIM_HW_COLUMNS)
-    r = source_rows
-    hw, sim = r["value_a"].astype(float), r["value_b"].astype(float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rel = (hw - sim) / hw.abs()
-    holm = r["p_value_holm"].astype(float)
-    significant = holm < alpha
-    exceeds = rel.abs() >= threshold
-    out = pd.DataFrame({
-        "controller": r["controller_a"], "metric": r["metric"], "condition": r["condition"],
-        "hardware": hw, "sim": sim, "difference": hw - sim, "relative_difference": rel,
-        "n_hardware": r["n_a"], "n_sim": r["n_b"], "p_value": r["p_value"], "p_value_holm": holm,
-        "test": r["test"],
-        "significant": significant, "exceeds_threshold": exceeds, "flagged": significant | exceeds,
-        "note": r["note"],
-    })
-    return out[SIM_HW_COLUMNS].reset_index(drop=True)
+    out = []
+    for r in rows:
+        hw, sim = float(r["value_a"]), float(r["value_b"])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rel = (hw - sim) / abs(hw) if hw else np.nan
+        significant = r.get("claim") == "finding"
+        exceeds = bool(abs(rel) >= threshold) if not np.isnan(rel) else False
+        out.append({"controller": str(r["a"]).rsplit(" (", 1)[0], "metric": r["metric"], "group": r["group"],
+                    "hardware": hw, "sim": sim, "difference": hw - sim, "relative_difference": rel,
+                    "n_hardware": r["n_a"], "n_sim": r["n_b"], "p_value": r["p_value"],
+                    "p_value_holm": r["p_value_holm"], "claim": r.get("claim"), "significant": significant,
+                    "exceeds_threshold": exceeds, "flagged": significant or exceeds, "note": r.get("reason") or ""})
+    return pd.DataFrame(out, columns=SIM_HW_COLUMNS)
 
 
 def mean_t_interval(mean: float, std: float, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -325,13 +168,13 @@ def velocity_command_straddle(velocity: pd.DataFrame, confidence: float = 0.95) 
 
 __all__ = [
     "ALPHA",
+    "COMPARISON_COLUMNS",
+    "DESCRIPTIVE_NOTE",
     "FISHER",
     "GAP_THRESHOLD",
-    "compare_controllers",
-    "compare_sources",
-    "sim_vs_hardware",
-    "trial_values",
+    "SIM_HW_COLUMNS",
     "mean_t_interval",
+    "push_condition_comparisons",
+    "sim_vs_hardware",
     "velocity_command_straddle",
-    "with_holm_family",
 ]

@@ -1,118 +1,129 @@
 """The push comparison model: which of two sides withstands the larger impulse, and how sure.
 
 For one direction and two sides (two controllers of one source, or one controller's
-hardware and simulated trials) the run push trials are fitted with a binomial logistic
-regression of survival on impulse with a side term::
+hardware and simulated trials) the run push trials, grouped by impulse, duration and
+side, are fitted with a binomial logistic regression of survival on impulse with a side
+term::
 
-    logit P(survive) = b0 + b1 * J + g * [side b]                      (main model)
+    logit P(survive) = b0 + b1 * z + g * [side b]            z = (log J - mean log J) / sd log J
 
-fitted by maximum likelihood (iteratively reweighted least squares, :func:`glm.fit_logit`,
-which follows statsmodels' binomial GLM step for step) on the trials grouped by impulse,
-duration and side. A duration term ``+ d * duration`` is
-added where the data vary duration independently of the impulse (more than one
-duration, and duration not a linear function of impulse: the protocol pushes at the same
-impulse with different durations), and kept only when a likelihood-ratio test (1 df)
-finds it improves the fit at ``ALPHA_TERM``; the J50s are then given at the reference
-duration, the trial-weighted mean duration (``reference_duration_ms``).
+on the log of the impulse J, so that the side term stretches the impulse axis: side b's
+survival curve is side a's with every impulse divided by a factor, and that factor is the
+J50 ratio (the parallel-line model of relative potency in bioassay; a curve in J itself
+with a common slope cannot hold two sides one of which withstands 1.3 times the other's
+impulse at every level of survival). It is fitted by Firth's penalised likelihood (:mod:`sawbench.report.stats.firth`), which has a finite
+maximum also when a side never fell or fell at every push, and whose likelihood-ratio
+tests keep their level at a push campaign's sample sizes (``benchmarks/calibrate_verdict.py``
+measures it: 4.9 % false positives at 5 % on the shipped protocol's design, where plain
+maximum likelihood gave 5.8 %). A duration term ``+ d * t`` is added where the data vary
+duration independently of the impulse and kept when its penalised likelihood-ratio test
+(1 df) finds it at ``ALPHA_TERM``; the J50s are then those at the trial-weighted mean
+duration (``reference_duration_ms``). The side x impulse interaction is tested only as a
+check of the common slope (``slopes_differ``).
 
-``model`` names the model used. The controller effect is the likelihood-ratio test of
-``g = 0`` in that model (1 df: a shift of the survival curve along the impulse axis).
-The side x impulse interaction (separate slopes, ``+ h * J * [side b]``) is not used: the
-model is fixed in advance rather than chosen by a pre-test, so its J50s and their ratio
-keep their stated coverage. It is tested (LR, 1 df, ``interaction_p``) as a check of the
-common slope; when that test rejects it (``slopes_differ``) the row's ``reason`` says the
-ratio summarises a difference that changes with impulse.
+The effect is the J50 ratio R = J50_a / J50_b (J50: the impulse survived with
+probability 0.5), log R = sd * g / b1. Its test is the penalised likelihood-ratio test of
+``g = 0``, which is R = 1; its interval at any level is the profile penalised-likelihood
+interval of R: the ratios r whose constrained fit (R held at r: g = b1 log r / sd, a
+linear constraint) the same test does not reject. So the interval excludes 1 exactly when the test rejects, at every
+level, and the verdict can state it at its Holm level.
 
-Per side, J50 and J90 (the impulses survived with probability 0.5 and 0.9) come from the
-side's intercept and slope, with Fieller's interval (:func:`sawbench.report.stats.logistic.fieller_interval`);
-their ratio J50_a / J50_b has a 95 % interval from the delta method on the log of the
-ratio (``RATIO_METHOD``).
-
-Separation: before fitting, the main model's design is checked for complete or
-quasi-complete separation (linear program of Konis 2007, ``firthmodels.detect_separation``),
-which is common with stop-at-first-failure pushes (a side survives everything below
-some impulse and falls at everything above). Then no finite maximum-likelihood estimate
-exists and the model is refitted with Firth's penalised likelihood (``firthmodels``),
-its covariance the inverse Fisher information at the penalised estimate, and every test
-is the penalised likelihood-ratio test (Heinze & Schemper 2002). ``method`` says which
-was used and ``separation`` whether it was found. A maximum-likelihood fit that does not
-converge is refitted the same way. Nothing fails silently: every undefined number has a
-``reason`` (and the tested impulse range of the side when its J50 cannot be estimated).
+Each side's status comes from its own trials, as the impulse-tolerance table gives it
+(:func:`sawbench.report.metrics.tolerance.tolerance_from_levels`, pooled over
+durations): a side that never fell (or fell at every push, or whose J50 lies outside the
+tested impulses) has a bound, never a point J50 (``bound_a``: ``more_than``, ``less_than``;
+``between`` for a side whose survivals and falls are separated, ``value_a_high`` its upper
+end); the ratio is then a one-sided bound ("at least x2.5": the lower end of the interval,
+``effect_bound`` ``at_least``) or, with both sides bracketed, a range. Nothing is
+extrapolated beyond the tested impulses.
 """
 from __future__ import annotations
 
 import math
-import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import combinations
 
 import numpy as np
 import pandas as pd
-from firthmodels import FirthLogisticRegression, detect_separation
+from scipy import optimize
 from scipy import stats as _st
-from scipy.special import chdtrc as _chdtrc
 
 from sawbench.report.metrics.frame import RUN, prepare
-from sawbench.report.stats.glm import fit_logit
-from sawbench.report.stats.core import CONFIDENCE, z_value
-from sawbench.report.stats.logistic import fieller_interval
+from sawbench.report.metrics.tolerance import tolerance_from_levels
+from sawbench.report.stats.core import CONFIDENCE
+from sawbench.report.stats.firth import fit_firth, lr_pvalue
+from sawbench.report.stats.twogroup import POWER, TwoGroup, untestable
 
 ALPHA_TERM = 0.05
-ML = "maximum likelihood (IRLS, binomial, logit; checked against statsmodels GLM)"
-FIRTH = "Firth penalised likelihood (firthmodels)"
-LR_TEST = "likelihood-ratio test of the side term (1 df)"
-PENALISED_LR_TEST = "penalised likelihood-ratio test of the side term (1 df, Firth)"
-RATIO_METHOD = "delta method on the log of the J50 ratio"
-#: Convergence tolerances of the Firth fit, tightest first (the last is firthmodels' default).
-FIRTH_TOLERANCES = (1e-8, 1e-6, 1e-4)
-PUSH_MODEL_COLUMNS = [
-    "kind", "fixed", "direction", "a", "b", "n_a", "n_b", "successes_a", "successes_b",
-    "j50_a", "j50_a_low", "j50_a_high", "j90_a", "j90_a_low", "j90_a_high",
-    "j50_b", "j50_b_low", "j50_b_high", "j90_b", "j90_b_low", "j90_b_high",
-    "impulse_min_a", "impulse_max_a", "impulse_min_b", "impulse_max_b", "reason_a", "reason_b",
-    "ratio", "ratio_low", "ratio_high", "ratio_method", "lr_statistic", "p_value", "test",
-    "model", "method", "separation", "duration_term", "duration_p", "slopes_differ", "interaction_p",
-    "reference_duration_ms", "reason",
-]
+TEST = "penalised likelihood-ratio test of the side term (1 df, Firth)"
+METHOD = "J50 ratio, profile penalised-likelihood interval (Firth, common slope)"
+#: Ratios beyond this factor either way are taken as unbounded (the profile is flat out there).
+RATIO_LIMIT = 1000.0
+
+
+@dataclass(frozen=True)
+class Side:
+    """One side's push trials in one direction: its status from its own data, and its J50 or bound."""
+
+    name: str
+    n: int
+    successes: int
+    impulse_min: float
+    impulse_max: float
+    status: str          # the impulse-tolerance table's status of the side's pooled trials
+    bound: str | None = None     # None (a point J50), "more_than", "less_than" or "between"
+    value: float = math.nan      # the J50, or the bound (the lower end for "between")
+    value_high: float = math.nan  # the upper end for "between"
+    note: str = ""
+
+    @property
+    def point(self) -> bool:
+        return self.bound is None and math.isfinite(self.value)
 
 
 @dataclass
-class _Fit:
-    beta: np.ndarray
-    cov: np.ndarray
-    loglik: float
-    firth: bool
-    model: object = None  # the fitted FirthLogisticRegression (for its penalised LR tests)
+class PushComparison:
+    """The comparison of two sides' push trials in one direction (see the module docstring)."""
+
+    result: TwoGroup
+    a: Side
+    b: Side
+    effect_bound: str | None = None   # None, "at_least", "at_most" or "between"
+    model: str = ""
+    separation: bool = False
+    duration_term: bool = False
+    reference_duration_ms: float = math.nan
+    slopes_differ: bool = False
+    interaction_p: float = math.nan
+    reason: str = ""
+    extras: dict = field(default_factory=dict)
 
 
 class _Data:
-    """Trials grouped by impulse, duration and side, with standardised covariates."""
+    """Trials grouped by impulse, duration and side, with the impulse standardised."""
 
     def __init__(self, impulse: np.ndarray, duration: np.ndarray, side_b: np.ndarray, ok: np.ndarray):
-        """Group trials (impulse N·s, duration ms, 1 for side b, 1 if survived), sorted by the three keys."""
         J, T = np.round(np.asarray(impulse, float), 9), np.asarray(duration, float)
         s, ok = np.asarray(side_b, np.int64), np.asarray(ok, np.int64)
-        keep = ~(np.isnan(J) | np.isnan(T))  # a trial with an unknown key is in no group
+        keep = ~(np.isnan(J) | np.isnan(T))
         J, T, s, ok = J[keep], T[keep], s[keep], ok[keep]
         order = np.lexsort((s, T, J))
         J, T, s, ok = J[order], T[order], s[order], ok[order]
         new = np.ones(J.size, bool)
         new[1:] = (J[1:] != J[:-1]) | (T[1:] != T[:-1]) | (s[1:] != s[:-1])
         starts = np.flatnonzero(new)
-        self.J = J[starts]
-        self.T = T[starts]
-        self.s = s[starts].astype(float)
+        self.J, self.T, self.s = J[starts], T[starts], s[starts].astype(float)
         self.n = np.diff(np.append(starts, J.size)).astype(float)
         self.k = np.add.reduceat(ok, starts).astype(float) if J.size else np.zeros(0)
-        self.mu = float(np.average(self.J, weights=self.n))
-        sd = float(np.sqrt(np.average((self.J - self.mu) ** 2, weights=self.n)))
+        self.logJ = np.log(np.maximum(self.J, 1e-12))
+        self.mu = float(np.average(self.logJ, weights=self.n))
+        sd = float(np.sqrt(np.average((self.logJ - self.mu) ** 2, weights=self.n)))
         self.sd = sd if sd > 0 else 1.0
-        self.t_ref = float(np.average(self.T, weights=self.n)) if np.isfinite(self.T).all() else math.nan
-        tsd = float(np.sqrt(np.average((self.T - self.t_ref) ** 2, weights=self.n))) if np.isfinite(self.t_ref) else 0
+        self.t_ref = float(np.average(self.T, weights=self.n))
+        tsd = float(np.sqrt(np.average((self.T - self.t_ref) ** 2, weights=self.n)))
         self.tsd = tsd if tsd > 0 else 1.0
-        self.z = (self.J - self.mu) / self.sd
-        self.t = (self.T - self.t_ref) / self.tsd if np.isfinite(self.t_ref) else np.zeros_like(self.J)
-        self.ml_fits: dict = {}  # maximum-likelihood fits by design (see _fit_ml)
+        self.z = (self.logJ - self.mu) / self.sd
+        self.t = (self.T - self.t_ref) / self.tsd
 
     def design(self, duration: bool, interaction: bool) -> np.ndarray:
         cols = [np.ones_like(self.z), self.z, self.s]
@@ -122,323 +133,294 @@ class _Data:
             cols.append(self.z * self.s)
         return np.column_stack(cols)
 
-    def rows(self, X: np.ndarray):
-        """One row per (group, outcome) present, weighted by its count (for Firth and separation)."""
-        Xs, ys, ws = [], [], []
+    def levels(self, side_b: bool) -> pd.DataFrame:
+        """One side's trials and successes per impulse (pooled over durations)."""
+        mine = self.s == (1.0 if side_b else 0.0)
+        df = pd.DataFrame({"impulse_ns": self.J[mine], "trials": self.n[mine], "successes": self.k[mine]})
+        return df.groupby("impulse_ns", as_index=False, sort=True).sum()
+
+    def separated(self, X: np.ndarray) -> bool:
+        """Complete or quasi-complete separation of the design (Konis' linear program, firthmodels)."""
+        mixed = (self.k > 0) & (self.k < self.n)
+        if mixed.sum() >= X.shape[1] and np.linalg.matrix_rank(X[mixed]) == X.shape[1]:
+            return False
+        from firthmodels import detect_separation
+
+        rows, ys = [], []
         for i in range(len(self.n)):
             if self.k[i] > 0:
-                Xs.append(X[i]), ys.append(1), ws.append(self.k[i])
-            if self.n[i] - self.k[i] > 0:
-                Xs.append(X[i]), ys.append(0), ws.append(self.n[i] - self.k[i])
-        return np.array(Xs), np.array(ys), np.array(ws, float)
-
-
-def _fit_ml(data: _Data, X: np.ndarray) -> _Fit | None:
-    """Maximum-likelihood fit; None when it does not converge or signals separation.
-
-    A design fitted before on the same data returns the same fit (the reduced model of one
-    likelihood-ratio test is often the full model of another).
-    """
-    key = (X.shape, X.tobytes())
-    if key not in data.ml_fits:
-        data.ml_fits[key] = _fit_ml_once(data, X)
-    return data.ml_fits[key]
-
-
-def _fit_ml_once(data: _Data, X: np.ndarray) -> _Fit | None:
-    with np.errstate(all="ignore"):
+                rows.append(X[i]), ys.append(1)
+            if self.n[i] > self.k[i]:
+                rows.append(X[i]), ys.append(0)
         try:
-            res = fit_logit(X, data.k, data.n, max_iter=100)
-        except (np.linalg.LinAlgError, ValueError):
-            return None
-    if not res.converged or not np.all(np.isfinite(res.params)):
-        return None
-    beta = np.asarray(res.params, float)
+            return bool(detect_separation(np.array(rows), np.array(ys), fit_intercept=False).separation)
+        except np.linalg.LinAlgError:
+            return False
+
+
+def _drop(k: int, idx: int) -> np.ndarray:
+    """The constraint matrix T (k x k-1) that holds coefficient ``idx`` at 0."""
+    return np.delete(np.eye(k), idx, axis=1)
+
+
+def _lr(data: _Data, X: np.ndarray, full, idx: int) -> float:
+    """p-value of the penalised likelihood-ratio test of coefficient ``idx`` = 0."""
     try:
-        # the inverse information at the estimate
-        cov = _fisher_cov(X, data.n, beta)
+        reduced = fit_firth(X, data.k, data.n, _drop(X.shape[1], idx), np.delete(full.theta, idx))
     except np.linalg.LinAlgError:
-        return None
-    return _Fit(beta, cov, float(res.loglik), False)
+        return math.nan
+    return lr_pvalue(2.0 * (full.loglik - reduced.loglik))
 
 
-def _fisher_cov(X: np.ndarray, w: np.ndarray, beta: np.ndarray) -> np.ndarray:
-    p = 1.0 / (1.0 + np.exp(-(X @ beta)))
-    info = (X * (w * p * (1 - p))[:, None]).T @ X
-    return np.linalg.inv(info)
-
-
-def _fit_firth(data: _Data, X: np.ndarray) -> _Fit | None:
-    Xr, yr, wr = data.rows(X)
-    # firthmodels' default tolerance (1e-4 on the score and the step) leaves the J50s off by ~1e-4 N·s
-    # (its iteration converges linearly); the tightest tolerance that converges is used
-    # (extreme coefficients put a floor of ~1e-8 under the score).
-    for tol in FIRTH_TOLERANCES:
-        model = FirthLogisticRegression(backend="numpy", fit_intercept=False, max_iter=200, gtol=tol, xtol=tol)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                model.fit(Xr, yr, sample_weight=wr)
-            except (ValueError, np.linalg.LinAlgError):
-                return None
-        if model.converged_:
-            break
-    else:
-        return None
-    beta = np.asarray(model.coef_, float)
-    try:
-        cov = _fisher_cov(Xr, wr, beta)
-    except np.linalg.LinAlgError:
-        return None
-    return _Fit(beta, cov, float(model.loglik_), True, model)
-
-
-def _lr_test(data: _Data, X: np.ndarray, fit: _Fit, idx: int) -> tuple[float, float]:
-    """LR statistic and p-value (1 df) for coefficient ``idx`` = 0 in the model ``fit``."""
-    if fit.firth:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            fit.model.lrt(idx)
-            for tol in FIRTH_TOLERANCES:   # the constrained fit may need a looser tolerance
-                if tol > fit.model.gtol and not np.isfinite(fit.model.lrt_pvalues_[idx]):
-                    fit.model.gtol = fit.model.xtol = tol
-                    fit.model.lrt(idx)
-        p = float(fit.model.lrt_pvalues_[idx])
-        return (float(_st.chi2.isf(p, 1)) if np.isfinite(p) else math.nan), p
-    reduced = _fit_ml(data, np.delete(X, idx, axis=1))
-    if reduced is None:
-        return math.nan, math.nan
-    stat = max(0.0, 2.0 * (fit.loglik - reduced.loglik))
-    # scipy.stats.chi2.sf(stat, 1) is this function behind argument checks (the same value, also at 0)
-    return stat, float(_chdtrc(1, stat))
-
-
-def _separated(data: _Data, X: np.ndarray) -> bool:
-    # No linear program needed when the groups with both outcomes span the design: any
-    # direction keeping every survival on one side and every fall on the other is then 0
-    # on all of them, so it is 0 (Konis' program has the single solution 0: not separated).
-    mixed = (data.k > 0) & (data.k < data.n)
-    if mixed.sum() >= X.shape[1] and np.linalg.matrix_rank(X[mixed]) == X.shape[1]:
-        return False
-    Xr, yr, _ = data.rows(X)
-    try:
-        return bool(detect_separation(Xr, yr, fit_intercept=False).separation)
-    except np.linalg.LinAlgError:
-        return False
-
-
-def _side_params(k: int, side_b: bool):
-    """Row vectors A, B with intercept = A @ beta, slope = B @ beta (standardised impulse).
-
-    The duration term, when present, is 0 at the reference duration and drops out.
-    """
-    A, B = np.zeros(k), np.zeros(k)
-    A[0], B[1] = 1.0, 1.0
-    if side_b:
-        A[2] = 1.0
-    return A, B
-
-
-def _tolerance(fit: _Fit, data: _Data, A, B, p: float, confidence: float):
-    """J_p on the impulse scale with its Fieller interval; (nan, nan, nan, reason) if undefined."""
-    alpha, beta = float(A @ fit.beta), float(B @ fit.beta)
-    if not beta < 0:
-        return math.nan, math.nan, math.nan, "survival does not fall with impulse (slope >= 0): no tolerance"
-    logit = math.log(p / (1 - p))
-    jp = data.mu + data.sd * (logit - alpha) / beta
-    label = f"J{round(p * 100)}"
-    if jp <= 0:
-        return math.nan, math.nan, math.nan, f"fitted {label} is below zero impulse ({jp:.3g} N·s): not given"
-    M = np.vstack([A, B])
-    cov2 = M @ fit.cov @ M.T
-    lo, hi = fieller_interval(p, alpha, beta, cov2, confidence)
-    note = ""
-    if math.isnan(lo):
-        note = f"{label} interval unbounded (Fieller: slope not clearly below zero)"
-    else:
-        lo, hi = data.mu + data.sd * lo, data.mu + data.sd * hi
-        if lo < 0:
-            lo, note = 0.0, f"{label} interval lower bound clipped to 0 N·s"
-    return jp, lo, hi, note
-
-
-def _log_j50_gradient(fit: _Fit, data: _Data, A, B) -> tuple[float, np.ndarray]:
-    alpha, beta = float(A @ fit.beta), float(B @ fit.beta)
-    j = data.mu - data.sd * alpha / beta
-    dj_dalpha = -data.sd / beta
-    dj_dbeta = data.sd * alpha / beta**2
-    return j, (dj_dalpha * A + dj_dbeta * B) / j
-
-
-def _empty_row(kind, fixed, direction, a, b) -> dict:
-    row = {c: math.nan for c in PUSH_MODEL_COLUMNS}
-    row.update(kind=kind, fixed=fixed, direction=direction, a=a, b=b, reason_a="", reason_b="", reason="",
-               ratio_method=RATIO_METHOD, test="", model="", method="", separation=False,
-               duration_term=False, slopes_differ=False)
-    return row
-
-
-def _bracket_reason(side: str, n: int, k: int, lo: float, hi: float) -> str:
+def side_of(data: _Data, side_b: bool, name: str) -> Side:
+    """A side's status from its own trials (the impulse-tolerance table's, pooled over durations)."""
+    levels = data.levels(side_b)
+    n, k = int(levels["trials"].sum()), int(levels["successes"].sum())
+    lo = float(levels["impulse_ns"].min()) if n else math.nan
+    hi = float(levels["impulse_ns"].max()) if n else math.nan
+    tol = tolerance_from_levels(levels)
+    st = tol["status"]
+    base = dict(name=name, n=n, successes=k, impulse_min=lo, impulse_max=hi, status=st)
     rng = f"{lo:g}-{hi:g} N·s" if lo != hi else f"{lo:g} N·s"
-    if k == n:
-        return f"{side} did not fall at any tested impulse ({rng}): its J50 lies above the tested range and is the model's extrapolation"
-    if k == 0:
-        return f"{side} fell at every tested impulse ({rng}): its J50 lies below the tested range and is the model's extrapolation"
-    return ""
+    if st == "no_failures":
+        return Side(**base, bound="more_than", value=hi, note=f"{name} did not fall at any tested impulse ({rng})")
+    if st == "no_successes":
+        return Side(**base, bound="less_than", value=lo, note=f"{name} fell at every tested impulse ({rng})")
+    if st == "separated":
+        return Side(**base, bound="between", value=tol["bracket_low_ns"], value_high=tol["bracket_high_ns"],
+                    note=f"{name}'s survivals and falls are separated: its J50 lies between "
+                         f"{tol['bracket_low_ns']:g} and {tol['bracket_high_ns']:g} N·s")
+    if st == "above_tested_range":
+        return Side(**base, bound="more_than", value=hi, note=f"{name}'s J50 lies above the tested impulses ({rng})")
+    if st == "below_tested_range":
+        return Side(**base, bound="less_than", value=lo, note=f"{name}'s J50 lies below the tested impulses ({rng})")
+    if st == "ok":
+        return Side(**base, value=float(tol["impulse_ns_50"]))
+    return Side(**base, note=f"{name}: no J50 ({st.replace('_', ' ')}; tested {rng})")
+
+
+def _effect_bound(a: Side, b: Side) -> tuple[str | None, str]:
+    """How the ratio J50_a / J50_b is bounded given the sides' statuses, and why it has no point."""
+    if a.point and b.point:
+        return None, ""
+    up_a = a.bound == "more_than" or (a.point and b.bound == "less_than")
+    up_b = b.bound == "more_than" or (b.point and a.bound == "less_than")
+    if a.bound == "more_than" and b.bound == "more_than" or a.bound == "less_than" and b.bound == "less_than":
+        return "none", "both sides are beyond the tested impulses on the same side: no ratio to bound"
+    if up_a and not up_b:
+        return "at_least", "a side's J50 is a bound, so the ratio is one too"
+    if up_b and not up_a:
+        return "at_most", "a side's J50 is a bound, so the ratio is one too"
+    if a.bound in (None, "between") and b.bound in (None, "between") and (a.bound or b.bound) == "between" \
+            and math.isfinite(a.value) and math.isfinite(b.value):
+        return "between", "a side's J50 is bracketed, so the ratio is a range"
+    return "none", "a side has no J50 (see its note): no ratio"
 
 
 def compare_pair(df: pd.DataFrame, side_col: str, a: str, b: str, *, kind: str = "controllers", fixed: str = "",
-                 direction: str = "", confidence: float = CONFIDENCE) -> dict:
-    """Fit the push comparison model to the run trials of sides ``a`` and ``b`` in ``df``.
+                 direction: str = "") -> PushComparison:
+    """The push comparison model for the run trials of sides ``a`` and ``b`` in ``df`` (one direction).
 
     ``df`` holds prepared push rows (``impulse_ns``, ``duration_ms``, ``fell`` and the
-    ``side_col`` column) of one direction. Returns one row with ``PUSH_MODEL_COLUMNS``
-    (see the module docstring); ``ratio`` is J50_a / J50_b.
+    ``side_col`` column). ``result.estimate`` is J50_a / J50_b (NaN when it is only bounded).
     """
-    row = _empty_row(kind, fixed, direction, a, b)
-    # NumPy arrays once (this runs for every pair): the same selection as the pandas masks
     side, fell = df[side_col].to_numpy(object), df["fell"].to_numpy(object)
     impulse = df["impulse_ns"].to_numpy(float)
     keep = ((side == a) | (side == b)) & ~pd.isna(fell) & ~np.isnan(impulse)
     is_b = side[keep] == b
-    impulse = impulse[keep]
-    duration = df["duration_ms"].to_numpy(float)[keep]
     ok = ~fell[keep].astype(bool)
-    for side, mine in (("a", ~is_b), ("b", is_b)):
-        row[f"n_{side}"] = int(mine.sum())
-        row[f"successes_{side}"] = int(ok[mine].sum())
-        if mine.any():
-            row[f"impulse_min_{side}"] = float(impulse[mine].min())
-            row[f"impulse_max_{side}"] = float(impulse[mine].max())
-    if row["n_a"] == 0 or row["n_b"] == 0:
-        row["reason"] = "a side has no push trials run in this direction"
-        return row
-    for side, name in (("a", a), ("b", b)):
-        row[f"reason_{side}"] = _bracket_reason(name, row[f"n_{side}"], row[f"successes_{side}"],
-                                                row[f"impulse_min_{side}"], row[f"impulse_max_{side}"])
-    total_k, total_n = row["successes_a"] + row["successes_b"], row["n_a"] + row["n_b"]
-    if total_k in (0, total_n):
-        row["reason"] = ("no push was survived" if total_k == 0 else "no fall in either side") + \
-            ": no survival curve to compare"
-        return row
-    data = _Data(impulse, duration, is_b, ok)
+    data = _Data(impulse[keep], df["duration_ms"].to_numpy(float)[keep], is_b, ok)
+    na, nb = int((~is_b).sum()), int(is_b.sum())
+
+    def empty(reason: str, sa: Side | None = None, sb: Side | None = None, identical: bool = False):
+        sa = sa or Side(a, na, int(ok[~is_b].sum()), math.nan, math.nan, "no_trials")
+        sb = sb or Side(b, nb, int(ok[is_b].sum()), math.nan, math.nan, "no_trials")
+        return PushComparison(untestable(TEST, METHOD, math.nan, na, nb, reason, identical), sa, sb, reason=reason)
+
+    if na == 0 or nb == 0:
+        return empty("a side has no push trials run in this direction")
+    sa, sb = side_of(data, False, a), side_of(data, True, b)
+    same = _same_counts(data)
+    k_total = int(data.k.sum())
+    if k_total in (0, int(data.n.sum())):
+        what = "no push was survived by either side" if k_total == 0 else "neither side fell"
+        return empty(f"{what}, so there is no survival curve to compare", sa, sb, identical=same)
     if np.unique(data.J).size < 2:
-        row["reason"] = "fewer than two impulses tested: survival cannot be related to impulse"
-        return row
-    X1 = data.design(False, False)
-    if np.linalg.matrix_rank(X1) < X1.shape[1]:
-        row["reason"] = "the sides were tested at impulses that do not allow a common curve (rank deficient)"
-        return row
-
-    separated = _separated(data, X1)
-    fit = None if separated else _fit_ml(data, X1)
-    firth = fit is None
-    if firth:
-        fit = _fit_firth(data, X1)
-        if fit is None:
-            row["reason"] = "neither the maximum-likelihood nor the Firth fit converged"
-            return row
-    fitter = _fit_firth if firth else _fit_ml
-    row["method"] = FIRTH + (" (separation)" if separated else " (maximum likelihood did not converge)") \
-        if firth else ML
-    row["separation"] = separated
-
-    # Duration term: only where duration varies independently of impulse, kept if the LR test says so.
-    duration = False
+        return empty("fewer than two impulses tested", sa, sb, identical=same)
+    X = data.design(False, False)
+    if np.linalg.matrix_rank(X) < X.shape[1]:
+        return empty("the sides were tested at impulses that allow no common curve", sa, sb)
+    try:
+        fit = fit_firth(X, data.k, data.n)
+    except np.linalg.LinAlgError:
+        return empty("the model cannot be fitted (singular information)", sa, sb)
+    out = PushComparison(result=None, a=sa, b=sb, separation=data.separated(X))  # type: ignore[arg-type]
+    # the duration term, where duration varies independently of impulse, kept if its test says so
     Xd = data.design(True, False)
     if np.unique(data.T).size > 1 and np.linalg.matrix_rank(Xd) == Xd.shape[1]:
-        fd = fitter(data, Xd)
-        if fd is not None and (firth or not _separated(data, Xd)):
-            _, row["duration_p"] = _lr_test(data, Xd, fd, 3)
-            duration = bool(row["duration_p"] < ALPHA_TERM)
-            if duration:
-                fit, X1 = fd, Xd
-    row["duration_term"] = duration
-    row["reference_duration_ms"] = data.t_ref if duration else math.nan
-
-    # The side effect: LR test of g = 0 in the main model (with duration if kept).
-    row["lr_statistic"], row["p_value"] = _lr_test(data, X1, fit, 2)
-    row["test"] = PENALISED_LR_TEST if firth else LR_TEST
-
-    # Interaction (separate slopes): a check of the common slope, never used for the estimates.
-    X2 = data.design(duration, True)
+        try:
+            fd = fit_firth(Xd, data.k, data.n, theta0=np.append(fit.theta, 0.0))
+            if _lr(data, Xd, fd, 3) < ALPHA_TERM:
+                fit, X, out.duration_term = fd, Xd, True
+                out.reference_duration_ms = data.t_ref
+        except np.linalg.LinAlgError:
+            pass
+    # the common slope checked (never used for the estimates)
+    X2 = np.column_stack([X, data.z * data.s])
     if np.linalg.matrix_rank(X2) == X2.shape[1]:
-        f2 = fitter(data, X2)
-        if f2 is not None and (firth or not _separated(data, X2)):
-            _, row["interaction_p"] = _lr_test(data, X2, f2, X2.shape[1] - 1)
-    row["slopes_differ"] = bool(row["interaction_p"] < ALPHA_TERM)
-    row["model"] = "impulse + side" + (" + duration" if duration else "") + " (common slope)"
+        try:
+            f2 = fit_firth(X2, data.k, data.n, theta0=np.append(fit.theta, 0.0))
+            out.interaction_p = _lr(data, X2, f2, X2.shape[1] - 1)
+        except np.linalg.LinAlgError:
+            pass
+    out.slopes_differ = bool(out.interaction_p < ALPHA_TERM)
+    out.model = "impulse + side" + (" + duration" if out.duration_term else "") + " (common slope)"
+    b0, b1, g = fit.beta[0], fit.beta[1], fit.beta[2]
+    reasons = []
+    if not b1 < 0:
+        reasons.append("the fitted survival does not fall with impulse: no J50 ratio")
+        result = TwoGroup(TEST, METHOD, math.nan, p, na, nb, identical=same)
+        out.result, out.reason, out.effect_bound = result, "; ".join(reasons), "none"
+        return out
+    j50a = math.exp(data.mu - data.sd * b0 / b1)
+    j50b = math.exp(data.mu - data.sd * (b0 + g) / b1)
+    # a point J50 only for a side whose own trials give one and whose model J50 lies in its tested range
+    sa = _with_model_j50(sa, j50a)
+    sb = _with_model_j50(sb, j50b)
+    out.a, out.b = sa, sb
+    bound, why = _effect_bound(sa, sb)
+    out.effect_bound = bound
+    if why:
+        reasons.append(why)
+    if out.slopes_differ:
+        reasons.append(f"the survival curves' slopes differ (interaction p = {out.interaction_p:.2g}): the J50 "
+                       "ratio summarises a difference that changes with impulse")
+    profile = _Profile(data, X, fit, j50a / j50b)
+    p = lr_pvalue(profile.statistic(0.0))
+    estimate = j50a / j50b if bound is None else math.nan
+    se = profile.log_ratio_se()
 
-    grads = {}
-    for side, is_b in (("a", False), ("b", True)):
-        name = a if side == "a" else b
-        A, B = _side_params(len(fit.beta), is_b)
-        notes = [row[f"reason_{side}"]] if row[f"reason_{side}"] else []
-        for p, key in ((0.5, "j50"), (0.9, "j90")):
-            jp, lo, hi, note = _tolerance(fit, data, A, B, p, confidence)
-            row[f"{key}_{side}"], row[f"{key}_{side}_low"], row[f"{key}_{side}_high"] = jp, lo, hi
-            if note and f"{name}: {note}" not in notes:
-                notes.append(f"{name}: {note}")
-        j50 = row[f"j50_{side}"]
-        tested = f"{row[f'impulse_min_{side}']:g}-{row[f'impulse_max_{side}']:g} N·s"
-        if not np.isfinite(j50) and not row[f"reason_{side}"]:
-            notes.append(f"{name}: no J50; tested impulses {tested}")
-        if np.isfinite(j50) and not row[f"reason_{side}"] and \
-                not (row[f"impulse_min_{side}"] <= j50 <= row[f"impulse_max_{side}"]):
-            notes.append(f"{name}: J50 extrapolated beyond the tested impulses ({tested})")
-        row[f"reason_{side}"] = "; ".join(notes)
-        if np.isfinite(j50):
-            grads[side] = _log_j50_gradient(fit, data, A, B)
-    if len(grads) == 2:
-        (ja, ga), (jb, gb) = grads["a"], grads["b"]
-        g = ga - gb
-        se = math.sqrt(max(float(g @ fit.cov @ g), 0.0))
-        zq = z_value(confidence)
-        row["ratio"] = ja / jb
-        row["ratio_low"], row["ratio_high"] = ja / jb * math.exp(-zq * se), ja / jb * math.exp(zq * se)
-    else:
-        row["reason"] = "J50 ratio undefined: a J50 could not be estimated"
-    if row["slopes_differ"]:
-        row["reason"] = "; ".join(filter(None, [row["reason"], (
-            f"the survival curves' slopes differ (interaction p = {row['interaction_p']:.2g}): the J50 ratio "
-            "summarises a difference that changes with impulse")]))
-    return row
+    def interval(level: float) -> tuple[float, float]:
+        lo, hi = profile.interval(level)
+        if bound == "at_least":
+            hi = math.inf
+        elif bound == "at_most":
+            lo = 0.0
+        elif bound == "none":
+            return math.nan, math.nan
+        return lo, hi
+
+    def mde(level: float, power: float = POWER) -> float:
+        z = _st.norm.ppf(0.5 + level / 2.0) + _st.norm.ppf(power)
+        return float(math.exp(z * se)) if math.isfinite(se) else math.nan
+
+    out.result = TwoGroup(TEST, METHOD, estimate, p, na, nb, identical=same, _interval=interval, _mde=mde)
+    out.reason = "; ".join(reasons)
+    out.extras = {"j50_a_model": j50a, "j50_b_model": j50b}
+    return out
 
 
-def push_model_comparisons(records: pd.DataFrame, confidence: float = CONFIDENCE) -> pd.DataFrame:
+def _with_model_j50(side: Side, j50: float) -> Side:
+    """The side with the model's J50 where its own trials give a point one in its tested range."""
+    if not side.point:
+        return side
+    if side.impulse_min <= j50 <= side.impulse_max:
+        return Side(**{**side.__dict__, "value": float(j50)})
+    bound = "more_than" if j50 > side.impulse_max else "less_than"
+    value = side.impulse_max if bound == "more_than" else side.impulse_min
+    where = "above" if bound == "more_than" else "below"
+    return Side(**{**side.__dict__, "bound": bound, "value": value,
+                   "note": f"{side.name}'s J50 lies {where} the tested impulses "
+                           f"({side.impulse_min:g}-{side.impulse_max:g} N·s)"})
+
+
+def _same_counts(data: _Data) -> bool:
+    """Both sides ran the same conditions with the same successes and trials in each."""
+    a = {(j, t): (n, k) for j, t, s, n, k in zip(data.J, data.T, data.s, data.n, data.k) if s == 0}
+    b = {(j, t): (n, k) for j, t, s, n, k in zip(data.J, data.T, data.s, data.n, data.k) if s == 1}
+    return a == b
+
+
+class _Profile:
+    """The profile penalised likelihood of the J50 ratio (see the module docstring)."""
+
+    def __init__(self, data: _Data, X: np.ndarray, fit, ratio: float):
+        self.data, self.X, self.fit, self.ratio = data, X, fit, ratio
+        self._cache: dict[float, tuple[float, float]] = {}
+        self._start = fit.theta[[0, 1] + list(range(3, X.shape[1]))]
+
+    def _T(self, r: float) -> np.ndarray:
+        k = self.X.shape[1]
+        T = np.zeros((k, k - 1))
+        T[0, 0] = T[1, 1] = 1.0
+        T[2, 1] = math.log(r) / self.data.sd
+        for j in range(3, k):
+            T[j, j - 1] = 1.0
+        return T
+
+    def statistic(self, log_r: float) -> float:
+        """2 (l*_full - l*_constrained) with log J50_a / J50_b held at ``log_r``."""
+        r = math.exp(log_r)
+        try:
+            f = fit_firth(self.X, self.data.k, self.data.n, self._T(r), self._start)
+        except np.linalg.LinAlgError:
+            return math.inf
+        return max(0.0, 2.0 * (self.fit.loglik - f.loglik))
+
+    def interval(self, level: float) -> tuple[float, float]:
+        key = round(level, 12)
+        if key not in self._cache:
+            q = float(_st.chi2.ppf(level, 1))
+            centre = math.log(self.ratio)
+            self._cache[key] = (math.exp(self._bound(centre, q, -1)), math.exp(self._bound(centre, q, 1)))
+        return self._cache[key]
+
+    def _bound(self, centre: float, q: float, way: int) -> float:
+        f = lambda x: self.statistic(x) - q  # noqa: E731
+        step, inner = 0.05, centre
+        limit = math.log(RATIO_LIMIT)
+        while True:
+            outer = centre + way * step
+            if abs(outer) > limit:
+                return way * math.inf
+            if f(outer) > 0:
+                return optimize.brentq(f, min(inner, outer), max(inner, outer), xtol=1e-10)
+            inner, step = outer, step * 2.0
+
+    def log_ratio_se(self) -> float:
+        """Standard error of log(J50_a / J50_b) from the penalised fit's covariance (delta method)."""
+        _, b1, g = self.fit.beta[:3]
+        sd = self.data.sd
+        grad = np.zeros(len(self.fit.beta))
+        grad[1] = -sd * g / b1**2
+        grad[2] = sd / b1
+        var = float(grad @ self.fit.cov @ grad)
+        return math.sqrt(var) if var > 0 else math.nan
+
+
+def push_model_comparisons(records: pd.DataFrame) -> list[tuple[str, str, str, str, str, PushComparison]]:
     """The push comparison model for every pair of sides, per direction.
 
-    Rows of kind ``controllers`` compare every pair of controllers within one source
-    (``fixed`` = the source); rows of kind ``sim_vs_hardware`` compare each controller's
-    hardware trials (side a) with its simulated trials (side b; ``fixed`` = controller).
+    Returns ``(kind, fixed, direction, a, b, comparison)``: kind ``controllers`` compares every
+    pair of controllers within one source (``fixed`` = the source), kind ``sim_vs_hardware``
+    each controller's hardware trials (a) with its simulated ones (b; ``fixed`` = controller).
     Only run trials (status done) enter; trials the stop rule skipped are not failures.
     """
     df = prepare(records, "push")
-    # only the columns the model reads: every group below copies what it keeps
-    run = df.loc[(df["status"] == RUN) & df["fell"].notna() & df["impulse_ns"].notna(),
-                 ["controller", "source", "direction", "impulse_ns", "duration_ms", "fell"]]
-    # plain object columns: every pair selects its sides by these labels, and comparing Python
-    # strings is far cheaper than iterating an Arrow string column once per pair
+    cols = ["controller", "source", "direction", "impulse_ns", "duration_ms", "fell"]
+    run = df.loc[(df["status"] == RUN) & df["fell"].notna() & df["impulse_ns"].notna(), cols]
     run = run.astype({"controller": object, "source": object, "direction": object, "fell": object})
-    rows = []
+    out = []
     for (src, direction), grp in run.groupby(["source", "direction"], sort=True):
         for a, b in combinations(sorted(grp["controller"].unique()), 2):
-            rows.append(compare_pair(grp, "controller", a, b, kind="controllers", fixed=src,
-                                     direction=direction, confidence=confidence))
+            out.append(("controllers", src, direction, a, b,
+                        compare_pair(grp, "controller", a, b, kind="controllers", fixed=src, direction=direction)))
     for (ctrl, direction), grp in run.groupby(["controller", "direction"], sort=True):
         if {"hardware", "sim"} <= set(grp["source"]):
-            rows.append(compare_pair(grp, "source", "hardware", "sim", kind="sim_vs_hardware", fixed=ctrl,
-                                     direction=direction, confidence=confidence))
-    return pd.DataFrame(rows, columns=PUSH_MODEL_COLUMNS)
+            out.append(("sim_vs_hardware", ctrl, direction, "hardware", "sim",
+                        compare_pair(grp, "source", "hardware", "sim", kind="sim_vs_hardware", fixed=ctrl,
+                                     direction=direction)))
+    return out
 
 
-__all__ = [
-    "FIRTH",
-    "LR_TEST",
-    "ML",
-    "PENALISED_LR_TEST",
-    "PUSH_MODEL_COLUMNS",
-    "RATIO_METHOD",
-    "compare_pair",
-    "push_model_comparisons",
-]
+__all__ = ["METHOD", "PushComparison", "Side", "TEST", "compare_pair", "push_model_comparisons", "side_of"]
