@@ -18,7 +18,7 @@ protocols (``protocols/push.yaml``, ``rotation.yaml``, ``velocity.yaml``, ``ener
 reads (the columns of :func:`sawbench.records.load_records`), trial by trial in the
 schedule :func:`sawbench.campaign.schedule.build_schedule` plans from the protocols;
 :func:`true_effect` gives the true value of a verdict row's effect, computed from the
-truth's definitions (closed forms; a seeded Monte Carlo of 4 million draws for the
+truth's definitions (closed forms; a seeded Monte Carlo of a million draws for the
 Hodges-Lehmann shift), never from the replicates.
 """
 from __future__ import annotations
@@ -220,8 +220,8 @@ def _hl_shift(ma: float, sa: float, mb: float, sb: float, folded: bool) -> float
     if (ma, sa) == (mb, sb):
         return 0.0  # the same distribution: the shift is 0 exactly
     rng = np.random.default_rng(20261225)
-    x = ma + sa * rng.standard_normal(4_000_000)
-    y = mb + sb * rng.standard_normal(4_000_000)
+    x = ma + sa * rng.standard_normal(1_000_000)
+    y = mb + sb * rng.standard_normal(1_000_000)
     if folded:
         x, y = np.abs(x), np.abs(y)
     return float(np.median(x - y))

@@ -24,12 +24,14 @@ afresh.
 from __future__ import annotations
 
 import argparse
+import sys
 import json
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "docs"))  # example_reports.py, beside this script
 #: Campaign folder name -> its protocols.
 CAMPAIGNS = {"push": ["push"], "walk": ["rotation", "velocity", "energy"]}
 REPORT_DIR = ROOT / "docs" / "default-biped-report"
@@ -111,8 +113,9 @@ def measure_transitions(seed: int) -> dict:
 def run(campaigns_dir: Path, workers: int, force: bool, report_dir: Path = REPORT_DIR) -> dict:
     """Plan (or resume), simulate and report the campaigns, then the standing runs; returns
     what ``standing-and-transitions.json`` holds."""
+    from example_reports import write_example_report
+
     from sawbench.campaign import plan_campaign
-    from sawbench.report import build_report
     from sawbench.sim.runner import simulate_campaign
 
     dirs = []
@@ -128,7 +131,7 @@ def run(campaigns_dir: Path, workers: int, force: bool, report_dir: Path = REPOR
     robot, _, _ = _robot_and_controller(0)
     mass = float(np.sum(robot.model.body_mass))
     report_dir.mkdir(parents=True, exist_ok=True)
-    build_report(dirs, report_dir, pool_campaigns=True, robot_mass_kg=mass, formats=("png",))
+    write_example_report(dirs, report_dir, pool_campaigns=True, robot_mass_kg=mass, formats=("png",))
     extra = {"long_stand": [measure_long_stand(s) for s in SEEDS],
              "transitions": [measure_transitions(s) for s in SEEDS],
              "transition_sequence": [{"command": list(c), "seconds": s} for c, s in TRANSITIONS],

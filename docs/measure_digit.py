@@ -28,6 +28,7 @@ name, ``report``).
 from __future__ import annotations
 
 import argparse
+import sys
 import json
 import math
 import os
@@ -38,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "docs"))  # example_reports.py, beside this script
 REPORT_DIR = ROOT / "docs" / "digit-report"
 DIGIT_POLICIES = {"single_contact": "single-contact", "clock": "clock"}
 T1_POLICIES = {"t1_walk": "walk"}
@@ -137,14 +139,15 @@ def run_campaign(name: str, folder: Path, workers: int, force: bool) -> dict:
 
 
 def write_report(folders: list[Path], report_dir: Path) -> None:
-    """``sawbench report`` over ``folders`` into ``report_dir``, PNG figures only (keeps it small)."""
-    from sawbench.report import build_report
+    """``sawbench report`` over ``folders`` into ``report_dir``, PNG figures only (keeps it small),
+    with the records it was made from beside it (``docs/example_reports.py``)."""
+    from example_reports import write_example_report
 
     for sub in ("figures", "tables"):
         shutil.rmtree(report_dir / sub, ignore_errors=True)
     report_dir.mkdir(parents=True, exist_ok=True)
     # The campaigns run different tests, so a controller name is one policy throughout: pool.
-    build_report(folders, report_dir, pool_campaigns=True, formats=("png",))
+    write_example_report(folders, report_dir, pool_campaigns=True, formats=("png",))
 
 
 # ---------------------------------------------------------------------------------------
@@ -226,14 +229,12 @@ def results_markdown(summary: dict, stand: list[dict], runs: dict) -> str:
             out.append(f"| {ctrl} | {d} | {len(ran)}/{len(rows)} | {sum(r['trials'] for r in rows)} | "
                        f"{sum(r['successes'] for r in rows)} | {sum(r.get('not_run', 0) for r in rows)} | "
                        f"{_f(max(clean), 1) if clean else '–'} | {_f(min(failed), 1) if failed else '–'} | {est} |")
-    pooled = [c for c in summary["comparisons"] if c["metric"] == "push_success_pooled"]
-    if pooled:
-        a, b = pooled[0]["controller_a"], pooled[0]["controller_b"]
-        out += ["", f"### Fisher's exact tests, {a} against {b} (push success, pooled)", "",
-                f"| conditions | {a} | {b} | p | p (Holm) |", "|---|---|---|---|---|"]
-        for c in pooled:
-            out.append(f"| {c['condition']} | {_f(c.get('value_a'), 3)} (n={c.get('n_a')}) | "
-                       f"{_f(c.get('value_b'), 3)} (n={c.get('n_b')}) | {_p(c['p_value'])} | {_p(c.get('p_value_holm'))} |")
+    found = [r for r in summary["verdict"] if r["kind"] == "controllers" and r["claim"] in ("finding", "suggestive")]
+    if found:
+        out += ["", "### The verdict's findings (controller pairs; Holm's adjustment over the family)", "",
+                "| claim | statement |", "|---|---|"]
+        for r in found:
+            out.append(f"| {r['claim']} | {r['statement']} |")
     out += ["", "### Wall time (this machine, `--workers` as given)", "",
             "| part | trials run | simulated, s | wall, s |", "|---|---|---|---|"]
     for part, r in runs.items():

@@ -2,9 +2,10 @@
 
 This is what ``sawbench demo`` (the README's main command) runs. The protocols are
 the reduced grid in ``protocols/demo/``; the robot is the embedded default biped, and
-the campaign compares two gait timings of its model-based controller
-(:data:`DEMO_CONTROLLERS`), so the report has controller-against-controller results and
-nothing needs downloading.
+the campaign compares two configurations of its model-based controller
+(:data:`DEMO_CONTROLLERS`) that trade push tolerance against speed tracking, so the
+report has controller-against-controller findings on both sides and nothing needs
+downloading.
 """
 from __future__ import annotations
 
@@ -19,8 +20,9 @@ DEMO_TESTS = ("push", "rotation", "velocity", "energy")
 
 #: The demo's controllers: campaign controller name (part of the trial ids) -> controller
 #: spec of the default biped (``sawbench/robots/default_biped/profile.yaml``). ``base`` walks
-#: with 0.40 s steps, ``quick`` with 0.36 s steps; see docs/default-biped.md.
-DEMO_CONTROLLERS: dict[str, str] = {"base": "default", "quick": "default-quick"}
+#: with 0.40 s steps and catches a push with a recovery step; ``quick`` walks with 0.36 s
+#: steps and absorbs a push with its ankles and hips alone; see docs/default-biped.md.
+DEMO_CONTROLLERS: dict[str, str] = {"base": "default", "quick": "default-quick-ankle"}
 DEMO_ROBOT = "default-biped"
 
 

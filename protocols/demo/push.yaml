@@ -1,17 +1,20 @@
 # yaml-language-server: $schema=../../sawbench-protocol.schema.json
 # The demo's push test: the paper's procedure (see ../push.yaml for the sentences each field
-# comes from) on a reduced grid, so the demo campaign runs in a few minutes on two cores.
+# comes from) on a reduced grid, so the demo campaign runs in about two minutes on two cores.
+# Forward and backward only, where the demo's two controllers differ (their sideways response
+# is the same), with three trials at each of nine impulses from 15.8 to 48 N·s around both
+# controllers' J50s, so the verdict can tell them apart after Holm's adjustment.
 schema_version: 2
 test: push
 name: push
-description: Demo push grid, four directions, three forces, two durations, two trials each.
-directions: ["+x", "-x", "+y", "-y"]
+description: Demo push grid, forward and backward, three forces, three durations, three trials each.
+directions: ["+x", "-x"]
 forces:
   - force_n: 79
+  - force_n: 100
   - force_n: 120
-  - force_n: 180
-durations_ms: [200, 400]
-trials_per_condition: 2
+durations_ms: [200, 300, 400]
+trials_per_condition: 3
 stop_rule: first_failure
 order: ascending_impulse
 rope_height_m: 1.22

@@ -14,9 +14,11 @@ def register(app: typer.Typer) -> None:
              workers: int = typer.Option(2, "--workers", "-j", min=1, help="Local worker processes."),
              seed: int = typer.Option(0, help="Campaign seed."),
              force: bool = typer.Option(False, "--force", help="Start again (the old campaign is kept, renamed) instead of resuming.")):
-        """Plan the demo campaign (push, rotation, velocity, energy) for two gait timings of the
-        embedded default biped's controller (base: 0.40 s steps, quick: 0.36 s steps), simulate
-        it and write the report comparing them. Running it again resumes.
+        """Plan the demo campaign (push, rotation, velocity, energy) for two configurations of the
+        embedded default biped's controller, simulate it and write the report comparing them.
+
+        base: 0.40 s steps and a push-recovery step; quick: 0.36 s steps, ankles and hips
+        only. Running it again resumes.
 
         Example: `sawbench demo --out demo --workers 2`
         """

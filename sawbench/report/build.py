@@ -247,6 +247,17 @@ class _SharedGrids:
         self._grids = None
 
 
+def success_impulse_caption(tolerance: pd.DataFrame) -> str:
+    """The caption of the success-against-impulse figure: says which fits are drawn, and only those."""
+    pooled = tolerance[tolerance["duration_ms"].isna()] if not tolerance.empty else tolerance
+    fitted = int((pooled["status"] == "ok").sum()) if not pooled.empty else 0
+    text = "Success rate against impulse (successes / trials run at each impulse, pooled over durations)"
+    if fitted == 0:
+        return text + "; no logistic fit is drawn: no side has one (the impulse-tolerance table says why)"
+    return (text + f"; the pooled logistic fit drawn for the {fitted} of {len(pooled)} series where the "
+            "impulse-tolerance table gives one (status ok)")
+
+
 def figure_jobs_for(tables: dict[str, pd.DataFrame], colours: dict, labels: dict | None = None,
                     records: pd.DataFrame | None = None, campaign_dirs: dict | None = None
                     ) -> list[figure_jobs.FigureJob]:
@@ -277,7 +288,7 @@ def figure_jobs_for(tables: dict[str, pd.DataFrame], colours: dict, labels: dict
                             lambda: (figures.success_impulse_figure(p, tables["impulse_tolerance"], colours, labels),
                                      {}),
                             (p, tables["impulse_tolerance"], colours, labels), cost=3.0,
-                            info={"caption": "Success rate against impulse with the pooled logistic fit"}))
+                            info={"caption": success_impulse_caption(tables["impulse_tolerance"])}))
         jobs.extend(search_figures.search_jobs(records, tables["impulse_tolerance"], labels))
     if (tables["rotation"]["trials"] > 0).any() if not tables["rotation"].empty else False:
         jobs.append(Job("rotation", "rotation", lambda: (figures.rotation_figure(tables["rotation"], colours, labels), {}),

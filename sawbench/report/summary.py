@@ -176,8 +176,8 @@ def verdict_problems(rows: list[dict]) -> list[str]:
         where = f"verdict[{i}] ({row.get('metric')}, {row.get('group')})"
         if list(row)[: len(fields)] != fields:
             problems.append(f"{where}: fields must start with {', '.join(fields)}")
-        if row.get("metric") not in VERDICT_METRICS:
-            problems.append(f"{where}: metric {row.get('metric')!r} is not one of {', '.join(VERDICT_METRICS)}")
+        if row.get("metric") not in registry.METRIC_IDS:
+            problems.append(f"{where}: metric {row.get('metric')!r} is not one of {', '.join(registry.METRIC_IDS)}")
         if row.get("effect") not in VERDICT_EFFECTS:
             problems.append(f"{where}: effect {row.get('effect')!r} is not 'difference' or 'ratio'")
         for f in ("group", "a", "b", "unit", "test", "statement"):

@@ -20,6 +20,7 @@ import statistics
 from pathlib import Path
 
 import pytest
+from scipy import stats
 
 from sawbench.report import build_report
 
@@ -139,11 +140,18 @@ def test_controller_b_falls_at_weaker_pushes(summary):
 
     (ka, na), (kb, nb) = pooled("a"), pooled("b")
     assert (ka, na, kb, nb) == (11, 14, 5, 10)
-    row = one(summary["comparisons"], metric="push_success_pooled", condition="all shared conditions")
-    assert (row["controller_a"], row["controller_b"], row["n_a"], row["n_b"]) == ("a", "b", na, nb)
-    assert close(row["value_a"], ka / na) and close(row["value_b"], kb / nb)
-    assert close(row["statistic"], (ka * (nb - kb)) / ((na - ka) * kb))          # sample odds ratio
-    assert close(row["p_value"], fisher_two_sided(ka, na, kb, nb))
+    # per direction: the descriptive Fisher test of the conditions both ran
+    for d in ("+x", "-y"):
+        runs = {c: [f for (cc, dd, _), fs in PUSH.items() if cc == c and dd == d for f in fs] for c in "ab"}
+        (kda, nda), (kdb, ndb) = ((runs[c].count(False), len(runs[c])) for c in "ab")
+        row = one(summary["comparisons"], condition=f"{d}, pooled over the conditions both ran")
+        assert (row["controller_a"], row["controller_b"], row["n_a"], row["n_b"]) == ("a", "b", nda, ndb)
+        assert close(row["value_a"], kda / nda) and close(row["value_b"], kdb / ndb)
+        assert close(row["p_value"], fisher_two_sided(kda, nda, kdb, ndb))
+    # over all conditions, the verdict's push success row: 11 of 14 against 5 of 10
+    verdict = one(summary["verdict"], metric="push_success", kind="controllers")
+    assert (verdict["n_a"], verdict["n_b"]) == (na, nb)
+    assert close(verdict["value_a"], ka / na) and close(verdict["value_b"], kb / nb)
     # the weakest push that made each controller fall, per direction, as the report's rows say
     first_fall = {(c, d): min(r["force_n"] for r in summary["push"] if (r["controller"], r["direction"]) == (c, d)
                               and r["successes"] < r["trials"])
@@ -204,12 +212,16 @@ def test_energy_per_metre(summary, controller):
 
 
 def test_velocity_comparison_welch_statistic(summary):
-    va = [d / WALK_S for d, _ in WALKS["a"]]
-    vb = [d / WALK_S for d, _ in WALKS["b"]]
-    t = (statistics.fmean(va) - statistics.fmean(vb)) / math.sqrt(
-        sample_std(va) ** 2 / len(va) + sample_std(vb) ** 2 / len(vb))
-    row = one(summary["comparisons"], metric="velocity_m_s")
-    assert row["statistic_name"] == "t" and close(row["statistic"], t)
+    """The verdict compares each walk's |velocity error|, |d / 10 s - 1 m/s|, with Welch's test."""
+    ea = [abs(d / WALK_S - 1.0) for d, _ in WALKS["a"]]
+    eb = [abs(d / WALK_S - 1.0) for d, _ in WALKS["b"]]
+    t = (statistics.fmean(ea) - statistics.fmean(eb)) / math.sqrt(
+        sample_std(ea) ** 2 / len(ea) + sample_std(eb) ** 2 / len(eb))
+    df = (sample_std(ea) ** 2 / len(ea) + sample_std(eb) ** 2 / len(eb)) ** 2 / (
+        (sample_std(ea) ** 2 / len(ea)) ** 2 / (len(ea) - 1) + (sample_std(eb) ** 2 / len(eb)) ** 2 / (len(eb) - 1))
+    row = one(summary["verdict"], metric="velocity_abs_error_m_s", kind="controllers")
+    assert close(row["estimate"], statistics.fmean(ea) - statistics.fmean(eb))
+    assert close(row["p_value"], 2 * stats.t.sf(abs(t), df))
 
 
 def test_warnings_name_every_truncated_incomplete_and_aborted_condition(summary):

@@ -66,8 +66,8 @@ def test_summary_numbers_match_hand_computation(doc):
     pooled = next(t for t in tol if t["duration_ms"] is None)
     assert pooled["status"] == "ok" and pooled["method"].startswith("logistic regression")
     assert all(c["test"] and "p_value" in c for c in doc["comparisons"])
-    flagged = [g for g in doc["sim_vs_hardware"] if g["metric"] == "velocity_m_s"]
-    assert flagged and flagged[0]["flagged"] is True
+    flagged = [g for g in doc["sim_vs_hardware"] if g["metric"] == "velocity_abs_error_m_s"]
+    assert flagged and flagged[0]["flagged"] is True and flagged[0]["hardware"] == pytest.approx(0.13)
 
 
 def test_summary_is_strict_json(result):
@@ -111,7 +111,7 @@ def test_html_sections_hold_their_figures_and_tables(soup):
     assert len(rows) == 1 + 7
     assert soup.find(id="rotation").find("img") is not None
     assert soup.find(id="velocity").find("img") is not None
-    assert "1.13" in soup.find(id="sim-vs-hardware").get_text()
+    assert "0.13" in soup.find(id="sim-vs-hardware").get_text()
     assert "Fisher" in soup.find(id="comparisons").get_text()
     assert "wilson score interval" in soup.find(id="methods").get_text()
 

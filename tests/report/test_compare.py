@@ -1,4 +1,4 @@
-"""Comparison tables: the Holm family, sim-vs-hardware significance, the velocity call-out."""
+"""The descriptive comparisons: push condition by condition, hardware against simulation, the velocity call-out."""
 import math
 
 import numpy as np
@@ -8,65 +8,47 @@ from scipy import stats as st
 
 from sawbench.report.verdict.compare import (
     DESCRIPTIVE_NOTE,
-    compare_controllers,
-    compare_sources,
+    push_condition_comparisons,
     sim_vs_hardware,
     velocity_command_straddle,
 )
-from sawbench.report.stats.core import holm_adjust
+from sawbench.report.verdict.rows import verdict_rows
 
 from .synth import campaign, push_records, rotation_records
 
 
-def test_per_condition_fisher_rows_are_descriptive_and_outside_the_family():
+def test_per_condition_fisher_rows_match_scipy_and_say_they_are_descriptive_once():
     rng = np.random.default_rng(0)
     rec = campaign(push_records(rng, {"a": 40, "b": 60}),
                    rotation_records(rng, {"a": (3.0, 0.05), "b": (3.0, 0.02)}, durations=(1.0,)))
-    comp = compare_controllers(rec)
-    per_cond = comp[comp["metric"] == "push_success"]
+    comp = push_condition_comparisons(rec)
+    per_cond = comp[~comp["condition"].str.contains("pooled")]
     assert len(per_cond) == 24  # 6 forces x 4 durations, one direction
-    assert not per_cond["in_holm_family"].any() and per_cond["p_value_holm"].isna().all()
-    assert (per_cond["note"].str.contains(DESCRIPTIVE_NOTE, regex=False)).all()
+    assert (comp["metric"] == "push_success").all() and set(comp["kind"]) == {"controllers"}
+    assert "Holm" in DESCRIPTIVE_NOTE and not comp["note"].str.contains("Holm").any()  # said once, for the table
     # With stop-at-first-failure a condition has at most one failure: p >= 1/6 with 5 trials.
     assert per_cond["p_value"].min() >= 1 / 6 - 1e-12
-    fam = comp[comp["in_holm_family"]]
-    assert set(fam["metric"]) == {"push_success_pooled", "rotation_abs_angle_error_deg", "rotation_drift_m"}
-    assert fam["p_value_holm"].to_numpy() == pytest.approx(holm_adjust(fam["p_value"].to_numpy()))
-    # The drift test is adjusted over the 4 family tests only (pooled push overall and for +y,
-    # |angular error|, drift), not over 28 with the per-condition Fisher tests.
-    assert len(fam) == 4
-    drift = fam[fam["metric"] == "rotation_drift_m"].iloc[0]
-    padded = holm_adjust(comp["p_value"].to_numpy())[comp.index.get_loc(drift.name)]
-    assert drift.p_value_holm <= padded
+    row = per_cond.iloc[5]
+    ka, kb = round(row.value_a * row.n_a), round(row.value_b * row.n_b)
+    expected = st.fisher_exact([[ka, row.n_a - ka], [kb, row.n_b - kb]]).pvalue
+    assert row.p_value == pytest.approx(expected) and row.difference == pytest.approx(row.value_a - row.value_b)
+    pooled = comp[comp["condition"] == "+y, pooled over the conditions both ran"].iloc[0]
+    assert pooled.n_a == per_cond["n_a"].sum() and pooled.n_b == per_cond["n_b"].sum()
 
 
-def _source_rows(p_values):
-    n = len(p_values)
-    return pd.DataFrame({
-        "kind": "sim_vs_hardware", "metric": ["rotation_drift_m"] * n, "condition": [f"c{i}" for i in range(n)],
-        "controller_a": "a", "source_a": "hardware", "controller_b": "a", "source_b": "sim",
-        "n_a": 5, "n_b": 5, "value_a": 1.0, "value_b": 1.0, "difference": 0.0, "statistic_name": "t",
-        "statistic": 1.0, "p_value": p_values, "p_value_holm": holm_adjust(p_values), "test": "Welch", "note": "",
-        "in_holm_family": True})
-
-
-def test_sim_vs_hardware_significant_uses_holm_not_raw_p():
-    # Raw p 0.03 is below 0.05, but with two tests in the family Holm gives 0.06.
-    t = sim_vs_hardware(_source_rows([0.03, 0.04]))
-    assert list(t["p_value_holm"]) == pytest.approx([0.06, 0.06])
-    assert not t["significant"].any() and not t["flagged"].any()
-    t = sim_vs_hardware(_source_rows([0.001, 0.04]))
-    assert list(t["significant"]) == [True, True]
-
-
-def test_compare_sources_marks_the_family():
+def test_sim_vs_hardware_rows_come_from_the_verdict_and_flag_findings_or_gaps():
     rng = np.random.default_rng(1)
-    rec = campaign(push_records(rng, {"a": 40}, source="hardware", forces=(100, 150), durations=(200,)),
-                   push_records(rng, {"a": 45}, source="sim", forces=(100, 150), durations=(200,)))
-    rows = compare_sources(rec)
-    assert set(rows.loc[~rows["in_holm_family"], "metric"]) == {"push_success"}
+    rec = campaign(rotation_records(rng, {"a": (3.0, 0.05)}, source="hardware", durations=(1.0,)),
+                   rotation_records(rng, {"a": (3.0, 0.10)}, source="sim", durations=(1.0,)))
+    rows = verdict_rows(rec)
     table = sim_vs_hardware(rows)
-    assert not table.loc[table["metric"] == "push_success", "significant"].any()
+    drift = table[table["metric"] == "rotation_drift_m"].iloc[0]
+    verdict = next(r for r in rows if r["metric"] == "rotation_drift_m" and r["kind"] == "sim_vs_hardware")
+    assert (drift.hardware, drift.sim) == pytest.approx((verdict["value_a"], verdict["value_b"]))
+    assert drift.relative_difference == pytest.approx((drift.hardware - drift.sim) / abs(drift.hardware))
+    assert drift.significant == (verdict["claim"] == "finding")
+    assert drift.flagged == (drift.significant or abs(drift.relative_difference) >= 0.10)
+    assert sim_vs_hardware([]).empty
 
 
 def _velocity_table(rows):

@@ -20,11 +20,10 @@ import pytest
 
 from sawbench.report import build_report_from_records, compute_metrics
 from sawbench.report.render.figures import controller_colours
-from sawbench.report.verdict.pushmodel import push_model_comparisons
 from sawbench.report.verdict.reasons import join_side_notes
 from sawbench.report.render.tradeoff import panel_data, panel_figure
 from sawbench.report.verdict.rows import verdict_rows
-from sawbench.report.render.verdict_text import display_rows, finding_detail, headline, statement_head
+from sawbench.report.render.verdict_text import display_rows, headline, statement_head
 
 from .synth import _frame, campaign, push_records, rotation_records, walk_records
 from .verdict_fixture import CLOCK, ROWS, SINGLE
@@ -49,16 +48,13 @@ def _shallow_push(controllers=("base", "quick"), counts=(2, 2, 1, 1), n=2,
     return _frame(rows)
 
 
-def test_a_fully_unbounded_pair_is_one_short_sentence():
+def test_a_shallow_pair_is_one_short_sentence_without_a_made_up_ratio():
     records = _shallow_push()
-    # the premise, from the push model's own numbers: all four Fieller intervals are unbounded
-    m = push_model_comparisons(records).iloc[0]
-    for key in ("j50_a", "j90_a", "j50_b", "j90_b"):
-        assert np.isfinite(m[key]) and math.isnan(m[f"{key}_low"]) and math.isnan(m[f"{key}_high"]), key
-    assert 10 <= m["j50_a"] <= 40  # inside the tested impulses: no extrapolation note
     row = next(r for r in verdict_rows(records) if r["metric"] == "push_impulse_tolerance")
-    assert row["reason"] == "J50 and J90 Fieller intervals unbounded for base and quick (slope not clearly below zero)"
-    assert ";" not in row["reason"] and len(row["reason"]) < 100
+    # the same outcomes on both sides, condition by condition
+    assert row["claim"] == "identical" and row["better"] is None
+    assert row["statement"].startswith("identical outcomes in forward (+x) impulse tolerance")
+    assert len(row["statement"]) < 140
 
 
 def test_side_notes_are_condensed_but_nothing_is_lost():
@@ -81,16 +77,18 @@ def test_side_notes_are_condensed_but_nothing_is_lost():
 # -- the headline ------------------------------------------------------------------------------
 
 
-def test_headline_lists_decisive_rows_strongest_evidence_first():
+def test_headline_lists_the_findings_strongest_evidence_first():
     h = headline(ROWS)
-    # two rows name a better side: +y (Holm p 4e-5) before +x (Holm p 0.012)
+    # two rows are findings: +y (Holm p 4e-5) before +x (Holm p 0.012)
     assert [f["head"] for f in h["findings"]] == [
-        "single_contact withstands 1.8x the sideways impulse of clock",
-        "single_contact withstands 2x the forward impulse of clock"]
-    assert [f["holm"] for f in h["findings"]] == ["Holm p < 0.001", "Holm p = 0.012"]
-    assert h["findings"][0]["detail"] == "95 % CI 1.6–2" and h["findings"][1]["detail"] == "95 % CI 1.1–∞"
-    assert h["no_difference"] == "No detectable difference in 1 other comparison: velocity 1 m/s."
-    assert h["undefined"] == "1 comparison could not be made (the table says why): rotation drift 5 s."
+        "single_contact withstands 1.82x the sideways (+y) impulse of clock",
+        "single_contact withstands at least 1.10x the forward (+x) impulse of clock"]
+    assert h["findings"][0]["detail"] == "J50 62.0 vs 34.0 N·s; 98.8 % CI 1.60-2.00x; Holm p < 0.001"
+    assert h["findings"][1]["detail"].startswith("J50 more than 107 vs 40.0 N·s; one-sided")
+    assert h["findings"][0]["n"] == "n = 20 vs 20"
+    assert h["no_difference"].startswith("No detectable difference in 1 comparison")
+    assert h["no_difference"].endswith("velocity |error|.")
+    assert h["untold"].endswith("rotation drift 5 s.")
     # each finding links to its row in the table (metric order: +y is row 0, +x row 1)
     anchors = {r["group"]: r["anchor"] for r in display_rows(ROWS)}
     assert [f["anchor"] for f in h["findings"]] == [anchors["+y"], anchors["+x"]]
@@ -99,17 +97,13 @@ def test_headline_lists_decisive_rows_strongest_evidence_first():
     assert [f["anchor"] for f in headline(swapped)["findings"]] == [anchors["+x"], anchors["+y"]]
 
 
-def test_finding_detail_is_oriented_to_the_better_side():
-    # b better on a ratio: a / b = 0.5 (0.4-0.625), so b withstands 2x (1/0.625 = 1.6 to 1/0.4 = 2.5)
-    row = {"effect": "ratio", "a": SINGLE, "b": CLOCK, "better": CLOCK, "estimate": 0.5, "ci_low": 0.4,
-           "ci_high": 0.625}
-    assert finding_detail(row) == "95 % CI 1.6–2.5"
-    # lower energy is better: a - b = -22.6 J/m (-28.3 to -17.0), a is 23 J/m cheaper (17 to 28)
-    energy = {"metric": "energy_j_per_m", "effect": "difference", "unit": "J/m", "a": "base (sim)",
-              "b": "quick (sim)", "better": "base (sim)", "estimate": -22.6, "ci_low": -28.3, "ci_high": -17.0}
-    assert finding_detail(energy) == "by 23 J/m (95 % CI 17 to 28)"
-    success = dict(energy, metric="push_success", unit="", estimate=0.12, ci_low=0.02, ci_high=0.21)
-    assert finding_detail(success) == "by 0.12 in success rate (95 % CI 0.02 to 0.21)"
+def test_suggestive_rows_are_listed_apart_and_never_as_findings():
+    suggestive = dict(ROWS[2], claim="suggestive", p_value=0.01, p_value_holm=0.2,
+                      statement="suggestive only, not a finding: single_contact tracks the commanded speed more "
+                                "closely than clock (mean |error| 0.02 vs 0.03 m/s; p = 0.01, but Holm p = 0.2)")
+    h = headline([suggestive])
+    assert h["findings"] == [] and len(h["suggestive"]) == 1
+    assert h["suggestive"][0]["head"] == "single_contact tracks the commanded speed more closely than clock"
 
 
 def test_statement_head_keeps_side_labels_in_parentheses():
@@ -123,9 +117,8 @@ def test_statement_head_keeps_side_labels_in_parentheses():
 
 def test_headline_names_the_source_when_the_verdict_holds_several():
     rows = [dict(ROWS[0]), dict(ROWS[0], a="single_contact (hardware)", b="clock (hardware)",
-                                better="single_contact (hardware)", p_value_holm=0.5)]
+                                better="single_contact (hardware)", p_value_holm=0.004)]
     assert [f["where"] for f in headline(rows)["findings"]] == ["sim", "hardware"]
-    assert [f["weak"] for f in headline(rows)["findings"]] == [False, True]
     assert headline(ROWS)["findings"][0]["where"] == ""  # one source: no tag
 
 
@@ -152,8 +145,8 @@ def report(tmp_path_factory):
 
 
 def _strongest(rows: list[dict]) -> dict:
-    """The decisive row with the smallest Holm p (then raw p), picked from summary.json by hand."""
-    decisive = [r for r in rows if r["better"] is not None]
+    """The finding with the smallest Holm p (then raw p), picked from summary.json by hand."""
+    decisive = [r for r in rows if r["claim"] == "finding"]
     return min(decisive, key=lambda r: (r["p_value_holm"], r["p_value"]))
 
 
@@ -161,7 +154,7 @@ def _strongest(rows: list[dict]) -> dict:
 def test_first_finding_is_on_the_phone_screen_and_nothing_scrolls_sideways(browser, report):
     rows = json.loads(report.summary.read_text())["verdict"]
     strongest = _strongest(rows)
-    assert strongest["metric"] in ("velocity_m_s", "energy_j_per_m", "cost_of_transport")  # the known effects
+    assert strongest["metric"] in ("velocity_abs_error_m_s", "cost_of_transport")  # the known effects
     page = browser.new_page(viewport={"width": 390, "height": 844})
     page.goto(report.html.as_uri())
     first = page.evaluate("""() => {
@@ -207,10 +200,10 @@ def test_a_reason_is_one_line_until_opened(browser, report):
 def test_long_controller_names_are_not_cut_in_trade_off_panels():
     records = _synthetic_campaign()
     metrics = compute_metrics(records)
-    points = panel_data(metrics)
+    points = panel_data(metrics, records)
     colours = controller_colours(records["controller"].unique())
     for names, place in (({}, "below"), ({(LONG, "sim"): "lc (sim)"}, "beside")):
-        fig = panel_figure(points, "velocity_m_s", colours, names)
+        fig = panel_figure(points, "velocity_abs_error_m_s", colours, names)
         fig.canvas.draw()
         legend = (fig.legends or [fig.axes[0].get_legend()])[0]
         texts = [t.get_text() for t in legend.get_texts()]

@@ -110,26 +110,25 @@ def test_energy_matches_hand_computation(golden):
 
 def test_sim_vs_hardware_flags_the_velocity_gap(golden):
     t = compute_metrics(golden)["sim_vs_hardware"]
-    v = row(t, controller="a", metric="velocity_m_s")
-    assert (v.hardware, v.sim) == pytest.approx((1.13, 0.97))
-    assert v.difference == pytest.approx(0.16)
-    assert v.relative_difference == pytest.approx(0.16 / 1.13)
-    # Welch on velocities [1.12, 1.14] vs [0.96, 0.98]: t = 0.16 / sqrt(2e-4/2 + 2e-4/2)
-    assert v.p_value == pytest.approx(stats.ttest_ind([1.12, 1.14], [0.96, 0.98], equal_var=False).pvalue)
+    v = row(t, controller="a", metric="velocity_abs_error_m_s")
+    # |velocity error| per walk: hardware 1.12, 1.14 m/s -> 0.12, 0.14; sim 0.96, 0.98 -> 0.04, 0.02
+    assert (v.hardware, v.sim) == pytest.approx((0.13, 0.03))
+    assert v.difference == pytest.approx(0.10)
+    assert v.relative_difference == pytest.approx(0.10 / 0.13)
+    assert v.p_value == pytest.approx(stats.ttest_ind([0.12, 0.14], [0.04, 0.02], equal_var=False).pvalue)
     assert bool(v.exceeds_threshold) and bool(v.flagged)
 
 
 def test_controller_comparison_fisher_per_condition(golden):
     comp = compute_metrics(golden)["comparisons"]
-    c = comp[(comp["kind"] == "controllers") & (comp["metric"] == "push_success")
-             & (comp["condition"] == "+x, 100 N, 200 ms")]
+    c = comp[(comp["kind"] == "controllers") & (comp["condition"] == "+x, 100 N, 200 ms")]
     assert len(c) == 1
     c = c.iloc[0]
     # a: 5/5, b: 4/5 -> table [[5, 0], [4, 1]]: hypergeometric two-sided p = 1.
     assert (c.controller_a, c.controller_b, c.n_a, c.n_b) == ("a", "b", 5, 5)
     assert c.p_value == pytest.approx(1.0)
     assert c.test.startswith("Fisher")
-    pooled = comp[(comp["metric"] == "push_success_pooled") & (comp["condition"] == "all shared conditions")
+    pooled = comp[(comp["condition"] == "+x, pooled over the conditions both ran")
                   & (comp["kind"] == "controllers")].iloc[0]
     # Shared conditions: +x 100/200 and +x 150/200 -> a 7/8, b 6/7.
     assert (pooled.n_a, pooled.n_b) == (8, 7)

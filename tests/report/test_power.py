@@ -136,11 +136,11 @@ def test_report_shows_the_power_figure_or_says_there_are_no_traces(walked, tmp_p
     energy = BeautifulSoup(res.html.read_text(), "html.parser").find(id="energy")
     assert energy.find(id="fig-power") is not None
     assert "Power traces of 2 of 2 walks" in energy.find(id="power-note").get_text()
-    # simulated walks keep no traces yet: no figure, and the report says why
+    # simulated walks whose traces are not in the campaign folder: no figure, and the report says why
     records = load_records(walked.path)
     records.loc[records["status"] == "done", "source"] = "sim"
     text = note(records, walk_power_traces(records, {}))
-    assert text.startswith("No power traces.") and "2 simulated walks keep no per-trial trace yet" in text
+    assert text.startswith("No power traces.") and "2 simulated walks have no trace in the campaign folder" in text
 
 
 def test_an_unreadable_log_is_named_not_dropped(walked, tmp_path):

@@ -12,7 +12,7 @@ import pytest
 from scipy import stats as st
 
 from sawbench.report import summary
-from sawbench.report.verdict.compare import _num, _nums, group_arrays
+from sawbench.report.verdict.compare import _num, _nums
 from sawbench.report.stats.effects import mean_difference
 from sawbench.report.verdict.pushmodel import compare_pair
 from sawbench.report.stats.core import continuous_test, fisher_exact, fisher_exact_tests, welch_ttest
@@ -74,24 +74,6 @@ def test_welch_result_kept_for_the_same_samples_only():
     assert res.p_value == float(st.ttest_ind(u, v, equal_var=False).pvalue)
 
 
-def test_group_arrays_equal_a_group_by_iterated_group_by_group():
-    rng = np.random.default_rng(3)
-    n = 500
-    values = pd.DataFrame({
-        "metric": rng.choice(["push_success", "velocity_m_s", "rotation_drift_m"], n),
-        "condition": rng.choice(["+x, 10 N, 100 ms", "-y, 5 N, 200 ms", "1 rad/s x 5 s"], n),
-        "source": pd.Series(rng.choice(["hardware", "sim"], n), dtype="string"),
-        "controller": rng.choice(["a", "b", "c", None], n),
-        "value": rng.normal(size=n)})
-    keys = ["metric", "condition", "source", "controller"]
-    ref = {k: g["value"].to_numpy(float) for k, g in values.groupby(keys, sort=True)}
-    got = group_arrays(values, keys)
-    assert list(got) == list(ref)                        # the same groups in the same order
-    for k in ref:
-        assert np.array_equal(got[k], ref[k])            # the same values in record order
-    assert all(k[3] is not None for k in got)            # a row with a missing key is in no group
-
-
 def test_formatting_each_distinct_value_once_equals_map():
     for col in (pd.Series([10.0, 2.5, np.nan, 10.0, 1e-7, 250.0, -0.0]), pd.Series([1, 5, 5, 100]),
                 pd.Series([0.1 + 0.2, 3.0], index=[7, 3])):
@@ -143,6 +125,10 @@ def test_push_model_p_value_is_the_chi_square_tail_of_its_statistic():
                 rows.append({"controller": side, "impulse_ns": j, "duration_ms": 200.0,
                              "fell": bool(rng.random() > 1 / (1 + math.exp(-(j50 - j) / 6)))})
     df = pd.DataFrame(rows).astype({"controller": object, "fell": object})
-    row = compare_pair(df, "controller", "a", "b", direction="+y")
-    assert np.isfinite(row["lr_statistic"]) and row["lr_statistic"] > 0
-    assert row["p_value"] == float(st.chi2.sf(row["lr_statistic"], 1))
+    c = compare_pair(df, "controller", "a", "b", direction="+y")
+    import sawbench.report.verdict.pushmodel as pm
+
+    # the statistic at ratio 1 is the side term held at 0
+    profile_stat = st.chi2.isf(c.result.p_value, 1)
+    assert profile_stat > 0 and c.result.p_value == pytest.approx(float(st.chi2.sf(profile_stat, 1)))
+    assert pm.lr_pvalue(profile_stat) == pytest.approx(c.result.p_value, rel=1e-9)

@@ -31,6 +31,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
 
 from sawbench.report import build
+from sawbench.report.verdict.compare import sim_vs_hardware
 from sawbench.report.metrics import checks
 from sawbench.report.render import figures
 from sawbench.report.metrics import frame
@@ -185,12 +186,13 @@ def test_png_holds_the_drawn_pixels(tmp_path, transparent):
 
 def test_metric_and_comparison_tables_are_compute_metrics(golden):
     whole = compute_metrics(golden)
-    parts = {**metric_tables(golden), **comparison_tables(golden)}
+    parts = {**metric_tables(golden), **comparison_tables(golden),
+             "sim_vs_hardware": sim_vs_hardware(build.compute_verdict(golden))}
     assert list(parts) == list(whole)
     for name, table in whole.items():
         pd.testing.assert_frame_equal(parts[name], table, obj=name)
     with pytest.raises(ValueError, match="unknown continuous test"):
-        comparison_tables(golden, "ttest")
+        compute_metrics(golden, "ttest")
 
 
 @needs_fork

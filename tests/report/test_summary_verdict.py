@@ -1,4 +1,4 @@
-"""summary.json's verdict list and the inf/null rule (docs/summary-json.md, schema version 2)."""
+"""summary.json's verdict list and the inf/null rule (docs/summary-json.md, schema version 3)."""
 import json
 import math
 from datetime import datetime, timezone
@@ -23,8 +23,8 @@ from .conftest import load_golden
 from .verdict_fixture import CLOCK, ROWS, SINGLE
 
 
-def test_schema_version_is_2():
-    assert SCHEMA_VERSION == 2
+def test_schema_version_is_3():
+    assert SCHEMA_VERSION == 3
 
 
 @pytest.mark.parametrize("value, expected", [
@@ -45,7 +45,7 @@ def test_verdict_rows_keep_field_order_inf_strings_and_reasons():
     # a defined row has reason null; the undefined one keeps the reason it was given
     assert rows[0]["reason"] is None
     assert rows[3]["p_value"] is None and rows[3]["ci_low"] is None
-    assert rows[3]["reason"] == "both groups constant: Welch's test and interval undefined"
+    assert rows[3]["reason"].startswith("both sides constant")
     assert verdict_problems(rows) == []
 
 
@@ -68,6 +68,10 @@ def test_verdict_rows_accept_a_dataframe():
     ({"metric": "speed"}, "metric 'speed' is not one of"),
     ({"effect": "odds"}, "effect 'odds'"),
     ({"better": "someone else"}, "better 'someone else' is neither a"),
+    ({"claim": "winner", "better": None}, "claim 'winner' is not one of"),
+    ({"ci_level": 1.5}, "ci_level must be a confidence level"),
+    ({"n_a": 2.0}, "n_a must be an integer"),
+    ({"in_family": "yes"}, "in_family must be true or false"),
     ({"p_value_holm": 1.5}, "p_value_holm = 1.5 is not a probability"),
     ({"statement": None}, "statement must be a string"),
 ])
@@ -119,12 +123,12 @@ def report_with_rows(tmp_path_factory):
 
 def test_report_summary_and_csv_hold_the_verdict(report_with_rows):
     doc = json.loads(report_with_rows.summary.read_text())
-    assert doc["schema_version"] == 2
+    assert doc["schema_version"] == 3
     assert len(doc["verdict"]) == len(ROWS) and verdict_problems(doc["verdict"]) == []
     csv = pd.read_csv(report_with_rows.tables["verdict"])
     assert list(csv.columns) == VERDICT_FIELDS
     assert csv.loc[1, "ci_high"] == math.inf  # pandas reads "inf" back as infinity
-    assert csv.loc[3, "reason"].startswith("both groups constant")
+    assert csv.loc[3, "reason"].startswith("both sides constant")
 
 
 def test_verdict_is_the_first_section_and_warnings_the_last(report_with_rows):
@@ -137,27 +141,34 @@ def test_verdict_is_the_first_section_and_warnings_the_last(report_with_rows):
     assert soup.find(id="header").find("table") is None
 
 
-def test_verdict_table_shows_values_effect_test_holm_and_statement(report_with_rows):
+def test_verdict_table_shows_values_n_effect_claim_and_statement(report_with_rows):
     soup = BeautifulSoup(report_with_rows.html.read_text(), "html.parser")
     rows = soup.find(id="verdict").select("table.verdict tbody tr")
     assert len(rows) == len(ROWS)
-    cells = {tr["data-metric"] + " " + tr.select_one("td.group").get_text(): tr for tr in rows}
+    cells = {tr["data-metric"] + " " + (tr.select_one("span.group").get_text() if tr.select_one("span.group")
+                                        else "all"): tr for tr in rows}
     lateral = cells["push_impulse_tolerance +y"]
     text = lateral.get_text(" ", strip=True)
-    for needle in (SINGLE, CLOCK, "62 N·s", "34 N·s", "ratio 1.82× (95 % CI 1.6–2)", "likelihood-ratio test",
-                   "p < 0.001", ROWS[0]["statement"]):
+    for needle in (SINGLE, CLOCK, "62 N·s", "34 N·s", "n = 20 vs 20", "ratio 1.82× (98.8 % CI 1.6–2)",
+                   "likelihood-ratio test", "< 0.001", ROWS[0]["statement"]):
         assert needle in text, needle
-    assert lateral.select_one("td.holm").get_text() == "< 0.001"
-    assert "better" in lateral["class"]
-    assert "∞" in cells["push_impulse_tolerance +x"].select_one("td.effect").get_text()
-    vel = cells["velocity_m_s 1 m/s"]
-    assert vel.select_one("td.effect").get_text() == "difference -0.01 m/s (95 % CI -0.04 to 0.02)"
-    assert vel.select_one("td.holm").get_text() == "0.82" and "no-difference" in vel["class"]
+    assert "claim-finding" in lateral["class"]
+    bound = cells["push_impulse_tolerance +x"]
+    assert bound.select_one("td.effect").get_text() == "ratio ≥ 1.1× (one-sided 98.3 % bound)"
+    assert "more than 107 N·s" in bound.get_text(" ", strip=True)
+    vel = cells["velocity_abs_error_m_s all"]
+    assert vel.select_one("td.effect").get_text() == "difference -0.01 m/s (97.5 % CI -0.04 to 0.02)"
+    assert "0.82" in vel.select_one("td.holm").get_text() and "claim-no_difference" in vel["class"]
     drift = cells["rotation_drift_m 5 s"]
-    assert drift.select_one("td.holm").get_text() == "–"
-    assert drift.select_one(".reason").get_text().startswith("both groups constant")
-    # rows are listed in the verdict's metric order: tolerance first, velocity after drift
-    assert [tr["data-metric"] for tr in rows] == ["push_impulse_tolerance"] * 2 + ["rotation_drift_m", "velocity_m_s"]
+    assert "not in family" in drift.select_one("td.holm").get_text()
+    assert "both sides constant" in drift.get_text(" ", strip=True)
+    # rows are listed in the registry's metric order: tolerance first, drift before velocity
+    assert [tr["data-metric"] for tr in rows] == ["push_impulse_tolerance"] * 2 + ["rotation_drift_m",
+                                                                                   "velocity_abs_error_m_s"]
+    # the headline lists the findings first, strongest evidence first
+    heads = [a.get_text() for a in soup.select("#headline ol.findings a.head")]
+    assert heads == ["single_contact withstands 1.82x the sideways (+y) impulse of clock",
+                     "single_contact withstands at least 1.10x the forward (+x) impulse of clock"]
 
 
 def test_warnings_are_collapsed_with_counts(report_with_rows):
@@ -178,8 +189,10 @@ def test_no_verdict_says_why(tmp_path):
     g = load_golden()
     res = build_report_from_records(g[g["controller"] == "b"], tmp_path)
     soup = BeautifulSoup(res.html.read_text(), "html.parser")
-    assert json.loads(res.summary.read_text())["verdict"] == []
-    assert "No verdict" in soup.find(id="verdict").get_text()
+    doc = json.loads(res.summary.read_text())
+    assert doc["verdict"] == []
+    why = "No verdict: only b (hardware) has run trials"
+    assert doc["verdict_empty_reason"].startswith(why) and why in soup.find(id="verdict").get_text()
 
 
 @pytest.fixture(scope="module")
@@ -201,12 +214,13 @@ def test_computed_verdict_keeps_the_contract_in_json_csv_and_html(golden_report)
     assert len(shown) == len(rows)
     for r in rows:
         assert any(s.startswith(r["statement"]) for s in shown), r["statement"]
-    # a row is highlighted exactly when it names a better side
-    marked = [tr for tr in soup.select("#verdict tbody tr") if "better" in tr["class"]]
-    assert len(marked) == sum(r["better"] is not None for r in rows)
+    # a row is highlighted exactly when it is a finding, and only findings name a better side
+    marked = [tr for tr in soup.select("#verdict tbody tr") if "claim-finding" in tr["class"]]
+    assert len(marked) == sum(r["better"] is not None for r in rows) == sum(r["claim"] == "finding" for r in rows)
 
 
 def test_the_metric_names_are_the_documented_contract():
     # docs/summary-json.md: the metric of a verdict row is one of these, in this order
     assert VERDICT_METRICS == ("push_impulse_tolerance", "push_success", "rotation_abs_error_deg",
-                               "rotation_drift_m", "velocity_m_s", "energy_j_per_m", "cost_of_transport")
+                               "rotation_median_abs_error_deg", "rotation_drift_m", "velocity_abs_error_m_s",
+                               "energy_j_per_m", "cost_of_transport")

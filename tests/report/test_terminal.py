@@ -19,9 +19,20 @@ def _render(rows, width):
 
 def test_table_has_the_promised_columns():
     table = verdict_table(verdict_rows(ROWS))
-    assert [c.header for c in table.columns] == ["metric", "group", "a vs b", "effect (95 % CI)", "Holm p",
+    assert [c.header for c in table.columns] == ["metric", "group", "a vs b (n)", "effect (CI)", "Holm p",
                                                  "statement"]
     assert table.row_count == len(ROWS)
+
+
+def test_the_findings_come_first_then_every_row():
+    text = _render(verdict_rows(ROWS), 100)
+    head = text.index("Findings (hold after Holm's adjustment)")
+    first = text.index("1. single_contact withstands 1.82x the sideways (+y) impulse of clock")
+    second = text.index("2. single_contact withstands at least 1.10x the forward (+x) impulse of clock")
+    assert head < first < second < text.index("Every comparison")
+    # what was not found and what could not be told are one line each, before the rows
+    assert text.index("No detectable difference in 1 comparison") < text.index("Every comparison")
+    assert text.index("1 comparison could not be told apart") < text.index("Every comparison")
 
 
 def test_fits_100_characters_and_holds_every_statement_word():
@@ -39,15 +50,12 @@ def test_wide_terminal_shows_each_statement_on_one_line():
     text = _render(verdict_rows(ROWS), 400)
     for row in ROWS:
         assert row["statement"] in text, row["statement"]
-    assert "single_contact (sim)" in text and "vs clock (sim)" in text
-    # the effect on one line, its interval on the next
-    first = next(line for line in text.splitlines() if "1.82×" in line)
-    assert "(1.6–2)" not in first and "(1.6–2)" in text
-    assert "(1.1–∞)" in text  # the unbounded upper end of the interval
-    assert "-0.01 m/s" in text and "(-0.04 to 0.02)" in text
-    assert "both groups constant: Welch's test and interval undefined" in text  # the reason of the null p
-    holm = [line.split()[-1] for line in text.splitlines() if "< 0.001" in line]
-    assert holm  # Holm p 4e-5 printed as "< 0.001"
+    assert "single_contact (sim)" in text and "vs clock (sim)" in text and "(n = 20 vs 20)" in text
+    # the effect on one line, its interval and level on the next
+    first = next(line for line in text.splitlines() if "1.82×" in line and "Findings" not in line)
+    assert "(1.6–2, 98.8 %)" not in first and "(1.6–2, 98.8 %)" in text
+    assert "≥ 1.1×" in text  # the one-sided bound of a ratio
+    assert "-0.01 m/s" in text and "(-0.04 to 0.02," in text and "97.5 %)" in text
 
 
 def test_narrow_console_gets_blocks_that_lose_no_word():
@@ -61,12 +69,12 @@ def test_narrow_console_gets_blocks_that_lose_no_word():
     for row in rows:
         for word in row["statement"].split():
             assert word in words, word
-    # each row: what is compared, then its effect with the interval and the Holm p, indented
-    assert "impulse tolerance (J50), +y: single_contact (sim) vs clock (sim)" in text
+    # each row: what is compared with n, then its effect with the interval, level and p-values, indented
+    assert "impulse tolerance (J50), +y: single_contact (sim) vs clock (sim) (n = 20 vs 20)" in text
     at = lines.index(next(line for line in lines if line.startswith("impulse tolerance (J50), +y")))
-    assert lines[at + 1].startswith("  ratio 1.82× (95 % CI 1.6–2); Holm p < 0.001")
+    assert lines[at + 1].startswith("  ratio 1.82× (98.8 % CI 1.6–2); p < 0.001, Holm p < 0.001")
     assert lines[at + 2].startswith("  " + ROWS[0]["statement"].split()[0])
-    assert "difference -0.01 m/s (95 % CI -0.04 to 0.02)" in text
+    assert "difference -0.01 m/s (97.5 % CI -0.04 to 0.02)" in text
 
 
 def test_rows_from_the_computation_and_from_summary_json_print_alike(tmp_path):
@@ -79,6 +87,9 @@ def test_rows_from_the_computation_and_from_summary_json_print_alike(tmp_path):
 
 def test_no_rows_prints_why():
     assert _render([], 300).strip() == NO_VERDICT
+    console = Console(width=100, file=io.StringIO(), color_system=None, record=True)
+    print_verdict([], console, "No verdict: only a (sim) has run trials [b]")
+    assert console.export_text().strip() == "No verdict: only a (sim) has run trials [b]"  # markup printed as it is
 
 
 VELOCITY = """schema_version: 1
@@ -115,6 +126,7 @@ def test_report_command_ends_with_the_verdict(tmp_path, monkeypatch):
     for row in ROWS:
         assert all(w in words or len(w) > 20 for w in row["statement"].split()), row["statement"]
     assert max(len(line) for line in out.splitlines()) <= 100
+    assert out.index("Findings") < out.index("Every comparison")
     assert json.loads((tmp_path / "rep" / "summary.json").read_text())["verdict"][0]["statement"] == ROWS[0]["statement"]
 
 

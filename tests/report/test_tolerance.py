@@ -72,11 +72,15 @@ def test_too_few_levels():
     assert row["status"] == "too_few_levels"
 
 
-def test_extrapolation_is_flagged():
+def test_a_j50_beyond_the_tested_impulses_is_a_bound_not_a_number():
     # Success still high at the largest impulse: the 50 % point lies beyond the tested range.
-    row = tolerance_from_levels(levels([10.0, 20.0, 30.0], [10, 10, 10], [10, 9, 8]))
-    assert row["status"] == "ok"
-    assert row["impulse_ns_50"] > 30 and row["extrapolated_50"]
+    lv = levels([10.0, 20.0, 30.0], [10, 10, 10], [10, 9, 8])
+    b0, b1, _ = fit_logistic(lv.impulse_ns, lv.trials, lv.successes)
+    assert -b0 / b1 > 30  # what the fit alone says
+    row = tolerance_from_levels(lv)
+    assert row["status"] == "above_tested_range" and row["extrapolated_50"]
+    assert math.isnan(row["impulse_ns_50"]) and row["bracket_low_ns"] == 30.0
+    assert "lies above the tested impulses (10-30 N·s)" in row["note"]
 
 
 def test_impulse_tolerance_pools_durations_and_splits_them():
@@ -105,7 +109,7 @@ def test_negative_j50_is_not_an_estimate():
 
 
 def test_negative_j90_is_dropped_and_j50_kept():
-    lv = levels([10.0, 20.0, 30.0], [20] * 3, [9, 8, 6])
+    lv = levels([10.0, 20.0, 30.0], [20] * 3, [11, 9, 6])
     b0, b1, _ = fit_logistic(lv.impulse_ns, lv.trials, lv.successes)
     assert (math.log(9) - b0) / b1 < 0 < -b0 / b1
     row = tolerance_from_levels(lv)
@@ -114,7 +118,7 @@ def test_negative_j90_is_dropped_and_j50_kept():
 
 
 def test_negative_interval_bound_is_clipped_to_zero():
-    lv = levels([20.0, 40.0, 60.0, 80.0], [10] * 4, [9, 7, 6, 2])
+    lv = levels([10.0, 20.0, 40.0, 60.0, 80.0], [10] * 5, [10, 9, 7, 6, 2])
     b0, b1, cov = fit_logistic(lv.impulse_ns, lv.trials, lv.successes)
     raw_lo, raw_hi = fieller_interval(0.9, b0, b1, cov)
     assert raw_lo < 0 < raw_hi  # the unclipped Fieller set reaches below zero impulse

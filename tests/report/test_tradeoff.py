@@ -9,7 +9,8 @@ from bs4 import BeautifulSoup
 from sawbench.report import build_report_from_records, compute_metrics
 from sawbench.report.render.figures import controller_colours
 from sawbench.report.verdict.compare import mean_t_interval
-from sawbench.report.render.tradeoff import PANELS, panel_data, render_tradeoff, tradeoff_panels
+from sawbench.report.metrics.registry import METRIC_IDS
+from sawbench.report.render.tradeoff import median_interval, panel_data, render_tradeoff, tradeoff_panels
 
 from .conftest import load_golden
 
@@ -32,7 +33,7 @@ def golden():
 
 @pytest.fixture(scope="module")
 def points(golden):
-    return panel_data(compute_metrics(golden))
+    return panel_data(compute_metrics(golden), golden)
 
 
 def _pt(points, metric, group, ctrl, src="hardware"):
@@ -91,11 +92,18 @@ def test_means_carry_the_t_interval_from_the_trials(golden, points):
     assert p["value"] == pytest.approx(m)
     assert (p["low"], p["high"]) == pytest.approx((m - T975[n - 1] * s / math.sqrt(n), m + T975[n - 1] * s / math.sqrt(n)))
     vel = _run(golden, "velocity", "a", "sim")
-    v = (vel["distance_m"] / vel["duration_s"]).tolist()
-    p = _pt(points, "velocity_m_s", "1 m/s", "a", "sim")
+    v = (vel["distance_m"] / vel["duration_s"] - 1.0).abs().tolist()  # |velocity error| of each walk
+    p = _pt(points, "velocity_abs_error_m_s", "all", "a", "sim")
     half = T975[1] * statistics.stdev(v) / math.sqrt(2)
-    assert (p["value"], p["low"], p["high"], p["target"]) == pytest.approx(
-        (statistics.mean(v), statistics.mean(v) - half, statistics.mean(v) + half, 1.0))
+    low = max(0.0, statistics.mean(v) - half)  # an interval of a quantity that cannot be negative stays >= 0
+    assert (p["value"], p["low"], p["high"]) == pytest.approx((statistics.mean(v), low, statistics.mean(v) + half))
+
+
+def test_a_median_panel_uses_order_statistics():
+    # n = 9: P(B <= 1) = 10 / 512 <= 0.025 < P(B <= 2), so k = 2: [x_(2), x_(8)]
+    values = [5.0, 1.0, 9.0, 3.0, 7.0, 2.0, 8.0, 4.0, 6.0]
+    assert median_interval(values) == (2.0, 8.0)
+    assert all(math.isnan(x) for x in median_interval([1.0, 2.0, 3.0, 4.0, 5.0]))  # 2 / 32 > 0.05: none
 
 
 def test_single_trial_has_no_interval():
@@ -105,12 +113,12 @@ def test_single_trial_has_no_interval():
 
 def test_panels_mark_the_better_direction_and_have_data(golden):
     tables = compute_metrics(golden)
-    panels = tradeoff_panels(tables, controller_colours(["a", "b"]))
+    panels = tradeoff_panels(tables, controller_colours(["a", "b"]), records=golden)
     metrics = [m for m, _ in panels]
-    assert metrics == [m for m in PANELS if m in metrics]
-    assert set(metrics) == set(PANELS)  # the golden campaign has every metric, mass included
+    assert metrics == [m for m in METRIC_IDS if m in metrics]
+    assert set(metrics) == set(METRIC_IDS)  # the golden campaign has every metric, mass included
     expected = {"push_impulse_tolerance": "better ↑", "push_success": "better ↑", "rotation_drift_m": "better ↓",
-                "energy_j_per_m": "better ↓", "velocity_m_s": "better: on the command (dotted)"}
+                "energy_j_per_m": "better ↓", "velocity_abs_error_m_s": "better ↓"}
     for metric, fig in panels:
         ax = fig.axes[0]
         better = [t.get_text() for t in ax.texts if t.get_gid() == "better"]
@@ -123,7 +131,7 @@ def test_panels_mark_the_better_direction_and_have_data(golden):
 
 def test_n1_point_is_labelled_and_has_no_bar(golden):
     tables = compute_metrics(golden)
-    fig = dict(tradeoff_panels(tables, controller_colours(["a", "b"])))["rotation_drift_m"]
+    fig = dict(tradeoff_panels(tables, controller_colours(["a", "b"]), records=golden))["rotation_drift_m"]
     ax = fig.axes[0]
     assert [t.get_text() for t in ax.texts if t.get_gid() == "note"] == ["n = 1"]
     # three points (a 1 s, a 5 s, b 1 s), two of them with an interval
@@ -135,9 +143,10 @@ def test_n1_point_is_labelled_and_has_no_bar(golden):
 def test_a_campaign_with_one_test_gets_only_its_panels(golden, tmp_path):
     vel = golden[golden["test"] == "velocity"]
     tables = compute_metrics(vel)
-    entries, written = render_tradeoff(tables, tmp_path, controller_colours(["a", "b"]), formats=("svg",))
+    entries, written = render_tradeoff(tables, tmp_path, controller_colours(["a", "b"]), formats=("svg",),
+                                       records=vel)
     # velocity trials carry positive work: velocity, energy and cost of transport, nothing else
-    assert [e["metric"] for e in entries] == ["velocity_m_s", "energy_j_per_m", "cost_of_transport"]
+    assert [e["metric"] for e in entries] == ["velocity_abs_error_m_s", "energy_j_per_m", "cost_of_transport"]
     assert sorted(p.name for p in written) == sorted(f"tradeoff-{e['metric']}.svg" for e in entries)
     assert not list(tmp_path.glob("*.png"))  # drawn for the HTML only, then removed
     assert all(e["src"].startswith("data:image/png;base64,") for e in entries)
@@ -148,5 +157,5 @@ def test_report_shows_the_panels_in_the_verdict_section(golden, tmp_path):
     res = build_report_from_records(golden, tmp_path, formats=("png", "svg"))
     soup = BeautifulSoup(res.html.read_text(), "html.parser")
     imgs = soup.find(id="verdict").select("figure.tradeoff img")
-    assert [i["id"] for i in imgs] == [f"panel-{m}" for m in PANELS]
-    assert {p.name for p in res.figures} >= {f"tradeoff-{m}.{f}" for m in PANELS for f in ("png", "svg")}
+    assert [i["id"] for i in imgs] == [f"panel-{m}" for m in METRIC_IDS]
+    assert {p.name for p in res.figures} >= {f"tradeoff-{m}.{f}" for m in METRIC_IDS for f in ("png", "svg")}

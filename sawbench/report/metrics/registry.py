@@ -83,7 +83,8 @@ class Family(str, Enum):
 class Metric:
     """One verdict metric (see the module docstring)."""
 
-    id: MetricId
+    #: a :class:`MetricId` (or, for a metric declared outside sawbench, its id as a string)
+    id: MetricId | str
     #: display name in tables, panels and the terminal
     label: str
     #: the noun phrase of a sentence ("|angular error|")
@@ -135,9 +136,9 @@ METRICS: tuple[Metric, ...] = (
            "has lower {name} than"),
 )
 
-BY_ID: dict[str, Metric] = {m.id.value: m for m in METRICS}
+BY_ID: dict[str, Metric] = {str(m.id): m for m in METRICS}
 #: The metric ids in verdict order.
-METRIC_IDS: tuple[str, ...] = tuple(m.id.value for m in METRICS)
+METRIC_IDS: tuple[str, ...] = tuple(str(m.id) for m in METRICS)
 
 
 def metric(metric_id: str) -> Metric:

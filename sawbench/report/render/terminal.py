@@ -18,6 +18,7 @@ from pathlib import Path
 
 from rich import box
 from rich.console import Console, Group
+from rich.markup import escape
 from rich.padding import Padding
 from rich.table import Table
 from rich.text import Text
@@ -92,14 +93,17 @@ def verdict_table(rows) -> Table:
     table.add_column("metric", overflow="fold", max_width=12)
     table.add_column("group", overflow="fold", max_width=6)
     table.add_column("a vs b (n)", overflow="fold", max_width=20)
-    table.add_column("effect (CI)", overflow="fold", max_width=18)
+    table.add_column("effect (CI)", overflow="fold", max_width=16)
     table.add_column("Holm p", justify="right", no_wrap=True)
     table.add_column("statement", overflow="fold", ratio=1, min_width=24)
+    def cell(text: str) -> str:
+        return escape(text)  # stored text is printed as it is, never read as markup
+
     for row in sorted_rows(rows):
-        table.add_row(Text(metric_label(row.get("metric"))), Text(str(row.get("group") or "")),
-                      Text(f"{row.get('a')}\nvs {row.get('b')}\n({n_text(row)})"),
-                      Text(effect_text(row, compact=True).replace(" (", "\n(", 1)),
-                      Text(p_text(row.get("p_value_holm"))), Text(_statement(row)),
+        table.add_row(cell(metric_label(row.get("metric"))), cell(str(row.get("group") or "")),
+                      cell(f"{row.get('a')}\nvs {row.get('b')}\n({n_text(row)})"),
+                      cell(effect_text(row, compact=True).replace(" (", "\n(", 1)),
+                      cell(p_text(row.get("p_value_holm"))), cell(_statement(row)),
                       style="bold" if row.get("claim") == "finding" else None, end_section=True)
     return table
 

@@ -9,8 +9,9 @@ Where traces come from is pluggable: a *trace source* is a callable taking one w
 record (a row of the records frame) and the campaign folder, and returning a
 :class:`PowerTrace` or None. :data:`TRACE_SOURCES` holds :func:`hardware_log_trace`,
 which reads the copy of the motor log a hardware walk record names in ``log_file``
-(``logs/<sha256>.<ext>`` inside the campaign folder) with :mod:`sawbench.logs`.
-Simulated trials keep no per-trial traces yet; a source for them appends here.
+(``logs/<sha256>.<ext>`` inside the campaign folder) with :mod:`sawbench.logs`, and
+:func:`sim_trace_power`, which reads a simulated walk's trace (``traces/<trial_id>.parquet``,
+:mod:`sawbench.sim.trace`); another source appends here.
 
 Power per motor is p_j = tau_j * omega_j (:meth:`sawbench.logs.MotorLog.power`); the
 total follows the record's work definition, so the area under a trace over the walk
@@ -89,8 +90,25 @@ def hardware_log_trace(row, campaign_dir: Path | None) -> PowerTrace | None:
                       power_w=total_power(log.power(), definition), walk_s=(0.0, end - start))
 
 
+def sim_trace_power(row, campaign_dir: Path | None) -> PowerTrace | None:
+    """The power trace of a simulated walk from its trace (``traces/<trial_id>.parquet``), or None."""
+    if row.get("source") != "sim" or campaign_dir is None:
+        return None
+    from sawbench.sim.trace import load_trial_trace, trace_path
+
+    if not trace_path(campaign_dir, str(row["trial_id"])).exists():
+        return None
+    log = load_trial_trace(campaign_dir, str(row["trial_id"])).motor_log()
+    start, end = _walk_window(row, log)
+    definition = row.get("work_definition")
+    definition = definition if isinstance(definition, str) else "positive_per_joint"
+    return PowerTrace(trial_id=str(row["trial_id"]), controller=str(row["controller"]), source="sim",
+                      time_s=np.asarray(log.time_s, dtype=float) - start,
+                      power_w=total_power(log.power(), definition), walk_s=(0.0, end - start))
+
+
 #: Where power traces come from, tried in order for each walk record.
-TRACE_SOURCES: list[Callable[[dict, Path | None], PowerTrace | None]] = [hardware_log_trace]
+TRACE_SOURCES: list[Callable[[dict, Path | None], PowerTrace | None]] = [hardware_log_trace, sim_trace_power]
 
 
 @dataclass
@@ -211,9 +229,10 @@ def power_figure(found: PowerTraces | list[PowerTrace], colours: dict[str, str],
 def caption(found: PowerTraces) -> str:
     """The figure caption: what is drawn and from how many trials."""
     n = len(found.traces)
-    return (f"Total motor power against time, mean over trials with a ±1 sample-std band, from {n} motor "
-            f"log{'s' if n != 1 else ''} (paper: power over a commanded 1 m/s run of 10 s, starting and "
-            "ending standing)")
+    kinds = sorted({"motor logs" if t.source == "hardware" else "simulation traces" for t in found.traces})
+    return (f"Total motor power against time, mean over trials with a ±1 sample-std band, from {n} walk"
+            f"{'s' if n != 1 else ''} ({' and '.join(kinds)}; paper: power over a commanded 1 m/s run of 10 s, "
+            "starting and ending standing)")
 
 
 def note(records: pd.DataFrame, found: PowerTraces | None) -> str:
@@ -233,8 +252,10 @@ def note(records: pd.DataFrame, found: PowerTraces | None) -> str:
     if missing_hw > 0:
         parts.append(f"{missing_hw} hardware walk{'s have' if missing_hw != 1 else ' has'} no readable motor "
                      "log in the campaign folder.")
-    if n_sim:
-        parts.append(f"{n_sim} simulated walk{'s keep' if n_sim != 1 else ' keeps'} no per-trial trace yet.")
+    missing_sim = n_sim - (sum(t.source == "sim" for t in found.traces) if found else 0)
+    if missing_sim > 0:
+        parts.append(f"{missing_sim} simulated walk{'s have' if missing_sim != 1 else ' has'} no trace in the "
+                     "campaign folder (simulated with --no-traces).")
     if found and found.unreadable:
         parts.append("Unreadable: " + "; ".join(found.unreadable[:3])
                      + (f" and {len(found.unreadable) - 3} more." if len(found.unreadable) > 3 else "."))

@@ -5,5 +5,5 @@ Mann-Whitney), the multiple-testing adjustment (Holm), logistic fits (IRLS, Firt
 the smallest effects a design can detect. Each method has one name that the report and
 ``summary.json`` quote.
 
-May import: numpy, scipy, statsmodels, firthmodels; nothing of sawbench.
+May import: numpy, scipy, statsmodels; nothing of sawbench.
 """

@@ -97,14 +97,16 @@ def _identical(x: np.ndarray, y: np.ndarray) -> bool:
     return x.size == y.size and bool(np.array_equal(np.sort(x), np.sort(y)))
 
 
-def _few(test: str, method: str, x: np.ndarray, y: np.ndarray, estimate: float) -> TwoGroup | None:
-    """The untestable cases every continuous comparison shares (None when testable)."""
+def _few(test: str, method: str, x: np.ndarray, y: np.ndarray, estimate: float,
+         needs_variance: bool = True) -> TwoGroup | None:
+    """The untestable cases of a continuous comparison (None when testable). A rank test needs no
+    variance: two constant sides with different values are as far apart as ranks can be."""
     if x.size == 0 or y.size == 0:
         return untestable(test, method, math.nan, x.size, y.size, "a side has no trials run")
     if x.size < 2 or y.size < 2:
         return untestable(test, method, estimate, x.size, y.size,
                           f"fewer than 2 trials a side ({x.size} and {y.size})")
-    if np.ptp(x) == 0 and np.ptp(y) == 0:
+    if np.ptp(x) == 0 and np.ptp(y) == 0 and (needs_variance or x[0] == y[0]):
         if x[0] == y[0]:
             return untestable(test, method, estimate, x.size, y.size,
                               "every trial of both sides gave the same value", identical=True)
@@ -142,7 +144,7 @@ def mann_whitney(a, b) -> TwoGroup:
 
     x, y = _clean(a), _clean(b)
     est = hl_estimate(x, y) if x.size and y.size else math.nan
-    early = _few(MANN_WHITNEY, HL_METHOD, x, y, est)
+    early = _few(MANN_WHITNEY, HL_METHOD, x, y, est, needs_variance=False)
     if early is not None:
         return early
     p, u, exact = mw_pvalue(x, y)

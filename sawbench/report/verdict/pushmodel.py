@@ -90,7 +90,6 @@ class PushComparison:
     b: Side
     effect_bound: str | None = None   # None, "at_least", "at_most" or "between"
     model: str = ""
-    separation: bool = False
     duration_term: bool = False
     reference_duration_ms: float = math.nan
     slopes_differ: bool = False
@@ -138,24 +137,6 @@ class _Data:
         mine = self.s == (1.0 if side_b else 0.0)
         df = pd.DataFrame({"impulse_ns": self.J[mine], "trials": self.n[mine], "successes": self.k[mine]})
         return df.groupby("impulse_ns", as_index=False, sort=True).sum()
-
-    def separated(self, X: np.ndarray) -> bool:
-        """Complete or quasi-complete separation of the design (Konis' linear program, firthmodels)."""
-        mixed = (self.k > 0) & (self.k < self.n)
-        if mixed.sum() >= X.shape[1] and np.linalg.matrix_rank(X[mixed]) == X.shape[1]:
-            return False
-        from firthmodels import detect_separation
-
-        rows, ys = [], []
-        for i in range(len(self.n)):
-            if self.k[i] > 0:
-                rows.append(X[i]), ys.append(1)
-            if self.n[i] > self.k[i]:
-                rows.append(X[i]), ys.append(0)
-        try:
-            return bool(detect_separation(np.array(rows), np.array(ys), fit_intercept=False).separation)
-        except np.linalg.LinAlgError:
-            return False
 
 
 def _drop(k: int, idx: int) -> np.ndarray:
@@ -254,7 +235,7 @@ def compare_pair(df: pd.DataFrame, side_col: str, a: str, b: str, *, kind: str =
         fit = fit_firth(X, data.k, data.n)
     except np.linalg.LinAlgError:
         return empty("the model cannot be fitted (singular information)", sa, sb)
-    out = PushComparison(result=None, a=sa, b=sb, separation=data.separated(X))  # type: ignore[arg-type]
+    out = PushComparison(result=None, a=sa, b=sb)  # type: ignore[arg-type]
     # the duration term, where duration varies independently of impulse, kept if its test says so
     Xd = data.design(True, False)
     if np.unique(data.T).size > 1 and np.linalg.matrix_rank(Xd) == Xd.shape[1]:
@@ -279,11 +260,18 @@ def compare_pair(df: pd.DataFrame, side_col: str, a: str, b: str, *, kind: str =
     reasons = []
     if not b1 < 0:
         reasons.append("the fitted survival does not fall with impulse: no J50 ratio")
-        result = TwoGroup(TEST, METHOD, math.nan, p, na, nb, identical=same)
+        result = TwoGroup(TEST, METHOD, math.nan, _lr(data, X, fit, 2), na, nb, identical=same)
         out.result, out.reason, out.effect_bound = result, "; ".join(reasons), "none"
         return out
-    j50a = math.exp(data.mu - data.sd * b0 / b1)
-    j50b = math.exp(data.mu - data.sd * (b0 + g) / b1)
+    j50a = _exp(data.mu - data.sd * b0 / b1)
+    j50b = _exp(data.mu - data.sd * (b0 + g) / b1)
+    log_ratio = data.sd * g / b1
+    if abs(log_ratio) > math.log(RATIO_LIMIT):
+        reasons.append(f"the fitted J50s differ by more than a factor of {RATIO_LIMIT:g}: no ratio")
+        result = TwoGroup(TEST, METHOD, math.nan, _lr(data, X, fit, 2), na, nb, identical=same)
+        out.result, out.reason, out.effect_bound = result, "; ".join(reasons), "none"
+        out.a, out.b = _with_model_j50(sa, j50a), _with_model_j50(sb, j50b)
+        return out
     # a point J50 only for a side whose own trials give one and whose model J50 lies in its tested range
     sa = _with_model_j50(sa, j50a)
     sb = _with_model_j50(sb, j50b)
@@ -295,9 +283,9 @@ def compare_pair(df: pd.DataFrame, side_col: str, a: str, b: str, *, kind: str =
     if out.slopes_differ:
         reasons.append(f"the survival curves' slopes differ (interaction p = {out.interaction_p:.2g}): the J50 "
                        "ratio summarises a difference that changes with impulse")
-    profile = _Profile(data, X, fit, j50a / j50b)
+    profile = _Profile(data, X, fit, math.exp(log_ratio))
     p = lr_pvalue(profile.statistic(0.0))
-    estimate = j50a / j50b if bound is None else math.nan
+    estimate = math.exp(log_ratio) if bound is None else math.nan
     se = profile.log_ratio_se()
 
     def interval(level: float) -> tuple[float, float]:
@@ -318,6 +306,11 @@ def compare_pair(df: pd.DataFrame, side_col: str, a: str, b: str, *, kind: str =
     out.reason = "; ".join(reasons)
     out.extras = {"j50_a_model": j50a, "j50_b_model": j50b}
     return out
+
+
+def _exp(x: float) -> float:
+    """exp(x), infinite instead of an overflow (a J50 far beyond any impulse)."""
+    return math.exp(x) if x < 700 else math.inf
 
 
 def _with_model_j50(side: Side, j50: float) -> Side:

@@ -32,7 +32,8 @@ import numpy as np
 import pandas as pd
 
 from sawbench.report.metrics import values as trial_values
-from sawbench.report.metrics.registry import METRICS, Analysis, Family, Metric, order
+from sawbench.report.metrics import registry
+from sawbench.report.metrics.registry import Analysis, Family, Metric
 from sawbench.report.stats import twogroup
 from sawbench.report.stats.core import CONTINUOUS_TESTS
 from sawbench.report.verdict import statements
@@ -47,8 +48,6 @@ VERDICT_FIELDS = ["metric", "group", "a", "b", "n_a", "n_b", "value_a", "value_b
 VERDICT_NUMBERS = ("value_a", "value_b", "estimate", "ci_low", "ci_high", "p_value", "p_value_holm")
 EXTRA_FIELDS = ["kind", "method", "bound_a", "bound_b", "value_a_high", "value_b_high", "effect_bound",
                 "command_m_s", "speed_a_m_s", "speed_b_m_s"]
-#: The metric ids a verdict row may name, in verdict order.
-METRICS_IDS = tuple(m.id.value for m in METRICS)
 
 
 def side_label(controller: str, source: str) -> str:
@@ -168,8 +167,8 @@ def candidates(records: pd.DataFrame, continuous_test: str = "welch") -> list[Ca
     """Every comparison of every registered metric whose test the records hold."""
     tests = {str(t) for t in records["test"].dropna().unique()} if "test" in records else set()
     out = []
-    for metric in METRICS:
-        wanted = {metric.test.value} | ({"velocity"} if metric.test.value == "energy" else set())
+    for metric in registry.METRICS:
+        wanted = {str(metric.test)} | ({"velocity"} if str(metric.test) == "energy" else set())
         if tests & wanted:
             out += ANALYSES[metric.analysis](metric, records, continuous_test)
     return out
@@ -210,7 +209,7 @@ def _row(c: Candidate, p_holm: float, level: float) -> dict:
         higher, lower = (c.a, c.b) if a_higher else (c.b, c.a)
         better = side_label(*(lower if m.lower_is_better else higher))
     row = {
-        "metric": m.id.value, "group": c.group, "a": side_label(*c.a), "b": side_label(*c.b),
+        "metric": str(m.id), "group": c.group, "a": side_label(*c.a), "b": side_label(*c.b),
         "n_a": int(res.n_a), "n_b": int(res.n_b), "value_a": float(c.value_a), "value_b": float(c.value_b),
         "unit": m.unit, "effect": m.effect, "estimate": float(res.estimate), "ci_low": float(lo),
         "ci_high": float(hi), "ci_level": float(level), "test": res.test, "p_value": float(res.p_value),
@@ -240,7 +239,7 @@ def decide(cands: list[Candidate], alpha: float = ALPHA) -> list[dict]:
     rows = [_row(c, p, level) for c, p, level in zip(cands, p_holm, levels)]
     for r in rows:
         r["statement"] = statements.statement(r)
-    rows.sort(key=lambda r: (order(r["metric"]), r["kind"] != "controllers"))
+    rows.sort(key=lambda r: (registry.order(r["metric"]), r["kind"] != "controllers"))
     return rows
 
 
@@ -284,7 +283,6 @@ def verdict_frame(rows: list[dict]) -> pd.DataFrame:
 
 __all__ = [
     "EXTRA_FIELDS",
-    "METRICS_IDS",
     "VERDICT_FIELDS",
     "VERDICT_NUMBERS",
     "candidates",

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 
+from sawbench.report.metrics.registry import MetricId
 from sawbench.report.metrics.registry import metric as registered
 
 DIRECTION_WORDS = {"+x": "forward (+x)", "-x": "backward (-x)", "+y": "sideways (+y)", "-y": "sideways (-y)"}
@@ -147,7 +148,7 @@ def _ratio_claim(row: dict, a_first: bool) -> str:
 
 def _speed_note(row: dict) -> str:
     sa, sb = row.get("speed_a_m_s"), row.get("speed_b_m_s")
-    if registered(row["metric"]).test.value != "energy" or sa is None or sb is None or math.isnan(sa) \
+    if str(registered(row["metric"]).test) != "energy" or sa is None or sb is None or math.isnan(sa) \
             or math.isnan(sb) or max(abs(sa), abs(sb)) == 0:
         return ""
     gap = abs(sa - sb) / max(abs(sa), abs(sb))
@@ -175,12 +176,12 @@ def _comparison(row: dict) -> tuple[str, str]:
     amount = abs(row["estimate"])
     more = "lower" if m.lower_is_better else "higher"
     clause = f"{wn} {m.phrase.format(name=what(row))} {ln}"
-    if m.id.value == "velocity_abs_error_m_s":
+    if m.id == MetricId.VELOCITY_ABS_ERROR:
         speeds = (row.get("speed_a_m_s"), row.get("speed_b_m_s"))
         sw, sl = speeds if a_first else speeds[::-1]
         numbers = (f"mean |error| {_g(float(vw))} vs {_g(float(vl))} m/s at {_g(sw)} vs {_g(sl)} m/s; "
                    f"{_g(amount, 2)} m/s closer, {level} {_interval(row, a_first)}")
-    elif m.id.value == "push_success":
+    elif m.id == MetricId.PUSH_SUCCESS:
         numbers = (f"success {vw} vs {vl} over the conditions both ran; {_g(amount, 2)} higher, "
                    f"{level} {_interval(row, a_first)}")
     else:

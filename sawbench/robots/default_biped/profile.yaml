@@ -19,8 +19,10 @@ fall:
   base_height_min_m: 0.55
   tilt_max_deg: 50
   non_foot_contact: true
-# two gait timings of the same controller (docs/default-biped.md, "Controller variants")
+# configurations of the same controller (docs/default-biped.md, "Controller variants")
 controllers:
   default: "sawbench.robots.default_biped.controller:make_controller"              # 0.40 s steps
   default-quick: "sawbench.robots.default_biped.controller:make_quick_controller"  # 0.36 s steps
+  # 0.36 s steps, no push-recovery step: the demo's second controller
+  default-quick-ankle: "sawbench.robots.default_biped.controller:make_quick_ankle_controller"
 default_controller: default

@@ -1,14 +1,17 @@
 """Named configurations of the default biped's controller.
 
-Two gait timings of the same control law, registered in the robot profile so the demo
+Configurations of the same control law, registered in the robot profile so the demo
 (and any campaign) can compare them:
 
-- ``default``: 0.40 s single support, the tuned gait of ``docs/default-biped.md``;
+- ``default``: 0.40 s single support, the tuned gait of ``docs/default-biped.md``, with a
+  push-recovery step when a push moves the DCM out of the support polygon;
 - ``default-quick``: 0.36 s single support, everything else the same. The shorter steps
   track the commanded speed more closely and cost more motor work per metre
-  (measured results in ``docs/default-biped.md``).
-
-Push recovery is the same in both: its first step has its own duration (0.30 s).
+  (measured results in ``docs/default-biped.md``);
+- ``default-quick-ankle``: 0.36 s single support and no push-recovery step (a push is
+  absorbed with the ankles and hips alone): the demo's second controller, which tracks the
+  speed command more closely than ``default`` but withstands smaller forward and backward
+  pushes.
 """
 from __future__ import annotations
 
@@ -40,6 +43,9 @@ VARIANTS: Mapping[str, Variant] = MappingProxyType({
     "default": Variant("default", f"{STEP_S:.2f} s single support (the tuned gait)"),
     "default-quick": Variant("default-quick", f"{QUICK_STEP_S:.2f} s single support (quicker steps)",
                              {"step_s": QUICK_STEP_S}),
+    "default-quick-ankle": Variant("default-quick-ankle", f"{QUICK_STEP_S:.2f} s single support, no push-recovery "
+                                   "step (ankles and hips only)", {"step_s": QUICK_STEP_S,
+                                                                   "recovery_stepping": False}),
 })
 
 
@@ -54,3 +60,8 @@ def make_variant(name: str) -> DefaultBipedController:
 def make_quick_controller() -> DefaultBipedController:
     """A fresh ``default-quick`` controller (the factory behind that controller name)."""
     return make_variant("default-quick")
+
+
+def make_quick_ankle_controller() -> DefaultBipedController:
+    """A fresh ``default-quick-ankle`` controller (the factory behind that controller name)."""
+    return make_variant("default-quick-ankle")

@@ -1,0 +1,48 @@
+"""The shipped example reports are what the code produces now (docs/example_reports.py).
+
+docs/digit-report and docs/default-biped-report carry the records they were made from;
+their summary.json must have the current schema version, and its verdict and metric tables
+must be what the report code computes from those records today. docs/digit.md's results
+section must be the report's results.md. ``docs/regenerate_reports.py`` rebuilds them.
+"""
+import re
+import sys
+
+import pytest
+
+from paths import REPO
+
+sys.path.insert(0, str(REPO / "docs"))
+import example_reports  # noqa: E402
+import regenerate_reports  # noqa: E402
+
+REPORTS = ["digit-report", "default-biped-report"]
+
+
+@pytest.mark.parametrize("name", REPORTS)
+def test_a_shipped_report_is_what_the_code_computes_from_its_records(name):
+    problems = example_reports.check_example_report(REPO / "docs" / name)
+    assert not problems, "\n".join(problems[:20]) + (f"\n... and {len(problems) - 20} more" if len(problems) > 20
+                                                     else "")
+
+
+def test_the_digit_doc_quotes_the_generated_results():
+    text = (REPO / "docs" / "digit.md").read_text(encoding="utf-8")
+    section = re.search(re.escape(regenerate_reports.BEGIN) + r"(.*?)" + re.escape(regenerate_reports.END), text, re.S)
+    assert section, "docs/digit.md lost its generated results section"
+    results = (REPO / "docs" / "digit-report" / "results.md").read_text(encoding="utf-8")
+    assert section.group(1).strip() == results.strip()
+
+
+def test_the_check_finds_a_changed_number(tmp_path):
+    import json
+    import shutil
+
+    copy = tmp_path / "report"
+    shutil.copytree(REPO / "docs" / "default-biped-report", copy, ignore=shutil.ignore_patterns("figures"))
+    doc = json.loads((copy / "summary.json").read_text())
+    row = next(r for r in doc["verdict"] if isinstance(r.get("p_value"), float))
+    row["p_value"] *= 1.5
+    (copy / "summary.json").write_text(json.dumps(doc))
+    problems = example_reports.check_example_report(copy)
+    assert any("p_value" in p for p in problems)
