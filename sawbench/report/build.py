@@ -431,6 +431,16 @@ def build_report_from_records(records: pd.DataFrame, out_dir: Path, *, campaigns
                         summary_doc=result.summary_doc)
 
 
+def _comparison_display(comp: pd.DataFrame) -> pd.DataFrame:
+    """The comparisons table as the report shows it: each side one "controller (source)" column and
+    the trials of both in one, so that it fits a 1366 px screen and an A4 page."""
+    if comp.empty:
+        return comp.assign(side_a=[], side_b=[], n=[])
+    return comp.assign(side_a=comp["controller_a"].astype(str) + " (" + comp["source_a"].astype(str) + ")",
+                       side_b=comp["controller_b"].astype(str) + " (" + comp["source_b"].astype(str) + ")",
+                       n=comp["n_a"].astype(str) + " vs " + comp["n_b"].astype(str))
+
+
 def _html_tables(t: dict[str, pd.DataFrame]) -> dict[str, str]:
     """The report's metric and comparison tables as HTML, by table name."""
     return {
@@ -447,10 +457,11 @@ def _html_tables(t: dict[str, pd.DataFrame]) -> dict[str, str]:
             ["controller", "source", "commanded_m_s", "duration_s", "work_definition", "trials",
              "positive_work_j_mean", "positive_work_j_std", "energy_j_per_m_mean", "energy_j_per_m_std",
              "robot_mass_kg", "cost_of_transport_mean", "cost_of_transport_std"]), max_rows=MAX_TABLE_ROWS),
-        "comparisons": html.html_table(t["comparisons"], _columns(
-            ["condition", "controller_a", "source_a", "controller_b", "source_b", "n_a", "n_b", "value_a", "value_b",
-             "difference", "statistic", "p_value", "note"]),
-            max_rows=MAX_TABLE_ROWS, sort_by=["condition", "controller_a", "controller_b"]),
+        "comparisons": html.html_table(_comparison_display(t["comparisons"]), [
+            ("condition", "condition"), ("side_a", "a"), ("side_b", "b"), ("n", "trials (a vs b)"),
+            ("value_a", "success a"), ("value_b", "success b"), ("difference", "difference (a − b)"),
+            ("statistic", "odds ratio"), ("p_value", "Fisher p"), ("note", "note")],
+            max_rows=MAX_TABLE_ROWS, sort_by=["condition", "side_a", "side_b"]),
         "sim_vs_hardware": html.html_table(t["sim_vs_hardware"], _columns(compare.SIM_HW_COLUMNS),
                                            max_rows=MAX_TABLE_ROWS, sort_by=["metric", "condition", "controller"]),
     }
@@ -517,7 +528,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         "velocity": {"figures": figs["walk"], "table": html_tables["velocity"]},
         "energy": {"power_figures": figs["power"], "power_note": figs["power_note"], "table": html_tables["energy"]},
         "comparisons": {
-            "note": f"{summary.METHODS['comparisons']}.",
+            "note": summary.METHODS["comparisons"][:1].upper() + summary.METHODS["comparisons"][1:] + ".",
             "table": html_tables["comparisons"],
         },
         "sim_hw": {

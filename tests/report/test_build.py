@@ -9,7 +9,7 @@ from bs4 import BeautifulSoup
 from sawbench.report import build_report_from_records
 from sawbench.report.summary import CONTRACT_FIELDS, SCHEMA_VERSION
 
-from .conftest import load_golden
+from .conftest import load_golden, report_soup
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def doc(result):
 
 @pytest.fixture(scope="module")
 def soup(result):
-    return BeautifulSoup(result.html.read_text(), "html.parser")
+    return report_soup(result.html.read_text())
 
 
 def test_files_written(result):
@@ -125,7 +125,7 @@ def test_html_warnings_list_truncation_incomplete_and_suspicious(soup):
 
 def test_nan_is_never_zero_in_html(result):
     # The 5 s rotation condition has one trial: its std cell shows a dash.
-    soup = BeautifulSoup(result.html.read_text(), "html.parser")
+    soup = report_soup(result.html.read_text())
     table = soup.find(id="rotation").find("table")
     header = [th.get_text() for th in table.find_all("th")]
     col = header.index("|angular error| std (deg)")
@@ -138,7 +138,7 @@ def test_nan_is_never_zero_in_html(result):
 def test_partial_campaigns_still_give_every_section(tmp_path, tests):
     g = load_golden()
     res = build_report_from_records(g[g["test"].isin(tests)], tmp_path, continuous_test="mannwhitney")
-    soup = BeautifulSoup(res.html.read_text(), "html.parser")
+    soup = report_soup(res.html.read_text())
     for sid in SECTIONS:
         assert soup.find(id=sid) is not None, sid
     doc = json.loads(res.summary.read_text())

@@ -172,7 +172,7 @@ def test_first_finding_is_on_the_phone_screen_and_nothing_scrolls_sideways(brows
         page.set_viewport_size({"width": width, "height": height})
         assert page.evaluate("document.documentElement.scrollWidth") <= width
     assert page.evaluate("""() => Array.from(document.querySelectorAll('section:not(#verdict) table'))
-        .every(t => t.parentElement.classList.contains('table-scroll'))""")
+        .every(t => ['table-scroll', 'table-fit'].some(c => t.parentElement.classList.contains(c)))""")
     page.close()
 
 

@@ -8,6 +8,7 @@ import pytest
 from bs4 import BeautifulSoup
 
 from paths import PROTOCOLS
+from .conftest import report_soup
 from sawbench.campaign import plan_campaign
 from sawbench.cli.main import main
 from sawbench.records import Store, load_records
@@ -133,7 +134,7 @@ def test_a_simulated_trace_source_plugs_in(walked):
 
 def test_report_shows_the_power_figure_or_says_there_are_no_traces(walked, tmp_path):
     res = build_report([walked.path], tmp_path / "rep", formats=("png",))
-    energy = BeautifulSoup(res.html.read_text(), "html.parser").find(id="energy")
+    energy = report_soup(res.html.read_text()).find(id="energy")
     assert energy.find(id="fig-power") is not None
     assert "Power traces of 2 of 2 walks" in energy.find(id="power-note").get_text()
     # simulated walks whose traces are not in the campaign folder: no figure, and the report says why

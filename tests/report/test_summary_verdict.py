@@ -19,7 +19,7 @@ from sawbench.report.summary import (
     write_summary,
 )
 
-from .conftest import load_golden
+from .conftest import load_golden, report_soup
 from .verdict_fixture import CLOCK, ROWS, SINGLE
 
 
@@ -105,7 +105,7 @@ def test_golden_odds_ratio_inf_is_inf_in_json_csv_and_html(tmp_path):
     json_stats = [c["statistic"] for c in doc["comparisons"]]
     assert json_stats.count("inf") == len(inf_csv)
     assert None not in [c["statistic"] for c in doc["comparisons"] if c["p_value"] is not None]
-    assert "∞" in BeautifulSoup(res.html.read_text(), "html.parser").find(id="comparisons").get_text()
+    assert "∞" in report_soup(res.html.read_text()).find(id="comparisons").get_text()
 
 
 @pytest.fixture(scope="module")
@@ -132,7 +132,7 @@ def test_report_summary_and_csv_hold_the_verdict(report_with_rows):
 
 
 def test_verdict_is_the_first_section_and_warnings_the_last(report_with_rows):
-    soup = BeautifulSoup(report_with_rows.html.read_text(), "html.parser")
+    soup = report_soup(report_with_rows.html.read_text())
     sections = [s["id"] for s in soup.find_all("section")]
     assert sections[0] == "verdict" and sections[1] == "campaigns" and sections[-1] == "warnings"
     # nothing but the title block comes before the verdict
@@ -142,7 +142,7 @@ def test_verdict_is_the_first_section_and_warnings_the_last(report_with_rows):
 
 
 def test_verdict_table_shows_values_n_effect_claim_and_statement(report_with_rows):
-    soup = BeautifulSoup(report_with_rows.html.read_text(), "html.parser")
+    soup = report_soup(report_with_rows.html.read_text())
     rows = soup.find(id="verdict").select("table.verdict tbody tr")
     assert len(rows) == len(ROWS)
     cells = {tr["data-metric"] + " " + (tr.select_one("span.group").get_text() if tr.select_one("span.group")
@@ -172,7 +172,7 @@ def test_verdict_table_shows_values_n_effect_claim_and_statement(report_with_row
 
 
 def test_warnings_are_collapsed_with_counts(report_with_rows):
-    soup = BeautifulSoup(report_with_rows.html.read_text(), "html.parser")
+    soup = report_soup(report_with_rows.html.read_text())
     section = soup.find(id="warnings")
     details = section.find_all("details")
     assert details and not any(d.has_attr("open") for d in details)
@@ -188,7 +188,7 @@ def test_warnings_are_collapsed_with_counts(report_with_rows):
 def test_no_verdict_says_why(tmp_path):
     g = load_golden()
     res = build_report_from_records(g[g["controller"] == "b"], tmp_path)
-    soup = BeautifulSoup(res.html.read_text(), "html.parser")
+    soup = report_soup(res.html.read_text())
     doc = json.loads(res.summary.read_text())
     assert doc["verdict"] == []
     why = "No verdict: only b (hardware) has run trials"
@@ -209,7 +209,7 @@ def test_computed_verdict_keeps_the_contract_in_json_csv_and_html(golden_report)
     assert {(r["a"], r["b"]) for r in rows} == {("a (hardware)", "b (hardware)"), ("a (hardware)", "a (sim)")}
     csv = pd.read_csv(golden_report.tables["verdict"])
     assert list(csv.columns[: len(VERDICT_FIELDS)]) == VERDICT_FIELDS and len(csv) == len(rows)
-    soup = BeautifulSoup(golden_report.html.read_text(), "html.parser")
+    soup = report_soup(golden_report.html.read_text())
     shown = [td.get_text(" ", strip=True) for td in soup.select("#verdict td.statement")]
     assert len(shown) == len(rows)
     for r in rows:

@@ -12,7 +12,7 @@ from sawbench.report.verdict.compare import mean_t_interval
 from sawbench.report.metrics.registry import METRIC_IDS
 from sawbench.report.render.tradeoff import median_interval, panel_data, render_tradeoff, tradeoff_panels
 
-from .conftest import load_golden
+from .conftest import load_golden, report_soup
 
 Z = 1.959963984540054
 T975 = {1: 12.706204736174707, 2: 4.302652729911275}  # t quantiles (0.975; 1 and 2 degrees of freedom)
@@ -155,7 +155,7 @@ def test_a_campaign_with_one_test_gets_only_its_panels(golden, tmp_path):
 
 def test_report_shows_the_panels_in_the_verdict_section(golden, tmp_path):
     res = build_report_from_records(golden, tmp_path, formats=("png", "svg"))
-    soup = BeautifulSoup(res.html.read_text(), "html.parser")
+    soup = report_soup(res.html.read_text())
     imgs = soup.find(id="verdict").select("figure.tradeoff img")
     assert [i["id"] for i in imgs] == [f"panel-{m}" for m in METRIC_IDS]
     assert {p.name for p in res.figures} >= {f"tradeoff-{m}.{f}" for m in METRIC_IDS for f in ("png", "svg")}

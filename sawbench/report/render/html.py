@@ -198,6 +198,15 @@ def html_table(table: pd.DataFrame, columns: list[tuple[str, str]], p_columns=("
             "truncated": max_rows is not None and len(table) > max_rows}
 
 
+def breakable(text) -> "markupsafe.Markup":
+    """``text`` escaped, with a line-break opportunity after each ``_`` and ``/`` (names such as
+    ``single_contact_pp`` wrap at their separators, never inside a word or a number)."""
+    import markupsafe
+
+    escaped = str(markupsafe.escape(str(text)))
+    return markupsafe.Markup(escaped.replace("_", "_<wbr>").replace("/", "/<wbr>"))
+
+
 def embed_png(path: Path) -> str:
     """A ``data:`` URI holding the PNG at ``path``."""
     return "data:image/png;base64," + base64.b64encode(Path(path).read_bytes()).decode("ascii")
@@ -210,6 +219,7 @@ def render_report(context: dict, template_dir: Path | None = None) -> str:
                              undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
     env.filters["num"] = fmt
     env.filters["pval"] = fmt_p
+    env.filters["breakable"] = breakable
     try:
         template = env.get_template(TEMPLATE)
     except jinja2.TemplateNotFound as exc:

@@ -292,13 +292,19 @@ def headline(rows) -> dict:
 
 
 def title(rows, campaigns: list[dict]) -> str:
-    """The report's title: the sides compared ("base vs quick"), else the campaigns' controllers."""
-    sides = []
+    """The report's title: the controllers compared ("base vs quick"), and "hardware against
+    simulation" when it compares sources too; else the campaigns' controllers."""
+    names: list[str] = []
+    kinds = set()
     for r in sorted_rows(rows):
-        for s in ("a", "b"):
-            name = str(r.get(s)).rsplit(" (", 1)[0] if r.get("kind") == "controllers" else str(r.get(s))
-            if name not in sides:
-                sides.append(name)
-    if not sides:
-        sides = sorted({c for h in campaigns for c in h.get("controllers", [])})
-    return "sawbench report: " + (" vs ".join(sides) if sides else "no controllers")
+        kinds.add(r.get("kind"))
+        for side in ("a", "b"):
+            name = str(r.get(side)).rsplit(" (", 1)[0]
+            if name not in names:
+                names.append(name)
+    if not names:
+        names = sorted({c for h in campaigns for c in h.get("controllers", [])})
+    text = "sawbench report: " + (" vs ".join(names) if names else "no controllers")
+    if "sim_vs_hardware" in kinds:
+        text += ", hardware against simulation" if "controllers" in kinds else ": hardware against simulation"
+    return text
