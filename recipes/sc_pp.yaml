@@ -13,7 +13,9 @@ description: Single Contact++, pushes closer to the benchmark's and longer comma
 reward: single_contact
 
 # "The SaW controller is operated at 50Hz with the PD controllers operating at 2kHz."
-control: {dt_s: 0.02, pd_dt_s: 0.0005}
+# With dynamics randomization the authors' env/tasks/locomotionenv/locomotionenv.py `step`
+# adds np.random.randint(0, 6) Hz to the 50 Hz policy rate at every step (50-55 Hz).
+control: {dt_s: 0.02, pd_dt_s: 0.0005, rate_jitter_hz: [0, 5]}
 
 # "Each episode begins with the robot initialized in a default standing position and lasts
 #  for 16 seconds of simulated time, or is terminated early when the robot falls."
@@ -32,6 +34,9 @@ commands:
   x_mps: [-0.5, 2.0]
   y_mps: [-0.5, 0.5]
   yaw_radps: [-0.5, 0.5]
+  # locomotionenv.py `randomize_commands`: "Clip to avoid useless commands": a component
+  # drawn within 0.1 of zero (m/s, m/s, rad/s) is set to 0.
+  dead_zone: {x_mps: 0.1, y_mps: 0.1, yaw_radps: 0.1}
 
 pushes:
   # "... for each frame there is a 1% chance of getting a random push ..." (Single
@@ -45,11 +50,35 @@ pushes:
   # "... uniformly in all three dimensions": a direction uniform over the sphere.
   direction: sphere
 
-# "Our domain randomization is similar to [Duan et al. 2023]." The paper lists no ranges;
-# ours, the same as in sc.yaml.
+# "Our domain randomization is similar to [Duan et al. 2023]." The paper lists no ranges.
+# These are the authors' own, from their published training code (the osudrl/roadrunner
+# repository; docs/train.md cites each file and value): env/robots/digit/dynamics_randomization.json
+# as applied by sim/generic_sim.py `randomize_dynamics` and env/genericenv.py `reset_simulation`.
 domain_randomization:
-  friction_range: [0.7, 1.3]
-  mass_scale_range: [0.9, 1.1]
-  damping_scale_range: [0.5, 1.5]
-  com_offset_m: 0.02
-  delay_steps_range: [0, 2]
+  per_body: true                      # "mass", "ipos", "damping": one draw per body / joint
+  friction_range: [0.8, 1.2]          # "friction": [-0.2, 0.2], floor friction x (1 + U)
+  mass_scale_range: [0.75, 1.25]      # "mass": [-0.25, 0.25], each body's mass x (1 + U)
+  damping_scale_range: [0.5, 3.5]     # "damping": [-0.5, 2.5], each joint's damping x (1 + U)
+  com_offset_m: 0.05                  # "ipos": [-0.05, 0.05] m added to each body's centre of mass
+  torque_delay_s: [0.002, 0.0035]     # "torque-delay": [4, 8] -> np.random.randint(4, 8): 4-7 cycles of 0.5 ms
+  motor_strength_range: [0.9, 1.0]    # "torque-efficiency": [0.9, 1.0], the motor torque x U
+  floor_tilt_rad: 0.05                # "slope": [-0.05, 0.05] rad, the floor's roll and pitch
+  contact_stiffness_scale_range: [0.9, 1.1]   # "solref": [-0.1, 0.1] of the feet geoms' time constant
+  spring_scale_range: [0.9, 1.1]      # "spring": [-0.1, 0.1] of the joint springs (Digit's shin, heel)
+  encoder_offset_rad: 0.05            # "encoder-noise": [-0.05, 0.05] rad per joint, for the episode
+
+# experiment.info of both published policies: "state_noise: [0.05, 0.1, 0.01, 0.1, 0.01, 0.1]",
+# the standard deviations env/genericenv.py `get_robot_state` adds at every step to the base
+# orientation (a rotation by three angles), its angular velocity, the motor positions and
+# velocities and the joint positions and velocities.
+observation_noise:
+  orientation_rad: 0.05
+  angular_velocity_radps: 0.1
+  joint_position_rad: 0.01
+  joint_velocity_radps: 0.1
+
+# "Each episode begins with the robot initialized in a default standing position": the pose,
+# at a heading drawn by env/genericenv.py `randomize_base_orientation` (np.random.uniform(-pi, pi)).
+initial_state:
+  heading_rad: [-3.141593, 3.141593]
+  joint_position_noise_rad: 0.0

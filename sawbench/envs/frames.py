@@ -1,25 +1,31 @@
 """The heading frame of the reward: the world turned by the base's yaw (x forward, z up).
 
-Small helpers on MuJoCo arrays, for one robot at one step; the yaw is the z-y-x Euler
-yaw of the base quaternion (:func:`sawbench.sim.readout.quat_yaw`, the same angle as
-:func:`sawbench.reward.quaternions.yaw_of`). They run every control step, so the
-quaternion algebra is written out for the two feet (:func:`feet_rpy`) rather than going
-through scipy's general rotations as :func:`sawbench.reward.history.rpy_in_heading_frame`
-does; the tests check that both give the same angles.
+Small helpers on MuJoCo arrays, for one robot or a batch (leading axes ``...``): the yaw is
+the z-y-x Euler yaw of the base quaternion (the angle of :func:`sawbench.sim.readout.quat_yaw`
+and :func:`sawbench.reward.quaternions.yaw_of`). The quaternion algebra for the feet is
+written out (:func:`feet_rpy`); the tests check it against
+:func:`sawbench.reward.history.rpy_in_heading_frame`.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from ..sim.readout import quat_yaw
+
+def base_yaw(base_quat: np.ndarray) -> np.ndarray:
+    """Heading (rad) of base quaternions ``(..., 4)``: ``atan2(2(wz + xy), 1 − 2(y² + z²))``."""
+    q = np.asarray(base_quat, dtype=float)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
-def to_heading(vec_world: np.ndarray, yaw: float) -> np.ndarray:
-    """World vectors ``(..., 3)`` in the heading frame of ``yaw`` (rad)."""
+def to_heading(vec_world: np.ndarray, yaw) -> np.ndarray:
+    """World vectors ``(..., K, 3)`` (or ``(..., 3)`` with a scalar yaw) in the heading frame of
+    ``yaw`` (rad, shape ``(...)``)."""
     v = np.asarray(vec_world, dtype=float)
-    c, s = math.cos(yaw), math.sin(yaw)
+    yaw = np.asarray(yaw, dtype=float)
+    while yaw.ndim < v.ndim - 1:
+        yaw = yaw[..., None]
+    c, s = np.cos(yaw), np.sin(yaw)
     out = v.copy()
     out[..., 0] = c * v[..., 0] + s * v[..., 1]
     out[..., 1] = -s * v[..., 0] + c * v[..., 1]
@@ -27,15 +33,16 @@ def to_heading(vec_world: np.ndarray, yaw: float) -> np.ndarray:
 
 
 def feet_offsets(feet_xpos: np.ndarray, base_xpos: np.ndarray, base_quat: np.ndarray) -> np.ndarray:
-    """``(2, 3)`` feet positions relative to the base, in the base's heading frame (m)."""
-    return to_heading(np.asarray(feet_xpos) - np.asarray(base_xpos), quat_yaw(base_quat))
+    """``(..., 2, 3)`` feet positions relative to the base, in the base's heading frame (m)."""
+    rel = np.asarray(feet_xpos) - np.asarray(base_xpos)[..., None, :]
+    return to_heading(rel, base_yaw(base_quat))
 
 
 def feet_rpy(feet_quat: np.ndarray, base_quat: np.ndarray) -> np.ndarray:
-    """``(K, 3)`` roll, pitch, yaw (z-y-x Euler, rad) of bodies ``(K, 4)`` (the feet) in the
-    heading frame of ``base_quat``: ``q_heading⁻¹ ⊗ q_foot`` decomposed."""
-    half = 0.5 * quat_yaw(base_quat)
-    ch, sh = math.cos(half), math.sin(half)
+    """``(..., K, 3)`` roll, pitch, yaw (z-y-x Euler, rad) of bodies ``(..., K, 4)`` (the feet) in
+    the heading frame of ``base_quat`` ``(..., 4)``: ``q_heading⁻¹ ⊗ q_foot`` decomposed."""
+    half = 0.5 * base_yaw(base_quat)[..., None]
+    ch, sh = np.cos(half), np.sin(half)
     q = np.asarray(feet_quat, dtype=float)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     w0, x0, y0, z0 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]

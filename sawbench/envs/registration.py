@@ -10,7 +10,8 @@ from __future__ import annotations
 from ..errors import NotAvailable
 
 ENV_ID = "sawbench/SaW-v0"
-ENTRY_POINT = "sawbench.envs.saw_env:SaWEnv"
+#: A factory: the environment in a ``TimeLimit`` of its recipe's episode (``spec.max_episode_steps``).
+ENTRY_POINT = "sawbench.envs.saw_env:make_env"
 #: The batched vector environment ``gymnasium.make_vec`` builds when no other mode is asked for.
 VECTOR_ENTRY_POINT = "sawbench.envs.vector:SaWVectorEnv"
 
@@ -22,5 +23,5 @@ def register_envs() -> None:
     except ImportError:
         raise NotAvailable("the Gymnasium environment sawbench/SaW-v0", "gym") from None
     if ENV_ID not in gymnasium.registry:
-        # No max_episode_steps: the environment truncates at its recipe's episode end itself.
+        # max_episode_steps depends on the recipe: the entry point adds the TimeLimit itself
         gymnasium.register(id=ENV_ID, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT)

@@ -7,7 +7,9 @@ with targets it does not give; they belong to the robot. A profile may state any
 what it leaves out is read off the standing pose, before any settling: the base height
 above the ground, each foot's origin relative to the base and its roll, pitch and yaw in
 the base's heading frame, the arm joints' angles. The torque limit ``t_max`` defaults to
-the larger magnitude of each drive's joint-side limits (:mod:`sawbench.sim.limits`).
+the larger magnitude of each drive's joint-side limits (:mod:`sawbench.sim.limits`). The
+clock baseline's reward also reads the setpoints of a zero action (the standing pose) and
+which joints are the hips' roll and yaw (by name, :func:`hip_roll_yaw_index`).
 """
 from __future__ import annotations
 
@@ -66,5 +68,18 @@ def robot_targets(robot: SimRobot) -> RobotTargets:
         feet_rpy_rad=spec.feet_rpy_rad if spec.feet_rpy_rad is not None else feet_rpy(d.xquat[foot_bodies], base_quat),
         arm_qpos_rad=spec.arm_qpos_rad if spec.arm_qpos_rad is not None else d.qpos[arm_idx].copy(),
         base_roll_pitch_rad=spec.base_roll_pitch_rad,
+        default_action_rad=d.qpos[robot.qpos_idx].copy(),
+        hip_index=hip_roll_yaw_index(robot.joint_names()),
     )
     return RobotTargets(targets, foot_bodies, arm_idx)
+
+
+def hip_roll_yaw_index(joint_names: list[str]) -> tuple[int, ...]:
+    """Indices of the hip roll and hip yaw joints, by name (``left_hip_roll``, ``Left_Hip_Yaw``,
+    ``left-leg/hip-roll``: the name holds ``hip`` and ``roll`` or ``yaw``)."""
+    out = []
+    for i, name in enumerate(joint_names):
+        words = name.lower().replace("-", "_").replace("/", "_").split("_")
+        if "hip" in words and ("roll" in words or "yaw" in words):
+            out.append(i)
+    return tuple(out)

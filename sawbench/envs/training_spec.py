@@ -17,7 +17,10 @@ Per robot (:func:`training_spec`):
   base's free joint, or from the base's orientation and gyro sensors, :func:`base_sources`),
   the command, joint positions (relative to the default pose), joint velocities (× 0.1) and
   the last action, each element clipped to ±:data:`OBSERVATION_CLIP`. No gait clock: the
-  paper's controller "does not require any form of reference or clock-based inputs".
+  paper's controller "does not require any form of reference or clock-based inputs";
+- a recipe with a ``clock`` (the clock baseline) adds the clock's inputs as the authors'
+  ``LocomotionClockEnv`` gives them: the swing ratios ``[r, 1 − r]``, the period shifts and
+  the sine and cosine of the phase (the adapter's ``gait_phase``, running while standing too).
 """
 from __future__ import annotations
 
@@ -112,6 +115,15 @@ def training_spec(robot: SimRobot, recipe: Recipe) -> dict[str, Any]:
     kp, kd = pd_gains(robot)
     sources = base_sources(robot)
     default = robot.standing_qpos()[robot.qpos_idx]
+    observation = [_with_source(t, sources) for t in OBSERVATION_TERMS]
+    extra = {}
+    if recipe.clock is not None:
+        c = recipe.clock
+        observation += [{"term": "constant", "values": [c.swing_ratio, 1.0 - c.swing_ratio]},
+                        {"term": "constant", "values": [float(x) for x in c.period_shifts]},
+                        {"term": "gait_phase", "functions": ["sin", "cos"]}]
+        extra["gait"] = {"frequency_hz": 1.0 / c.cycle_time_s, "stop_when_standing": False,
+                         "zero_command_when_stopped": False}
     return {
         "kind": "policy",
         "description": f"trained in sawbench/SaW-v0 on {robot.profile.name} with recipe {recipe.name}",
@@ -120,8 +132,9 @@ def training_spec(robot: SimRobot, recipe: Recipe) -> dict[str, Any]:
         "default_pose_rad": [float(x) for x in default],
         "gains": {"kp": kp, "kd": kd},
         "action": {"scale": ACTION_SCALE_RAD, "clip": 1.0},
-        "observation": [_with_source(t, sources) for t in OBSERVATION_TERMS],
+        "observation": observation,
         "observation_clip": OBSERVATION_CLIP,
+        **extra,
     }
 
 

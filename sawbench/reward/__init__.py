@@ -17,14 +17,15 @@ from .documents import document_kind
 from .history import ContactTracker
 from .recipe import CATEGORIES, RECIPE_NAMES, Recipe, load_recipe, shipped_recipe
 from .sampling import CommandSchedule, PushSchedule, sample_commands, sample_domain, sample_pushes
-from .spec import (RewardResult, RewardSpec, compute_reward, load_reward_spec, paper_reward_spec,
-                   resolve_reward_spec)
+from .spec import (SHIPPED_SPECS, RewardResult, RewardSpec, clock_reward_spec, compute_reward, load_reward_spec,
+                   paper_reward_spec, resolve_reward_spec, shipped_reward_spec)
 from .state import RewardState, RewardTargets, targets_from_profile
 from .terms import TERMS, is_standing
 
 __all__ = [
     "CATEGORIES", "RECIPE_NAMES", "TERMS", "CommandSchedule", "ContactTracker", "PushSchedule", "Recipe",
-    "RewardResult", "RewardSpec", "RewardState", "RewardTargets", "compute_reward", "document_kind",
-    "is_standing", "load_recipe", "load_reward_spec", "paper_reward_spec", "resolve_reward_spec", "sample_commands", "sample_domain",
-    "sample_pushes", "shipped_recipe", "targets_from_profile",
+    "RewardResult", "RewardSpec", "RewardState", "RewardTargets", "SHIPPED_SPECS", "clock_reward_spec",
+    "compute_reward", "document_kind", "is_standing", "load_recipe", "load_reward_spec", "paper_reward_spec",
+    "resolve_reward_spec", "sample_commands", "sample_domain", "sample_pushes", "shipped_recipe",
+    "shipped_reward_spec", "targets_from_profile",
 ]

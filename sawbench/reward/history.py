@@ -115,15 +115,29 @@ class ContactTracker:
         self._air[mask] = 0.0
         self._since[mask] = np.inf
 
-    def update(self, contact: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(time_since_single_contact, touchdown, air_time)`` after this step's ``contact``."""
+    def update(self, contact: np.ndarray, rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(time_since_single_contact, touchdown, air_time)`` after this step's ``contact``.
+
+        With ``rows`` (indices into the first axis of ``shape``), only those robots took a
+        step: ``contact`` is theirs, ``(len(rows), 2)``, and so are the results.
+        """
         contact = _check_contact(contact)
-        if contact.shape != self.shape + (2,):
-            raise ValueError(f"feet contact: expected shape {self.shape + (2,)}, got {contact.shape}")
-        touchdown = contact & ~self._prev
-        air_time = np.where(touchdown, self._air, 0.0)
-        self._air = np.where(contact, 0.0, self._air + self.dt)
+        if rows is None:
+            if contact.shape != self.shape + (2,):
+                raise ValueError(f"feet contact: expected shape {self.shape + (2,)}, got {contact.shape}")
+            prev, air, since = self._prev, self._air, self._since
+        else:
+            rows = np.asarray(rows, dtype=int)
+            if contact.shape != (len(rows), 2):
+                raise ValueError(f"feet contact: expected shape {(len(rows), 2)}, got {contact.shape}")
+            prev, air, since = self._prev[rows], self._air[rows], self._since[rows]
+        touchdown = contact & ~prev
+        air_time = np.where(touchdown, air, 0.0)
+        air = np.where(contact, 0.0, air + self.dt)
         single = contact.sum(axis=-1) == 1
-        self._since = np.where(single, 0.0, self._since + self.dt)
-        self._prev = contact.copy()
-        return self._since.copy(), touchdown, air_time
+        since = np.where(single, 0.0, since + self.dt)
+        if rows is None:
+            self._prev, self._air, self._since = contact.copy(), air, since
+        else:
+            self._prev[rows], self._air[rows], self._since[rows] = contact, air, since
+        return since.copy(), touchdown, air_time

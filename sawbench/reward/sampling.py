@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .recipe import CATEGORIES, Recipe, push_duration_steps
+from .recipe import CATEGORIES, CATEGORY_COMPONENTS, Recipe, push_duration_steps
 
 
 def _steps(duration_s: float, dt: float) -> int:
@@ -41,15 +41,16 @@ def sample_commands(recipe: Recipe, rng: np.random.Generator, duration_s: float 
     n = _steps(recipe.episode.duration_s if duration_s is None else duration_s, dt)
     command, category, starts = np.zeros((n, 3)), np.zeros(n, dtype=int), []
     allowed = [CATEGORIES.index(name) for name in c.categories]
+    dead = np.array([c.dead_zone.x_mps, c.dead_zone.y_mps, c.dead_zone.yaw_radps])
+    weights = None if c.category_weights is None else np.asarray(c.category_weights) / sum(c.category_weights)
     t = 0
     while t < n:
         length = int(rng.integers(c.window_steps[0], c.window_steps[1] + 1))
-        cat = allowed[int(rng.integers(len(allowed)))]
-        name = CATEGORIES[cat]
+        cat = allowed[int(rng.integers(len(allowed)) if weights is None else rng.choice(len(allowed), p=weights))]
         value = np.array([rng.uniform(*c.x_mps), rng.uniform(*c.y_mps), rng.uniform(*c.yaw_radps)])
-        used = {"standing": (0, 0, 0), "sagittal": (1, 0, 0), "lateral": (0, 1, 0),
-                "rotating_in_place": (0, 0, 1), "omnidirectional": (1, 1, 1)}[name]
-        command[t:t + length] = value * np.array(used)
+        value = value * np.array(CATEGORY_COMPONENTS[CATEGORIES[cat]])
+        value[np.abs(value) <= dead] = 0.0       # the dead zone (none unless the recipe gives one)
+        command[t:t + length] = value
         category[t:t + length] = cat
         starts.append(t)
         t += length
@@ -112,14 +113,47 @@ def sample_pushes(recipe: Recipe, rng: np.random.Generator, duration_s: float | 
                         np.array(vectors, dtype=float).reshape(-1, 3))
 
 
-def sample_domain(recipe: Recipe, rng: np.random.Generator) -> dict[str, float | int | np.ndarray]:
-    """One draw of the recipe's domain randomization: ``friction_scale``, ``mass_scale``,
-    ``damping_scale``, ``com_offset_m`` (a 3-vector) and ``delay_steps``."""
+def sample_domain(recipe: Recipe, rng: np.random.Generator, physics_dt_s: float | None = None,
+                  n_bodies: int | None = None, n_dofs: int | None = None) -> dict[str, float | int | np.ndarray]:
+    """One draw of the recipe's domain randomization (docs/reward.md, "Training recipes").
+
+    Keys, drawn in this order: ``friction_scale``, ``mass_scale``, ``damping_scale``,
+    ``com_offset_m``, ``delay_steps`` (control steps), then ``torque_delay_steps`` (physics
+    steps of ``physics_dt_s``, default the recipe's ``control.pd_dt_s``), ``motor_strength``,
+    ``pd_gain_scale``, ``floor_tilt_rad`` (roll, pitch), ``contact_stiffness_scale``,
+    ``spring_scale``. With ``per_body``, ``mass_scale`` is one scale per body
+    (``n_bodies``), ``damping_scale`` one per dof (``n_dofs``) and ``com_offset_m`` one offset
+    per body (``(n_bodies, 3)``); else one scale each and the base's offset (a 3-vector).
+    """
     d = recipe.domain_randomization
-    return {
+    if d.per_body and (n_bodies is None or n_dofs is None):
+        raise ValueError(f"recipe {recipe.name!r} draws per body: give n_bodies and n_dofs")
+    bodies = n_bodies if d.per_body else None
+    out: dict[str, float | int | np.ndarray] = {
         "friction_scale": float(rng.uniform(*d.friction_range)),
-        "mass_scale": float(rng.uniform(*d.mass_scale_range)),
-        "damping_scale": float(rng.uniform(*d.damping_scale_range)),
-        "com_offset_m": rng.uniform(-d.com_offset_m, d.com_offset_m, 3),
+        "mass_scale": _uniform(rng, d.mass_scale_range, bodies),
+        "damping_scale": _uniform(rng, d.damping_scale_range, n_dofs if d.per_body else None),
+        "com_offset_m": rng.uniform(-d.com_offset_m, d.com_offset_m, (bodies, 3) if d.per_body else 3),
         "delay_steps": int(rng.integers(d.delay_steps_range[0], d.delay_steps_range[1] + 1)),
     }
+    dt = recipe.control.pd_dt_s if physics_dt_s is None else float(physics_dt_s)
+    lo, hi = delay_steps_of(d.torque_delay_s, dt)
+    out["torque_delay_steps"] = int(rng.integers(lo, hi + 1))
+    out["motor_strength"] = float(rng.uniform(*d.motor_strength_range))
+    out["pd_gain_scale"] = float(rng.uniform(*d.pd_gain_scale_range))
+    out["floor_tilt_rad"] = rng.uniform(-d.floor_tilt_rad, d.floor_tilt_rad, 2)
+    out["contact_stiffness_scale"] = float(rng.uniform(*d.contact_stiffness_scale_range))
+    out["spring_scale"] = float(rng.uniform(*d.spring_scale_range))
+    return out
+
+
+def _uniform(rng: np.random.Generator, bounds: tuple[float, float], n: int | None):
+    return float(rng.uniform(*bounds)) if n is None else rng.uniform(bounds[0], bounds[1], n)
+
+
+def delay_steps_of(delay_s: tuple[float, float], dt: float) -> tuple[int, int]:
+    """The whole numbers of ``dt`` steps a delay range (s) holds: ``[ceil(lo/dt), floor(hi/dt)]``
+    (at least the nearest whole number to ``lo/dt`` when the range holds none)."""
+    lo = int(np.ceil(delay_s[0] / dt - 1e-9))
+    hi = int(np.floor(delay_s[1] / dt + 1e-9))
+    return (lo, hi) if hi >= lo else (int(round(delay_s[0] / dt)),) * 2

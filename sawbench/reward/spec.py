@@ -74,6 +74,39 @@ class ScaleTerm(_Term):
     scale: float = Field(..., gt=0)
 
 
+class ClockVelocityTerm(_Term):
+    scale: float = Field(2.0, gt=0)
+    deadzone_mps: float = Field(0.05, ge=0)
+
+
+class ClockOrientationTerm(_Term):
+    scale: float = Field(30.0, gt=0)
+    deadzone: float = Field(0.005, ge=0)
+
+
+class _ClockPhase(_Term):
+    swing_ratio: float = Field(0.5, gt=0, lt=1)
+    period_shifts: tuple[float, float] = (0.0, 0.5)
+
+
+class ClockForceVelocityTerm(_ClockPhase):
+    scale: float = Field(1.0, gt=0)
+    force_scale_n: float = Field(75.0, gt=0)
+    transition: float = Field(0.2, ge=0, le=1)
+
+
+class ClockHeightTerm(_ClockPhase):
+    scale: float = Field(40.0, gt=0)
+    transition: float = Field(0.7, ge=0, le=1)
+    height_m: float = Field(0.1, ge=0)
+    max_height_m: float = Field(0.3, ge=0)
+
+
+class ClockRotationTerm(_Term):
+    scale: float = Field(2.0, gt=0)
+    as_published: bool = True
+
+
 class Terms(BaseModel):
     """The terms of a reward; a term left out is not part of it."""
 
@@ -91,6 +124,21 @@ class Terms(BaseModel):
     base_acceleration: Optional[ScaleTerm] = None
     action_difference: Optional[ScaleTerm] = None
     torque: Optional[ScaleTerm] = None
+    # the periodic clock baseline (sawbench.reward.clock_terms)
+    clock_x_velocity: Optional[ClockVelocityTerm] = None
+    clock_y_velocity: Optional[ClockVelocityTerm] = None
+    clock_orientation: Optional[ClockOrientationTerm] = None
+    clock_left_foot_force_velocity: Optional[ClockForceVelocityTerm] = None
+    clock_right_foot_force_velocity: Optional[ClockForceVelocityTerm] = None
+    clock_left_foot_height: Optional[ClockHeightTerm] = None
+    clock_right_foot_height: Optional[ClockHeightTerm] = None
+    clock_left_foot_orientation: Optional[ScaleTerm] = None
+    clock_right_foot_orientation: Optional[ScaleTerm] = None
+    clock_hip_action: Optional[ScaleTerm] = None
+    clock_action_difference: Optional[ScaleTerm] = None
+    clock_hip_torque: Optional[ScaleTerm] = None
+    clock_base_acceleration: Optional[ScaleTerm] = None
+    clock_base_rotation: Optional[ClockRotationTerm] = None
 
 
 class RewardSpec(BaseModel):
@@ -138,14 +186,14 @@ def load_reward_spec(path: str | Path) -> RewardSpec:
 
 
 #: RewardSpecs shipped with sawbench, by the name a recipe's ``reward`` field may give.
-SHIPPED_SPECS = ("single_contact",)
+SHIPPED_SPECS = ("single_contact", "periodic_clock")
 
 
 def resolve_reward_spec(reward: str, relative_to: str | Path | None = None) -> RewardSpec:
     """The RewardSpec a recipe's ``reward`` field names: a shipped one (:data:`SHIPPED_SPECS`)
     or a YAML file, relative to the folder ``relative_to`` (the recipe file's) if not absolute."""
-    if reward == "single_contact":
-        return paper_reward_spec()
+    if reward in SHIPPED_SPECS:
+        return shipped_reward_spec(reward)
     if not reward.endswith((".yaml", ".yml")):
         raise LookupFailed("reward spec", reward, SHIPPED_SPECS)
     path = Path(reward)
@@ -155,7 +203,20 @@ def resolve_reward_spec(reward: str, relative_to: str | Path | None = None) -> R
     return load_reward_spec(path)
 
 
+def shipped_reward_spec(name: str) -> RewardSpec:
+    """A RewardSpec shipped with sawbench (:data:`SHIPPED_SPECS`): ``single_contact`` (Table I)
+    or ``periodic_clock`` (the clock baseline, docs/reward.md)."""
+    if name not in SHIPPED_SPECS:
+        raise LookupFailed("reward spec", name, SHIPPED_SPECS)
+    with resources.as_file(resources.files("sawbench") / "_reward" / f"{name}.yaml") as p:
+        return load_reward_spec(p)
+
+
 def paper_reward_spec() -> RewardSpec:
     """The paper's reward (Table I), from the shipped ``single_contact.yaml``."""
-    with resources.as_file(resources.files("sawbench") / "_reward" / "single_contact.yaml") as p:
-        return load_reward_spec(p)
+    return shipped_reward_spec("single_contact")
+
+
+def clock_reward_spec() -> RewardSpec:
+    """The periodic clock baseline's reward, from the shipped ``periodic_clock.yaml``."""
+    return shipped_reward_spec("periodic_clock")

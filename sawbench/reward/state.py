@@ -27,7 +27,10 @@ TRAILING: dict[str, tuple] = {
     "base_height": (), "base_acc": (3,), "time_since_single_contact": (),
     "feet_touchdown": (2,), "feet_air_time": (2,), "feet_rpy": (2, 3), "feet_pos": (2, 3),
     "arm_qpos": (None,), "action": (None,), "prev_action": (None,), "motor_torque": (None,),
+    "base_ang_vel": (3,), "feet_force": (2,), "feet_lin_vel": (2, 3), "feet_ang_vel": (2, 3), "clock_phase": (),
 }
+#: Fields only some terms read (the periodic clock reward's); left out, they are zeros.
+OPTIONAL = ("base_ang_vel", "feet_force", "feet_lin_vel", "feet_ang_vel", "clock_phase")
 
 
 @dataclass(frozen=True)
@@ -67,8 +70,22 @@ class RewardState:
     prev_action: np.ndarray
     #: ``(..., M)`` motor torques (N·m).
     motor_torque: np.ndarray
+    #: ``(..., 3)`` base angular velocity, world frame (rad/s). Optional (zeros when not given).
+    base_ang_vel: np.ndarray | None = None
+    #: ``(..., 2)`` magnitude of each foot's ground reaction force (N). Optional.
+    feet_force: np.ndarray | None = None
+    #: ``(..., 2, 3)`` linear velocity of each foot, world frame (m/s). Optional.
+    feet_lin_vel: np.ndarray | None = None
+    #: ``(..., 2, 3)`` angular velocity of each foot, world frame (rad/s). Optional.
+    feet_ang_vel: np.ndarray | None = None
+    #: ``(...)`` phase of the gait clock in cycles, ``[0, 1)`` (the clock reward's). Optional.
+    clock_phase: np.ndarray | None = None
 
     def __post_init__(self):
+        lead = np.asarray(self.command).shape[:-1]
+        for name in OPTIONAL:
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.zeros(lead + TRAILING[name]))
         lead = None
         for f in fields(self):
             dtype = bool if f.name == "feet_touchdown" else float
@@ -122,11 +139,17 @@ class RewardTargets:
     arm_qpos_rad: np.ndarray = ()
     #: ``c_rp``: base roll and pitch (rad); upright by default.
     base_roll_pitch_rad: np.ndarray = (0.0, 0.0)
+    #: The setpoints of a zero action, ``(J,)`` (rad; the clock reward's action penalty is
+    #: against them). Empty: zeros.
+    default_action_rad: np.ndarray = ()
+    #: Action / motor indices of the hip roll and hip yaw joints (the clock reward's hip terms).
+    hip_index: tuple = ()
 
     def __post_init__(self):
         object.__setattr__(self, "base_height_m", float(self.base_height_m))
+        object.__setattr__(self, "hip_index", tuple(int(i) for i in self.hip_index))
         for name, shape in (("torque_max_nm", None), ("feet_pos_m", (2, 3)), ("feet_rpy_rad", (2, 3)),
-                            ("arm_qpos_rad", None), ("base_roll_pitch_rad", (2,))):
+                            ("arm_qpos_rad", None), ("base_roll_pitch_rad", (2,)), ("default_action_rad", None)):
             value = np.asarray(getattr(self, name), dtype=float)
             if shape is not None and value.shape != shape:
                 raise ValueError(f"RewardTargets.{name}: expected shape {shape}, got {value.shape}")

@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import quaternions as quat
+from .clock_terms import CLOCK_READS, CLOCK_TERMS
 from .state import RewardState, RewardTargets
 
 #: Slack on time comparisons, so 0.2 s computed as 10 × 0.02 s still counts as 0.2 s.
@@ -150,5 +151,7 @@ TERMS = {
     "feet_airtime": (feet_airtime, False), "feet_orientation": (feet_orientation, True),
     "feet_position": (feet_position, True), "arm": (arm, True),
     "base_acceleration": (base_acceleration, False), "action_difference": (action_difference, False),
-    "torque": (torque, True),
+    "torque": (torque, True), **CLOCK_TERMS,
 }
+#: The optional fields of :class:`~sawbench.reward.state.RewardState` a term reads (Table I's read none).
+TERM_READS = dict(CLOCK_READS)

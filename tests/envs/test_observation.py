@@ -13,8 +13,8 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import sawbench.envs  # noqa: E402,F401
-from recipes import write_recipe  # noqa: E402
-from sawbench.reward import sample_commands, sample_domain, shipped_recipe  # noqa: E402
+from recipes import WALK, write_recipe  # noqa: E402
+from sawbench.reward import load_recipe, sample_commands, sample_domain  # noqa: E402
 from sawbench.sim.episode import Episode  # noqa: E402
 from sawbench.sim.registry import resolve_controller  # noqa: E402
 from sawbench.sim.robot import SimRobot  # noqa: E402
@@ -44,14 +44,15 @@ def _by_hand(env, command, last_action) -> np.ndarray:
     return np.clip(x, -100, 100).astype(np.float32)
 
 
-def test_observation_by_hand_along_an_episode():
-    env = gymnasium.make("sawbench/SaW-v0", robot="default-biped", recipe="sc").unwrapped
+def test_observation_by_hand_along_an_episode(tmp_path):
+    path = write_recipe(tmp_path, WALK, duration_s=16.0)
+    env = gymnasium.make("sawbench/SaW-v0", robot="default-biped", recipe=path).unwrapped
     seed = 21
     obs, _ = env.reset(seed=seed)
     # the episode's commands, drawn again: the generator of the seed, domain first, then commands
     rng = np.random.default_rng(seed)
-    sample_domain(shipped_recipe("sc"), rng)
-    commands = sample_commands(shipped_recipe("sc"), rng).command
+    sample_domain(load_recipe(path), rng)
+    commands = sample_commands(load_recipe(path), rng).command
     np.testing.assert_allclose(obs, _by_hand(env, commands[0], np.zeros(12)), atol=1e-6)
     actions = np.random.default_rng(1).uniform(-1.3, 1.3, (40, 12))     # beyond the clip, too
     for k, action in enumerate(actions):

@@ -36,9 +36,10 @@ def test_a_draw_is_applied_from_the_model_as_built_and_undone():
 
 def test_the_plan_draws_domain_commands_pushes_in_that_order():
     recipe = shipped_recipe("sc_pp")
-    plan = plan_episode(recipe, np.random.default_rng(4))
+    robot = SimRobot.from_profile("default-biped")
+    plan = plan_episode(recipe, np.random.default_rng(4), robot)
     rng = np.random.default_rng(4)
-    domain = sample_domain(recipe, rng)
+    domain = sample_domain(recipe, rng, physics_dt_s=0.001, n_bodies=robot.model.nbody - 1, n_dofs=robot.model.nv)
     commands = sample_commands(recipe, rng)
     pushes = sample_pushes(recipe, rng)
     assert plan.domain.keys() == domain.keys()
@@ -48,6 +49,12 @@ def test_the_plan_draws_domain_commands_pushes_in_that_order():
     np.testing.assert_array_equal(plan.push_force, pushes.force)
     assert plan.command.shape == plan.push_force.shape == (800, 3)
     assert np.any(plan.push_force != 0)                       # sc_pp pushes every few seconds
+    # then the first state: the heading, the joint noise (none in sc_pp), the encoder offsets
+    heading = rng.uniform(-3.141593, 3.141593)
+    encoder = rng.uniform(-0.05, 0.05, 12)
+    assert plan.heading_rad == heading
+    np.testing.assert_array_equal(plan.encoder_offset_rad, encoder)
+    np.testing.assert_array_equal(plan.joint_noise_rad, 0.0)
 
 
 @pytest.mark.parametrize("recipe", ["sc", "sc_pp"])

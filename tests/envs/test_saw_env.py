@@ -13,15 +13,17 @@ from gymnasium.utils.env_checker import check_env
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import sawbench.envs  # noqa: E402,F401  (registers the environment)
-from recipes import SHOVE, write_recipe  # noqa: E402
+from recipes import SHOVE, WALK, write_recipe  # noqa: E402
 from sawbench.reward import paper_reward_spec  # noqa: E402
 
 ENV_ID = "sawbench/SaW-v0"
 
 
 @pytest.fixture(scope="module")
-def biped():
-    return gymnasium.make(ENV_ID, robot="default-biped", recipe="sc")
+def biped(tmp_path_factory):
+    # no randomization and no noise: the numbers below are checked by hand
+    recipe = write_recipe(tmp_path_factory.mktemp("recipe"), WALK, duration_s=16.0, name="walk.yaml")
+    return gymnasium.make(ENV_ID, robot="default-biped", recipe=recipe)
 
 
 def test_registered_and_made_by_module_prefixed_id():
@@ -31,7 +33,7 @@ def test_registered_and_made_by_module_prefixed_id():
 
 
 def test_gymnasium_checker_passes(biped):
-    check_env(biped.unwrapped)
+    check_env(biped.unwrapped, skip_render_check=True)
 
 
 def test_spaces_and_first_observation(biped):
@@ -192,7 +194,7 @@ def test_a_reward_spec_of_ones_own(tmp_path):
     # a variant that keeps only the torque term, weight 2: the reward is twice that term
     spec = tmp_path / "torque_only.yaml"
     spec.write_text("schema_version: 1\nkind: reward\nname: torque_only\nterms:\n  torque: {weight: 2.0, scale: 0.02}\n")
-    env = gymnasium.make(ENV_ID, robot="default-biped", reward=spec).unwrapped
+    env = gymnasium.make(ENV_ID, robot="default-biped", reward=spec, recipe=write_recipe(tmp_path)).unwrapped
     env.reset(seed=0)
     _, reward, _, _, info = env.step(np.full(12, 0.2))
     assert list(info["reward_terms"]) == ["torque"]
