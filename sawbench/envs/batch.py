@@ -14,6 +14,7 @@ replays an episode whatever else the batch holds.
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from typing import Any, Optional
 
@@ -25,6 +26,7 @@ from ..reward import (RECIPE_NAMES, Recipe, RewardSpec, compute_reward, load_rec
                       shipped_recipe)
 from ..sim.adapters.policy_spec import PolicyController, PolicySpec
 from ..sim.robot import SimRobot
+from .drive import BatchPD, batchable
 from .observe import ObservationBatch
 from .randomization import DomainRandomizer, EpisodePlan, plan_episode
 from .readings import foot_of_geom, read_robot, read_state_only, reads_of
@@ -107,10 +109,14 @@ class EnvBatch:
         self.phase = np.zeros(self.n)
         self.encoder = np.zeros((self.n, self.n_action))     # policy order
         self.command = np.zeros((self.n, 3))
+        sims = [r.sim for r in self.robots]
+        #: The drive law of all robots at once (None: each robot steps its own drive).
+        self.pd = BatchPD(sims) if batchable(sims) else None
         self.noise_std = self.recipe.observation_noise.model_dump()
         self.noisy = any(v > 0 for v in self.noise_std.values())
-        jitter = self.recipe.control.rate_jitter_hz
-        self.jitter = None if jitter == (0, 0) else jitter
+        #: Seconds spent per stage (``physics``, ``readings``, ``reward``, ``observation``) when a
+        #: dict is set here (benchmarks/bench_train.py); None: not measured.
+        self.timing: Optional[dict] = None
 
     # -- episodes ------------------------------------------------------------------------------
 
@@ -123,6 +129,8 @@ class EnvBatch:
         r.randomizer.apply(plan.domain)
         r.randomizer.start(plan)
         r.sim.set_external_force(None)
+        if self.pd is not None:
+            self.pd.sync(i)
         r.force_on, r.k, r.ended = False, 0, False
         self.last_action[i] = 0.0
         self.phase[i] = plan.clock_phase
@@ -135,7 +143,10 @@ class EnvBatch:
         return obs, {"command": plan.command[0].copy(), "domain": _plain(plan.domain)}
 
     def _observe(self, rows: np.ndarray) -> np.ndarray:
-        noise = self.obs.noise([r.rng for r in self.robots], rows, self.noise_std) if self.noisy else None
+        noise = None
+        if self.noisy:
+            z = np.stack([self.robots[i].plan.noise[self.robots[i].k] for i in rows])
+            noise = self.obs.noise(z, rows, self.noise_std)
         return self.obs.compute(self.qpos, self.qvel, self.sensordata, self.command, self.last_action, self.phase,
                                 rows, noise, self.encoder)
 
@@ -166,6 +177,11 @@ class EnvBatch:
         failure: list = [None] * len(rows)
         fall: list = [None] * len(rows)
         commands = np.zeros((len(rows), 3))
+        timing = self.timing
+        clock = time.perf_counter
+        t0 = clock()
+        forces: list = [None] * len(rows)
+        substeps = np.zeros(len(rows), dtype=int)
         for j, i in enumerate(rows):
             r = self.robots[i]
             commands[j] = r.plan.command[r.k]
@@ -173,20 +189,32 @@ class EnvBatch:
             force = r.plan.push_force[r.k]
             if force.any():
                 r.sim.set_external_force(force)
-                r.force_on = True
+                r.force_on, forces[j] = True, force
             elif r.force_on:
                 r.sim.set_external_force(None)
                 r.force_on = False
             r.k += 1
-            try:
-                r.sim.step(targets[j], self._substeps(r))
-            except SimulationError as exc:     # a blow-up (or a non-finite action) ends the episode, reward 0
-                failure[j] = str(exc)
+            substeps[j] = self._substeps(r)
+        if self.pd is not None:
+            failure = self.pd.step(rows, targets, substeps, forces)
+        else:
+            for j, i in enumerate(rows):
+                try:
+                    self.robots[i].sim.step(targets[j], int(substeps[j]))
+                except SimulationError as exc:   # a blow-up (or a non-finite action) ends the episode, reward 0
+                    failure[j] = str(exc)
+        t1 = clock()
+        for j, i in enumerate(rows):
+            if failure[j] is not None:
                 read_state_only(self, i)
                 continue
             read_robot(self, i)
-            fall[j] = r.sim.fall_reason()
+            fall[j] = self.robots[i].sim.fall_reason()
+        if timing is not None:
+            timing["physics"] = timing.get("physics", 0.0) + (t1 - t0)
+            timing["readings"] = timing.get("readings", 0.0) + (clock() - t1)
         ok = np.array([f is None for f in failure])
+        t3 = clock() if timing is not None else 0.0
         out = self._reward(rows, ok, step_phase)
         term = np.array([f is not None for f in fall]) & self.recipe.episode.end_on_fall
         if self.recipe.episode.min_reward is not None:
@@ -198,7 +226,11 @@ class EnvBatch:
             r = self.robots[i]
             self.command[i] = r.plan.command[min(r.k, self.max_steps - 1)]
             r.ended = bool(term[j] or trunc[j])
+        t4 = clock() if timing is not None else 0.0
         obs = self._observe(rows)
+        if timing is not None:
+            for key, value in (("reward", t4 - t3), ("observation", clock() - t4)):
+                timing[key] = timing.get(key, 0.0) + value
         if not ok.all():   # the state after a failure is not finite: the observation is cleaned
             bad = ~ok
             obs[bad] = np.clip(np.nan_to_num(obs[bad], nan=0.0, posinf=0.0, neginf=0.0), -self.obs_bound, self.obs_bound)
@@ -211,9 +243,11 @@ class EnvBatch:
         return float(self.spec["observation_clip"])
 
     def _substeps(self, r: Robot) -> int:
-        if self.jitter is None:
+        """Physics steps of robot ``r``'s step ``r.k - 1``: the control period, or with a rate jitter
+        ``int(physics rate / (policy rate + jitter))``, as the authors' env computes it."""
+        if r.plan.rate_jitter_hz is None:
             return self.decimation
-        rate = 1.0 / self.recipe.control.dt_s + int(r.rng.integers(self.jitter[0], self.jitter[1] + 1))
+        rate = 1.0 / self.recipe.control.dt_s + float(r.plan.rate_jitter_hz[r.k - 1])
         return max(1, int(1.0 / self.physics_dt / rate + 1e-9))
 
     def _advance_phase(self, rows: np.ndarray) -> None:

@@ -8,8 +8,8 @@ without noise the result equals the adapter's bit for bit (``tests/envs/test_obs
 checks it on random states). The orientation goes through MuJoCo's own ``mju_quat2Mat``,
 as the adapter's does, and the gait phase through :mod:`math`, once per robot.
 
-Noise (a recipe's ``observation_noise``, :meth:`ObservationBatch.noise`) is drawn per
-robot from that robot's generator: the base orientation turned by three small angles in
+Noise (a recipe's ``observation_noise``, :meth:`ObservationBatch.noise`) comes from each
+robot's own draws for its episode: the base orientation turned by three small angles in
 the world frame, then Gaussian noise on the angular velocity, the joint angles and the
 joint velocities (before the joint velocity's scale), as the authors' training code adds
 it. A joint encoder offset (``encoder_offset``) is added to the joint angles the policy reads.
@@ -126,18 +126,18 @@ class ObservationBatch:
             x = np.clip(x, -self.clip, self.clip)
         return x.astype(np.float32)
 
-    def noise(self, rngs: list, rows, std: dict) -> dict:
-        """One draw of observation noise for robots ``rows``, each from its own generator
-        (``rngs[i]``); ``std``: the recipe's ``observation_noise`` as a mapping."""
+    def noise(self, z: np.ndarray, rows, std: dict) -> dict:
+        """The observation noise of robots ``rows`` from standard normal draws ``z``
+        ``(len(rows), 6 + 2·J)`` (each robot's own, :class:`~sawbench.envs.randomization.EpisodePlan`)
+        scaled by ``std``, the recipe's ``observation_noise`` as a mapping; arrays of the batch."""
         n, na = self.n, len(self.qpos_idx)
-        draws = {"orientation": np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)), "angular_velocity": np.zeros((n, 3)),
-                 "joint_position": np.zeros((n, na)), "joint_velocity": np.zeros((n, na))}
         scale = np.concatenate([np.full(3, std["orientation_rad"]), np.full(3, std["angular_velocity_radps"]),
                                 np.full(na, std["joint_position_rad"]), np.full(na, std["joint_velocity_radps"])])
-        for i in rows:
-            z = rngs[i].standard_normal(scale.size) * scale
-            draws["orientation"][i] = quat.from_euler_xyz(z[:3])
-            draws["angular_velocity"][i] = z[3:6]
-            draws["joint_position"][i] = z[6:6 + na]
-            draws["joint_velocity"][i] = z[6 + na:]
+        z = np.asarray(z, dtype=float) * scale
+        draws = {"orientation": np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)), "angular_velocity": np.zeros((n, 3)),
+                 "joint_position": np.zeros((n, na)), "joint_velocity": np.zeros((n, na))}
+        draws["orientation"][rows] = quat.from_euler_xyz(z[:, :3])
+        draws["angular_velocity"][rows] = z[:, 3:6]
+        draws["joint_position"][rows] = z[:, 6:6 + na]
+        draws["joint_velocity"][rows] = z[:, 6 + na:]
         return draws

@@ -4,7 +4,8 @@
 episode): the domain randomization (:func:`sawbench.reward.sample_domain`), the commands
 (:func:`sawbench.reward.sample_commands`), the pushes (:func:`sawbench.reward.sample_pushes`),
 then the initial state (heading, joint noise), the joint encoder offsets and the clock's
-phase. :class:`DomainRandomizer` applies a draw to a :class:`~sawbench.sim.robot.SimRobot`,
+phase, and the whole episode's policy-rate jitter and observation noise (one draw each per
+episode). :class:`DomainRandomizer` applies a draw to a :class:`~sawbench.sim.robot.SimRobot`,
 always starting again from the model as built, so episodes never compound:
 
 - friction (every geom's sliding friction) and one mass scale: through the robot's
@@ -53,6 +54,12 @@ class EpisodePlan:
     encoder_offset_rad: np.ndarray | None = None
     #: The gait clock's phase at the start (cycles).
     clock_phase: float = 0.0
+    #: ``(n_steps,)`` extra policy rate (Hz) of each step (None: none).
+    rate_jitter_hz: np.ndarray | None = None
+    #: ``(n_steps + 1, 6 + 2·J)`` standard normal draws of the observation noise of the first
+    #: observation and of each step's (orientation 3, angular velocity 3, joint angles, joint
+    #: velocities), scaled by the recipe's standard deviations when used (None: no noise).
+    noise: np.ndarray | None = None
 
 
 def plan_episode(recipe: Recipe, rng: np.random.Generator, robot: SimRobot | None = None) -> EpisodePlan:
@@ -70,7 +77,13 @@ def plan_episode(recipe: Recipe, rng: np.random.Generator, robot: SimRobot | Non
     encoder = rng.uniform(-offset, offset, na) if offset > 0 else np.zeros(na)
     clock = recipe.clock
     phase = float(rng.uniform(0.0, 1.0)) if clock is not None and clock.random_phase else 0.0
-    return EpisodePlan(commands.command, pushes.force, domain, heading, noise, encoder, phase)
+    n = commands.command.shape[0]
+    lo, hi = recipe.control.rate_jitter_hz
+    jitter = rng.integers(lo, hi + 1, n) if hi > 0 else None
+    std = recipe.observation_noise
+    noisy = any(v > 0 for v in std.model_dump().values())
+    draws = rng.standard_normal((n + 1, 6 + 2 * na)) if noisy else None
+    return EpisodePlan(commands.command, pushes.force, domain, heading, noise, encoder, phase, jitter, draws)
 
 
 class DomainRandomizer:

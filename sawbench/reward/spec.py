@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Literal, Optional
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 
 from ..errors import LookupFailed
 from ..yamlio import load_yaml, validate_document
@@ -151,6 +151,7 @@ class RewardSpec(BaseModel):
     name: str = Field(..., min_length=1)
     description: str = ""
     terms: Terms
+    _plan: Optional[list] = PrivateAttr(default=None)
 
     def used_terms(self) -> dict[str, _Term]:
         """The terms in the reward, in Table I order."""
@@ -167,14 +168,22 @@ class RewardResult:
     total: np.ndarray
 
 
+def _plan(spec: RewardSpec) -> list:
+    """``(name, function, reads targets, weight, parameters)`` of each term, worked out once per spec."""
+    plan = spec._plan
+    if plan is None:
+        plan = [(name, *T.TERMS[name], term.weight, term.params()) for name, term in spec.used_terms().items()]
+        spec._plan = plan
+    return plan
+
+
 def compute_reward(spec: RewardSpec, state: RewardState, targets: RewardTargets) -> RewardResult:
     """Evaluate every term of ``spec`` on ``state`` and weight them: ``total = Σ w_i·r_i``."""
     values, weighted = {}, {}
-    for name, term in spec.used_terms().items():
-        fn, needs_targets = T.TERMS[name]
-        value = fn(state, targets, **term.params()) if needs_targets else fn(state, **term.params())
+    for name, fn, needs_targets, weight, params in _plan(spec):
+        value = fn(state, targets, **params) if needs_targets else fn(state, **params)
         values[name] = np.broadcast_to(value, state.lead_shape).astype(float)
-        weighted[name] = term.weight * values[name]
+        weighted[name] = weight * values[name]
     total = sum(weighted.values()) if weighted else np.zeros(state.lead_shape)
     return RewardResult(values, weighted, np.asarray(total, dtype=float))
 
