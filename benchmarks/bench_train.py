@@ -118,7 +118,7 @@ def speed(n_envs: int, steps: int, repeats: int) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--envs", type=int, default=8)
+    ap.add_argument("--envs", type=int, default=16)
     ap.add_argument("--steps", type=int, default=400, help="vector steps per block")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--learn", action="store_true", help="train and test the curve for a rising trend")

@@ -21,7 +21,9 @@ def register(app: typer.Typer) -> None:
               overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing --out file."),
               as_json: bool = typer.Option(False, "--json", help="Print the summary as one JSON object."),
               reward: bool = typer.Option(
-                  False, "--reward", help="Print the reward audit (Table I terms per phase) instead; no PNG.")):
+                  False, "--reward", help="Print the reward audit (Table I terms per phase) instead; no PNG."),
+              from_trace: bool = typer.Option(
+                  False, "--from-trace", help="--reward from the trace, without running the trial again.")):
         """Summarise a simulated trial from its trace and draw it (base height, tilt, foot contacts,
         motor power, push) to a PNG.
 
@@ -32,14 +34,20 @@ def register(app: typer.Typer) -> None:
 
         `--reward` prints the reward audit instead: the mean of each Table I term and the
         weighted total over the trial and per phase (standing, walking, turning, after a push;
-        docs/reward.md, "Reward audit"); with `--json` the audit document.
+        docs/reward.md, "Reward audit"); with `--json` the audit document. It runs the trial
+        again and reads the physics every 20 ms (every term); `--from-trace` reads the trace.
 
         Example: `sawbench trace out/sim push-default-+x-120N-200ms-r1 --out push.png --mcap push.mcap`
         """
         if reward:
             from ..report.reward_audit import audit_trial, format_audit
 
-            audit = audit_trial(campaign_dir, trial_id)
+            if from_trace:
+                audit = audit_trial(campaign_dir, trial_id)
+            else:
+                from ..envs.audit import replay_audit
+
+                audit = replay_audit(campaign_dir, trial_id)
             for line in ([json.dumps(audit)] if as_json else format_audit(audit)):
                 typer.echo(line)
             return

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import SawbenchError
-from ..reward.audit import MISSING_INPUTS, NO_TORQUE_LIMITS, PHASES, audit_rows, audit_trace
+from ..reward.audit import MISSING_INPUTS, PHASES, audit_rows, audit_trace
 from ..reward.spec import RewardSpec, paper_reward_spec
 
 #: Columns of :func:`audit_campaign`'s frame.
@@ -33,8 +33,32 @@ def audit_trial(campaign_dir: str | Path, trial_id: str, spec: Optional[RewardSp
     campaign = load_campaign(campaign_dir)
     trial = campaign.trial(trial_id)
     tr = load_trial_trace(campaign_dir, trial_id)
-    return audit_trace(tr.columns, tr.meta, spec=spec, where=str(tr.path),
+    return audit_trace(tr.columns, tr.meta, spec=spec, where=str(tr.path), targets=robot_targets(tr.meta),
                        recovery_window_s=_recovery_window(campaign, trial))
+
+
+_TARGETS: dict = {}
+
+
+def robot_targets(meta: dict):
+    """The base height of the standing pose and the drives' torque limits of the trace's robot
+    (so the torque term is audited), or None when the robot cannot be built here."""
+    from ..errors import SawbenchError as _Error
+    from ..reward import RewardTargets
+    from ..sim.robot import SimRobot
+
+    name = meta.get("robot")
+    if name not in _TARGETS:
+        try:
+            robot = SimRobot.from_profile(name)
+        except (_Error, TypeError):
+            _TARGETS[name] = None
+            return None
+        lim = robot.torque_limits
+        robot.reset(0, noise=False)
+        _TARGETS[name] = RewardTargets(base_height_m=float(robot.data.xpos[robot.base_id, 2]), feet_pos_m=np.zeros((2, 3)),
+                                       torque_max_nm=np.maximum(np.abs(lim.low_nm), np.abs(lim.high_nm)))
+    return _TARGETS[name]
 
 
 def _recovery_window(campaign, trial) -> Optional[float]:
@@ -61,7 +85,7 @@ def audit_campaign(campaign_dir: str | Path, spec: Optional[RewardSpec] = None) 
         if not path.is_file():
             continue
         tr = read_trace(path)
-        audit = audit_trace(tr.columns, tr.meta, spec=spec, where=str(path),
+        audit = audit_trace(tr.columns, tr.meta, spec=spec, where=str(path), targets=robot_targets(tr.meta),
                             recovery_window_s=_recovery_window(campaign, trial))
         audit["controller"] = audit["controller"] or trial.controller
         rows += [{"campaign_id": campaign.campaign_id, **r} for r in audit_rows(audit)]
@@ -116,7 +140,7 @@ def reward_audit_section(records: pd.DataFrame, campaign_dirs: dict[str, Path],
                      ("—" if not np.isfinite(v) else f"{v:.3f}") for v in values]
             rows.append([term.replace("_", " ")] + cells)
         tables.append({"controller": ctrl, "header": ["term"] + [c.replace("_", " ") for c in cols], "rows": rows})
-    missing = {**MISSING_INPUTS, "torque": NO_TORQUE_LIMITS}
+    missing = dict(MISSING_INPUTS)   # the torque term is audited against the robot's drive limits
     return {"tables": tables, "trials": int(len(audit[["campaign_id", "trial_id"]].drop_duplicates())),
             "weights": {k: t.weight for k, t in spec.used_terms().items()},
             "missing": {k: v for k, v in missing.items() if k in spec.used_terms()}, "problems": problems}

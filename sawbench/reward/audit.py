@@ -45,6 +45,8 @@ NO_TORQUE_LIMITS = "no torque limits given (pass RewardTargets with torque_max_n
 _BASE = ("base.qw", "base.qx", "base.qy", "base.qz")
 _COMMAND = ("command.vx_m_s", "command.vy_m_s", "command.yaw_rate_rad_s")
 _PUSH = ("push.fx_n", "push.fy_n", "push.fz_n")
+#: The reward's control period (s): the recipes' 50 Hz, the rate the terms are defined at.
+CONTROL_DT_S = 0.02
 #: Two grid times closer than this (s) are the same sample.
 _GRID_TOLERANCE_S = 1e-6
 
@@ -70,7 +72,8 @@ def _period(columns: Mapping[str, Any], meta: Mapping[str, Any], full: np.ndarra
     return dt
 
 
-def control_rows(columns: Mapping[str, Any], meta: Mapping[str, Any], where: str = "<trace>") -> tuple[np.ndarray, float]:
+def control_rows(columns: Mapping[str, Any], meta: Mapping[str, Any], where: str = "<trace>",
+                 dt_s: Optional[float] = None) -> tuple[np.ndarray, float]:
     """``(row indices, dt)``: the trace resampled to a uniform grid ``t_0 + k·dt`` of its full-state rows.
 
     Each grid time takes the last full-state row at or before it (a row's values hold until
@@ -84,7 +87,7 @@ def control_rows(columns: Mapping[str, Any], meta: Mapping[str, Any], where: str
     full = np.flatnonzero(np.isfinite(_column(columns, "base.z_m", where)))
     if full.size == 0:
         return full, float(meta.get("full_rows_every_s") or 0.0)
-    dt = _period(columns, meta, np.isin(np.arange(t.size), full), where)
+    dt = _period(columns, meta, np.isin(np.arange(t.size), full), where) if dt_s is None else float(dt_s)
     tf = t[full]
     grid = tf[0] + dt * np.arange(int(np.floor((tf[-1] - tf[0]) / dt + _GRID_TOLERANCE_S / dt)) + 1)
     pick = np.searchsorted(tf, grid + _GRID_TOLERANCE_S, side="right") - 1
@@ -131,13 +134,15 @@ def phase_of_steps(command: np.ndarray, time_s: np.ndarray, pushes_s: np.ndarray
     return out
 
 
-def trace_state(columns: Mapping[str, Any], meta: Mapping[str, Any], where: str = "<trace>"):
-    """``(state, time_s, dt, missing)``: the RewardState of the control-grid rows of a trace.
+def trace_state(columns: Mapping[str, Any], meta: Mapping[str, Any], where: str = "<trace>",
+                dt_s: Optional[float] = None):
+    """``(state, time_s, dt, missing)``: the RewardState of the control-grid rows of a trace
+    (the grid ``dt_s`` apart, or the trace's full-row period).
 
     Fields the trace does not hold (feet poses, arm, actions) are zero-sized or zero
     placeholders; ``missing`` names the terms that read them (:data:`MISSING_INPUTS`).
     """
-    rows, dt = control_rows(columns, meta, where)
+    rows, dt = control_rows(columns, meta, where, dt_s)
     if rows.size == 0:
         raise ValidationError(f"{where}: the trace has no full-state rows")
     grid_time = _column(columns, "time_s", where)[rows[0]] + dt * np.arange(rows.size)
@@ -171,17 +176,20 @@ def _mean(values: np.ndarray, mask: np.ndarray) -> Optional[float]:
 
 def audit_trace(columns: Mapping[str, Any], meta: Mapping[str, Any], *, spec: Optional[RewardSpec] = None,
                 targets: Optional[RewardTargets] = None, recovery_window_s: Optional[float] = None,
-                where: str = "<trace>") -> dict:
+                where: str = "<trace>", dt_s: Optional[float] = CONTROL_DT_S) -> dict:
     """The reward audit of one trace: per-term means and the weighted total, per trial and per phase.
 
     ``columns``/``meta``: the trace's columns and metadata. ``spec``: the reward (Table I by
     default). ``targets``: the robot's targets; without them the base-height target is the
     base height of the trace's first row (the reset pose) and the torque term is ``None``.
     ``recovery_window_s``: how long the after-push phase lasts after the push's release
-    (default: to the end of the trial). Returns a JSON-able dict, documented in docs/reward.md ("Reward audit").
+    (default: to the end of the trial). ``dt_s``: the grid the trace is read on, the reward's
+    control period (:data:`CONTROL_DT_S`, the recipes' 50 Hz), so a trace's own row period does
+    not change the sparse terms' means; None: the trace's full-row period. Returns a JSON-able
+    dict, documented in docs/reward.md ("Reward audit").
     """
     spec = spec or paper_reward_spec()
-    state, time_s, dt, missing = trace_state(columns, meta, where)
+    state, time_s, dt, missing = trace_state(columns, meta, where, dt_s)
     if targets is None:
         targets = RewardTargets(base_height_m=float(state.base_height[0]), torque_max_nm=1.0,
                                 feet_pos_m=np.zeros((2, 3)))
@@ -189,10 +197,21 @@ def audit_trace(columns: Mapping[str, Any], meta: Mapping[str, Any], *, spec: Op
         height_source = "first row of the trace (reset pose)"
     else:
         height_source = "targets"
+    doc = audit_states(state, time_s, dt, push_intervals(columns, where), spec, targets, missing, recovery_window_s)
+    return {"trial_id": meta.get("trial_id"), "test": meta.get("test"), "controller": meta.get("controller"),
+            "robot": meta.get("robot"), "fell": meta.get("fell"), "source": "trace",
+            "base_height_target_from": height_source, **doc}
+
+
+def audit_states(state: RewardState, time_s: np.ndarray, dt: float, pushes_s: np.ndarray, spec: RewardSpec,
+                 targets: RewardTargets, missing: Mapping[str, str], recovery_window_s: Optional[float]) -> dict:
+    """The audit's numbers from reward states ``state`` (leading axis: the ``T`` samples at
+    ``time_s``, ``dt`` apart) and the pushes ``(n, 2)`` (onset, release): per trial and per
+    phase, each term's mean (None for the terms in ``missing``), weighted, and their total."""
     used = spec.used_terms()
     result = compute_reward(spec, state, targets)
     window = float(recovery_window_s) if recovery_window_s is not None else float("inf")
-    phases = phase_of_steps(state.command, time_s, push_intervals(columns, where), window)
+    phases = phase_of_steps(state.command, time_s, pushes_s, window)
 
     def summary(mask: np.ndarray) -> dict:
         terms = {name: (None if name in missing else _mean(result.terms[name], mask)) for name in used}
@@ -201,11 +220,9 @@ def audit_trace(columns: Mapping[str, Any], meta: Mapping[str, Any], *, spec: Op
         return {"steps": int(mask.sum()), "duration_s": float(mask.sum() * dt), "terms": terms,
                 "weighted": weighted, "total": (float(sum(have)) if mask.any() else None)}
 
-    everything = np.ones(time_s.size, dtype=bool)
+    everything = np.ones(np.asarray(time_s).size, dtype=bool)
     return {
-        "trial_id": meta.get("trial_id"), "test": meta.get("test"), "controller": meta.get("controller"),
-        "robot": meta.get("robot"), "fell": meta.get("fell"), "reward": spec.name, "dt_s": dt,
-        "base_height_target_m": targets.base_height_m, "base_height_target_from": height_source,
+        "reward": spec.name, "dt_s": dt, "base_height_target_m": targets.base_height_m,
         "recovery_window_s": (None if recovery_window_s is None else window),
         "weights": {name: term.weight for name, term in used.items()},
         "missing": {name: reason for name, reason in missing.items() if name in used},

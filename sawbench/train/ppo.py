@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import math
+import time
 from pathlib import Path
 from typing import Callable, Optional
 
@@ -30,28 +31,41 @@ from stable_baselines3.common.vec_env import VecNormalize
 from .config import TrainConfig
 from .vecenv import flat_terms
 
-#: ``progress(step, total, stats)``: stats has ``episode_reward_mean`` and ``episode_length_mean`` (or None).
+#: ``progress(step, total, stats)``: called after every vector step with ``stats`` empty, and at
+#: the end of every rollout with that rollout's row of the reward log (``rollout_end`` true).
 ProgressCallback = Callable[[int, int, dict], None]
 #: The fixed columns of ``reward_log.csv`` (the ``term_<name>`` columns follow).
-LOG_COLUMNS = ("step", "episodes", "episode_reward_mean", "episode_length_mean", "reward_mean")
+LOG_COLUMNS = ("step", "episodes", "episode_reward_mean", "episode_length_mean", "reward_mean", "elapsed_s",
+               "env_s", "policy_s", "update_s")
 
 
-def build_model(venv, config: TrainConfig):
-    """A ``RecurrentPPO`` (``MlpLstmPolicy``, CPU) on ``venv`` (wrapped in ``VecNormalize`` when asked).
+def build_model(venv, config: TrainConfig, resume: Optional[Path] = None):
+    """A ``RecurrentPPO`` (``MlpLstmPolicy``, CPU) on ``venv`` (wrapped in ``VecNormalize`` when asked),
+    or, with ``resume``, the checkpoint ``resume`` (a ``step_XXXXXX.zip``) and its normaliser.
 
     Returns ``(model, venv)``, the environment the model steps (the normaliser, if any).
     """
-    from sb3_contrib import RecurrentPPO
+    from .mirror import MirrorRecurrentPPO
 
+    if resume is not None:
+        stats = Path(str(resume)[:-4] + ".vecnormalize.pkl")
+        if stats.is_file():
+            venv = VecNormalize.load(str(stats), venv)
+        model = MirrorRecurrentPPO.load(str(resume), env=venv, device="cpu")
+        model.mirror_coef = config.mirror_coef
+        return model, venv
     if config.normalize_observations or config.normalize_rewards:
         venv = VecNormalize(venv, norm_obs=config.normalize_observations, norm_reward=config.normalize_rewards,
                             gamma=config.gamma)
-    model = RecurrentPPO(
+    model = MirrorRecurrentPPO(
         "MlpLstmPolicy", venv, n_steps=config.n_steps, batch_size=config.batch_size, n_epochs=config.n_epochs,
         learning_rate=config.learning_rate, gamma=config.gamma, gae_lambda=config.gae_lambda,
         clip_range=config.clip_range, ent_coef=config.ent_coef, vf_coef=config.vf_coef,
         max_grad_norm=config.max_grad_norm, policy_kwargs=config.policy_kwargs(), seed=config.seed,
         device="cpu", verbose=0)
+    if not config.learn_std:   # a fixed exploration noise, as the authors train
+        model.policy.log_std.requires_grad_(False)
+    model.mirror_coef = config.mirror_coef
     return model, venv
 
 
@@ -74,17 +88,28 @@ def save_checkpoint(model, folder: Path, step: int) -> Path:
 class TrainingCallback(BaseCallback):
     """Writes the reward log, saves checkpoints and reports progress (see the module docstring)."""
 
-    def __init__(self, out: Path, config: TrainConfig, progress: Optional[ProgressCallback] = None):
+    def __init__(self, out: Path, config: TrainConfig, progress: Optional[ProgressCallback] = None,
+                 adapter=None, time_limit_s: Optional[float] = None, start_step: int = 0):
         super().__init__(verbose=0)
         self.out = out
         self.config = config
         self.progress = progress
+        self.adapter = adapter
+        self.time_limit_s = time_limit_s
+        self.stopped_by_time = False
+        self._t0 = time.perf_counter()
+        self._rollout_t0 = self._update_t0 = None
+        self._times = {"env_s": 0.0, "policy_s": 0.0, "update_s": 0.0}
+        self._env0 = 0.0
+        self._first_of_rollout = False
+        self._rollouts = 0
         self.log_path = out / "reward_log.csv"
         self.checkpoints: list[Path] = []
         self.rows: list[dict] = []
         self.term_names: Optional[list[str]] = None
         self.episodes = 0
-        self._next_checkpoint = config.checkpoint_interval
+        interval = config.checkpoint_interval
+        self._next_checkpoint = (start_step // interval + 1) * interval
         self._pending: Optional[int] = None
         self._last = {"episode_reward_mean": None, "episode_length_mean": None}
         self._clear_rollout()
@@ -104,12 +129,18 @@ class TrainingCallback(BaseCallback):
         return np.asarray(self.locals.get("rewards", []), float)
 
     def _on_step(self) -> bool:
+        if self._first_of_rollout:
+            self._first_of_rollout = False
+            if (self.time_limit_s is not None and self._rollouts > 1
+                    and time.perf_counter() - self._t0 >= self.time_limit_s):
+                self.stopped_by_time = True
+                return False     # stops before this rollout: the last full rollout was the last update
         infos = self.locals.get("infos", [])
         rewards = self._rewards()
         self._reward_sum += float(rewards.sum())
         self._reward_steps += int(rewards.size)
         for info in infos:
-            terms = flat_terms(info.get("reward_terms"))
+            terms = flat_terms(info.get("reward_terms")) if self.adapter is None else None   # the adapter sums them
             if terms:
                 self._term_steps += 1
                 for name, value in terms.items():
@@ -125,14 +156,25 @@ class TrainingCallback(BaseCallback):
             interval = self.config.checkpoint_interval
             self._next_checkpoint = (self.num_timesteps // interval + 1) * interval
         if self.progress is not None:
-            self.progress(min(self.num_timesteps, self.config.steps), self.config.steps, dict(self._last))
+            self.progress(min(self.num_timesteps, self.config.steps), self.config.steps, {})
         return True
 
     def _on_rollout_end(self) -> None:
+        now = time.perf_counter()
+        if self.adapter is not None:
+            sums, steps = self.adapter.take_terms()
+            for name, value in sums.items():
+                self._term_sums[name] = self._term_sums.get(name, 0.0) + value
+            self._term_steps += steps
+            env = self.adapter.env_seconds - self._env0
+            self._times["env_s"] += env
+            self._times["policy_s"] += (now - self._rollout_t0) - env
+        self._update_t0 = now
         row: dict = {"step": self.num_timesteps, "episodes": self.episodes,
                      "episode_reward_mean": float(np.mean(self._ep_rewards)) if self._ep_rewards else None,
                      "episode_length_mean": float(np.mean(self._ep_lengths)) if self._ep_lengths else None,
                      "reward_mean": self._reward_sum / self._reward_steps if self._reward_steps else None}
+        row.update(elapsed_s=now - self._t0, **self._times)
         if self.term_names is None and self._term_sums:
             self.term_names = sorted(self._term_sums)
         for name in self.term_names or []:
@@ -142,10 +184,15 @@ class TrainingCallback(BaseCallback):
         self.rows.append(row)
         self._write_row(row)
         self._clear_rollout()
+        if self.progress is not None:
+            self.progress(min(self.num_timesteps, self.config.steps), self.config.steps, {**row, "rollout_end": True})
 
     def _write_row(self, row: dict) -> None:
         columns = list(LOG_COLUMNS) + [f"term_{n}" for n in self.term_names or []]
         new = not self.log_path.exists()
+        if not new:   # a resumed run appends to the rows it was given, under their header
+            with self.log_path.open(newline="", encoding="utf-8") as f:
+                columns = next(csv.reader(f), columns)
         with self.log_path.open("a", newline="", encoding="utf-8") as f:
             writer = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
             if new:
@@ -158,11 +205,30 @@ class TrainingCallback(BaseCallback):
             self._pending = None
 
     def _on_rollout_start(self) -> None:
+        now = time.perf_counter()
+        if self._rollout_t0 is None:    # the clock of the time limit starts with the first rollout
+            self._t0 = now
+        if self._update_t0 is not None:
+            self._times["update_s"] += now - self._update_t0
+            self._update_t0 = None
         self._save_pending()   # the previous rollout's update is done
+        self._rollout_t0 = time.perf_counter()
+        self._env0 = self.adapter.env_seconds if self.adapter is not None else 0.0
+        self._first_of_rollout = True
+        self._rollouts += 1
+
+    @property
+    def trained_steps(self) -> int:
+        """Steps of the rollouts the model learnt from (a run stopped by its time limit may have
+        begun one more rollout)."""
+        return int(self.rows[-1]["step"]) if self.rows else int(self.num_timesteps)
 
     def _on_training_end(self) -> None:
+        if self._update_t0 is not None:
+            self._times["update_s"] += time.perf_counter() - self._update_t0
+            self._update_t0 = None
         if self._pending is None:   # the last step was no checkpoint step: the final model is one
-            self._pending = self.num_timesteps
+            self._pending = self.trained_steps
         self._save_pending()
 
 

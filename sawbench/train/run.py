@@ -72,39 +72,55 @@ def check_output_folder(out: Path, force: bool) -> None:
                               "another folder")
 
 
-def _template(venv, kwargs: dict) -> dict:
-    envs = getattr(venv, "envs", None)
-    if envs:
-        return envs[0].unwrapped.controller_spec_template()
-    import gymnasium
+def _resumed_rows(checkpoint: Path, step: int, stage: Path) -> None:
+    """Copy the reward log of the run ``checkpoint`` belongs to, up to ``step``, into ``stage``."""
+    import csv
 
-    env = gymnasium.make(ENV_ID, **kwargs)
-    try:
-        return env.unwrapped.controller_spec_template()
-    finally:
-        env.close()
+    log = checkpoint.parent.parent / "reward_log.csv"
+    if not log.is_file():
+        return
+    with log.open(newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    keep = [rows[0]] + [r for r in rows[1:] if r and int(float(r[0])) <= step]
+    with (stage / "reward_log.csv").open("w", newline="", encoding="utf-8") as f:
+        csv.writer(f).writerows(keep)
 
 
 def train_policy(robot: str, recipe: str = "sc", steps: int = 100_000, out: str | Path = "train", seed: int = 0,
-                 n_envs: int = 4, progress=None, reward: Optional[str] = None, force: bool = False,
-                 **options) -> TrainResult:
+                 n_envs: int = 16, progress=None, reward: Optional[str] = None, force: bool = False,
+                 resume: Optional[str | Path] = None, time_limit_s: Optional[float] = None,
+                 hyperparameters: str = "default", tensorboard: bool = False, **options) -> TrainResult:
     """Train a recurrent PPO policy on ``sawbench/SaW-v0`` for ``robot`` and ``recipe``; write ``out``.
 
-    ``options`` are further :class:`TrainConfig` fields (``n_steps``, ``batch_size``, ...).
-    ``progress(step, total, stats)`` is called after every vector step. Writes into ``out``
-    the checkpoints, ``reward_log.csv``, ``reward_curve.png``, ``policy.onnx``,
-    ``controller.yaml`` (a generic policy spec for ``sawbench simulate --controller``) and
-    ``training.yaml``. Raises :class:`~sawbench.errors.NotAvailable` without the ``train``
-    extra and :class:`~sawbench.errors.ValidationError` on bad options or output folder.
+    ``options`` are further :class:`TrainConfig` fields (``n_steps``, ``batch_size``, ...);
+    ``hyperparameters`` ``authors`` starts from the authors' settings. ``progress(step, total,
+    stats)`` is called after every vector step and at the end of every rollout. ``resume``:
+    a checkpoint (``checkpoints/step_XXXXXX.zip``) to go on from, with its observation
+    statistics and the reward log up to it (``steps`` counts from the first run's start).
+    ``time_limit_s``: stop at the first rollout that would start after this much wall time.
+    Writes into ``out`` the checkpoints, ``reward_log.csv``, ``reward_curve.png``, the
+    Stable-Baselines3 log (``sb3/progress.csv``, TensorBoard events with ``tensorboard``),
+    ``policy.onnx``, ``controller.yaml`` (a generic policy spec for ``sawbench simulate
+    --controller``) and ``training.yaml``. Raises :class:`~sawbench.errors.NotAvailable`
+    without the ``train`` extra and :class:`~sawbench.errors.ValidationError` on bad
+    options, checkpoint or output folder.
     """
     require_training_extras()
-    config = TrainConfig.build(steps=steps, seed=seed, n_envs=n_envs, **options)
+    config = TrainConfig.build(hyperparameters, steps=steps, seed=seed, n_envs=n_envs, **options)
     out = Path(out)
     check_output_folder(out, force)
+    if resume is not None:
+        resume = Path(resume)
+        if not resume.is_file() or resume.suffix != ".zip":
+            raise ValidationError(f"--resume {resume}: expected a checkpoint file checkpoints/step_XXXXXX.zip")
+    if tensorboard:
+        import importlib.util
+        if importlib.util.find_spec("tensorboard") is None:
+            raise ValidationError("--tensorboard needs the tensorboard package (pip install tensorboard)")
 
     import torch
 
-    torch.set_num_threads(1)
+    torch.set_num_threads(config.torch_threads)
     import sawbench.envs  # noqa: F401  (registers sawbench/SaW-v0)
 
     from .export import export_actor, hidden_shape
@@ -118,20 +134,33 @@ def train_policy(robot: str, recipe: str = "sc", steps: int = 100_000, out: str 
     stage = staging_folder(out)
     try:
         venv = make_vec_env(ENV_ID, config.n_envs, env_kwargs)
-        template = _template(venv.venv, env_kwargs)
-        model, stepped = build_model(venv, config)
-        callback = TrainingCallback(stage, config, progress)
+        template = venv.venv.controller_spec_template()
+        model, stepped = build_model(venv, config, resume)
+        if config.mirror_coef > 0:
+            from ..envs.mirror import mirror_maps
+            model.mirror_maps = mirror_maps(venv.venv.batch.robots[0].sim, template)
+            model.mirror_normalizer = stepped if stepped is not venv else None
+        from stable_baselines3.common.logger import configure
+        model.set_logger(configure(str(stage / "sb3"), ["csv"] + (["tensorboard"] if tensorboard else [])))
+        start_step = int(model.num_timesteps) if resume is not None else 0
+        if resume is not None:
+            _resumed_rows(resume, start_step, stage)
+        callback = TrainingCallback(stage, config, progress, adapter=venv, time_limit_s=time_limit_s,
+                                    start_step=start_step)
         load_before = _load_average()
         start, cpu_start = time.perf_counter(), time.process_time()
-        model.learn(total_timesteps=config.steps, callback=callback)
+        model.learn(total_timesteps=max(1, config.steps - start_step), callback=callback,
+                    reset_num_timesteps=resume is None)
         wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
         compute = {"wall_time_s": round(wall, 1), "cpu_time_s": round(cpu, 1),
-                   "load_average_1min": {"start": load_before, "end": _load_average()}}
+                   "load_average_1min": {"start": load_before, "end": _load_average()},
+                   "stopped_by_time_limit": callback.stopped_by_time,
+                   "resumed_from": None if resume is None else str(resume)}
         normalizer = stepped if stepped is not venv else None
         policy = export_actor(model, stage / POLICY_FILE, normalizer)
         check_exported_actor(model, normalizer, policy, venv)
         shape = hidden_shape(model)
-        final_step = int(model.num_timesteps)
+        final_step = callback.trained_steps
         spec = controller_spec(template, shape, description=f"RecurrentPPO policy trained by sawbench train on "
                                f"{robot} with recipe {recipe} ({final_step} steps, seed {config.seed})",
                                version=f"sawbench {__version__} train step {final_step} seed {config.seed}")

@@ -1,15 +1,14 @@
-"""A Gymnasium vector environment seen as a Stable-Baselines3 ``VecEnv``.
+"""The training's vector environment: ``SaWVectorEnv`` seen as a Stable-Baselines3 ``VecEnv``.
 
-``gymnasium.make_vec`` builds the environments; Stable-Baselines3 expects its own
-``VecEnv`` interface: an episode's end returns the first observation of the next episode
-with the last one in ``info["terminal_observation"]``, ``info["TimeLimit.truncated"]`` when
-the episode was cut by time (so PPO bootstraps its value), and ``info["episode"]``
-(``r``: return, ``l``: length, ``t``: wall time) at the end of every episode. The vector
-environment runs in Gymnasium's same-step autoreset mode, which returns exactly that
-(the final observation and info under ``final_obs`` / ``final_info``).
-
-Every info also carries ``reward_terms`` of the step taken (for a finished episode: of
-its last step); the training callback averages them (:mod:`sawbench.train.ppo`).
+``sawbench train`` steps all its environments as one batch (``SaWVectorEnv``, the
+registered ``vector_entry_point`` of ``sawbench/SaW-v0``) in Gymnasium's same-step
+autoreset mode, which returns what Stable-Baselines3 expects: an episode's end gives the
+first observation of the next episode with the last one in ``info["terminal_observation"]``,
+``info["TimeLimit.truncated"]`` when the episode was cut by time (so PPO bootstraps its
+value), and ``info["episode"]`` (``r``: return, ``l``: length, ``t``: wall time) at the end
+of every episode. Other steps get empty infos: the per-term rewards are summed here, over
+the robots and steps, from the vector info's arrays (:meth:`GymnasiumVecEnv.take_terms`),
+and so is the time spent stepping the environment (:attr:`GymnasiumVecEnv.env_seconds`).
 """
 from __future__ import annotations
 
@@ -21,7 +20,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 
 def same_step_kwargs() -> dict:
-    """The ``vector_kwargs`` of ``gymnasium.make_vec`` this adapter needs."""
+    """The keyword arguments of ``gymnasium.make_vec`` this adapter needs."""
     from gymnasium.vector import AutoresetMode
 
     return {"autoreset_mode": AutoresetMode.SAME_STEP}
@@ -66,6 +65,10 @@ class GymnasiumVecEnv(VecEnv):
         self._return = np.zeros(self.num_envs)
         self._length = np.zeros(self.num_envs, dtype=int)
         self._start = time.time()
+        self._term_sums: dict[str, float] = {}
+        self._term_steps = 0
+        #: Wall time spent in the vector environment's ``step`` (s).
+        self.env_seconds = 0.0
 
     def reset(self) -> np.ndarray:
         """Reset every environment (with the seeds given to :meth:`seed`, once)."""
@@ -81,24 +84,46 @@ class GymnasiumVecEnv(VecEnv):
         self._actions = np.asarray(actions)
 
     def step_wait(self):
+        t = time.perf_counter()
         obs, rewards, terminated, truncated, info = self.venv.step(self._actions)
+        self.env_seconds += time.perf_counter() - t
         dones = np.logical_or(terminated, truncated)
-        own = {k: v for k, v in info.items() if k not in ("final_obs", "_final_obs", "final_info", "_final_info")}
-        infos = [split_info(own, i) for i in range(self.num_envs)]
+        self._add_terms(info, dones)
+        infos: list[dict] = [{} for _ in range(self.num_envs)]
+        self._return += rewards
+        self._length += 1
         final = info.get("final_info", {})
-        for i in range(self.num_envs):
-            self._return[i] += float(rewards[i])
-            self._length[i] += 1
-            if not dones[i]:
-                continue
-            length = int(self._length[i])
+        for i in np.flatnonzero(dones):
             infos[i] = dict(split_info(final, i))
             infos[i]["terminal_observation"] = info["final_obs"][i]
             infos[i]["TimeLimit.truncated"] = bool(truncated[i]) and not bool(terminated[i])
-            infos[i]["episode"] = {"r": float(self._return[i]), "l": length, "t": round(time.time() - self._start, 6)}
+            infos[i]["episode"] = {"r": float(self._return[i]), "l": int(self._length[i]),
+                                   "t": round(time.time() - self._start, 6)}
             self._return[i] = 0.0
             self._length[i] = 0
         return obs, np.asarray(rewards, dtype=np.float32), dones, infos
+
+    def _add_terms(self, info: dict, dones: np.ndarray) -> None:
+        """Sum this step's weighted reward terms over the robots (a finished episode's last
+        step's come from its ``final_info``)."""
+        for part, mask in ((info.get("reward_terms"), None), (info.get("final_info", {}).get("reward_terms"), dones)):
+            if not part:
+                continue
+            for name, values in part.items():
+                if name.startswith("_"):
+                    continue
+                have = part.get(f"_{name}")
+                sel = np.ones(self.num_envs, dtype=bool) if have is None else np.asarray(have, dtype=bool)
+                if mask is not None:
+                    sel = sel & mask
+                self._term_sums[name] = self._term_sums.get(name, 0.0) + float(np.asarray(values, float)[sel].sum())
+        self._term_steps += self.num_envs
+
+    def take_terms(self) -> tuple[dict[str, float], int]:
+        """The sums of each weighted reward term since the last call, and the robot-steps they cover."""
+        out = (dict(self._term_sums), self._term_steps)
+        self._term_sums, self._term_steps = {}, 0
+        return out
 
     def close(self) -> None:
         self.venv.close()
@@ -130,9 +155,17 @@ class GymnasiumVecEnv(VecEnv):
 
 
 def make_vec_env(env_id: str, n_envs: int, env_kwargs: dict, make_vec: Callable | None = None) -> GymnasiumVecEnv:
-    """``gymnasium.make_vec(env_id, n_envs, sync, same-step autoreset, **env_kwargs)`` as a ``VecEnv``."""
+    """``gymnasium.make_vec(env_id, n_envs, **env_kwargs)`` in same-step autoreset mode as a
+    ``VecEnv``: the environment's own vector entry point (``SaWVectorEnv`` for ``sawbench/SaW-v0``),
+    else Gymnasium's synchronous vector env."""
     import gymnasium
 
     make = make_vec or gymnasium.make_vec
-    venv = make(env_id, num_envs=n_envs, vectorization_mode="sync", vector_kwargs=same_step_kwargs(), **env_kwargs)
+    spec = gymnasium.spec(env_id)
+    if spec.vector_entry_point is not None:    # sawbench/SaW-v0: the batched SaWVectorEnv
+        venv = make(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **same_step_kwargs(),
+                    **env_kwargs)
+    else:
+        venv = make(env_id, num_envs=n_envs, vectorization_mode="sync", vector_kwargs=same_step_kwargs(),
+                    **env_kwargs)
     return GymnasiumVecEnv(venv)

@@ -198,7 +198,8 @@ def test_audit_of_a_simulated_campaign(biped):
     assert walk["phases"]["walking"]["duration_s"] == pytest.approx(1.0, abs=0.03)
     assert walk["phases"]["turning"]["steps"] == 0 and walk["phases"]["after_push"]["steps"] == 0
     tr = read_trace(trace_path(biped, "velocity-default-0.5mps-0mps-1s-r1"))
-    assert walk["dt_s"] == pytest.approx(tr.meta["full_rows_every_s"])
+    # the trace has rows every 10 ms (a 500 Hz controller); the audit reads them at the reward's 20 ms
+    assert tr.meta["full_rows_every_s"] == pytest.approx(0.01) and walk["dt_s"] == 0.02
     # x velocity while walking, recomputed from the trace's own walking rows (heading ≈ world x here)
     full = tr.full_rows() & (tr.columns["command.vx_m_s"] > 0)
     t = tr.time_s[full]
@@ -230,6 +231,8 @@ def test_report_section_and_cli(biped, tmp_path):
     out = CliRunner().invoke(app, ["trace", str(biped), "push-default-+x-79N-200ms-r1", "--reward", "--json"])
     assert out.exit_code == 0, out.output
     doc = json.loads(out.output)
-    assert doc["phases"]["after_push"]["steps"] > 0 and doc["trial"]["terms"]["arm"] is None
-    text = CliRunner().invoke(app, ["trace", str(biped), "push-default-+x-79N-200ms-r1", "--reward"])
+    # from the physics (the trial run again): every term but the torque controller's action difference
+    assert doc["source"] == "physics" and doc["replay_matches_trace"]
+    assert doc["phases"]["after_push"]["steps"] > 0 and doc["trial"]["terms"]["arm"] == 1.0
+    text = CliRunner().invoke(app, ["trace", str(biped), "push-default-+x-79N-200ms-r1", "--reward", "--from-trace"])
     assert text.exit_code == 0 and "after push" in text.output and "arm: not computed" in text.output

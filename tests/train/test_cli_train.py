@@ -94,3 +94,31 @@ def test_force_refuses_a_previous_run_holding_files_of_the_users(tmp_path):
     (tmp_path / "sim" / "campaign.yaml").unlink()
     (tmp_path / "sim").rmdir()
     check_output_folder(tmp_path, force=True)  # only the run's own files: replaced
+
+
+def test_help_fits_80_columns_with_every_option_whole():
+    result = CliRunner().invoke(app, ["train", "--help"], terminal_width=80, env={"COLUMNS": "80"})
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert max(len(line) for line in lines) <= 80
+    assert "…" not in result.output                      # no option name or help cut short
+    for option in ("--checkpoint-every", "--rollout-steps", "--hyperparameters", "--time-limit", "--resume",
+                   "--mirror", "--tensorboard"):
+        assert option in result.output
+    own = [line for line in lines if "--force" in line or "--progress" in line or "--tensorboard" in line]
+    assert own and not any("<bool>" in line for line in own)
+
+
+def test_a_log_gets_one_line_per_rollout(capsys, monkeypatch):
+    from sawbench.cli.train import training_progress
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False)
+    with training_progress(True, 4096) as progress:
+        progress(512, 4096, {})                           # a step: nothing in a log
+        progress(1024, 4096, {"rollout_end": True, "episode_reward_mean": 12.5, "episode_length_mean": 40.0,
+                              "reward_mean": 0.31})
+        progress(2048, 4096, {"rollout_end": True, "episode_reward_mean": None, "reward_mean": 0.3})
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2
+    assert err[0].startswith("train: 1024/4096 steps (25 %)") and "episode reward 12.50, length 40" in err[0]
+    assert "no episode ended in this rollout" in err[1] and "reward per step 0.300" in err[1]

@@ -1,6 +1,8 @@
 """The same seed gives the same run: the same reward log and the same exported policy."""
 from __future__ import annotations
 
+import csv
+
 import numpy as np
 import pytest
 
@@ -19,11 +21,20 @@ def _actions(path) -> np.ndarray:
     return np.array([runtime(obs * k) for k in (0.1, 0.5, 1.0)])
 
 
+def _learning(log) -> list[dict]:
+    """The reward log without its wall-time columns (which differ from run to run)."""
+    with log.open(newline="") as f:
+        return [{k: v for k, v in row.items() if k not in TIMES} for row in csv.DictReader(f)]
+
+
+TIMES = ("elapsed_s", "env_s", "policy_s", "update_s")
+
+
 def test_a_seed_repeats_the_run_and_another_seed_does_not(tmp_path):
     a = train_policy("default-biped", "sc", 512, tmp_path / "a", seed=4, **TINY)
     b = train_policy("default-biped", "sc", 512, tmp_path / "b", seed=4, **TINY)
     c = train_policy("default-biped", "sc", 512, tmp_path / "c", seed=5, **TINY)
-    assert a.reward_log.read_text() == b.reward_log.read_text()
+    assert _learning(a.reward_log) == _learning(b.reward_log)
     np.testing.assert_array_equal(_actions(a.policy), _actions(b.policy))
-    assert a.reward_log.read_text() != c.reward_log.read_text()
+    assert _learning(a.reward_log) != _learning(c.reward_log)
     assert not np.allclose(_actions(a.policy), _actions(c.policy))

@@ -73,7 +73,8 @@ def test_the_reward_log_has_one_row_per_rollout_and_terms_that_add_up(run):
     assert "term_base_height" in terms and "term_torque" in terms
     for r in rows:
         # the environment's reward is the sum of its weighted terms, so the rollout means add up too
-        assert sum(float(r[k]) for k in terms) == pytest.approx(float(r["reward_mean"]), abs=1e-6)
+        # (each cell has six significant digits)
+        assert sum(float(r[k]) for k in terms) == pytest.approx(float(r["reward_mean"]), abs=2e-5)
         if r["episode_length_mean"]:
             assert 1 <= float(r["episode_length_mean"]) <= 800   # 16 s at 50 Hz
 
@@ -151,3 +152,26 @@ def test_the_last_checkpoint_is_the_exported_policy(run):
         normalizer = pickle.load(f)   # what VecNormalize.load reads, without an environment to wrap
     observations = np.random.default_rng(0).normal(0, 0.3, size=(15, model.observation_space.shape[0]))
     assert max_action_difference(model, normalizer, run["out"] / "policy.onnx", observations) <= 1e-5
+
+
+def test_a_run_resumes_from_a_checkpoint_and_stops_at_its_time_limit(run, tmp_path):
+    import yaml
+
+    from sawbench.train import train_policy
+
+    lines = []
+    result = train_policy("default-biped", "sc", 2048, tmp_path / "resumed", seed=3, n_envs=ENVS, n_steps=ROLLOUT,
+                          batch_size=128, n_epochs=2, resume=run["out"] / "checkpoints" / "step_001024.zip",
+                          time_limit_s=1e-6, progress=lambda step, total, stats: lines.append((step, stats)))
+    with (result.out / "reward_log.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    # the first run's rows up to the checkpoint, then one rollout: the time limit stopped the next
+    assert [int(r["step"]) for r in rows] == [512, 1024, 1536] and result.steps == 1536
+    with (run["out"] / "reward_log.csv").open() as f:
+        first = list(csv.DictReader(f))
+    assert rows[:2] == [{k: r[k] for k in rows[0]} for r in first[:2]]
+    doc = yaml.safe_load((result.out / "training.yaml").read_text())
+    assert doc["stopped_by_time_limit"] is True and doc["resumed_from"].endswith("step_001024.zip")
+    assert (result.out / "sb3" / "progress.csv").is_file()               # Stable-Baselines3's own log
+    ends = [s for _, s in lines if s.get("rollout_end")]
+    assert len(ends) == 1 and ends[0]["step"] == 1536                    # a line with that rollout's numbers
