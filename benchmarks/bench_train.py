@@ -23,8 +23,12 @@ x and y velocity terms per step) and a one-sided Kendall trend test of each agai
 steps (H1: rising), the compute by stage (environment, policy during the rollouts,
 updates), and, when a trend is not significant, the budget its slope would need.
 
-Usage: python benchmarks/bench_train.py [--envs 8] [--steps 400] [--repeats 5]
+``--zero-action``: how long a zero action holds the default pose under each randomization
+of the Single Contact recipe alone (docs/train.md).
+
+Usage: python benchmarks/bench_train.py [--envs 16] [--steps 400] [--repeats 5]
        python benchmarks/bench_train.py --learn [--minutes 30] [--out DIR]
+       python benchmarks/bench_train.py --zero-action
 """
 from __future__ import annotations
 
@@ -124,7 +128,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--learn", action="store_true", help="train and test the curve for a rising trend")
     ap.add_argument("--minutes", type=float, default=30.0, help="--learn: wall-time budget of the training")
     ap.add_argument("--out", type=Path, default=None, help="--learn: the training's output folder")
+    ap.add_argument("--zero-action", action="store_true",
+                    help="episode lengths of a zero action under each randomization of the sc recipe")
     args = ap.parse_args(argv)
+    if args.zero_action:
+        sys.path.insert(0, str(REPO / "benchmarks"))
+        from zero_action import zero_action
+        return zero_action()
     if args.learn:
         sys.path.insert(0, str(REPO / "benchmarks"))
         from learn_curve import learn

@@ -44,7 +44,7 @@ def joint_mirror(robot) -> tuple[np.ndarray, np.ndarray]:
     robot.reset(0, noise=False)
     axes = []
     for j in robot.joint_ids:
-        if m.jnt_type[j] not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+        if int(m.jnt_type[j]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
             raise ValidationError(f"robot {robot.profile.name!r}: the mirror needs hinge or slide joints")
         axes.append(d.xaxis[j].copy())
     index, sign = np.zeros(len(names), dtype=int), np.zeros(len(names))
