@@ -162,6 +162,10 @@ def format_audit(audit: dict) -> list[str]:
     lines.append(f"{'total':<{width}}{'':>8}" + "".join(cell(s["total"]) for _, s in phases))
     lines.append(f"{'seconds':<{width}}{'':>8}" + "".join(f"{s['duration_s']:>12.2f}" for _, s in phases))
     lines.append(f"base height target {audit['base_height_target_m']:.3f} m ({audit['base_height_target_from']})")
+    if "replay_matches_trace" in audit:
+        same = "the same trial" if audit["replay_matches_trace"] else "NOT the stored trial"
+        lines.append(f"from the physics: the trial run again ended {audit['replay_end_gap_m'] * 1000:.3g} mm from "
+                     f"where its trace ends ({same})")
     for term, reason in audit["missing"].items():
         lines.append(f"  {term}: not computed, {reason}")
     return lines
