@@ -1,6 +1,6 @@
 """Benchmark: the training environment against bare MuJoCo, and (``--learn``) a policy that learns.
 
-Default (the speed of ``sawbench/SaW-v0``, issue: at least half the speed of bare physics):
+Default (the speed of ``sawbench/SaW-v0``: at least half the speed of bare physics):
 the default biped under the Single Contact recipe, ``--envs`` robots in one
 ``SaWVectorEnv`` (what ``sawbench train`` steps), actions drawn like an untrained policy's
 (Gaussian, standard deviation e^-1, clipped), episodes reset as they end. Side by side in
@@ -14,8 +14,8 @@ one run, in alternating blocks (``--repeats``), on the same states:
 
 Printed: microseconds per control step of each (medians over the blocks), their ratio
 (bare / env: the share of bare speed the environment reaches), environment steps per
-second, the environment's time by stage, and the 1-minute load average. Run it alone
-(``flock -x /tmp/sawbench-cpu.lock``).
+second, the environment's time by stage, and the 1-minute load average. Run it on an
+otherwise idle machine.
 
 ``--learn``: ``sawbench train`` on the default biped with the Single Contact recipe, pushes
 off, for ``--minutes`` of wall time, then the curve per rollout (mean episode length, the
@@ -26,7 +26,7 @@ updates), and, when a trend is not significant, the budget its slope would need.
 ``--zero-action``: how long a zero action holds the default pose under each randomization
 of the Single Contact recipe alone (docs/train.md).
 
-Usage: python benchmarks/bench_train.py [--envs 16] [--steps 400] [--repeats 5]
+Usage: python benchmarks/bench_train.py [--envs 32] [--steps 400] [--repeats 5]
        python benchmarks/bench_train.py --learn [--minutes 30] [--out DIR]
        python benchmarks/bench_train.py --zero-action
 """
@@ -116,13 +116,14 @@ def speed(n_envs: int, steps: int, repeats: int) -> dict:
     env, bare = float(np.median(env_s)), float(np.median(bare_s))
     robot_steps = repeats * steps * n_envs
     return {"envs": n_envs, "decimation": vec.batch.decimation, "env_us": env * 1e6, "bare_us": bare * 1e6,
+            "env_mean_us": float(np.mean(env_s)) * 1e6,
             "ratio": bare / env, "env_steps_per_s": 1.0 / env, "bare_steps_per_s": 1.0 / bare,
             "stages_us": {k: v / robot_steps * 1e6 for k, v in timing.items()}}
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--envs", type=int, default=16)
+    ap.add_argument("--envs", type=int, default=None, help="robots in the batch (default 32; --learn: 16)")
     ap.add_argument("--steps", type=int, default=400, help="vector steps per block")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--learn", action="store_true", help="train and test the curve for a rising trend")
@@ -138,16 +139,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.learn:
         sys.path.insert(0, str(REPO / "benchmarks"))
         from learn_curve import learn
-        return learn(args.minutes, args.out, args.envs)
+        return learn(args.minutes, args.out, args.envs or 16)
     print(f"load average (1, 5, 15 min) before: {_load()}")
-    r = speed(args.envs, args.steps, args.repeats)
+    r = speed(args.envs or 32, args.steps, args.repeats)
     print(f"default biped, recipe sc, {r['envs']} robots in one SaWVectorEnv, {r['decimation']} physics steps "
           "per control step")
     print(f"  bare mj_step loop : {r['bare_us']:8.1f} us per control step ({r['bare_steps_per_s']:7.0f} steps/s)")
     print(f"  SaWVectorEnv.step : {r['env_us']:8.1f} us per control step ({r['env_steps_per_s']:7.0f} steps/s)")
     print(f"  ratio bare / env  : {r['ratio']:.2f} (the environment runs at {100 * r['ratio']:.0f} % of bare physics)")
     stages = r["stages_us"]
-    rest = r["env_us"] - sum(stages.values())
+    rest = r["env_mean_us"] - sum(stages.values())   # the stages are totals over every block: their mean
     print("  env time by stage (us per control step): " +
           ", ".join(f"{k} {v:.0f}" for k, v in stages.items()) + f", the rest (actions, resets, infos) {rest:.0f}")
     print(f"load average (1, 5, 15 min) after: {_load()}")

@@ -162,13 +162,13 @@ def train_policy(robot: str, recipe: str = "sc", steps: int = 100_000, out: str 
         shape = hidden_shape(model)
         final_step = callback.trained_steps
         spec = controller_spec(template, shape, description=f"RecurrentPPO policy trained by sawbench train on "
-                               f"{robot} with recipe {recipe} ({final_step} steps, seed {config.seed})",
+                               f"{robot} with recipe {venv.venv.recipe.name} ({final_step} steps, seed {config.seed})",
                                version=f"sawbench {__version__} train step {final_step} seed {config.seed}")
         spec_path = write_controller_spec(stage / SPEC_FILE, spec, header=(
             f"Trained by: sawbench train {robot} --recipe {recipe} --steps {config.steps} --seed {config.seed} "
             f"--envs {config.n_envs}\npolicy.onnx is read relative to this file; docs/train.md describes it."))
         curve = plot_reward_curve(stage / "reward_log.csv", stage / "reward_curve.png",
-                                  f"{robot}, recipe {recipe}: RecurrentPPO, {final_step} steps, seed {config.seed}")
+                                  f"{robot}, recipe {venv.venv.recipe.name}: RecurrentPPO, {final_step} steps, seed {config.seed}")
         last = callback.rows[-1] if callback.rows else {}
         _write_run_file(stage / RUN_FILE, robot, recipe, reward, config, final_step, callback.episodes, compute, last)
         venv.close()
