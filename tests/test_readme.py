@@ -74,12 +74,11 @@ def test_main_command_runs_the_demo(tmp_path):
     for test in ("push", "rotation", "velocity", "energy"):
         assert summary[test], f"no {test} rows in the demo report"
         assert {r["controller"] for r in summary[test]} == {"base", "quick"}, test
-    # the demo compares its two controllers: one comparison row per metric at least
-    compared = {r["metric"] for r in summary["comparisons"]
-                if r["kind"] == "controllers" and {r["controller_a"], r["controller_b"]} == {"base", "quick"}}
-    assert {"velocity_m_s", "energy_j_per_m"} <= compared, compared
-    assert any(m.startswith("push_success") for m in compared) and any(m.startswith("rotation") for m in compared)
-    if "verdict" in summary:
-        assert len(summary["verdict"]) >= 1
-        assert any("base" in str(r["a"]) + str(r["b"]) and "quick" in str(r["a"]) + str(r["b"])
-                   for r in summary["verdict"])
+    # the demo compares its two controllers on every test, and each wins something that holds after
+    # Holm's adjustment: the trade-off the README promises
+    verdict = [r for r in summary["verdict"] if r["kind"] == "controllers"]
+    assert {r["metric"] for r in verdict} >= {"push_impulse_tolerance", "push_success", "rotation_abs_error_deg",
+                                               "velocity_abs_error_m_s", "cost_of_transport"}
+    winners = {r["better"] for r in verdict if r["claim"] == "finding"}
+    assert winners == {"base (sim)", "quick (sim)"}, [r["statement"] for r in verdict if r["claim"] == "finding"]
+    assert all(r["p_value_holm"] < 0.05 for r in verdict if r["claim"] == "finding")

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from sawbench.errors import SawbenchError
-from sawbench.reward.audit import MISSING_INPUTS, NO_TORQUE_LIMITS, PHASES, audit_rows, audit_trace
+from sawbench.reward.audit import MISSING_INPUTS, PHASES, audit_rows, audit_trace
 from sawbench.reward.spec import RewardSpec, paper_reward_spec
 
 #: Columns of :func:`audit_campaign`'s frame.
@@ -33,8 +33,32 @@ def audit_trial(campaign_dir: str | Path, trial_id: str, spec: Optional[RewardSp
     campaign = load_campaign(campaign_dir)
     trial = campaign.trial(trial_id)
     tr = load_trial_trace(campaign_dir, trial_id)
-    return audit_trace(tr.columns, tr.meta, spec=spec, where=str(tr.path),
+    return audit_trace(tr.columns, tr.meta, spec=spec, where=str(tr.path), targets=robot_targets(tr.meta),
                        recovery_window_s=_recovery_window(campaign, trial))
+
+
+_TARGETS: dict = {}
+
+
+def robot_targets(meta: dict):
+    """The base height of the standing pose and the drives' torque limits of the trace's robot
+    (so the torque term is audited), or None when the robot cannot be built here."""
+    from sawbench.errors import SawbenchError as _Error
+    from sawbench.reward import RewardTargets
+    from sawbench.sim.robot import SimRobot
+
+    name = meta.get("robot")
+    if name not in _TARGETS:
+        try:
+            robot = SimRobot.from_profile(name)
+        except (_Error, TypeError):
+            _TARGETS[name] = None
+            return None
+        lim = robot.torque_limits
+        robot.reset(0, noise=False)
+        _TARGETS[name] = RewardTargets(base_height_m=float(robot.data.xpos[robot.base_id, 2]), feet_pos_m=np.zeros((2, 3)),
+                                       torque_max_nm=np.maximum(np.abs(lim.low_nm), np.abs(lim.high_nm)))
+    return _TARGETS[name]
 
 
 def _recovery_window(campaign, trial) -> Optional[float]:
@@ -61,7 +85,7 @@ def audit_campaign(campaign_dir: str | Path, spec: Optional[RewardSpec] = None) 
         if not path.is_file():
             continue
         tr = read_trace(path)
-        audit = audit_trace(tr.columns, tr.meta, spec=spec, where=str(path),
+        audit = audit_trace(tr.columns, tr.meta, spec=spec, where=str(path), targets=robot_targets(tr.meta),
                             recovery_window_s=_recovery_window(campaign, trial))
         audit["controller"] = audit["controller"] or trial.controller
         rows += [{"campaign_id": campaign.campaign_id, **r} for r in audit_rows(audit)]
@@ -116,7 +140,7 @@ def reward_audit_section(records: pd.DataFrame, campaign_dirs: dict[str, Path],
                      ("—" if not np.isfinite(v) else f"{v:.3f}") for v in values]
             rows.append([term.replace("_", " ")] + cells)
         tables.append({"controller": ctrl, "header": ["term"] + [c.replace("_", " ") for c in cols], "rows": rows})
-    missing = {**MISSING_INPUTS, "torque": NO_TORQUE_LIMITS}
+    missing = dict(MISSING_INPUTS)   # the torque term is audited against the robot's drive limits
     return {"tables": tables, "trials": int(len(audit[["campaign_id", "trial_id"]].drop_duplicates())),
             "weights": {k: t.weight for k, t in spec.used_terms().items()},
             "missing": {k: v for k, v in missing.items() if k in spec.used_terms()}, "problems": problems}
@@ -138,6 +162,10 @@ def format_audit(audit: dict) -> list[str]:
     lines.append(f"{'total':<{width}}{'':>8}" + "".join(cell(s["total"]) for _, s in phases))
     lines.append(f"{'seconds':<{width}}{'':>8}" + "".join(f"{s['duration_s']:>12.2f}" for _, s in phases))
     lines.append(f"base height target {audit['base_height_target_m']:.3f} m ({audit['base_height_target_from']})")
+    if "replay_matches_trace" in audit:
+        same = "the same trial" if audit["replay_matches_trace"] else "NOT the stored trial"
+        lines.append(f"from the physics: the trial run again ended {audit['replay_end_gap_m'] * 1000:.3g} mm from "
+                     f"where its trace ends ({same})")
     for term, reason in audit["missing"].items():
         lines.append(f"  {term}: not computed, {reason}")
     return lines
