@@ -127,6 +127,8 @@ def effect_text(row: dict, compact: bool = False) -> str:
         if math.isnan(est) and ci.startswith(("≥", "≤")):
             head = ("" if compact else "ratio ") + ci + "×"
             return f"{head} ({level}, one-sided)" if compact else f"{head} (one-sided {level} bound)"
+        if math.isnan(est) and ci != "–":  # a bracketed side: the ratio is a range, with no point in it
+            return f"{ci}× ({level})" if compact else f"ratio between {ci.replace('–', '× and ')}× ({level} CI)"
         head = ("" if compact else "ratio ") + (fmt(est) + "×" if not math.isnan(est) else "–")
     else:
         unit = row.get("unit")
@@ -275,7 +277,10 @@ def headline(rows) -> dict:
         return a if len(sources) > 1 and a == b else ""
 
     findings = sorted((r for r in ordered if r.get("claim") == "finding"), key=_evidence_key)
-    suggestive = sorted((r for r in ordered if r.get("claim") == "suggestive"), key=_evidence_key)
+    # only rows of the family: a descriptive row repeats a quantity the family holds (energy per metre
+    # beside the cost of transport) and is in the table, not in the headline
+    suggestive = sorted((r for r in ordered if r.get("claim") == "suggestive" and r.get("in_family", True)),
+                        key=_evidence_key)
     same = [r for r in ordered if r.get("claim") == "no_difference"]
     untold = [r for r in ordered if r.get("claim") in ("cannot_tell", "identical")]
     no_difference = untold_text = ""

@@ -76,7 +76,16 @@ def mw_pvalue(x: np.ndarray, y: np.ndarray) -> tuple[float, float, bool]:
         lower = counts[: idx + 1].sum() / total
         upper = counts[idx:].sum() / total
         return float(min(1.0, 2.0 * min(lower, upper))), u, True
-    _, ties = np.unique(pooled, return_counts=True)
+    return _normal_pvalue(x, np.sort(y), u)
+
+
+def _normal_pvalue(x: np.ndarray, y_sorted: np.ndarray, u: float | None = None) -> tuple[float, float, bool]:
+    """The normal approximation (tie-corrected variance, continuity correction): (p, U of x, False)."""
+    m, n = x.size, y_sorted.size
+    if u is None:  # U counted by binary search: the pairs with x above y, ties a half
+        below = np.searchsorted(y_sorted, x, "left")
+        u = float(below.sum() + 0.5 * (np.searchsorted(y_sorted, x, "right") - below).sum())
+    _, ties = np.unique(np.concatenate([x, y_sorted]), return_counts=True)
     N = m + n
     var = m * n / 12.0 * ((N + 1) - np.sum(ties**3 - ties) / (N * (N - 1)))
     if var <= 0:
@@ -85,15 +94,15 @@ def mw_pvalue(x: np.ndarray, y: np.ndarray) -> tuple[float, float, bool]:
     return float(min(1.0, 2.0 * _st.norm.sf(z))), u, False
 
 
-def _candidates(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, list[float]]:
+def _candidates(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The distinct differences, and the shifts to evaluate: below all, each difference, between
     consecutive ones, above all (in increasing order)."""
     d = np.unique((x[:, None] - y[None, :]).ravel())
     gap = max(1.0, float(np.ptp(d))) if d.size else 1.0
-    pts = [float(d[0] - gap)]
-    for i, v in enumerate(d):
-        pts.append(float(v))
-        pts.append(float((v + d[i + 1]) / 2.0) if i + 1 < d.size else float(v + gap))
+    after = np.append((d[:-1] + d[1:]) / 2.0, d[-1] + gap)   # between each difference and the next
+    pts = np.empty(2 * d.size + 1)
+    pts[0] = d[0] - gap
+    pts[1::2], pts[2::2] = d, after
     return d, pts
 
 
@@ -113,10 +122,16 @@ def mw_interval(x: np.ndarray, y: np.ndarray, level: float) -> tuple[float, floa
     return float(lo), float(hi)
 
 
-def _accept(x: np.ndarray, y: np.ndarray, pts: list[float], alpha: float) -> np.ndarray:
+def _accept(x: np.ndarray, y: np.ndarray, pts: np.ndarray, alpha: float) -> np.ndarray:
     """Whether the test of x - d against y accepts each shift d of ``pts``."""
-    def ok(i: int) -> bool:
-        return mw_pvalue(x - pts[i], y)[0] >= alpha
+    if x.size + y.size > EXACT_MAX_N:  # the normal approximation, with y sorted once
+        y_sorted = np.sort(y)
+
+        def ok(i: int) -> bool:
+            return _normal_pvalue(x - pts[i], y_sorted)[0] >= alpha
+    else:
+        def ok(i: int) -> bool:
+            return mw_pvalue(x - pts[i], y)[0] >= alpha
 
     if len(pts) <= SCAN_MAX:
         return np.array([ok(i) for i in range(len(pts))])

@@ -135,8 +135,9 @@ class _Data:
     def levels(self, side_b: bool) -> pd.DataFrame:
         """One side's trials and successes per impulse (pooled over durations)."""
         mine = self.s == (1.0 if side_b else 0.0)
-        df = pd.DataFrame({"impulse_ns": self.J[mine], "trials": self.n[mine], "successes": self.k[mine]})
-        return df.groupby("impulse_ns", as_index=False, sort=True).sum()
+        J, inverse = np.unique(self.J[mine], return_inverse=True)
+        return pd.DataFrame({"impulse_ns": J, "trials": np.bincount(inverse, self.n[mine], J.size),
+                             "successes": np.bincount(inverse, self.k[mine], J.size)})
 
 
 def _drop(k: int, idx: int) -> np.ndarray:
@@ -341,6 +342,7 @@ class _Profile:
         self.data, self.X, self.fit, self.ratio = data, X, fit, ratio
         self._cache: dict[float, tuple[float, float]] = {}
         self._start = fit.theta[[0, 1] + list(range(3, X.shape[1]))]
+        self._last = self._start
 
     def _T(self, r: float) -> np.ndarray:
         k = self.X.shape[1]
@@ -355,9 +357,12 @@ class _Profile:
         """2 (l*_full - l*_constrained) with log J50_a / J50_b held at ``log_r``."""
         r = math.exp(log_r)
         try:
-            f = fit_firth(self.X, self.data.k, self.data.n, self._T(r), self._start)
+            # started from the last constrained fit: the bound search moves in small steps
+            f = fit_firth(self.X, self.data.k, self.data.n, self._T(r), self._last)
         except np.linalg.LinAlgError:
             return math.inf
+        if f.converged:
+            self._last = f.theta
         return max(0.0, 2.0 * (self.fit.loglik - f.loglik))
 
     def interval(self, level: float) -> tuple[float, float]:
@@ -369,16 +374,20 @@ class _Profile:
         return self._cache[key]
 
     def _bound(self, centre: float, q: float, way: int) -> float:
+        """The end of the interval on one side: where the statistic reaches ``q`` (bracketed from the
+        Wald guess outwards, then Brent's method)."""
+        self._last = self._start
         f = lambda x: self.statistic(x) - q  # noqa: E731
-        step, inner = 0.05, centre
-        limit = math.log(RATIO_LIMIT)
+        se = self.log_ratio_se()
+        step = 1.1 * math.sqrt(q) * se if math.isfinite(se) and se > 0 else 0.05
+        inner, limit = centre, math.log(RATIO_LIMIT)
         while True:
             outer = centre + way * step
             if abs(outer) > limit:
                 return way * math.inf
             if f(outer) > 0:
-                return optimize.brentq(f, min(inner, outer), max(inner, outer), xtol=1e-10)
-            inner, step = outer, step * 2.0
+                return optimize.brentq(f, min(inner, outer), max(inner, outer), xtol=1e-9)
+            inner, step = outer, step * 1.6
 
     def log_ratio_se(self) -> float:
         """Standard error of log(J50_a / J50_b) from the penalised fit's covariance (delta method)."""
