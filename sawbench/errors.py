@@ -56,3 +56,19 @@ class NotAvailable(SawbenchError):
 
     def __init__(self, what: str, extra: str):
         super().__init__(f"{what} needs the optional extra: pip install 'sawbench[{extra}]'")
+
+
+class SawbenchWarning(UserWarning):
+    """Something the user should know that did not stop the command (the command line prints
+    it as ``warning: ...`` on stderr): a store's foreign log moved aside, a damaged derived
+    table read around."""
+
+
+def brief(value: object, limit: int = 60) -> str:
+    """``repr(value)`` for a message, cut to about ``limit`` characters with the full length
+    named, so that an over-long input (a 5 000-digit number, a pasted file) is never echoed whole."""
+    text = value if isinstance(value, str) else repr(value)
+    if len(text) <= limit:
+        return repr(text) if isinstance(value, str) else text
+    shown = repr(text[:limit]) if isinstance(value, str) else text[:limit]
+    return f"{shown}… ({len(text):,} characters)"

@@ -14,7 +14,7 @@ ROOT = Path(sawbench.__file__).parent
 MAX_LINES = 400
 #: Modules (relative to the package) over the limit when it came in, still to be split.
 OVER_LIMIT = {"logs/rosbag.py", "report/build.py", "report/figures.py", "report/pushmodel.py",
-              "report/verdict.py", "serve/app.py", "store.py"}
+              "report/verdict.py", "serve/app.py"}
 
 
 def _lines(path: Path) -> int:
@@ -34,7 +34,7 @@ def test_line_count_is_the_editor_line_count(tmp_path):
 
 def test_the_walk_sees_every_subpackage():
     sizes = _sizes()
-    assert "sim/runner.py" in sizes and "cli/main.py" in sizes and "store.py" in sizes
+    assert "sim/runner.py" in sizes and "cli/main.py" in sizes and "store/core.py" in sizes
     assert len(sizes) > 100
 
 

@@ -184,7 +184,7 @@ def _refuse_if_recorded(folder: Path) -> None:
     """--force replaces a planned campaign, never one holding accepted records."""
     if not (folder / STORE_FILE).exists():
         return
-    with Store.open(folder) as store:
+    with Store.open(folder, read_only=True) as store:
         n = store.count()
     if n:
         raise CampaignError(f"{folder} holds {n} recorded trial version(s); --force never deletes records. "

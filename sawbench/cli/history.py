@@ -44,7 +44,7 @@ def register(app: typer.Typer) -> None:
         """
         campaign = load_campaign(campaign_dir)
         campaign.trial(trial_id)
-        with Store.open(campaign_dir) as store:
+        with Store.open(campaign_dir, read_only=True, campaign_id=campaign.campaign_id) as store:
             versions = store.history(trial_id)
         if not versions:  # under --json on stderr: stdout holds records only
             typer.echo(f"{trial_id}: no record yet (pending)", err=as_json)

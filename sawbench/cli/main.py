@@ -9,13 +9,14 @@ from __future__ import annotations
 import importlib
 import signal
 import sys
+import warnings
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 
 from .. import __version__
-from ..errors import SawbenchError
+from ..errors import SawbenchError, SawbenchWarning
 
 app = typer.Typer(
     name="sawbench", no_args_is_help=True, add_completion=False, rich_markup_mode="markdown",
@@ -57,6 +58,16 @@ def _register_all() -> None:
 _register_all()
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None, _default=warnings.showwarning):
+    """A :class:`SawbenchWarning` as one ``warning: ...`` line on stderr (its text as text, never
+    markup); any other warning as Python shows it."""
+    if issubclass(category, SawbenchWarning):
+        err_console.print(f"[bold yellow]warning:[/] {escape(str(message))}", markup=True, highlight=False,
+                          soft_wrap=True)
+    else:
+        _default(message, category, filename, lineno, file, line)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Run the command line.
 
@@ -66,6 +77,8 @@ def main(argv: list[str] | None = None) -> None:
     """
     if signal.getsignal(signal.SIGINT) not in (signal.SIG_IGN, signal.default_int_handler):
         signal.signal(signal.SIGINT, signal.default_int_handler)  # see sawbench.cli: loading is over
+    warnings.showwarning = _show_warning
+    warnings.simplefilter("always", SawbenchWarning)
     try:
         app(args=argv, prog_name="sawbench", standalone_mode=True)
     except SystemExit as exc:

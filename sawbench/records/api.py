@@ -160,7 +160,7 @@ def write_entries(campaign: Campaign, entries: list[Entry], *, source: str = "ha
     and stores nothing (a retried or replayed submission records once).
     """
     if store is None:
-        with Store.open(campaign.path) as opened:
+        with Store.open(campaign.path, campaign_id=campaign.campaign_id) as opened:
             return write_entries(campaign, entries, source=source, operator=operator, robot=robot,
                                  allow_suspicious=allow_suspicious, apply_stop_rule=apply_stop_rule,
                                  running=running, store=opened, submission_id=submission_id)

@@ -24,7 +24,7 @@ def load_records(campaign_dir: str | Path, robot_mass_kg: float | None = None, *
     """
     campaign = campaign if campaign is not None else load_campaign(campaign_dir)
     sched = campaign.schedule_frame()
-    with Store.open(campaign_dir) as store:
+    with Store.open(campaign_dir, read_only=True, campaign_id=campaign.campaign_id) as store:
         rows = store.current_rows()
     names = [NESTED_NAMES.get(f, f) for f in FRAME_FIELDS]
     recs = pd.DataFrame(rows, columns=names).drop(columns=["test"])

@@ -56,7 +56,7 @@ def import_results(campaign: Campaign, csv_path: str | Path, *, operator: str | 
     except csv.Error as exc:
         raise ValidationError(f"{path}: line {start}: not a readable CSV file: {exc}") from None
     problems, entries, seen, unchanged = [], [], {}, []
-    with Store.open(campaign.path) as store:
+    with Store.open(campaign.path, campaign_id=campaign.campaign_id) as store:
         current = store.current()
         for line, row in rows:
             if None in row:

@@ -47,8 +47,8 @@ def export_records(campaign_dir: str | Path, fmt: str, out: str | Path | None = 
     suffix = "_history" if all_versions else ""
     out = check_output(Path(out) if out else campaign_dir / f"records{suffix}.{fmt}", overwrite=overwrite)
     if all_versions:
-        with Store.open(campaign_dir) as store:
-            rows = [json.loads(p) for (p,) in store._conn.execute("SELECT payload FROM records ORDER BY seq")]
+        with Store.open(campaign_dir, read_only=True) as store:
+            rows = store.all_versions()
         df = pd.DataFrame(rows)
         if "sim" in df:
             df["sim"] = df["sim"].map(lambda v: json.dumps(v) if v is not None else None)

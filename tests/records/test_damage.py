@@ -129,7 +129,7 @@ def test_a_full_disk_during_import_stores_nothing_and_says_so(tmpfs, small_push,
     (tmpfs / "filler").write_bytes(b"\0" * (free - 48 * 1024))  # leave 48 KiB: far less than the import needs
     r = _sawbench("record", camp.path, "--import", csv)
     assert r.returncode == 2, r.stderr
-    assert "Is the disk full? Nothing was stored" in r.stderr and "Traceback" not in r.stderr
+    assert "the disk is full" in r.stderr and "nothing was stored" in r.stderr and "Traceback" not in r.stderr
     (tmpfs / "filler").unlink()
     with Store.open(camp.path) as store:
         assert store.count() == 1 and store.latest(first).fell is False
