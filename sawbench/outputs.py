@@ -7,7 +7,9 @@ user's own files in it are never deleted.
 """
 from __future__ import annotations
 
+import hashlib
 import os
+import re
 import shutil
 import tempfile
 import uuid
@@ -18,8 +20,11 @@ from .errors import CampaignError, ValidationError
 #: The files of a campaign folder that hold its definition and its data.
 CAMPAIGN_FILES = ("campaign.yaml", "schedule.csv", "results.csv", "store.sqlite", "store.sqlite-wal",
                   "store.sqlite-shm")
-#: The list of the files ``plan`` wrote, kept in the campaign folder.
+#: The list of the files ``plan`` wrote (with their sha256), kept in the campaign folder.
 MANIFEST = ".sawbench-plan"
+#: The secrets of ``sawbench serve`` (its access token), kept in the campaign folder.
+SERVE_SECRETS = ".sawbench-serve.json"
+_HASHED_LINE = re.compile(r"([0-9a-f]{64})  (.+)")
 
 
 def campaign_of(path: Path) -> Path | None:
@@ -39,8 +44,8 @@ def check_output(path: str | Path, *, overwrite: bool = False, flag: str = "--ov
     folder = campaign_of(p)
     if folder is not None:
         rel = p.resolve().relative_to(folder)
-        if (str(rel) in CAMPAIGN_FILES or rel.parts[0] in ("logs", "sheets") or rel.name == MANIFEST
-                or (rel.parts[0] == "traces" and rel.suffix == ".parquet")):
+        if (str(rel) in CAMPAIGN_FILES or rel.parts[0] in ("logs", "sheets") or rel.name in (MANIFEST, SERVE_SECRETS)
+                or rel.name.startswith("store.sqlite") or (rel.parts[0] == "traces" and rel.suffix == ".parquet")):
             raise ValidationError(f"{p}: this is the campaign's own {rel.as_posix()} ({folder}); sawbench never "
                                   "writes over it: choose another file")
     if p.is_dir():
@@ -79,17 +84,52 @@ def swap_into_place(stage: Path, final: Path) -> None:
         os.replace(stage, final)
 
 
-def write_manifest(folder: Path, written: list[Path], name: str = MANIFEST) -> None:
+def write_manifest(folder: Path, written: list[Path], name: str = MANIFEST, hashes: bool = False,
+                   unhashed: tuple[str, ...] = ()) -> None:
     """List the files a command wrote into ``folder`` (paths relative to it), one per line, in
-    the manifest ``name`` (``plan``'s by default)."""
+    the manifest ``name`` (``plan``'s by default). With ``hashes`` each line is
+    ``<sha256>  <path>`` (as ``sha256sum`` writes and checks them), except for the paths in
+    ``unhashed`` (files that change by design, such as the store), listed bare."""
     names = sorted({p.relative_to(folder).as_posix() for p in written})
-    (folder / name).write_text("\n".join(names) + "\n", encoding="utf-8")
+    lines = [f"{_sha256(folder / n)}  {n}" if hashes and n not in unhashed else n for n in names]
+    (folder / name).write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 22), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def manifest_entries(folder: Path, name: str = MANIFEST) -> dict[str, str | None] | None:
+    """Path -> sha256 (None where the manifest states none) of the manifest ``name`` in ``folder``,
+    or None without one."""
+    manifest = folder / name
+    if not manifest.is_file():
+        return None
+    out: dict[str, str | None] = {}
+    for line in manifest.read_text(encoding="utf-8").splitlines():
+        m = _HASHED_LINE.fullmatch(line)
+        if m:
+            out[m.group(2)] = m.group(1)
+        elif line.strip():
+            out[line.strip()] = None
+    return out
 
 
 def read_manifest(folder: Path, name: str = MANIFEST) -> set[str] | None:
     """The files the manifest ``name`` in ``folder`` lists, or None without one."""
-    manifest = folder / name
-    return set(manifest.read_text(encoding="utf-8").split()) if manifest.is_file() else None
+    entries = manifest_entries(folder, name)
+    return None if entries is None else set(entries)
+
+
+def changed_files(folder: Path, name: str = MANIFEST) -> list[str]:
+    """Files the manifest ``name`` lists with a sha256 whose bytes are no longer those (sorted)."""
+    entries = manifest_entries(folder, name) or {}
+    return sorted(n for n, digest in entries.items()
+                  if digest is not None and (folder / n).is_file() and _sha256(folder / n) != digest)
 
 
 def files_not_in(folder: Path, own: set[str]) -> list[str]:

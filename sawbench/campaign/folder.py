@@ -11,9 +11,11 @@ Layout (all written by :func:`plan_campaign`)::
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import shutil
 import uuid
+import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
 from datetime import datetime, timezone
@@ -23,15 +25,17 @@ from typing import Any
 import yaml
 
 from .. import __version__
-from ..errors import CampaignError, ValidationError
+from ..errors import CampaignError, SawbenchWarning, ValidationError
 from ..protocols import Protocol, load_protocol, protocol_from_data, protocol_hash
 from ..protocols.models import PROTOCOL_SCHEMA_VERSION
-from ..outputs import refuse_foreign, staging_folder, swap_into_place, write_manifest
+from ..outputs import staging_folder, swap_into_place, write_manifest
 from ..yamlio import load_yaml
 from ..store import STORE_FILE, Store
 from ..trials.fields import RESULT_COLUMNS
 from ..trials.trial import SCHEDULE_COLUMNS, Trial
 from . import ids
+from .integrity import problems_of
+from .replacing import refuse_replacing
 from .schedule import MAX_TRIALS, build_schedule, read_schedule, schedule_frame, trials_of
 
 CAMPAIGN_SCHEMA_VERSION = 1
@@ -52,6 +56,8 @@ class Campaign:
     created_at: str
     sawbench_version: str
     columns: dict = field(default_factory=dict, repr=False)  # the schedule, typed, column by column
+    #: What in the folder no longer matches campaign.yaml (see :mod:`sawbench.campaign.integrity`).
+    problems: list[str] = field(default_factory=list)
 
     @cached_property
     def schedule(self) -> list[Trial]:
@@ -86,7 +92,8 @@ class Campaign:
         return len(self.columns.get("trial_id", ()))
 
 
-def _schedule_csv(trials: list[Trial]) -> str:
+def schedule_text(trials: list[Trial]) -> str:
+    """schedule.csv's text for ``trials`` (as ``plan`` writes it)."""
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=SCHEDULE_COLUMNS, lineterminator="\n")
     w.writeheader()
@@ -146,10 +153,10 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
             raise CampaignError(f"{out} already exists and is not empty; use --force to replace it")
         if not (out / "campaign.yaml").exists():
             raise CampaignError(f"{out} is not a campaign folder; refusing to replace it even with --force")
-        _refuse_if_recorded(out)
-        refuse_foreign(out)
+        refuse_replacing(out)
 
     rows = build_schedule(loaded, controllers, seed, max_trials, simulation)
+    schedule = schedule_text(rows)
     meta = {
         "schema_version": CAMPAIGN_SCHEMA_VERSION,
         "campaign_id": uuid.uuid4().hex[:12],
@@ -159,6 +166,7 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
         "robot": robot,
         "operator": operator,
         "controllers": list(controllers),
+        "schedule_sha256": hashlib.sha256(schedule.encode("utf-8")).hexdigest(),
         "protocols": [{"name": p.name, "hash": protocol_hash(p), "resolved": p.model_dump(mode="json")}
                       for p in loaded],
     }
@@ -166,13 +174,15 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
     tmp = staging_folder(out)
     try:
         (tmp / "campaign.yaml").write_text(yaml.safe_dump(meta, sort_keys=False, allow_unicode=True), encoding="utf-8")
-        (tmp / "schedule.csv").write_text(_schedule_csv(rows), encoding="utf-8")
+        with open(tmp / "schedule.csv", "w", encoding="utf-8", newline="") as fh:
+            fh.write(schedule)  # as hashed: no newline translation
         (tmp / "results.csv").write_text(_results_csv(rows), encoding="utf-8")
-        Store.create(tmp).close()
+        Store.create(tmp, campaign_id=meta["campaign_id"]).close()
         campaign = load_campaign(tmp)
         from .sheets import write_sheets
         write_sheets(campaign, tmp / "sheets", folder_name=out.name)  # the final name, not the staging one
-        write_manifest(tmp, [p for p in tmp.rglob("*") if p.is_file() and not p.name.startswith("store.sqlite-")])
+        write_manifest(tmp, [p for p in tmp.rglob("*") if p.is_file() and not p.name.startswith("store.sqlite-")],
+                       hashes=True, unhashed=(STORE_FILE,))
         swap_into_place(tmp, out)  # at every moment one complete campaign exists
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -180,19 +190,14 @@ def plan_campaign(protocol_paths: list[str | Path], controllers: list[str], out_
     return load_campaign(out)
 
 
-def _refuse_if_recorded(folder: Path) -> None:
-    """--force replaces a planned campaign, never one holding accepted records."""
-    if not (folder / STORE_FILE).exists():
-        return
-    with Store.open(folder, read_only=True) as store:
-        n = store.count()
-    if n:
-        raise CampaignError(f"{folder} holds {n} recorded trial version(s); --force never deletes records. "
-                            "Plan into a new folder (or archive this one and remove it yourself)")
+def load_campaign(path: str | Path, *, check: bool = True) -> Campaign:
+    """Read a campaign folder written by :func:`plan_campaign`.
 
-
-def load_campaign(path: str | Path) -> Campaign:
-    """Read a campaign folder written by :func:`plan_campaign`."""
+    The folder is checked against campaign.yaml (:mod:`sawbench.campaign.integrity`): a
+    ``schedule.csv`` or a protocol changed after planning is a :class:`CampaignError`
+    listing what differs, unless ``check`` is False (the report): then each problem is a
+    :class:`~sawbench.errors.SawbenchWarning`. They are kept in :attr:`Campaign.problems`.
+    """
     path = Path(path)
     meta_file = path / "campaign.yaml"
     if not meta_file.exists():
@@ -226,7 +231,14 @@ def load_campaign(path: str | Path) -> Campaign:
     except (ValueError, UnicodeDecodeError) as exc:
         raise CampaignError(f"{path / 'schedule.csv'}: unreadable: {exc}" if not str(exc).startswith(str(path))
                             else str(exc)) from None
-    return Campaign(path=path, campaign_id=meta["campaign_id"], protocols=protocols, protocol_hashes=hashes,
-                    controllers=list(meta["controllers"]), seed=int(meta.get("seed", 0)), robot=meta.get("robot"),
-                    operator=meta.get("operator"), created_at=meta["created_at"],
-                    sawbench_version=meta.get("sawbench_version", ""), columns=columns)
+    campaign = Campaign(path=path, campaign_id=str(meta["campaign_id"]), protocols=protocols, protocol_hashes=hashes,
+                        controllers=list(meta["controllers"]), seed=int(meta.get("seed", 0)), robot=meta.get("robot"),
+                        operator=meta.get("operator"), created_at=meta["created_at"],
+                        sawbench_version=meta.get("sawbench_version", ""), columns=columns)
+    campaign.problems = problems_of(campaign, meta)
+    if check and campaign.problems:
+        raise CampaignError(f"{path}: the campaign folder was changed after it was planned; nothing was done\n"
+                            + "\n".join(f"  - {p}" for p in campaign.problems))
+    for problem in campaign.problems:
+        warnings.warn(problem, SawbenchWarning, stacklevel=2)
+    return campaign

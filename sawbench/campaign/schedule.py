@@ -130,6 +130,10 @@ def conditions_for(protocols: list[Protocol], seed: int, simulation: bool = Fals
 
 #: Default limit on the trials of one campaign (``--max-trials`` raises it).
 MAX_TRIALS = 100_000
+#: The most trials a campaign can have whatever ``--max-trials`` says: planning holds the
+#: schedule and writes its sheets in memory (about 9 KiB per trial, ``benchmarks/bench_plan.py``),
+#: so this bounds what planning needs to about 9 GiB.
+MAX_PLANNABLE = 1_000_000
 
 
 def trials_per_controller(protocols: list[Protocol], simulation: bool = False) -> dict[str, int]:
@@ -155,6 +159,11 @@ def check_trial_count(protocols: list[Protocol], n_controllers: int, max_trials:
     """The campaign's number of trials; refuses (before expansion) more than ``max_trials``."""
     per = trials_per_controller(protocols, simulation)
     total = sum(per.values()) * n_controllers
+    if total > MAX_PLANNABLE and max_trials > MAX_PLANNABLE:
+        parts = ", ".join(f"{name} {n:,}" for name, n in per.items())
+        raise ValidationError(f"the campaign would have {total:,} trials ({parts} per controller, x "
+                              f"{n_controllers} controller(s)), more than sawbench can plan ({MAX_PLANNABLE:,}, "
+                              f"whatever --max-trials says); shrink the protocols or split them into campaigns")
     if total > max_trials:
         parts = ", ".join(f"{name} {n:,}" for name, n in per.items())
         raise ValidationError(f"the campaign would have {total:,} trials ({parts} per controller, x "

@@ -72,7 +72,10 @@ def register(app: typer.Typer) -> None:
             raise typer.Exit(0 if check_targets(list(targets), robot, controller, typer.echo) else 2)
         campaign_dir = campaign_for(list(targets), out, robot, controller, seed if seed is not None else 0)
         if video is not None:
+            from ..outputs import check_output
             from ..sim.video import render_trial_video
+            if video_out is not None:  # any other file may be replaced, never one of the campaign's own
+                check_output(video_out, overwrite=True)
             info = render_trial_video(campaign_dir, video, video_out, robot=robot, controller=controller, seed=seed)
             typer.echo(f"wrote {info['path']} ({info['frames']} frames, {info['backend']}); trial {info['status']}"
                        + (f": {info['notes']}" if info["notes"] else ""))

@@ -188,7 +188,7 @@ def load_campaign_records(campaign_dirs: list[Path], robot_mass_kg: float | None
             d = Path(d)
             if not d.is_dir():
                 raise CampaignError(f"campaign folder {str(d)!r} does not exist")
-            meta = load_campaign(d)
+            meta = load_campaign(d, check=False)  # a changed folder is reported with warnings
             df = load_records(d, robot_mass_kg=robot_mass_kg, campaign=meta)
             metas[str(meta.campaign_id)] = meta
             frames.append(df)

@@ -139,7 +139,7 @@
 - id: plan-force-over-records
   cmd: plan {inputs}/good_push.yaml -c a --out {campaign} --force
   exit: 2
-  message: never deletes records
+  message: holds 2 recorded trial version(s)
 - id: plan-force-over-foreign-files
   setup_cmd: plan {inputs}/good_push.yaml -c a --out {work}/c2
   write: {"{work}/c2/my_lab_notes.txt": "do not lose this\n"}

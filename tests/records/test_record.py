@@ -220,7 +220,7 @@ def test_a_refused_energy_record_leaves_no_log_copy(tmp_path):
 
 def test_force_never_replaces_a_campaign_with_records(small_campaign, small_push):
     record_trial(small_campaign, "push-a-+x-79N-200ms-r1", {"fell": "no"})
-    with pytest.raises(CampaignError, match="never deletes records"):
+    with pytest.raises(CampaignError, match="(?s)never deletes data.*1 recorded trial version"):
         plan_campaign([small_push], ["a"], small_campaign.path, force=True)
     assert load_records(small_campaign.path).status.eq("done").sum() == 1
 
