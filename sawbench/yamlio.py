@@ -104,6 +104,23 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+#: Longest number a YAML file may hold (Python refuses to read integers of over 4 300 digits).
+MAX_NUMBER_CHARS = 100
+
+
+def _bounded_number(construct):
+    def build(loader, node):
+        if len(node.value) > MAX_NUMBER_CHARS:
+            raise _LimitExceeded(f"a number of {len(node.value):,} characters (more than {MAX_NUMBER_CHARS}, the "
+                                 f"limit): {node.value[:20]}…", node.start_mark)
+        return construct(loader, node)
+    return build
+
+
+_UniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _bounded_number(yaml.SafeLoader.construct_yaml_int))
+_UniqueKeyLoader.add_constructor("tag:yaml.org,2002:float", _bounded_number(yaml.SafeLoader.construct_yaml_float))
+
+
 class _LimitExceeded(Exception):
     def __init__(self, what: str, mark=None):
         super().__init__(what)

@@ -25,7 +25,7 @@ from typing import Any
 import yaml
 
 from .. import __version__
-from ..errors import CampaignError, SawbenchWarning, ValidationError
+from ..errors import CampaignError, SawbenchWarning, ValidationError, brief
 from ..protocols import Protocol, load_protocol, protocol_from_data, protocol_hash
 from ..protocols.models import PROTOCOL_SCHEMA_VERSION
 from ..outputs import staging_folder, swap_into_place, write_manifest
@@ -74,9 +74,9 @@ class Campaign:
         if found is not None:
             return found
         import difflib
-        close = difflib.get_close_matches(trial_id, list(self._by_id), n=5)
+        close = difflib.get_close_matches(trial_id, list(self._by_id), n=5) if len(trial_id) <= 200 else []
         hint = f"; did you mean {', '.join(close)}?" if close else f"; see {self.path / 'schedule.csv'}"
-        raise CampaignError(f"unknown trial {trial_id!r} in campaign {self.path}{hint}")
+        raise CampaignError(f"unknown trial {brief(trial_id)} in campaign {self.path}{hint}")
 
     def protocol_of(self, trial: Trial) -> Protocol:
         """The protocol a trial was planned from."""

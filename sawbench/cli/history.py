@@ -7,6 +7,7 @@ import typer
 from rich import box
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from ..campaign import load_campaign
 from ..records import Store
@@ -15,7 +16,7 @@ from ..records.history import HISTORY_COLUMNS, history_rows
 
 def history_table(trial_id: str, rows: list[dict[str, str]]) -> Table:
     """The versions as a table; long cells wrap (nothing is cut off), empty columns are left out."""
-    t = Table(title=trial_id, title_justify="left", box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False,
+    t = Table(title=Text(trial_id), title_justify="left", box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False,
               padding=(0, 1))
     columns = [c for c in HISTORY_COLUMNS if any(r[c] for r in rows)]
     # an outcome line (``steps_taken=2``) stays whole unless it is very long
@@ -25,7 +26,7 @@ def history_table(trial_id: str, rows: list[dict[str, str]]) -> Table:
                      overflow="fold", no_wrap=c in ("version", "recorded", "status"),
                      min_width=outcome_width if c == "outcome" else None)
     for r in rows:
-        t.add_row(*[r[c] for c in columns])
+        t.add_row(*[Text(r[c]) for c in columns])  # stored text as text: never markup, never a hidden link
     return t
 
 

@@ -34,7 +34,7 @@ def status_blocks(progress: pd.DataFrame, width: int) -> list[Group]:
             t.add_column(HEADERS.get(c, str(c).replace("_", " ")), justify="left" if c == "controller" else "right",
                          no_wrap=True)
         for _, row in rows.iterrows():
-            t.add_row(*[str(row[c]) for c in columns])
+            t.add_row(*[Text(str(row[c])) for c in columns])  # names as text, never markup
         if _table_width(t) <= width:
             blocks.append(Group(title, t))
             continue

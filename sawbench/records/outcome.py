@@ -12,7 +12,7 @@ import math
 import re
 from typing import Any, Mapping
 
-from ..errors import SawbenchError
+from ..errors import SawbenchError, brief
 from ..trials.fields import STATUSES, TEXT_FIELDS, entered_names, fields_of
 from ..trials.trial import Trial
 
@@ -29,21 +29,46 @@ def parse_bool(text: Any, field: str) -> bool:
         return True
     if t in _FALSE:
         return False
-    raise ValueError(f"{field}: expected yes/no (or true/false), got {text!r}")
+    raise ValueError(f"{field}: expected yes/no (or true/false), got {brief(text)}")
 
 
-#: A number as people type it: digits with one decimal point or decimal comma, an exponent.
-_NUMBER = re.compile(r"[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?")
-#: "1,200" or "12,500": a thousands separator or a decimal comma? Refused as ambiguous.
-_THOUSANDS = re.compile(r"[+-]?[1-9]\d{0,2},\d{3}")
+#: A number as people type it: ASCII digits with at most one decimal point or decimal comma,
+#: an optional exponent.
+_NUMBER = re.compile(r"[+-]?([0-9]+([.,][0-9]*)?|[.,][0-9]+)([eE][+-]?[0-9]+)?")
+#: Digits grouped in threes ("1.200", "1,200", "1 200", "12.500.000"): a grouping separator, or
+#: (with one group) a decimal separator? Group 2 is the separator.
+_GROUPED = re.compile(r"[+-]?[1-9][0-9]{0,2}(([.,]|\s)[0-9]{3})(\2[0-9]{3})*")
+#: Grouped digits with a decimal part ("1.200,5", "1,200.5", "1 200,5").
+_GROUPED_DECIMAL = re.compile(r"[+-]?[1-9][0-9]{0,2}(([.,]|\s)[0-9]{3})(\2[0-9]{3})*(?!\2)[.,][0-9]+")
+#: Longest text read as a number; a longer one is refused without being echoed whole.
+MAX_NUMBER_CHARS = 40
 
 
-def parse_number(text: Any, field: str, integer: bool = False) -> float | int:
+def _readings(t: str) -> list[tuple[str, float]]:
+    """The ways to read grouped digits: [(text to type, value)], the decimal reading first
+    (only when there is a single group after one point or comma)."""
+    sign = "-" if t.startswith("-") else ""
+    body = t.lstrip("+-")
+    parts = re.split(r"[.,]|\s", body)
+    out = []
+    if len(parts) == 2 and not re.search(r"\s", body):
+        decimals = parts[1].rstrip("0")
+        out.append((f"{sign}{parts[0]}" + (f".{decimals}" if decimals else ""), float(f"{sign}{parts[0]}.{parts[1]}")))
+    out.append((f"{sign}{''.join(parts)}", float(f"{sign}{''.join(parts)}")))
+    return out
+
+
+def parse_number(text: Any, field: str, integer: bool = False, minimum: float | None = None,
+                 maximum: float | None = None) -> float | int:
     """A finite number from text (or a number); ``integer`` also refuses fractions.
 
-    A decimal comma is accepted ("0,25"), but "1,200" is refused as ambiguous (1.2 or 1200?),
-    and so are digit separators ("1_0") and anything else Python's float() would read but a
-    person did not mean ("inf", "nan").
+    One rule for every entry path: ASCII digits only (Arabic-Indic or full-width digits are
+    refused), a decimal point or a decimal comma ("0,25"), an optional exponent. Digits
+    grouped in threes ("1.200", "1,200", "1 200") could be a grouping separator or a decimal
+    one: refused as ambiguous, naming both readings to type, unless only one of them is a
+    valid value of the field (a whole number for ``integer``, within ``minimum``..``maximum``).
+    Digit separators ("1_0"), "inf", "nan", an exponent that overflows or underflows, and
+    text longer than :data:`MAX_NUMBER_CHARS` are refused too.
     """
     if isinstance(text, bool):
         raise ValueError(f"{field}: expected a number, got {text!r}")
@@ -51,21 +76,49 @@ def parse_number(text: Any, field: str, integer: bool = False) -> float | int:
         v = float(text)
     else:
         t = str(text).strip()
-        if _THOUSANDS.fullmatch(t):
-            raise ValueError(f"{field}: {t!r} is ambiguous (a thousands separator or a decimal comma?); write "
-                             f"{t.replace(',', '.')} or {t.replace(',', '')}")
+        if len(t) > MAX_NUMBER_CHARS:
+            raise ValueError(f"{field}: {brief(t, 20)} is too long for a number (more than {MAX_NUMBER_CHARS} "
+                             "characters)")
+        if any(ch.isdigit() and ch not in "0123456789" for ch in t):
+            raise ValueError(f"{field}: {t!r} holds digits other than 0-9 (Arabic-Indic, full-width, ...); "
+                             "type the number with the digits 0-9")
         if t.lower().lstrip("+-") in ("inf", "infinity", "nan"):
             raise ValueError(f"{field}: expected a finite number, got {text!r}")
+        if _GROUPED.fullmatch(t):
+            return _grouped(t, field, integer, minimum, maximum)
+        if _GROUPED_DECIMAL.fullmatch(t):
+            *groups, decimals = re.split(r"[.,]|\s", t)
+            raise ValueError(f"{field}: {t!r} has a grouping separator; type {''.join(groups)}.{decimals}")
         if not _NUMBER.fullmatch(t):
-            raise ValueError(f"{field}: expected a number, got {text!r}")
+            raise ValueError(f"{field}: expected a number, got {brief(text)}")
         v = float(t.replace(",", "."))
+        mantissa = re.split("[eE]", t)[0]
+        if v == 0 and re.search("[1-9]", mantissa):
+            raise ValueError(f"{field}: {t!r} is too small to be stored (it would read as 0)")
     if not math.isfinite(v):
-        raise ValueError(f"{field}: expected a finite number, got {text!r}")
+        raise ValueError(f"{field}: expected a finite number, got {brief(text, 20)}")
     if integer:
         if v != int(v):
             raise ValueError(f"{field}: expected a whole number, got {text!r}")
         return int(v)
     return v
+
+
+def _grouped(t: str, field: str, integer: bool, minimum: float | None, maximum: float | None) -> float | int:
+    """Grouped digits (see :func:`parse_number`): the one valid reading, or an error naming them."""
+    readings = _readings(t)
+
+    def valid(v: float) -> bool:
+        return ((not integer or v == int(v)) and (minimum is None or v >= minimum)
+                and (maximum is None or v <= maximum))
+
+    fits = [(typed, v) for typed, v in readings if valid(v)]
+    if len(fits) == 1 and len(readings) > 1:
+        return int(fits[0][1]) if integer else fits[0][1]
+    if len(readings) == 1:
+        raise ValueError(f"{field}: {t!r} has a grouping separator; type {readings[0][0]}")
+    options = " or ".join(typed for typed, _ in readings)
+    raise ValueError(f"{field}: {t!r} is ambiguous (a decimal separator or a thousands separator?); type {options}")
 
 
 def _parse_window(raw: Any, field: str) -> tuple[float, float]:
@@ -103,19 +156,20 @@ def parse_outcome(test: str, values: Mapping[str, Any], *, derived: bool = False
             elif key == "status":
                 s = str(raw).strip().lower()
                 if s not in STATUSES:
-                    raise ValueError(f"status: expected one of {', '.join(STATUSES)}, got {raw!r}")
+                    raise ValueError(f"status: expected one of {', '.join(STATUSES)}, got {brief(raw)}")
                 out[key] = s
             elif key not in known:
-                raise ValueError(f"{key}: not an outcome of a {test} trial; expected one of "
+                name = key if len(str(key)) <= 60 else brief(key)
+                raise ValueError(f"{name}: not an outcome of a {test} trial; expected one of "
                                  f"{', '.join(entered_names(test))}")
             else:
                 kind = known[key].kind
                 if kind == "yesno":
                     out[key] = parse_bool(raw, key)
-                elif kind == "integer":
-                    out[key] = parse_number(raw, key, integer=True)
-                elif kind == "number":
-                    out[key] = parse_number(raw, key)
+                elif kind in ("integer", "number"):
+                    f = known[key]
+                    out[key] = parse_number(raw, key, integer=kind == "integer", minimum=f.minimum,
+                                            maximum=f.maximum)
                 elif kind == "window":
                     out[key] = _parse_window(raw, key)
                 else:

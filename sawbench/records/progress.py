@@ -1,6 +1,7 @@
 """Campaign progress (``sawbench status``) and exports (``sawbench export``)."""
 from __future__ import annotations
 
+import csv
 import json
 from pathlib import Path
 
@@ -9,7 +10,8 @@ import pandas as pd
 from ..errors import ValidationError
 from ..outputs import check_output
 from ..store import Store
-from ..trials.fields import PROGRESS_STATUSES
+from ..trials.fields import PROGRESS_STATUSES, fields_of
+from ..trials.trial import TESTS
 from .frame import load_records
 
 EXPORT_FORMATS = ("csv", "parquet", "jsonl")
@@ -54,14 +56,41 @@ def export_records(campaign_dir: str | Path, fmt: str, out: str | Path | None = 
             df["sim"] = df["sim"].map(lambda v: json.dumps(v) if v is not None else None)
     else:
         df = load_records(campaign_dir)
+    df = whole_numbers(df)
     tmp = out.with_name(out.name + ".part")
-    if fmt == "csv":
-        csv_safe(df).to_csv(tmp, index=False)
-    elif fmt == "parquet":
-        df.astype({c: "string" for c in df.columns if df[c].dtype == object}).to_parquet(tmp, index=False)
-    else:
-        df.to_json(tmp, orient="records", lines=True, date_format="iso")
-    tmp.replace(out)
+    try:
+        if fmt == "csv":
+            # every text cell quoted: a note keeps any character (CR, LF, NUL, quotes, commas), and a
+            # line break inside it never starts a row
+            csv_safe(df).to_csv(tmp, index=False, quoting=csv.QUOTE_NONNUMERIC, lineterminator="\r\n")
+        elif fmt == "parquet":
+            df.astype({c: "string" for c in df.columns if df[c].dtype == object}).to_parquet(tmp, index=False)
+        else:
+            df.to_json(tmp, orient="records", lines=True, date_format="iso")
+        tmp.replace(out)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return out
+
+
+#: Columns that hold whole numbers (exported as ``2``, never ``2.0``, even beside empty cells).
+INTEGER_COLUMNS = ("order", "repeat", "version", "search_step", "schema_version",
+                   *dict.fromkeys(f.name for t in TESTS for f in fields_of(t) if f.kind == "integer"))
+#: Columns of names sawbench makes and checks (never a formula, so never given an apostrophe).
+IDENTIFIER_COLUMNS = ("campaign_id", "trial_id", "test", "protocol", "controller", "condition_id", "direction",
+                      "stop_rule", "source", "status", "protocol_hash", "log_sha256", "log_file", "recorded_at")
+
+
+def whole_numbers(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with the :data:`INTEGER_COLUMNS` as nullable integers (where every value is whole)."""
+    out = df.copy()
+    for col in INTEGER_COLUMNS:
+        if col in out and out[col].dtype != object:
+            values = pd.to_numeric(out[col], errors="coerce")
+            known = values.dropna()
+            if len(known) == values.notna().sum() and (known == known.round()).all():
+                out[col] = values.astype("Int64")
     return out
 
 
@@ -71,9 +100,12 @@ FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
 
 def csv_safe(df: pd.DataFrame) -> pd.DataFrame:
     """A copy whose text cells cannot run as spreadsheet formulas: those starting with
-    ``= + - @``, a tab or a carriage return get a leading apostrophe (numbers are left alone)."""
+    ``= + - @``, a tab or a carriage return get a leading apostrophe (numbers, and the
+    names sawbench makes such as the direction ``+x``, are left alone)."""
     out = df.copy()
     for col in out.columns:
+        if col in IDENTIFIER_COLUMNS:
+            continue
         if pd.api.types.is_object_dtype(out[col]) or pd.api.types.is_string_dtype(out[col]):
             out[col] = out[col].map(lambda v: "'" + v if isinstance(v, str) and v.startswith(FORMULA_START) else v)
     return out

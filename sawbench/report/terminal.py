@@ -68,9 +68,9 @@ def verdict_table(rows) -> Table:
     for row in sorted_rows(rows):
         better = row.get("better")
         statement = _statement(row)
-        table.add_row(metric_label(row.get("metric")), str(row.get("group") or ""),
-                      f"{row.get('a')}\nvs {row.get('b')}", effect_text(row, compact=True).replace(" (", "\n(", 1),
-                      p_text(row.get("p_value_holm")), statement, style="bold" if better else None,
+        cells = (metric_label(row.get("metric")), str(row.get("group") or ""), f"{row.get('a')}\nvs {row.get('b')}",
+                 effect_text(row, compact=True).replace(" (", "\n(", 1), p_text(row.get("p_value_holm")), statement)
+        table.add_row(*map(Text, cells), style="bold" if better else None,  # text as text, never markup
                       end_section=True)
     return table
 
@@ -85,7 +85,7 @@ def print_verdict(rows, console: Console | None = None) -> None:
     elif rows:
         console.print(verdict_blocks(rows))
     else:
-        console.print(NO_VERDICT)
+        console.print(Text(NO_VERDICT))
 
 
 def print_verdict_from_summary(summary_path: Path, console: Console | None = None) -> None:
