@@ -115,11 +115,19 @@ def _csv_delimiter(path: Path) -> str:
     return "\t" if path.name.lower().endswith(".tsv") else ","
 
 
+#: Longest header line of a CSV log read (a line of column names; a file without line breaks is not a log).
+MAX_HEADER_CHARS = 1 << 20
+
+
 def _csv_header(path: Path) -> list[str]:
     opener = gzip.open if path.name.lower().endswith(".gz") else open
     try:
         with opener(path, "rt", encoding="utf-8", newline="") as fh:
-            row = next(csv.reader(fh, delimiter=_csv_delimiter(path)), None)
+            line = fh.readline(MAX_HEADER_CHARS + 1)
+        if len(line) > MAX_HEADER_CHARS:
+            raise ValidationError(f"{path}: the first line is longer than {MAX_HEADER_CHARS:,} characters; expected "
+                                  "a header line with column names")
+        row = next(csv.reader([line], delimiter=_csv_delimiter(path)), None)
     except FileNotFoundError:
         raise ValidationError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError, csv.Error, EOFError) as exc:

@@ -11,80 +11,23 @@ Parts are concatenated in the order of k. A command holds from its policy step u
 next one, so every LLAPI sample gets the command of the latest policy step at or before
 it; the robot walks where any command component exceeds a small threshold.
 
-Pickles can run code when loaded. These logs hold only dicts, lists and numbers, so they
-are loaded with an unpickler that refuses every other type.
+Pickles can run code when loaded, and can describe far more than their bytes: each part is
+loaded by :mod:`sawbench.logs.pickle_part`, in a process of its own with its CPU time and
+memory bounded, with an unpickler that refuses every type but dicts, lists and numbers; a
+part is refused beyond :data:`~sawbench.logs.limits.MAX_WHOLE_LOG_BYTES`.
 """
 from __future__ import annotations
 
-import pickle
 import re
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ValidationError
+from .limits import check_whole_log
 from .motorlog import STAND, WALK, MotorLog
 
 PART_PATTERN = re.compile(r"logdata_part(\d+)\.pkl$")
-COMMAND_KEYS = ("x-velocity", "y-velocity", "turn-rate")
-MOTOR_KEYS = {"torque": "motor/torque", "velocity": "motor/velocity", "power": "motor/power"}
-
-# Types a log may contain: containers and numbers, and numpy scalars/arrays (the logger
-# stores numpy float64 values taken from observation arrays).
-_ALLOWED = {
-    ("builtins", "dict"), ("builtins", "list"), ("builtins", "float"), ("builtins", "int"),
-    ("numpy", "dtype"), ("numpy", "ndarray"),
-    ("numpy.core.multiarray", "scalar"), ("numpy._core.multiarray", "scalar"),
-    ("numpy.core.multiarray", "_reconstruct"), ("numpy._core.multiarray", "_reconstruct"),
-    ("numpy", "float64"), ("numpy", "float32"), ("numpy", "int64"),
-}
-
-
-class _LogUnpickler(pickle.Unpickler):
-    def find_class(self, module: str, name: str):
-        if (module, name) not in _ALLOWED:
-            raise pickle.UnpicklingError(f"refusing to load {module}.{name}: a roadrunner log holds only "
-                                         "dicts, lists and numbers")
-        return super().find_class(module, name)
-
-
-def _load_part(path: Path) -> dict:
-    try:
-        with open(path, "rb") as fh:
-            data = _LogUnpickler(fh).load()
-    except FileNotFoundError:
-        raise ValidationError(f"{path}: no such file") from None
-    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, IndexError, TypeError,
-            ValueError, KeyError, OSError, MemoryError) as exc:
-        raise ValidationError(f"{path}: not a readable roadrunner log pickle: {exc}") from None
-    if not isinstance(data, dict):
-        raise ValidationError(f"{path}: expected a dict at the top of the pickle, got {type(data).__name__}")
-    return data
-
-
-def _get(tree: dict, key: str):
-    """``tree[key]``, also accepting the nested form ``tree['motor']['torque']`` for ``motor/torque``."""
-    if key in tree:
-        return tree[key]
-    node = tree
-    for part in key.split("/"):
-        if not isinstance(node, dict) or part not in node:
-            return None
-        node = node[part]
-    return node
-
-
-def _vector(path: Path, where: str, values) -> np.ndarray:
-    if not isinstance(values, (list, tuple, np.ndarray)):
-        raise ValidationError(f"{path}: {where}: expected a list of numbers, got {type(values).__name__}")
-    try:
-        arr = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
-        bad = next((v for v in values if not isinstance(v, (int, float, np.number)) or isinstance(v, bool)), None)
-        raise ValidationError(f"{path}: {where}: non-numeric value {bad!r}") from None
-    if arr.ndim != 1:
-        raise ValidationError(f"{path}: {where}: expected a flat list of numbers, got shape {arr.shape}")
-    return arr
 
 
 def part_files(path: Path) -> list[Path]:
@@ -109,48 +52,13 @@ def part_files(path: Path) -> list[Path]:
 
 
 def _read_part(path: Path, motors: list[str] | None) -> dict:
-    data = _load_part(path)
-    llapi = data.get("llapi")
-    if not isinstance(llapi, dict):
-        raise ValidationError(f"{path}: no 'llapi' channel (found keys: {', '.join(map(str, data))}); "
-                              "this needs a roadrunner log written with LLAPI state logging")
-    if "time" not in llapi:
-        raise ValidationError(f"{path}: missing channel llapi/time (found: {', '.join(map(str, llapi))})")
-    t = _vector(path, "llapi/time", llapi["time"])
-    out: dict = {"time": t}
-    for kind, key in MOTOR_KEYS.items():
-        table = _get(llapi, key)
-        if table is None:
-            if kind == "power":
-                continue
-            raise ValidationError(f"{path}: missing channel llapi/{key} (found: {', '.join(map(str, llapi))})")
-        if not isinstance(table, dict) or not table:
-            raise ValidationError(f"{path}: llapi/{key}: expected a dict of per-motor lists")
-        names = list(table)
-        if motors is None:
-            motors = names
-        if names != motors:
-            missing = [m for m in motors if m not in names]
-            extra = [m for m in names if m not in motors]
-            raise ValidationError(f"{path}: llapi/{key}: motor names differ from the other channels or parts "
-                                  f"(missing: {', '.join(missing) or 'none'}; unexpected: {', '.join(extra) or 'none'})")
-        cols = []
-        for m in motors:
-            v = _vector(path, f"llapi/{key}/{m}", table[m])
-            if v.size != t.size:
-                raise ValidationError(f"{path}: llapi/{key}/{m} has {v.size} samples but llapi/time has {t.size}")
-            cols.append(v)
-        out[kind] = np.column_stack(cols) if cols else np.empty((t.size, 0))
-    out["motors"] = motors
-    inputs = data.get("input")
-    if isinstance(inputs, dict) and all(k in inputs for k in COMMAND_KEYS) and "time" in data:
-        pt = _vector(path, "time", data["time"])
-        cmd = np.column_stack([_vector(path, f"input/{k}", inputs[k]) for k in COMMAND_KEYS]) \
-            if pt.size else np.empty((0, 3))
-        if cmd.shape[0] != pt.size:
-            raise ValidationError(f"{path}: the input commands have {cmd.shape[0]} samples but time has {pt.size}")
-        out["policy_time"], out["policy_command"] = pt, cmd
-    return out
+    """One part's channels as arrays, read by :mod:`sawbench.logs.pickle_part` in a process of its own."""
+    from .pickle_part import PartError, read_part_bounded
+    check_whole_log(path)
+    try:
+        return read_part_bounded(path, motors)
+    except PartError as exc:
+        raise ValidationError(str(exc)) from None
 
 
 def read_roadrunner_log(path_or_dir: str | Path, walk_threshold: float = 1e-3) -> MotorLog:

@@ -16,6 +16,7 @@ from ..inputs import check_regular
 from ..errors import ValidationError
 from .energy import DEFAULT_MAX_GAP_FACTOR, EnergyResult, energy_of_log, files_sha256, read_log
 from .formats import LogFormat, load_log_format
+from .limits import check_bag_start, check_whole_log
 from .motorlog import MotorLog
 from .pose import PoseTrack, read_mocap_csv
 from .rosbag import is_bag, read_bag, resolve_bag
@@ -96,6 +97,10 @@ def read_log_data(path: str | Path, fmt: LogFormat | str | Path | None = None, *
     path = Path(path)
     if not path.is_dir():
         check_regular(path)  # a FIFO or device would block or never end
+    if is_bag(path):
+        check_bag_start(resolve_bag(path))
+    elif path.is_file():
+        check_whole_log(path)
     if is_bag(path):
         bag = read_bag(path, fmt, need_joints=need_motors and motors, joints=motors)
         spec = (fmt or LogFormat()).ros
