@@ -6,10 +6,18 @@ import shutil
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 from paths import PROTOCOLS, REPO, SHARED  # noqa: F401
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+# hypothesis: the same examples on every run (derandomized) and no wall-clock limits, since the
+# suite runs on loaded machines; SAWBENCH_HYPOTHESIS_PROFILE=explore draws new examples each run.
+settings.register_profile("ci", deadline=None, derandomize=True, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("explore", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("SAWBENCH_HYPOTHESIS_PROFILE", "ci"))
 
 SMALL_PUSH = """\
 test: push

@@ -94,9 +94,7 @@ def register(app: typer.Typer) -> None:
         if import_ is not None:
             result = import_results(campaign, import_, operator=operator, allow_suspicious=allow_suspicious,
                                     reason=reason)
-            typer.echo(f"imported {len(result.imported)} trial(s) from {import_}; "
-                       f"{len(result.not_run_by_stop_rule)} marked not run by the stop rule; "
-                       f"{len(result.unchanged)} unchanged")
+            typer.echo(result.summary(import_, campaign_dir))
             return
         if trial is None:
             if set_ or log:
