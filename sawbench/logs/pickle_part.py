@@ -29,7 +29,7 @@ import numpy as np
 COMMAND_KEYS = ("x-velocity", "y-velocity", "turn-rate")
 MOTOR_KEYS = {"torque": "motor/torque", "velocity": "motor/velocity", "power": "motor/power"}
 #: CPU seconds the child may use: a base plus this many per MiB of the part.
-CPU_BASE_S, CPU_PER_MIB_S = 5.0, 0.2
+CPU_BASE_S, CPU_PER_MIB_S = 2.0, 0.2
 #: Memory the child may add to what it needs to start: a base plus this many bytes per byte of the part
 #: (a pickled float becomes a Python float and a list slot, about 4 times its size, and then an array).
 MEMORY_BASE, MEMORY_PER_BYTE = 512 * 1024 * 1024, 8

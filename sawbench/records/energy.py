@@ -17,6 +17,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from ..campaign import Campaign
 from ..errors import ValidationError
 from ..protocols import EnergyProtocol
@@ -63,7 +65,12 @@ def log_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tupl
     methods = [f"window {window[0]:.3f}-{window[1]:.3f} s "
                + (f"from {data.command_from}" if origin == "command" else "as given")]
     if energy is not None and data.motor_groups:
-        result = data.energy(window, energy.work_definition, energy.required_channels)
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below, by name
+                result = data.energy(window, energy.work_definition, energy.required_channels)
+        except ValidationError as exc:
+            text = str(exc)
+            raise ValidationError(text if text.startswith(str(log)) else f"{log}: {text}") from None
         fields.update(positive_work_j=float(result.work_j), work_definition=result.definition)
         methods.append(f"positive_work_j: {result.definition} work of {len(result.motors)} motor(s) from "
                        f"{data.motors_from}")

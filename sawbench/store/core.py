@@ -234,6 +234,9 @@ class Store(CurrentTable):
         if own is not None:
             self._conn.execute("INSERT OR IGNORE INTO meta VALUES ('campaign_id', ?)", (own,))
         self._conn.execute("INSERT OR IGNORE INTO meta VALUES ('store_id', ?)", (uuid.uuid4().hex,))
+        # every write touches the page that names the store, so any log of it carries its store id
+        self._conn.execute("INSERT OR REPLACE INTO meta VALUES ('writes', CAST(COALESCE((SELECT value FROM meta "
+                           "WHERE key='writes'), 0) AS INTEGER) + 1)")
 
     def _insert(self, rec: Record, expected_version: dict[str, int] | None) -> None:
         cur = self._latest_version(rec.trial_id)

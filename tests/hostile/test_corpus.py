@@ -1,7 +1,8 @@
 """Every case of the hostile-input corpus (``cases.yaml``) gives its expected outcome.
 
-The cases run once per session, two at a time (``corpus.run_all``); each test then checks
-one case, so a failure names the case, its verdict and the end of its output.
+The cases run once per module (``corpus.run_all``: most in this process, those marked
+``own_process`` as processes two at a time meanwhile); each test then checks one case, so a
+failure names the case, its verdict and the end of its output.
 """
 from __future__ import annotations
 
@@ -22,7 +23,9 @@ def test_case(case, outcomes):
     o = outcomes[case["id"]]
     tail = "\n".join(o.output.strip().splitlines()[-8:])
     assert o.ok, f"{o.case}: {o.verdict} (exit {o.exit_code}, {o.seconds:.1f} s, {o.max_rss_mib:.0f} MiB)\n{tail}"
-    assert o.max_rss_mib < MAX_RSS_MIB
+    assert o.own_process == bool(case.get("own_process"))
+    if o.own_process:
+        assert o.max_rss_mib < MAX_RSS_MIB
 
 
 def test_counts_add_up_and_every_case_ran(outcomes):
@@ -42,7 +45,8 @@ def test_the_runner_sees_a_traceback_and_a_wrong_message(tmp_path):
 
 
 def test_the_runner_sees_a_changed_campaign(tmp_path):
-    """A command that stores a record where the case expects none is caught by the fingerprint."""
+    """A command that stores a record where the case expects none is caught by the fingerprint,
+    run in this process or in its own."""
     from hostile.corpus import base_campaign, run_case
 
     base = base_campaign(tmp_path / "base")
@@ -50,6 +54,23 @@ def test_the_runner_sees_a_changed_campaign(tmp_path):
             "exit": 0, "message": ""}
     assert run_case(case, base, tmp_path).verdict == "changed the campaign"
     assert run_case(dict(case, changes=True), base, tmp_path).verdict == "works"
+    assert run_case(dict(case, changes=True, records=2), base, tmp_path).verdict.startswith("3 records")
+    own = run_case(dict(case, own_process=True), base, tmp_path)
+    assert own.verdict == "changed the campaign" and own.own_process and own.max_rss_mib > 10
+
+
+def test_a_traceback_in_this_process_is_seen(tmp_path, monkeypatch):
+    """An exception escaping the command (a bug) is a traceback, as it would be in its own process."""
+    import sawbench.cli.status as status
+    from hostile.corpus import base_campaign, run_case
+
+    def boom(*_):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(status, "progress_table", boom)
+    base = base_campaign(tmp_path / "base")
+    o = run_case({"id": "bug", "cmd": "status {campaign}", "exit": 0, "message": ""}, base, tmp_path)
+    assert o.verdict == "traceback" and "RuntimeError: a bug" in o.output
 
 
 def test_the_docs_state_the_corpus_counts():
