@@ -23,7 +23,7 @@ MAGIC = {".bag": (b"#ROSBAG V2.0\n", "ROS 1 bag"), ".mcap": (b"\x89MCAP", "MCAP 
 
 
 def _human(n: int) -> str:
-    return f"{n / MIB:,.0f} MiB"
+    return f"{n / MIB:,.0f} MiB" if n >= MIB else f"{n:,} bytes"
 
 
 def check_whole_log(path: Path, limit: int = MAX_WHOLE_LOG_BYTES) -> None:

@@ -116,11 +116,12 @@ class SnapshotReader:
 def foreign_log_warning(db: Path, log: LogCheck, moved: Path | None) -> None:
     """Tell the user about a log beside the store that did not belong to it."""
     if moved is not None:
-        text = (f"{wal_path(db)} did not belong to this store: {log.problem}. It was moved aside to {moved.name}, "
-                "never applied; the store's records are as they were")
+        text = (f"{wal_path(db)} did not belong to this store (or applying it would have damaged it): "
+                f"{log.problem}. It was moved aside to {moved.name}, never applied; the store's records are as "
+                "they were")
     else:
-        text = (f"{wal_path(db)} does not belong to this store: {log.problem}. It was ignored, never applied "
-                "(the next command that records moves it aside)")
+        text = (f"{wal_path(db)} does not belong to this store (or applying it would damage it): {log.problem}. "
+                "It was ignored, never applied (the next command that records moves it aside)")
     warnings.warn(text, SawbenchWarning, stacklevel=4)
 
 

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import re
 import sqlite3
 
 import pytest
@@ -152,3 +153,121 @@ def test_results_template_lists_every_trial(small_campaign):
     rows = _rows(small_campaign.path / "results.csv")
     assert [r["trial_id"] for r in rows] == [r.trial_id for r in small_campaign.schedule]
     assert all(r["fell"] == "" for r in rows)
+
+
+# -- plan --force never deletes data -------------------------------------------------------------
+
+def _fill_results(folder, **values):
+    rows = _rows(folder / "results.csv")
+    rows[1].update(values)
+    with open(folder / "results.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return rows[1]["trial_id"]
+
+
+@pytest.mark.parametrize("values", [{"fell": "yes"}, {"notes": "rope slack"}, {"steps_taken": "2"}])
+def test_force_refuses_a_results_csv_with_anything_typed_in(small_campaign, small_push, values):
+    tid = _fill_results(small_campaign.path, **values)
+    before = (small_campaign.path / "results.csv").read_bytes()
+    with pytest.raises(CampaignError, match=rf"results.csv has 1 filled row\(s\).*line 3 \({re.escape(tid)}\)"):
+        plan_campaign([small_push], ["a"], small_campaign.path, force=True)
+    assert (small_campaign.path / "results.csv").read_bytes() == before
+
+
+def test_force_refuses_any_file_changed_since_planning_and_names_each(small_campaign, small_push):
+    sheet = next((small_campaign.path / "sheets").glob("*.html"))
+    sheet.write_text(sheet.read_text() + "<!-- signed -->")
+    with open(small_campaign.path / "results.csv", "a", newline="") as fh:  # re-saved: one more blank line
+        fh.write("\n")
+    with pytest.raises(CampaignError) as err:
+        plan_campaign([small_push], ["a"], small_campaign.path, force=True)
+    assert f"sheets/{sheet.name}" in str(err.value) and "results.csv" in str(err.value)
+
+
+def test_force_refuses_a_pending_log_and_moved_aside_logs(small_campaign, small_push):
+    (small_campaign.path / "store.sqlite-wal.foreign-20260101T000000Z").write_bytes(b"kept")
+    with pytest.raises(CampaignError, match=r"store.sqlite-wal.foreign-20260101T000000Z"):
+        plan_campaign([small_push], ["a"], small_campaign.path, force=True)
+    (small_campaign.path / "store.sqlite-wal.foreign-20260101T000000Z").unlink()
+    (small_campaign.path / "store.sqlite-wal").write_bytes(b"pending")
+    with pytest.raises(CampaignError, match="store.sqlite-wal holds changes not yet written into the store"):
+        plan_campaign([small_push], ["a"], small_campaign.path, force=True)
+
+
+def test_force_replaces_a_campaign_of_plans_own_files_with_hashes_in_its_manifest(small_campaign, small_push):
+    again = plan_campaign([small_push], ["b"], small_campaign.path, force=True)
+    assert again.controllers == ["b"] and again.campaign_id != small_campaign.campaign_id
+    lines = (small_campaign.path / ".sawbench-plan").read_text().splitlines()
+    hashed = dict(reversed(line.split("  ", 1)) for line in lines if "  " in line)
+    import hashlib
+    assert hashed["schedule.csv"] == hashlib.sha256((small_campaign.path / "schedule.csv").read_bytes()).hexdigest()
+    assert "store.sqlite" in lines  # listed bare: it changes by design
+
+
+def test_planning_refuses_more_than_it_can_hold_whatever_max_trials_says(tmp_path):
+    huge = tmp_path / "huge.yaml"
+    huge.write_text("test: push\nname: push\ndirections: ['+x']\nforces: [" + ", ".join(
+        f"{{force_n: {80 + i}}}" for i in range(100)) + "]\ndurations_ms: [200]\ntrials_per_condition: 100\n")
+    with pytest.raises(ValidationError, match="10,000,000 trials .*more than sawbench can plan \\(1,000,000"):
+        plan_campaign([huge], ["a"] + [f"c{i}" for i in range(999)], tmp_path / "c", max_trials=10 ** 9)
+    assert not (tmp_path / "c").exists()
+
+
+# -- the campaign folder checked on load --------------------------------------------------------
+
+def _edit(path, old, new):
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda p: _edit(p / "schedule.csv", ",+x,79,,200,", ",+x,80,,200,"), "line 2: force_n is '80', planned '79'"),
+    (lambda p: _edit(p / "schedule.csv", ",first_failure,", ",none,"), "stop_rule is 'none', planned 'first_failure'"),
+    (lambda p: _edit(p / "schedule.csv", "1,push-a-+x-79N-200ms-r1,push,push,a,1,", "1,push-a-+x-79N-200ms-r1,push,push,b,1,"),
+     "controller is 'b', planned 'a'"),
+    (lambda p: p.joinpath("schedule.csv").write_text("".join(
+        line for i, line in enumerate(p.joinpath("schedule.csv").read_text().splitlines(True)) if i != 2)),
+     "the planned line 3 (push-a-+x-79N-200ms-r2) is missing"),
+])
+def test_an_edited_schedule_is_refused_naming_the_line(small_campaign, edit, message):
+    edit(small_campaign.path)
+    with pytest.raises(CampaignError, match="changed after it was planned") as err:
+        load_campaign(small_campaign.path)
+    assert message in str(err.value)
+    with pytest.warns(Warning, match="schedule.csv was changed after planning"):
+        loose = load_campaign(small_campaign.path, check=False)
+    assert loose.problems and message in loose.problems[0]
+
+
+def test_a_protocol_edited_in_campaign_yaml_is_refused(small_campaign):
+    from sawbench.campaign.integrity import campaign_folder_problems
+
+    assert campaign_folder_problems(small_campaign.path) == []
+    _edit(small_campaign.path / "campaign.yaml", "trials_per_condition: 3", "trials_per_condition: 2")
+    with pytest.raises(CampaignError, match="protocol 'push' was changed after planning"):
+        load_campaign(small_campaign.path)
+    problems = campaign_folder_problems(small_campaign.path)
+    assert len(problems) == 1 and "campaign.yaml: protocol 'push'" in problems[0]
+
+
+def test_the_stored_protocol_hash_is_that_of_the_resolved_definition(small_campaign):
+    # the check computes the hash from campaign.yaml's text alone, as plan computed it from the model
+    import yaml
+    from sawbench.campaign.integrity import resolved_hash
+    from sawbench.protocols import load_protocol, protocol_hash
+
+    meta = yaml.safe_load((small_campaign.path / "campaign.yaml").read_text())
+    entry = meta["protocols"][0]
+    assert resolved_hash(entry["resolved"]) == entry["hash"] == small_campaign.protocol_hashes["push"]
+    assert entry["hash"] == protocol_hash(load_protocol(small_campaign.path.parent / "small_push.yaml"))
+
+
+def test_a_campaign_planned_before_the_schedule_hash_still_loads(small_campaign):
+    _edit(small_campaign.path / "campaign.yaml", "schedule_sha256:", "old_schedule_sha256:")
+    meta = small_campaign.path / "campaign.yaml"
+    meta.write_text("\n".join(line for line in meta.read_text().splitlines() if "old_schedule_sha256" not in line))
+    _edit(small_campaign.path / "schedule.csv", ",+x,79,,200,", ",+x,80,,200,")
+    assert load_campaign(small_campaign.path).problems == []  # nothing to compare with: not refused
