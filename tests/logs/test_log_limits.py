@@ -65,7 +65,7 @@ def test_a_log_read_whole_is_refused_over_its_size_limit(tmp_path):
     log = tmp_path / "walk.csv"
     log.write_text("time_s,knee.torque_nm,knee.velocity_rad_s\n" + "0.0,1.0,1.0\n" * 200)
     limits.check_whole_log(log)  # 2.4 KB: far within the default limit
-    with pytest.raises(ValidationError, match=r"walk.csv: 2,440 bytes is larger than the limit for a log read into memory \(1,000 bytes\)"):
+    with pytest.raises(ValidationError, match=r"walk.csv: 2,442 bytes is larger than the limit for a log read into memory \(1,000 bytes\)"):
         limits.check_whole_log(log, limit=1000)
     part = tmp_path / "logdata_part0.pkl"
     with open(part, "wb") as fh:
