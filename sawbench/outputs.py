@@ -91,11 +91,12 @@ def write_manifest(folder: Path, written: list[Path], name: str = MANIFEST, hash
     ``<sha256>  <path>`` (as ``sha256sum`` writes and checks them), except for the paths in
     ``unhashed`` (files that change by design, such as the store), listed bare."""
     names = sorted({p.relative_to(folder).as_posix() for p in written})
-    lines = [f"{_sha256(folder / n)}  {n}" if hashes and n not in unhashed else n for n in names]
+    lines = [f"{file_sha256(folder / n)}  {n}" if hashes and n not in unhashed else n for n in names]
     (folder / name).write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
+    """Hex sha256 of a file's bytes (read in chunks)."""
     h = hashlib.sha256()
     with open(path, "rb") as fh:
         for chunk in iter(lambda: fh.read(1 << 22), b""):
@@ -129,7 +130,7 @@ def changed_files(folder: Path, name: str = MANIFEST) -> list[str]:
     """Files the manifest ``name`` lists with a sha256 whose bytes are no longer those (sorted)."""
     entries = manifest_entries(folder, name) or {}
     return sorted(n for n, digest in entries.items()
-                  if digest is not None and (folder / n).is_file() and _sha256(folder / n) != digest)
+                  if digest is not None and (folder / n).is_file() and file_sha256(folder / n) != digest)
 
 
 def files_not_in(folder: Path, own: set[str]) -> list[str]:

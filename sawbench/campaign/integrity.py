@@ -16,6 +16,7 @@ import warnings
 from pathlib import Path
 
 from ..errors import SawbenchError, SawbenchWarning
+from ..outputs import file_sha256
 
 #: How many differing lines of schedule.csv a problem names.
 SHOWN_LINES = 3
@@ -26,15 +27,6 @@ def resolved_hash(resolved: dict) -> str:
     campaign.yaml (the same canonical JSON as :func:`~sawbench.protocols.protocol_hash`)."""
     text = json.dumps(resolved, sort_keys=True, separators=(",", ":"))
     return "sha256:" + hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-def file_sha256(path: Path) -> str:
-    """Hex sha256 of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 22), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def protocol_problems(meta_file: Path, entries: list[dict]) -> list[str]:
