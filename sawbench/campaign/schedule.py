@@ -131,8 +131,8 @@ def conditions_for(protocols: list[Protocol], seed: int, simulation: bool = Fals
 #: Default limit on the trials of one campaign (``--max-trials`` raises it).
 MAX_TRIALS = 100_000
 #: The most trials a campaign can have whatever ``--max-trials`` says: planning holds the
-#: schedule and writes its sheets in memory (about 9 KiB per trial, ``benchmarks/bench_plan.py``),
-#: so this bounds what planning needs to about 9 GiB.
+#: schedule and writes its sheets in memory (about 5 KiB per trial, ``benchmarks/bench_plan.py``),
+#: so this bounds what planning needs to about 5 GiB.
 MAX_PLANNABLE = 1_000_000
 
 
