@@ -41,7 +41,7 @@ def test_export_and_schema_replace_an_existing_file_only_when_asked(small_campai
     code, err = run(["export", str(small_campaign.path), "--out", str(out)], capsys)
     assert code == 2 and "pass --overwrite" in err and out.read_text() == "my notes\n"
     assert run(["export", str(small_campaign.path), "--out", str(out), "--overwrite"], capsys)[0] == 0
-    assert out.read_text().startswith("campaign_id,")
+    assert out.read_text().startswith('"campaign_id","order",')
     schema = tmp_path / "s.json"
     schema.write_text("{}")
     assert run(["schema", "--out", str(schema)], capsys)[0] == 2 and schema.read_text() == "{}"

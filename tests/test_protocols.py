@@ -176,8 +176,11 @@ def test_campaign_planned_under_schema_1_still_loads_with_its_recorded_hash(tmp_
     resolved = meta["protocols"][0]["resolved"]      # written back as schema 1 would have had it
     resolved["schema_version"] = 1
     resolved["sim"]["settle_s"] = resolved.pop("settle_s")
-    meta["protocols"][0]["hash"] = "sha256:0123456789abcdef"
+    from sawbench.campaign.integrity import resolved_hash
+    old_hash = resolved_hash(resolved)               # the hash plan gave that definition then
+    meta["protocols"][0]["hash"] = old_hash
     (folder / "campaign.yaml").write_text(yaml.safe_dump(meta, sort_keys=False))
     campaign = load_campaign(folder)
     assert campaign.protocols["rotation"].settle_s == 1.5
-    assert campaign.protocol_hashes["rotation"] == "sha256:0123456789abcdef"
+    assert campaign.protocol_hashes["rotation"] == old_hash != resolved_hash(
+        campaign.protocols["rotation"].model_dump(mode="json"))  # kept, not that of the upgraded protocol

@@ -136,7 +136,6 @@
   exit: 2
   message: no such file
 - id: yaml-too-large
-  own_process: true
   sparse: [protocol.yaml, 60]
   cmd: validate {work}/protocol.yaml
   exit: 2
@@ -200,7 +199,6 @@
   exit: 2
   message: "line 2: not a readable CSV file"
 - id: import-oversized-field
-  own_process: true
   cmd: record {campaign} --import {inputs}/csv_huge_field.csv
   exit: 2
   message: "line 3: not a readable CSV file: field larger than field limit"
@@ -251,7 +249,6 @@
   exit: 2
   message: not a regular file
 - id: import-too-large
-  own_process: true
   sparse: [results.csv, 80]
   cmd: record {campaign} --import {work}/results.csv
   exit: 2
