@@ -196,7 +196,7 @@ class Store(CurrentTable):
             raise StoreBusy(f"{self.path}: store busy, retry ({exc})") from None
         try:
             self._claim(records)
-            if not self._indexed or not self._index_is_sound():  # holding the write lock: bring it up to date
+            if not self._indexed:  # holding the write lock: bring it up to date
                 self._reindex()
                 self._indexed = True
             if submission_id is not None:
@@ -206,6 +206,9 @@ class Store(CurrentTable):
                     raise DuplicateSubmission(first)
             if derive is not None:
                 current = self.current_states()
+                if not self._indexed:  # its rows were found damaged as they were read: rebuild it now
+                    self._reindex()
+                    self._indexed = True
                 current.update({r.trial_id: RecordState.of(r) for r in records})
                 records += derive(current)
             for rec in records:
@@ -218,7 +221,7 @@ class Store(CurrentTable):
         except BaseException as exc:
             if self._conn.in_transaction:  # a full disk can end the transaction itself
                 self._conn.execute("ROLLBACK")
-            self._indexed = self._index_is_sound()
+            self._indexed = self._index_state() == "sound"
             if isinstance(exc, sqlite3.OperationalError):
                 raise write_failed(self.path, exc) from None
             raise

@@ -50,7 +50,8 @@ class CurrentTable:
 
     def _index_state(self, tables: dict[str, list[str]] | None = None) -> str:
         """Whether the ``current`` table can be read: ``"sound"`` (its columns, the field list of
-        this sawbench, one JSON row per recorded trial, the latest record's sequence number),
+        this sawbench, its last row that of the latest record; that its rows are JSON lists of
+        the field list's length, one per recorded trial, is checked as they are read),
         ``"stale"`` (missing, of schema 1 or of another field list: rebuilt without a word) or
         ``"damaged"``."""
         try:
@@ -63,16 +64,12 @@ class CurrentTable:
                 return "stale"
             if tables["current"] != list(CURRENT_COLUMNS):
                 return "damaged"
-            n, bad, last = self._conn.execute(
-                "SELECT COUNT(*), SUM(NOT json_valid(fields) OR json_type(fields) != 'array' "
-                "OR json_array_length(fields) != ?), MAX(seq) FROM current", (len(FRAME_FIELDS),)).fetchone()
-            trials, newest = self._conn.execute("SELECT COUNT(DISTINCT trial_id), MAX(seq) FROM records").fetchone()
+            # the row written last (REPLACE gives it the highest rowid) is the latest record's: O(log n)
+            last = self._conn.execute("SELECT seq FROM current ORDER BY rowid DESC LIMIT 1").fetchone()
+            newest = self._conn.execute("SELECT MAX(seq) FROM records").fetchone()
         except sqlite3.DatabaseError:
             return "damaged"
-        return "sound" if n == trials and not bad and last == newest else "damaged"
-
-    def _index_is_sound(self) -> bool:
-        return self._index_state() == "sound"
+        return "sound" if (last[0] if last else None) == newest[0] else "damaged"
 
     def _damaged_index(self) -> None:
         warnings.warn(f"{self.path}: the current table (a summary of the records) is damaged; the records were "
@@ -136,7 +133,8 @@ class CurrentTable:
                 rows = json.loads("[" + ",".join(t for (t,) in texts) + "]")
             except (TypeError, ValueError):
                 rows = None
-            if rows is not None and all(isinstance(r, list) and len(r) == len(FRAME_FIELDS) for r in rows):
+            if (rows is not None and all(isinstance(r, list) and len(r) == len(FRAME_FIELDS) for r in rows)
+                    and len(rows) == self._conn.execute("SELECT COUNT(DISTINCT trial_id) FROM records").fetchone()[0]):
                 return rows
             self._damaged_index()
         rows = self._conn.execute(CURRENT_SQL.format(cols="r.payload, r.seq")).fetchall()
