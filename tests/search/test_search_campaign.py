@@ -94,6 +94,8 @@ def test_a_schedule_without_the_search_step_column_still_loads(tmp_path):
     lines = path.read_text().splitlines()
     assert lines[0].endswith(",search_step")
     path.write_text("\n".join(ln.rsplit(",", 1)[0] for ln in lines) + "\n")  # as an older sawbench wrote it
+    meta = tmp_path / "c" / "campaign.yaml"  # which recorded no hash of the schedule
+    meta.write_text("".join(ln for ln in meta.read_text().splitlines(True) if not ln.startswith("schedule_sha256:")))
     again = load_campaign(c.path)
     assert len(again.schedule) == 40 and all(t.search_step is None for t in again.schedule)
 
