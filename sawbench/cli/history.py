@@ -7,6 +7,7 @@ import typer
 from rich import box
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from ..campaign import load_campaign
 from ..records import Store
@@ -15,7 +16,7 @@ from ..records.history import HISTORY_COLUMNS, history_rows
 
 def history_table(trial_id: str, rows: list[dict[str, str]]) -> Table:
     """The versions as a table; long cells wrap (nothing is cut off), empty columns are left out."""
-    t = Table(title=trial_id, title_justify="left", box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False,
+    t = Table(title=Text(trial_id), title_justify="left", box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False,
               padding=(0, 1))
     columns = [c for c in HISTORY_COLUMNS if any(r[c] for r in rows)]
     # an outcome line (``steps_taken=2``) stays whole unless it is very long
@@ -25,7 +26,7 @@ def history_table(trial_id: str, rows: list[dict[str, str]]) -> Table:
                      overflow="fold", no_wrap=c in ("version", "recorded", "status"),
                      min_width=outcome_width if c == "outcome" else None)
     for r in rows:
-        t.add_row(*[r[c] for c in columns])
+        t.add_row(*[Text(r[c]) for c in columns])  # stored text as text: never markup, never a hidden link
     return t
 
 
@@ -44,7 +45,7 @@ def register(app: typer.Typer) -> None:
         """
         campaign = load_campaign(campaign_dir)
         campaign.trial(trial_id)
-        with Store.open(campaign_dir) as store:
+        with Store.open(campaign_dir, read_only=True, campaign_id=campaign.campaign_id) as store:
             versions = store.history(trial_id)
         if not versions:  # under --json on stderr: stdout holds records only
             typer.echo(f"{trial_id}: no record yet (pending)", err=as_json)
