@@ -511,6 +511,9 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         "generated_at": generated_at.strftime("%Y-%m-%d %H:%M UTC"),
         "sawbench_version": sawbench.__version__,
         "campaigns": heads,
+        # a campaign folder that no longer matches what was planned: said on the first screen
+        "folder_problems": [f"{cid}: {problem}" for cid, meta in (campaigns or {}).items()
+                            for problem in getattr(meta, "problems", None) or []],
         "totals": _counts(records) if len(records) else _counts(pd.DataFrame({"status": []})),
         "controllers": [{"name": c, "colour": col} for c, col in colours.items()],
         "sources": sorted(records["source"].dropna().astype(str).unique()) if len(records) else [],

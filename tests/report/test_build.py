@@ -144,3 +144,22 @@ def test_partial_campaigns_still_give_every_section(tmp_path, tests):
     doc = json.loads(res.summary.read_text())
     assert all(c["test"].startswith(("Fisher", "Mann-Whitney")) for c in doc["comparisons"])
     assert bool(doc["push"]) == ("push" in tests)
+
+
+def test_a_changed_campaign_folder_is_said_on_the_first_screen(tmp_path):
+    """An edited schedule.csv is a warning above the verdict, naming the line that changed."""
+    from paths import PROTOCOLS
+
+    from sawbench.campaign import plan_campaign
+    from sawbench.report import build_report
+
+    camp = plan_campaign([PROTOCOLS / "push.yaml"], ["a", "b"], tmp_path / "c", seed=1)
+    path = camp.path / "schedule.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    assert ",+x,79,,200," in lines[1]
+    lines[1] = lines[1].replace(",+x,79,,200,", ",+x,80,,200,")
+    path.write_text("".join(lines))
+    res = build_report([camp.path], tmp_path / "rep", formats=())
+    flag = report_soup(res.html.read_text()).find(id="folder-problems")
+    assert flag is not None and "force_n is '80', planned '79'" in flag.get_text()
+    assert flag.find_parent("header") is not None  # on the first screen, above the verdict
