@@ -83,24 +83,26 @@ def _level_groups(run: pd.DataFrame, keys: list[str]) -> dict:
 
 def tolerance_from_levels(levels: pd.DataFrame, confidence: float = CONFIDENCE) -> dict:
     """Impulse tolerance from grouped data (columns impulse_ns, trials, successes)."""
+    return tolerance_from_arrays(levels["impulse_ns"].to_numpy(float), levels["trials"].to_numpy(float),
+                                 levels["successes"].to_numpy(float), confidence)
+
+
+def tolerance_from_arrays(x: np.ndarray, n: np.ndarray, k: np.ndarray, confidence: float = CONFIDENCE) -> dict:
+    """:func:`tolerance_from_levels` of impulses ``x`` (one per level), trials ``n`` and successes ``k``."""
     nan = math.nan
     row = dict(impulse_ns_50=nan, ci_low=nan, ci_high=nan, impulse_ns_90=nan, ci90_low=nan,
-               ci90_high=nan, levels=len(levels), trials=int(levels["trials"].sum()),
-               successes=int(levels["successes"].sum()), impulse_min_ns=nan, impulse_max_ns=nan,
-               bracket_low_ns=nan, bracket_high_ns=nan, extrapolated_50=False,
+               ci90_high=nan, levels=len(x), trials=int(n.sum()), successes=int(k.sum()), impulse_min_ns=nan,
+               impulse_max_ns=nan, bracket_low_ns=nan, bracket_high_ns=nan, extrapolated_50=False,
                extrapolated_90=False, intercept=nan, slope_per_ns=nan, method=METHOD, note="")
     if row["trials"] == 0:
         return {**row, "status": "no_trials"}
-    x = levels["impulse_ns"].to_numpy(float)
-    n = levels["trials"].to_numpy(float)
-    k = levels["successes"].to_numpy(float)
     row["impulse_min_ns"], row["impulse_max_ns"] = float(x.min()), float(x.max())
     if row["successes"] == row["trials"]:
         # Withstood everything tested: the tolerance is at least the largest impulse.
         return {**row, "status": "no_failures", "bracket_low_ns": float(x.max())}
     if row["successes"] == 0:
         return {**row, "status": "no_successes", "bracket_high_ns": float(x.min())}
-    if len(levels) < MIN_LEVELS:
+    if len(x) < MIN_LEVELS:
         return {**row, "status": "too_few_levels"}
     succ_x, fail_x = x[k > 0], x[k < n]
     if succ_x.max() <= fail_x.min():

@@ -49,7 +49,7 @@ from scipy import optimize
 from scipy import stats as _st
 
 from sawbench.report.metrics.frame import RUN, prepare
-from sawbench.report.metrics.tolerance import tolerance_from_levels
+from sawbench.report.metrics.tolerance import tolerance_from_arrays
 from sawbench.report.stats.core import CONFIDENCE
 from sawbench.report.stats.firth import fit_firth, lr_pvalue
 from sawbench.report.stats.twogroup import POWER, TwoGroup, untestable
@@ -132,12 +132,11 @@ class _Data:
             cols.append(self.z * self.s)
         return np.column_stack(cols)
 
-    def levels(self, side_b: bool) -> pd.DataFrame:
-        """One side's trials and successes per impulse (pooled over durations)."""
+    def levels(self, side_b: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One side's impulses, trials and successes per impulse (pooled over durations)."""
         mine = self.s == (1.0 if side_b else 0.0)
         J, inverse = np.unique(self.J[mine], return_inverse=True)
-        return pd.DataFrame({"impulse_ns": J, "trials": np.bincount(inverse, self.n[mine], J.size),
-                             "successes": np.bincount(inverse, self.k[mine], J.size)})
+        return J, np.bincount(inverse, self.n[mine], J.size), np.bincount(inverse, self.k[mine], J.size)
 
 
 def _drop(k: int, idx: int) -> np.ndarray:
@@ -156,11 +155,11 @@ def _lr(data: _Data, X: np.ndarray, full, idx: int) -> float:
 
 def side_of(data: _Data, side_b: bool, name: str) -> Side:
     """A side's status from its own trials (the impulse-tolerance table's, pooled over durations)."""
-    levels = data.levels(side_b)
-    n, k = int(levels["trials"].sum()), int(levels["successes"].sum())
-    lo = float(levels["impulse_ns"].min()) if n else math.nan
-    hi = float(levels["impulse_ns"].max()) if n else math.nan
-    tol = tolerance_from_levels(levels)
+    J, trials, successes = data.levels(side_b)
+    n, k = int(trials.sum()), int(successes.sum())
+    lo = float(J.min()) if n else math.nan
+    hi = float(J.max()) if n else math.nan
+    tol = tolerance_from_arrays(J, trials, successes)
     st = tol["status"]
     base = dict(name=name, n=n, successes=k, impulse_min=lo, impulse_max=hi, status=st)
     rng = f"{lo:g}-{hi:g} N·s" if lo != hi else f"{lo:g} N·s"
