@@ -26,7 +26,8 @@ CC          ?= gcc
 
 AVR_DEFS  := -mmcu=$(MCU) -DF_CPU=$(F_CPU) -DARDUINO=10819 -DARDUINO_AVR_UNO -DARDUINO_ARCH_AVR \
              -DDECIMAL_DIG=__DECIMAL_DIG__ $(EXTRA_DEFS)
-AVR_OPT   := -Os -ffunction-sections -fdata-sections -Wall
+# -fno-tree-switch-conversion: the name tables stay code in flash instead of lookup tables in RAM
+AVR_OPT   := -Os -ffunction-sections -fdata-sections -fno-tree-switch-conversion -Wall
 AVR_INC   := -I$(CORE_DIR) -I$(VARIANT_DIR) -Isrc
 AVR_CFLAGS   := $(AVR_DEFS) $(AVR_OPT) $(AVR_INC) -std=gnu11
 AVR_CXXFLAGS := $(AVR_DEFS) $(AVR_OPT) $(AVR_INC) -std=gnu++11 -fno-exceptions -fno-threadsafe-statics -fno-rtti
@@ -37,7 +38,7 @@ CORE_C    := $(wildcard $(CORE_DIR)/*.c)
 CORE_CPP  := $(wildcard $(CORE_DIR)/*.cpp)
 CORE_S    := $(wildcard $(CORE_DIR)/*.S)
 CORE_OBJS := $(patsubst $(CORE_DIR)/%,$(AVR_OUT)/core/%.o,$(CORE_C) $(CORE_CPP) $(CORE_S))
-APP_SRCS  := src/ia_core.cpp src/ia_protocol.cpp src/ia_hx711.cpp
+APP_SRCS  := src/ia_core.cpp src/ia_protocol.cpp src/ia_hx711.cpp src/ia_latch.cpp
 APP_OBJS  := $(patsubst src/%,$(AVR_OUT)/app/%.o,$(APP_SRCS)) $(AVR_OUT)/app/$(NAME).ino.o
 HEADERS   := $(wildcard src/*.h)
 

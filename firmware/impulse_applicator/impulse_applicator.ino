@@ -22,6 +22,7 @@
 #include <avr/eeprom.h>
 #include <avr/pgmspace.h>
 #include "src/ia_core.h"
+#include "src/ia_latch.h"
 #include "src/ia_protocol.h"
 #include "src/ia_hx711.h"
 
@@ -53,7 +54,14 @@ uint8_t g_r2 __attribute__((section(".noinit")));
 uint32_t g_selftest_magic __attribute__((section(".noinit")));  // set just before the self-test stops the watchdog
 uint16_t g_boot_counter __attribute__((section(".noinit")));
 uint16_t g_boot_counter_check __attribute__((section(".noinit")));
+// RAM that survived the reset (watchdog, external, DTR) carries this pair; after a
+// power-up it is random, and the chance of it matching is 2^-64.
+uint32_t g_warm __attribute__((section(".noinit")));
+uint32_t g_warm_check __attribute__((section(".noinit")));
+// The ESTOP/FAULT latch, updated every tick (README "Latches and resets").
+volatile ia::RamLatch g_ram_latch __attribute__((section(".noinit")));
 }
+static const uint32_t kWarmMagic = 0x5741524DUL;  // "WARM"
 void ia_early_init(void) __attribute__((naked, used, section(".init3")));
 void ia_early_init(void) {
   asm volatile("sts g_r2, r2");
@@ -165,6 +173,7 @@ class BoardHx711Pins : public ia::Hx711Pins {
 static BoardHal g_hal;
 static BoardPlatform g_platform;
 static BoardHx711Pins g_hx_pins;
+static ia::LatchKeeper g_latch_keeper;
 static ia::Config g_cfg;
 static ia::Core g_core(g_hal, g_cfg);
 static ia::Protocol g_proto(g_core, g_platform);
@@ -180,6 +189,7 @@ ISR(TIMER1_COMPA_vect) {
   in.hold_fb = (fb & _BV(PC0)) != 0;
   in.couple_fb = (fb & _BV(PC1)) != 0;
   g_core.tick(in);
+  ia::ram_latch_set(g_ram_latch, g_core.latch(), g_core.fault());
   digitalWrite(PIN_LED, g_core.led() ? HIGH : LOW);
   digitalWrite(PIN_BUZZER, g_core.buzzer() ? HIGH : LOW);
 }
@@ -210,7 +220,14 @@ void setup() {
   pinMode(A1, INPUT);
 
   Serial.begin(115200);
-  g_core.begin(trusted_boot_cause(), next_boot_id());
+  // The latch kept across the reset, and whether this is a cold boot (restart interlock).
+  bool ram_valid = g_warm == kWarmMagic && g_warm_check == ~kWarmMagic;
+  ia::BootPlan plan = ia::plan_boot(trusted_boot_cause(), ram_valid, g_ram_latch, g_platform);
+  g_latch_keeper.begin(plan.saved, plan.saved_fault);
+  ia::ram_latch_set(g_ram_latch, plan.latched, plan.fault);
+  g_warm = kWarmMagic;
+  g_warm_check = ~kWarmMagic;
+  g_core.begin(plan.cause, next_boot_id(), plan.cold, plan.latched, plan.fault);
   g_core.set_bod_mv(bod_mv_from_fuse());
   int32_t cal = 0;
   bool cal_ok = ia::load_calibration(g_platform, cal);
@@ -255,5 +272,6 @@ void loop() {
     g_core.record_force(cn);
     g_platform.unlock();
   }
+  g_latch_keeper.poll(g_core, g_platform);  // the latch into EEPROM (a few ms, only when it changes)
   g_proto.poll_events();
 }

@@ -13,6 +13,7 @@ from sawbench.device.errors import (
     DeviceTimeout,
     FireAborted,
     ProtocolError,
+    PullNotRecorded,
 )
 from sawbench.device.ports import PortInfo, list_ports
 from sawbench.device.protocol import PROTOCOL_VERSION
@@ -20,5 +21,6 @@ from sawbench.device.results import DeviceInfo, FireResult, Status
 
 __all__ = [
     "PROTOCOL_VERSION", "CommandRefused", "DeviceDisconnected", "DeviceError", "DeviceInfo", "DeviceTimeout",
-    "FireAborted", "FireResult", "ImpulseApplicator", "PortInfo", "ProtocolError", "Status", "list_ports",
+    "FireAborted", "FireResult", "ImpulseApplicator", "PortInfo", "ProtocolError", "PullNotRecorded", "Status",
+    "list_ports",
 ]

@@ -1,4 +1,4 @@
-"""pyserial client for the impulse applicator.
+"""pyserial client for the impulse applicator (protocol 3).
 
 Typical use::
 
@@ -7,17 +7,22 @@ Typical use::
         print(result.requested_ms, result.edge_interval_ms, result.measured_duration_ms, result.peak_force_n)
 
 Opening the port of a stock Uno resets it (DTR auto-reset) and its bootloader ignores
-input for about 1.5 s, so the handshake repeats HELLO until a deadline (5 s by default).
-Keep one connection open for a whole session: every open resets the board.
+input for up to a few seconds, so the handshake repeats HELLO until a deadline (5 s by
+default). Keep one connection open for a whole session: every open resets the board.
 
 Every read has a deadline, so no call can hang: a silent device raises
 :class:`DeviceTimeout`, an unplugged one :class:`DeviceDisconnected`, a refused command
-:class:`CommandRefused`. A corrupted line is skipped (counted in ``corrupt_lines``);
-when it may have been the fire record, the record is read again with ``LAST``.
+:class:`CommandRefused`. Each command is tagged and only its own reply is taken
+(:mod:`sawbench.device.link`): stale replies and garbage are skipped and counted. A
+command refused as damaged (402 with its tag) did not run and is sent again; so is a
+command that changes nothing when repeated and whose reply was lost. FIRE is never
+repeated blindly: STATUS says whether it ran. Once the device has fired, every failure
+to read its record raises :class:`PullNotRecorded` with what is known of the pull.
 """
 from __future__ import annotations
 
 import time
+from datetime import datetime, timezone
 from typing import Any, Callable
 
 from sawbench.device.errors import (
@@ -27,20 +32,23 @@ from sawbench.device.errors import (
     DeviceTimeout,
     FireAborted,
     ProtocolError,
+    PullNotRecorded,
 )
-from sawbench.device.protocol import PROTOCOL_VERSION, Event, Reply, frame, parse_line
+from sawbench.device.link import Link
+from sawbench.device.protocol import PROTOCOL_VERSION, Event, Reply
 from sawbench.device.results import DeviceInfo, FireResult, Status
 
 BAUDRATE = 115200
-MAX_LINE = 512
 # Time the device needs around a pull: COUPLE settle before release plus the RELEASED dwell.
 FIRE_OVERHEAD_S = 0.1 + 0.5
-# An Uno resets when the port opens; Optiboot then ignores input for up to ~1.5 s.
+# An Uno resets when the port opens; its bootloader then ignores input for up to ~4.5 s.
 HANDSHAKE_TIMEOUT_S = 5.0
 HELLO_INTERVAL_S = 0.25
 TARE_TIMEOUT_S = 2.0
-# Commands that can be sent again when their reply was lost (they change nothing).
-_READ_ONLY = ("HELLO", "STATUS", "LAST")
+# Commands that may be sent again when their reply was lost: repeating them changes nothing.
+_REPEATABLE = ("HELLO", "STATUS", "LAST", "ARM", "DISARM", "SET", "TARE")
+FIRMWARE_HINT = ("flash the firmware of this sawbench version: `make -C firmware/impulse_applicator`, then "
+                 "avrdude as its README says")
 
 
 def _open_serial(port: str, timeout: float) -> Any:
@@ -56,27 +64,37 @@ def _open_serial(port: str, timeout: float) -> Any:
         raise DeviceDisconnected(f"cannot open serial port {port!r}: {exc}") from None
 
 
+def _now_utc() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+
+
 class ImpulseApplicator:
     """Connection to one impulse applicator; see the module docstring."""
 
     def __init__(self, ser: Any, *, port: str = "?", timeout: float = 1.0):
-        self._ser = ser
         self.port = port
         self.timeout = timeout
-        self._buf = bytearray()
+        self.link = Link(ser, port, self._note_event)
         self.events: list[Event] = []
         self.info: DeviceInfo | None = None
         self.boot = ""           # the device's per-boot nonce (HELLO / !BOOT)
         self.resets_seen = 0     # !BOOT events with a new nonce since the handshake
-        self.corrupt_lines = 0   # lines skipped for a bad checksum or garbling
+
+    @property
+    def corrupt_lines(self) -> int:
+        """Lines skipped for a bad checksum or garbling."""
+        return self.link.corrupt_lines
 
     # ---- lifetime ----
     @classmethod
     def open(cls, port: str, *, timeout: float = 1.0, handshake_timeout: float = HANDSHAKE_TIMEOUT_S,
-             serial_factory: Callable[[str, float], Any] | None = None) -> "ImpulseApplicator":
-        """Open ``port`` and shake hands (HELLO, repeated through the board's reset); raises DeviceError on failure."""
+             serial_factory: Callable[[str, float], Any] | None = None,
+             on_noise: Callable[[str], None] | None = None) -> "ImpulseApplicator":
+        """Open ``port`` and shake hands (HELLO, repeated through the board's reset for up to
+        ``handshake_timeout`` s); ``timeout``: for each reply. Raises DeviceError on failure."""
         ser = (serial_factory or _open_serial)(port, timeout)
         dev = cls(ser, port=port, timeout=timeout)
+        dev.link.on_noise = on_noise
         try:
             dev._handshake(handshake_timeout)
         except BaseException:
@@ -85,10 +103,7 @@ class ImpulseApplicator:
         return dev
 
     def close(self) -> None:
-        try:
-            self._ser.close()
-        except Exception:  # closing a vanished port may fail; nothing left to do
-            pass
+        self.link.close()
 
     def __enter__(self) -> "ImpulseApplicator":
         return self
@@ -104,8 +119,7 @@ class ImpulseApplicator:
     def hello(self) -> DeviceInfo:
         """HELLO: protocol and firmware versions, duration limits, reset cause, calibration."""
         info = DeviceInfo.from_fields(self.command("HELLO").fields)
-        if info.protocol != PROTOCOL_VERSION:
-            raise ProtocolError(f"device speaks protocol {info.protocol}, this client speaks {PROTOCOL_VERSION}")
+        self._check_version(info)
         self.info = info
         return info
 
@@ -159,40 +173,62 @@ class ImpulseApplicator:
         ``duration_ms`` (if given) is set first; ``tare`` (default: when a live load cell
         is reported) tares right before; ``arm=True`` arms last, so COUPLE is energised
         only for the fire. Raises :class:`FireAborted` (with ``.result``) if the pull was
-        cut short, :class:`DeviceError` if the board reset meanwhile (record lost).
+        cut short, :class:`PullNotRecorded` (with ``.pull``) if the device fired but its
+        record could not be read (a reset, a record that does not check out).
         """
         if duration_ms is not None:
             self.set_duration(duration_ms)
-        st = self.status()
+        before = self.status()
         if tare is None:
-            tare = st.load_cell
+            tare = before.load_cell
         if tare:
             self.tare()
         if arm:
             self.arm()
         self.events = [e for e in self.events if e.name != "FIRED"]
-        boot, resets, corrupt = self.boot, self.resets_seen, self.corrupt_lines
+        boot, resets = self.boot, self.resets_seen
+        seq, requested_ms = self._start_fire(before)
+        pull = {"seq": seq, "boot": boot, "requested_ms": requested_ms, "fired_at": _now_utc(), "fields": None}
+        wait = timeout if timeout is not None else requested_ms / 1000.0 + FIRE_OVERHEAD_S + 3.0
         try:
-            reply = self.command("FIRE")
-            seq = int(reply.fields.get("seq", "0"))
-            pull_s = int(reply.fields.get("dur_ms", "1000")) / 1000.0
-        except DeviceTimeout:
-            if self.corrupt_lines == corrupt:
-                raise
-            # the reply was garbled: did the device fire?
-            now = self.status()
-            if now.fires != st.fires + 1 or now.boot != boot:
-                raise
-            seq, pull_s = now.fires, now.duration_ms / 1000.0
-        wait = timeout if timeout is not None else pull_s + FIRE_OVERHEAD_S + 3.0
-        fields = self._wait_fire_record(seq, boot, wait, resets)
-        result = FireResult.from_fields(fields)
+            fields = self._wait_fire_record(seq, boot, wait, resets)
+        except DeviceError as exc:
+            raise PullNotRecorded(f"fire #{seq} went out but its record was not read: {exc}", pull) from None
+        try:
+            result = FireResult.from_fields(fields)
+        except ProtocolError as exc:
+            raise PullNotRecorded(f"fire #{seq}: {exc}", {**pull, "fields": dict(fields)}) from None
         if result.aborted:
             raise FireAborted(result)
         return result
 
+    def _start_fire(self, before: Status) -> tuple[int, int]:
+        """FIRE; (seq, requested ms). Lines are handled in order, so when FIRE's reply is lost a
+        STATUS sent after it tells whether it ran; only a FIRE that provably did not is sent again."""
+        for attempt in (1, 2):
+            try:
+                reply = self.command("FIRE")
+                return int(reply.fields.get("seq", "0")), int(reply.fields.get("dur_ms", before.duration_ms))
+            except DeviceTimeout as lost:
+                unknown = {"seq": None, "boot": self.boot, "requested_ms": before.duration_ms,
+                           "fired_at": _now_utc(), "fields": None}
+                try:
+                    now = self.status()
+                except DeviceError:
+                    raise PullNotRecorded("FIRE was not answered and the device cannot say whether it fired",
+                                          unknown) from None
+                if now.boot != before.boot:
+                    raise PullNotRecorded("the device reset while FIRE was on its way; it may have fired",
+                                          unknown) from None
+                if now.fires == before.fires + 1:
+                    return now.fires, now.duration_ms
+                if now.fires != before.fires or attempt == 2:
+                    raise lost
+        raise AssertionError("unreachable")
+
     def _wait_fire_record(self, seq: int, boot: str, timeout: float, resets: int) -> dict[str, str]:
-        """The ``!FIRED`` fields of fire ``seq`` of boot ``boot``; re-read with LAST after a corrupt line."""
+        """The ``!FIRED`` fields of fire ``seq`` of boot ``boot``; read again with LAST after a
+        corrupt line, and once more when no record came in time."""
         deadline = time.monotonic() + timeout
         corrupt = self.corrupt_lines
 
@@ -202,15 +238,19 @@ class ImpulseApplicator:
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
+                reply = self.command("LAST")  # the !FIRED line may have been lost on the way
+                if mine(reply.fields):
+                    return reply.fields
                 raise DeviceTimeout(f"no record of fire #{seq} from {self.port!r}")
             try:
                 return self.wait_event("FIRED", min(remaining, 0.3), lambda e: mine(e.fields)).fields
             except DeviceTimeout:
                 pass
             if self.resets_seen != resets:
-                raise DeviceError(f"the device reset during fire #{seq}; its record is lost (check the rig "
-                                  "before firing again)")
+                raise DeviceError(f"the device reset during fire #{seq}; its record is lost with the reset "
+                                  "(check the rig before firing again)")
             if self.corrupt_lines != corrupt:  # the record may have been the garbled line
+                corrupt = self.corrupt_lines
                 reply = self.command("LAST")
                 if mine(reply.fields):
                     return reply.fields
@@ -219,33 +259,35 @@ class ImpulseApplicator:
     def command(self, text: str, timeout: float | None = None) -> Reply:
         """Send one command and return its 200 reply; other codes raise CommandRefused.
 
-        Corrupt lines are skipped; a read-only command (HELLO, STATUS, LAST) whose reply
-        was lost is sent once more.
+        What arrived before is read first (events kept). A reply is taken only with this
+        command's tag. 402 with the tag (the line was damaged, not run) sends it again; a
+        lost reply sends a repeatable command (not FIRE, not SELFTEST) once more.
         """
-        retries = 1 if text.split()[0].upper() in _READ_ONLY else 0
-        self._write(frame(text))
-        deadline = time.monotonic() + (self.timeout if timeout is None else timeout)
-        corrupt = self.corrupt_lines
-        while True:
-            try:
-                item = self._next_item(deadline, text)
-            except DeviceTimeout:
-                if retries and self.corrupt_lines != corrupt:
-                    retries -= 1
-                    self._write(frame(text))
-                    deadline = time.monotonic() + (self.timeout if timeout is None else timeout)
+        name = text.split()[0].upper()
+        wait = self.timeout if timeout is None else timeout
+        noise = self.link.noise()
+        resends = 2
+        lost_once = name not in _REPEATABLE
+        self.link.drain()
+        try:
+            while True:
+                tag = self.link.next_tag()
+                self.link.send(text, tag)
+                try:
+                    reply = self.link.reply(tag, time.monotonic() + wait, text)
+                except DeviceTimeout:
+                    if lost_once:
+                        raise
+                    lost_once = True
                     continue
-                raise
-            if item is None:
-                continue
-            if isinstance(item, Event):
-                self._note_event(item)
-                continue
-            if "echo" in item.fields and not text.upper().startswith("HELLO"):
-                continue  # a late answer to an earlier HELLO of the handshake
-            if not item.ok:
-                raise CommandRefused(text, item.code, item.reason, item.fields)
-            return item
+                if reply.code == 402 and resends:
+                    resends -= 1
+                    continue
+                if not reply.ok:
+                    raise CommandRefused(text, reply.code, reply.reason, reply.fields)
+                return reply
+        finally:
+            self.link.report_noise(noise)
 
     def wait_event(self, name: str, timeout: float, match: Callable[[Event], bool] | None = None) -> Event:
         """Return (and remove) the first event ``name`` matching ``match``, reading until ``timeout``."""
@@ -254,22 +296,11 @@ class ImpulseApplicator:
             for i, ev in enumerate(self.events):
                 if ev.name == name and (match is None or match(ev)):
                     return self.events.pop(i)
-            item = self._next_item(deadline, f"event {name}")
-            if item is None:
-                continue
+            item = self.link.read_item(deadline, f"event {name}")
             if isinstance(item, Event):
                 self._note_event(item)
-            elif "echo" not in item.fields:
-                raise ProtocolError(f"unexpected reply while waiting for {name}: {item}")
-
-    def _next_item(self, deadline: float, what: str) -> Reply | Event | None:
-        """The next parsed line, or None for a corrupt one (counted, skipped)."""
-        raw = self._readline(deadline, what)
-        try:
-            return parse_line(raw)
-        except ProtocolError:
-            self.corrupt_lines += 1
-            return None
+            elif item is not None:
+                self.link.stale_replies += 1  # an answer to a line that was not ours
 
     def _note_event(self, ev: Event) -> None:
         if ev.name == "BOOT" and ev.fields.get("boot", "") != self.boot:
@@ -277,19 +308,23 @@ class ImpulseApplicator:
             self.boot = ev.fields.get("boot", "")
         self.events.append(ev)
 
+    def _check_version(self, info: DeviceInfo) -> None:
+        if info.protocol != PROTOCOL_VERSION:
+            raise ProtocolError(
+                f"the device on {self.port!r} runs firmware {info.firmware}, which speaks protocol {info.protocol}; "
+                f"this sawbench speaks protocol {PROTOCOL_VERSION}: {FIRMWARE_HINT}")
+
     def _handshake(self, timeout: float) -> None:
         """Drop start-up noise, then HELLO every 0.25 s until it is answered or ``timeout`` passes.
 
-        An Uno resets when its port is opened, and its bootloader swallows what arrives in the
-        first ~1.5 s: a single HELLO would be lost. Each HELLO carries a token the device
-        echoes, so late answers to earlier ones are recognised and ignored later.
+        An Uno resets when its port is opened, and its bootloader swallows what arrives
+        for a while: a single HELLO would be lost. Each HELLO has its own tag, so a late
+        answer to an earlier one is recognised; firmware of protocol 2 echoes the tag as
+        a HELLO token (``echo=#N``), so an old board is named and refused, not timed out.
         """
         deadline = time.monotonic() + timeout
-        try:
-            self._ser.reset_input_buffer()
-        except Exception as exc:
-            raise DeviceDisconnected(f"serial port {self.port!r} failed: {exc}") from None
-        tokens: set[str] = set()
+        self.link.reset_input()
+        tags: set[int] = set()
         next_send = 0.0
         while True:
             now = time.monotonic()
@@ -297,53 +332,24 @@ class ImpulseApplicator:
                 raise DeviceTimeout(f"no answer to HELLO from {self.port!r} within {timeout:g} s "
                                     "(is it the impulse applicator, at 115200 baud?)")
             if now >= next_send:
-                token = str(len(tokens) + 1)
-                tokens.add(token)
-                self._write(frame(f"HELLO {token}"))
+                tag = self.link.next_tag()
+                tags.add(tag)
+                self.link.send("HELLO", tag)
                 next_send = now + HELLO_INTERVAL_S
             try:
-                item = self._next_item(min(deadline, next_send), "HELLO")
+                item = self.link.read_item(min(deadline, next_send), "HELLO")
             except DeviceTimeout:
                 continue
-            if item is None or isinstance(item, Event):
-                continue  # boot banner, partial line from before the reset
-            if item.fields.get("echo") not in tokens:
+            if not isinstance(item, Reply):
+                continue  # boot banner, events, a partial line from before the reset
+            echo = item.fields.get("echo", "")
+            if item.tag not in tags and not (echo.startswith("#") and echo[1:].isdigit() and int(echo[1:]) in tags):
                 continue
             if not item.ok:
                 raise CommandRefused("HELLO", item.code, item.reason, item.fields)
             info = DeviceInfo.from_fields(item.fields)
-            if info.protocol != PROTOCOL_VERSION:
-                raise ProtocolError(
-                    f"device speaks protocol {info.protocol}, this client speaks {PROTOCOL_VERSION}")
+            self._check_version(info)
             self.info = info
             self.boot = info.boot
             self.events.clear()
             return
-
-    def _write(self, data: bytes) -> None:
-        try:
-            self._ser.write(data)
-            self._ser.flush()
-        except Exception as exc:  # serial.SerialException, SerialTimeoutException, OSError
-            raise DeviceDisconnected(f"serial port {self.port!r} failed while writing: {exc}") from None
-
-    def _readline(self, deadline: float, what: str) -> bytes:
-        while True:
-            nl = self._buf.find(b"\n")
-            if nl >= 0:
-                line = bytes(self._buf[: nl + 1])
-                del self._buf[: nl + 1]
-                return line
-            if len(self._buf) > MAX_LINE:
-                self._buf.clear()
-                self.corrupt_lines += 1
-                raise ProtocolError(f"garbled data from device: no line end in {MAX_LINE} bytes")
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                raise DeviceTimeout(f"device on {self.port!r} did not answer {what!r} in time")
-            try:
-                self._ser.timeout = min(remaining, 0.1)
-                chunk = self._ser.read(max(1, min(self._ser.in_waiting, 256)))
-            except Exception as exc:  # SerialException on unplug, OSError, TypeError on closed fd
-                raise DeviceDisconnected(f"serial port {self.port!r} failed (unplugged?): {exc}") from None
-            self._buf += chunk

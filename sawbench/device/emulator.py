@@ -91,6 +91,7 @@ class EmulatedApplicator:
         self.dtr_reset_ms, self.bootloader, self.clock_ppm, self.efuse = dtr_reset_ms, bootloader, clock_ppm, efuse
         self.active_low = active_low
         self.resets = 0
+        self.reset_causes: list[str] = []  # "DTR" (port opened), "WATCHDOG", "EXTERNAL", "BROWNOUT", "POWER"
         self.port = ""
         self._proc: subprocess.Popen[str] | None = None
         self._acks: queue.Queue[str] = queue.Queue()
@@ -124,12 +125,12 @@ class EmulatedApplicator:
             raise DeviceError(f"simavr bridge did not start: {first!r}")
         self.port = first.split(maxsplit=1)[1].strip()
         threading.Thread(target=self._reader, daemon=True).start()
+        # Power-up with the key OFF (the firmware reads it OFF within 20 ms, so no restart
+        # interlock), then the key ON as an operator turns it; both on the simulated clock.
+        self.wait_until_sim(60_000)
         if self.key_on_at_start:
             self.key(True)
-        # Let the firmware boot and the key switch debounce before anyone talks to it.
-        deadline = time.monotonic() + 10
-        while self.clock()[0] < 100_000 and time.monotonic() < deadline:
-            time.sleep(0.02)
+        self.wait_sim(40)
         return self
 
     def _reader(self) -> None:
@@ -148,12 +149,13 @@ class EmulatedApplicator:
             elif parts[0] == "RESET":
                 with self._lock:
                     self.resets += 1
+                    self.reset_causes.append(parts[1])
             elif parts[0] == "LATENCY":
                 self._latency.put({k: float(v) for k, v in kv.items()})
             elif parts[0] == "TIME":
                 self._times.put((int(kv["sim_us"]), int(kv["wall_us"])))
 
-    def _control(self, line: str, timeout: float = 5.0) -> None:
+    def _control(self, line: str, timeout: float = 30.0) -> None:
         if not self._proc or self._proc.poll() is not None or not self._proc.stdin:
             raise DeviceError("simavr bridge is not running")
         self._proc.stdin.write(line + "\n")
@@ -191,6 +193,16 @@ class EmulatedApplicator:
         """Force the load cell reads while the weight pulls the rope (enables the HX711)."""
         self._control(f"LOAD {newtons:g}")
 
+    def hang(self, newtons: float) -> None:
+        """Force the load cell reads at rest, e.g. a calibration mass hung on it (enables the HX711)."""
+        self._control(f"HANG {newtons:g}")
+
+    def reset(self, cause: str) -> None:
+        """Reset the MCU: ``WATCHDOG``, ``EXTERNAL`` (the reset pin; with ``dtr_reset_ms`` the
+        bootloader delay follows), ``BROWNOUT`` or ``POWER`` (a power cycle: RAM is lost,
+        EEPROM kept). The bootloader hands over as after every reset."""
+        self._control(f"RESET {cause.upper()}")
+
     # ---- fault injection ----
     def pause(self) -> None:
         self._control("PAUSE")
@@ -227,7 +239,7 @@ class EmulatedApplicator:
         self._proc.stdin.write("TIME\n")
         self._proc.stdin.flush()
         try:
-            return self._times.get(timeout=5)
+            return self._times.get(timeout=30)
         except queue.Empty:
             raise DeviceError("simavr bridge did not report its clock") from None
 
@@ -239,20 +251,24 @@ class EmulatedApplicator:
         self._proc.stdin.write("LATENCY\n")
         self._proc.stdin.flush()
         try:
-            return self._latency.get(timeout=5)
+            return self._latency.get(timeout=30)
         except queue.Empty:
             raise DeviceError("simavr bridge did not report the latency") from None
 
-    def wait_sim(self, ms: float, timeout: float = 30.0) -> None:
+    def wait_sim(self, ms: float, timeout: float = 120.0) -> None:
         """Sleep until the simulated board has run ``ms`` more milliseconds (robust on a busy host)."""
-        target = self.clock()[0] + int(ms * 1000)
+        self.wait_until_sim(self.clock()[0] + int(ms * 1000), timeout)
+
+    def wait_until_sim(self, sim_us: int, timeout: float = 120.0) -> None:
+        """Sleep until the simulated clock reads ``sim_us``; ``timeout`` only catches a board
+        that stopped advancing (a loaded host runs it slower, never wrongly)."""
         deadline = time.monotonic() + timeout
-        while self.clock()[0] < target:
+        while self.clock()[0] < sim_us:
             if time.monotonic() > deadline:
                 raise DeviceError("simulated board is not advancing")
             time.sleep(0.01)
 
-    def wait_edges(self, count: int, timeout: float = 5.0) -> list[Edge]:
+    def wait_edges(self, count: int, timeout: float = 30.0) -> list[Edge]:
         deadline = time.monotonic() + timeout
         while len(self.edges()) < count and time.monotonic() < deadline:
             time.sleep(0.01)

@@ -49,12 +49,14 @@ class DeviceInfo:
     calibrated: bool = False
     bod_mv: int = 0
     boot: str = ""
+    counts_per_newton: int | None = None  # the stored calibration (None: not calibrated)
 
     @classmethod
     def from_fields(cls, f: dict[str, str]) -> "DeviceInfo":
+        cal = _flag(f, "cal")
         return cls(_int(f, "proto"), f.get("fw", "?"), f.get("dev", "?"), _int(f, "min_ms"), _int(f, "max_ms"),
-                   _int(f, "tick_us"), f.get("reset", "UNKNOWN"), _flag(f, "lc"), _flag(f, "cal"),
-                   _opt_int(f, "bod_mv"), f.get("boot", ""))
+                   _int(f, "tick_us"), f.get("reset", "UNKNOWN"), _flag(f, "lc"), cal,
+                   _opt_int(f, "bod_mv"), f.get("boot", ""), _opt_int(f, "lc_cal") if cal and "lc_cal" in f else None)
 
 
 @dataclass(frozen=True)
@@ -80,6 +82,9 @@ class Status:
     couple_drain_high: bool = False
     bod_mv: int = 0
     boot: str = ""
+    interlock: bool = False         # powered up with the key ON: ARM waits for a key OFF -> ON
+    load_cell_counts: int | None = None  # last reading, tare removed, in counts (None: no live cell)
+    load_cell_samples: int = 0      # readings since boot (wraps at 65536)
 
     @classmethod
     def from_fields(cls, f: dict[str, str]) -> "Status":
@@ -88,7 +93,8 @@ class Status:
                    _flag(f, "hold"), _flag(f, "couple"), f.get("fault", "?"), _int(f, "fires"),
                    _int(f, "uptime_ms"), f.get("reset", "UNKNOWN"), lc, _int(f, "force_cn") / 100.0 if lc else None,
                    _flag(f, "cal"), _flag(f, "tare"), _flag(f, "taring"), _flag(f, "hold_fb"), _flag(f, "couple_fb"),
-                   _opt_int(f, "bod_mv"), f.get("boot", ""))
+                   _opt_int(f, "bod_mv"), f.get("boot", ""), _flag(f, "interlock"),
+                   _opt_int(f, "lc_raw") if lc else None, _opt_int(f, "lc_n"))
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,7 @@
  *                                     the pin drives (DDR set) its active level
  *   ACK <command> sim_us=<t> wall_us=<t>             control command applied
  *   RESET DTR sim_us=<t> wall_us=<t>                 the port was opened: MCU reset
+ *   RESET <cause> sim_us=<t> wall_us=<t>             a RESET control command was applied
  *   TIME sim_us=<t> wall_us=<t> true_us=<t>
  * stdin (control commands, one per line):
  *   SET ESTOP|KEY|FIRE 0|1   logical inputs (ESTOP 1 = stop pressed, KEY 1 = on)
@@ -43,6 +44,11 @@
  *   SET HOLD_MOSFET|COUPLE_MOSFET 0|1   0 = the MOSFET stays open when driven
  *   HX DROP 0|1              1 = the HX711 stops converting (DOUT stays high)
  *   LOAD <newtons>           force the load cell sees while the weight pulls
+ *   HANG <newtons>           force the load cell sees at rest (a calibration mass)
+ *   RESET WATCHDOG|EXTERNAL|BROWNOUT|POWER   reset the MCU with that cause (MCUSR flag); POWER
+ *                            also loses the RAM (random contents, EEPROM kept); the
+ *                            bootloader hands over as after every reset; EXTERNAL waits out
+ *                            the bootloader delay of --dtr-reset. Prints "RESET <cause> ..." 
  *   PAUSE | RESUME           freeze / continue the simulated MCU
  *   MUTE 0|1                 drop the device's serial output
  *   INJECT <text>            send "<text>\r\n" to the host as if from the device
@@ -126,7 +132,7 @@ static avr_cycle_count_t fuse_restore_at = 0;
 /* HX711 emulation */
 static int hx_enabled = 0, hx_ready = 0, hx_pulses = 0, hx_sck = 0, hx_dropped = 0;
 static uint32_t hx_word = 0;
-static double load_n = 0.0;
+static double load_n = 0.0, hang_n = 0.0;
 static const int32_t HX_OFFSET = 12345;     /* counts with no load (tests TARE) */
 static const int32_t HX_COUNTS_PER_N = 1000; /* firmware default calibration */
 
@@ -343,7 +349,7 @@ static avr_cycle_count_t hx_convert(avr_t *a, avr_cycle_count_t when, void *para
   if (hx_enabled && !hx_ready && !hx_dropped) {
     /* the weight pulls the rope only while it is released and coupled, which needs the coils powered */
     int pulling = hold_state && couple_state && supply_on && hold_mosfet_ok && couple_mosfet_ok;
-    double f = pulling ? load_n : 0.0;
+    double f = hang_n + (pulling ? load_n : 0.0);
     int32_t counts = HX_OFFSET + (int32_t)(f * HX_COUNTS_PER_N);
     hx_word = (uint32_t)counts & 0xFFFFFFu;
     hx_ready = 1;
@@ -367,6 +373,8 @@ static void hx_sck_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
     hx_ready = 0; /* conversion consumed; DOUT stays high until the next one */
   }
 }
+
+static void mcu_reset(const char *cause, uint8_t mcusr, int lose_ram);
 
 /* ---- control commands ---- */
 static void ack(const char *cmd) {
@@ -392,6 +400,17 @@ static void control(char *line) {
   } else if (!strncmp(line, "LOAD ", 5)) {
     load_n = atof(line + 5);
     hx_enabled = 1;
+  } else if (!strncmp(line, "HANG ", 5)) {
+    hang_n = atof(line + 5);
+    hx_enabled = 1;
+  } else if (!strncmp(line, "RESET ", 6)) {
+    const char *k = line + 6;
+    /* MCUSR: PORF bit 0, EXTRF bit 1, BORF bit 2, WDRF bit 3 */
+    if (!strcmp(k, "WATCHDOG")) mcu_reset(k, 1u << 3, 0);
+    else if (!strcmp(k, "EXTERNAL")) mcu_reset(k, 1u << 1, 0);
+    else if (!strcmp(k, "BROWNOUT")) mcu_reset(k, 1u << 2, 0);
+    else if (!strcmp(k, "POWER")) mcu_reset(k, 1u << 0, 1);
+    else { fprintf(ctl, "ERR unknown reset %s\n", k); fflush(ctl); return; }
   } else if (!strcmp(line, "PAUSE")) {
     if (!paused) { paused = 1; pause_began_ns = mono_ns(); }
   } else if (!strcmp(line, "RESUME")) {
@@ -476,6 +495,26 @@ static void dtr_reset(void) {
   boot_until_ns = mono_ns() + (uint64_t)((double)dtr_reset_ms * 1e6 / (speed > 0 ? speed : 1.0));
 }
 
+/* A reset of the MCU with the given MCUSR flags (RESET control command). simavr's avr_reset()
+ * clears the I/O registers but keeps SRAM and EEPROM, as a warm reset does; a power-up also
+ * loses SRAM, modelled by random contents. */
+static void mcu_reset(const char *cause, uint8_t mcusr, int lose_ram) {
+  fprintf(ctl, "RESET %s sim_us=%llu wall_us=%llu\n", cause, (unsigned long long)sim_us(), (unsigned long long)wall_us());
+  fflush(ctl);
+  avr_reset(avr);
+  if (lose_ram)
+    for (uint32_t a = 0x100; a <= avr->ramend; ++a) avr->data[a] = (uint8_t)(rand() >> 7);
+  avr->data[MCUSR_ADDR] = mcusr;
+  hold_ddr = couple_ddr = hold_port = couple_port = 0; /* pins float, gate pull-downs turn the MOSFETs off */
+  recompute_channels();
+  update_drains();
+  if (!strcmp(cause, "EXTERNAL") && dtr_reset_ms >= 0) {
+    if (!paused) { paused = 1; pause_began_ns = mono_ns(); }
+    booting = 1;
+    boot_until_ns = mono_ns() + (uint64_t)((double)dtr_reset_ms * 1e6 / (speed > 0 ? speed : 1.0));
+  }
+}
+
 /* Every open() of the port is a DTR edge, however soon after a close: watched with
  * inotify (IN_OPEN), which cannot miss a quick close/open pair. A closed port shows as
  * POLLHUP on the master. */
@@ -542,6 +581,8 @@ int main(int argc, char **argv) {
   avr->frequency = FREQ;
   avr->sleep = no_sleep;
   avr_load_firmware(avr, &fw);
+  srand(12345);  /* first power-up: SRAM holds no valid data (same pattern every run) */
+  for (uint32_t a = 0x100; a <= avr->ramend; ++a) avr->data[a] = (uint8_t)(rand() >> 7);
   if (fw.fuse && fw.fusesize >= 3) { fuses[0] = fw.fuse[0]; fuses[3] = fw.fuse[1]; fuses[2] = fw.fuse[2]; }
   if (efuse_override >= 0) fuses[2] = (uint8_t)efuse_override;
   avr_register_io_write(avr, SPMCSR_ADDR, spmcsr_write, NULL);
@@ -626,6 +667,10 @@ int main(int argc, char **argv) {
             at_reset_vector = 1;
             bootloader_handoff();
             recompute_channels(); /* any reset (watchdog, DTR) leaves the pins inputs */
+            /* avr_reset() drops every cycle timer: the HX711 is a separate chip and keeps
+             * converting through an MCU reset */
+            avr_cycle_timer_cancel(avr, hx_convert, NULL);
+            avr_cycle_timer_register_usec(avr, 12500, hx_convert, NULL);
           }
         } else {
           at_reset_vector = 0;

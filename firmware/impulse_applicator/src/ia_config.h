@@ -8,7 +8,7 @@
 #ifndef IA_CONFIG_H
 #define IA_CONFIG_H
 
-#define IA_FW_VERSION "2.0.0"
+#define IA_FW_VERSION "3.0.0"
 
 /* Constant strings live in flash on AVR (2 KB RAM); plain pointers elsewhere.
  * Every string handed to LineWriter::str()/kv() must come from IA_PSTR. */
@@ -21,7 +21,7 @@
 #define IA_STR_BYTE(p) (*(const char*)(p))
 #endif
 /** Serial protocol version; bumped on any incompatible change (docs/device.md). */
-#define IA_PROTO_VERSION 2
+#define IA_PROTO_VERSION 3
 
 #ifndef IA_MIN_DURATION_MS
 #define IA_MIN_DURATION_MS 50      /**< shortest pull the device accepts */

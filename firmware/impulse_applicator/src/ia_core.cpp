@@ -24,6 +24,7 @@ const char* fault_name(Fault f) {
     case F_HOLD_MAX: return IA_PSTR("HOLD_MAX");
     case F_COUPLE_MAX: return IA_PSTR("COUPLE_MAX");
     case F_READBACK: return IA_PSTR("READBACK");
+    case F_LATCH_RECORD: return IA_PSTR("LATCH_RECORD");
   }
   return IA_PSTR("?");
 }
@@ -40,6 +41,7 @@ const char* cause_name(Cause c) {
     case C_DONE: return IA_PSTR("DONE");
     case C_GUARD: return IA_PSTR("GUARD");
     case C_READBACK: return IA_PSTR("READBACK");
+    case C_RESET: return IA_PSTR("RESET");
   }
   return IA_PSTR("?");
 }
@@ -71,23 +73,35 @@ const char* code_name(uint16_t code) {
     case E_READBACK: return IA_PSTR("READBACK");
     case E_BOD_FUSE: return IA_PSTR("BOD_FUSE");
     case E_BUSY: return IA_PSTR("BUSY");
+    case E_KEY_CYCLE: return IA_PSTR("KEY_CYCLE");
   }
   return IA_PSTR("ERROR");
 }
 
 Core::Core(Hal& hal, const Config& cfg) : hal_(hal), cfg_(cfg), duration_ms_(cfg.default_duration_ms) {}
 
-void Core::begin(Boot boot, uint16_t boot_id) {
+void Core::begin(Boot boot, uint16_t boot_id, bool cold, State latched, Fault fault) {
   boot_ = boot;
   boot_id_ = boot_id;
   // A button stuck or held at power-up never arms: treat it as pressed until
   // it has read released for the debounce time.
   button_ = true;
   button_needs_release_ = true;
+  // The key's position is unknown until debounced; its first reading is no edge, so a
+  // key left ON through a reset can neither clear a latch nor count as turned ON.
+  key_ = key_first_ = false;
+  key_known_ = false;
+  key_cnt_ = 0;
+  interlock_ = cold;
   hold_ = couple_ = true;  // force a write of the rest state
   set_outputs(false, false);
   state_ = ST_SAFE;
-  enter(ST_SAFE, C_BOOT);
+  if (latched == ST_ESTOP || latched == ST_FAULT) {
+    fault_ = latched == ST_FAULT ? (fault == F_NONE ? F_LATCH_RECORD : fault) : F_NONE;
+    enter(latched, C_RESET);
+  } else {
+    enter(ST_SAFE, C_BOOT);
+  }
 }
 
 void Core::set_lc_cal_restored(int32_t counts_per_n, bool valid) {
@@ -253,14 +267,30 @@ void Core::tick(const Inputs& in) {
 
   // Debounce key switch and fire button.
   bool key_was = key_;
-  if (in.key_on != key_) {
-    if (++key_cnt_ >= cfg_.debounce_ms) { key_ = in.key_on; key_cnt_ = 0; }
+  bool key_on_edge = false;
+  if (!key_known_) {
+    // First reading after a reset: the position, stable for the debounce time, but no edge
+    // (key_ reads OFF meanwhile, so nothing can arm).
+    if (in.key_on != key_first_) { key_first_ = in.key_on; key_cnt_ = 0; }
+    if (++key_cnt_ >= cfg_.debounce_ms) {
+      key_known_ = true;
+      key_cnt_ = 0;
+      key_ = key_first_;
+      if (key_) key_on_ms_ = ms_;
+    }
   } else {
-    key_cnt_ = 0;
+    if (in.key_on != key_) {
+      if (++key_cnt_ >= cfg_.debounce_ms) { key_ = in.key_on; key_cnt_ = 0; }
+    } else {
+      key_cnt_ = 0;
+    }
+    key_on_edge = key_ && !key_was;
+    if (key_on_edge) key_on_ms_ = ms_;
   }
-  bool key_on_edge = key_ && !key_was;
-  if (key_on_edge) key_on_ms_ = ms_;
-  if (!key_) key_cycle_off_ = true;
+  if (key_known_ && !key_) {
+    key_cycle_off_ = true;
+    interlock_ = false;
+  }
   bool was_pressed = button_;
   if (in.button != button_) {
     if (++button_cnt_ >= cfg_.debounce_ms) { button_ = in.button; button_cnt_ = 0; }
@@ -276,7 +306,7 @@ void Core::tick(const Inputs& in) {
       // The long press counts from whichever came last: button down or key ON.
       uint32_t since = (int32_t)(key_on_ms_ - button_down_ms_) > 0 ? key_on_ms_ : button_down_ms_;
       if (button_ && !button_needs_release_ && key_ && !estop_in_ && ms_ - since >= cfg_.longpress_arm_ms &&
-          hold_fb_ && couple_fb_ && bod_mv_ >= IA_BOD_MIN_MV) {
+          !interlock_ && hold_fb_ && couple_fb_ && bod_mv_ >= IA_BOD_MIN_MV) {
         button_needs_release_ = true;  // this press must not also fire
         enter_armed(C_BUTTON, cfg_.arm_timeout_ms);
       }
@@ -322,6 +352,7 @@ uint16_t Core::cmd_arm() {
   if (state_ == ST_ARMED) return OK;
   if (state_ != ST_SAFE) return E_WRONG_STATE;
   if (!key_) return E_KEY_OFF;
+  if (interlock_) return E_KEY_CYCLE;
   if (bod_mv_ < IA_BOD_MIN_MV) return E_BOD_FUSE;
   // Both drains HIGH with both channels off: coil supply present, no MOSFET shorted.
   // Right after a switch the drains are still settling: check_readback() in ARMED
@@ -393,6 +424,7 @@ int32_t Core::scale_sample(int32_t raw) {
   int32_t delta = raw - lc_offset_;
   if (delta > 20000000L) delta = 20000000L;  // |delta| * 100 stays inside 32 bits
   if (delta < -20000000L) delta = -20000000L;
+  lc_raw_ = delta;
   int32_t f = delta * 100 / lc_counts_per_n_;
   if (f > IA_LC_MAX_CN) f = IA_LC_MAX_CN;
   if (f < -IA_LC_MAX_CN) f = -IA_LC_MAX_CN;
@@ -407,6 +439,7 @@ void Core::record_force(int32_t cn) {
   lc_present_ = true;
   lc_sample_ms_ = ms_;
   force_cn_ = cn;
+  ++lc_count_;
   if (!lc_window_) return;
   // |force| <= IA_LC_MAX_CN (1e6 cN) and the window is at most max_duration + released_ms
   // (1.5 s), so the integral stays below 1.5e9 cN*ms: 32 bits suffice.

@@ -7,6 +7,12 @@
  *
  * States:  SAFE -> ARMED -> FIRING -> RELEASED -> SAFE, plus ESTOP and FAULT.
  *
+ * ESTOP and FAULT latch, across resets too: the pin layer keeps the latch in
+ * .noinit RAM (written every tick) and in EEPROM (ia_latch.h), and begin() takes
+ * the restored latch back. They are left only by turning the key OFF and ON. A
+ * cold boot (power-up) with the key ON refuses ARM until the key has been seen
+ * OFF (the restart interlock).
+ *
  * Channels (logical, true = energised):
  *  - HOLD   energised = weight RELEASED (fail-secure holding magnet: unpowered
  *           it holds the weight). Energised only during the pull.
@@ -28,9 +34,11 @@
 namespace ia {
 
 enum State : uint8_t { ST_SAFE, ST_ARMED, ST_FIRING, ST_RELEASED, ST_ESTOP, ST_FAULT };
-enum Fault : uint8_t { F_NONE, F_HOLD_MAX, F_COUPLE_MAX, F_READBACK };
+enum Fault : uint8_t { F_NONE, F_HOLD_MAX, F_COUPLE_MAX, F_READBACK, F_LATCH_RECORD };
 /** Why a state change or an abort happened. */
-enum Cause : uint8_t { C_NONE, C_BOOT, C_CMD, C_BUTTON, C_KEY, C_ESTOP, C_TIMEOUT, C_DONE, C_GUARD, C_READBACK };
+/** C_RESET: a latched ESTOP/FAULT restored after a reset. */
+enum Cause : uint8_t { C_NONE, C_BOOT, C_CMD, C_BUTTON, C_KEY, C_ESTOP, C_TIMEOUT, C_DONE, C_GUARD, C_READBACK,
+                       C_RESET };
 /** Reset causes as reported by the pin layer. */
 enum Boot : uint8_t { B_UNKNOWN, B_POWER, B_EXTERNAL, B_BROWNOUT, B_WATCHDOG };
 
@@ -50,6 +58,7 @@ enum Code : uint16_t {
   E_READBACK = 427,
   E_BOD_FUSE = 428,
   E_BUSY = 429,
+  E_KEY_CYCLE = 430,   ///< power-up with the key ON: turn it OFF and ON before arming
 };
 
 const char* state_name(State s);
@@ -127,8 +136,11 @@ class Core {
  public:
   Core(Hal& hal, const Config& cfg);
 
-  /** Power-up: outputs off, state SAFE, remember the reset cause and this boot's nonce. */
-  void begin(Boot boot, uint16_t boot_id = 0);
+  /** After any reset: outputs off, remember the reset cause and this boot's nonce. ``cold``:
+   *  a power-up (RAM lost), so ARM waits for the key to be seen OFF. ``latched`` (ST_ESTOP or
+   *  ST_FAULT, with ``fault``): a latch kept across the reset, restored (cause RESET);
+   *  anything else boots SAFE. */
+  void begin(Boot boot, uint16_t boot_id = 0, bool cold = false, State latched = ST_SAFE, Fault fault = F_NONE);
   /** Brown-out detection level set by the fuses, in mV (0 = disabled); ARM needs >= IA_BOD_MIN_MV. */
   void set_bod_mv(uint16_t mv) { bod_mv_ = mv; }
   /** Calibration restored at boot (valid = EEPROM record with a good CRC). */
@@ -174,6 +186,10 @@ class Core {
   bool hold() const { return hold_; }
   bool couple() const { return couple_; }
   bool key_on() const { return key_; }
+  /** ARM refused until the key is seen OFF (power-up with the key ON). */
+  bool interlock() const { return interlock_; }
+  /** The latch to keep across a reset: ST_ESTOP or ST_FAULT, else ST_SAFE. */
+  State latch() const { return state_ == ST_ESTOP || state_ == ST_FAULT ? state_ : ST_SAFE; }
   bool estop_input() const { return estop_in_; }
   uint16_t boot_id() const { return boot_id_; }
   uint16_t bod_mv() const { return bod_mv_; }
@@ -185,6 +201,10 @@ class Core {
   bool taring() const { return tare_left_ != 0; }
   int32_t force_cn() const { return force_cn_; }
   int32_t lc_cal() const { return lc_counts_per_n_; }
+  /** Last load-cell reading in counts, tare offset removed (for calibration). */
+  int32_t lc_raw() const { return lc_raw_; }
+  /** Load-cell samples since boot (wraps): tells a new reading from a repeated one. */
+  uint16_t lc_samples() const { return lc_count_; }
   bool hold_fb() const { return hold_fb_; }
   bool couple_fb() const { return couple_fb_; }
   /** Indicator outputs for the current tick. */
@@ -232,6 +252,9 @@ class Core {
   uint32_t button_down_ms_ = 0;
   uint32_t key_on_ms_ = 0;               ///< when the key was (debounced) turned ON
   bool key_cycle_off_ = false;           ///< key seen OFF since entering ESTOP/FAULT
+  bool key_known_ = false;               ///< the key's position has been debounced once since boot
+  bool key_first_ = false;               ///< the key's first reading while it is not known yet
+  bool interlock_ = false;               ///< cold boot: ARM waits until the key is seen OFF
 
   // current fire
   uint32_t armed_ms_ = 0;
@@ -258,6 +281,8 @@ class Core {
   uint16_t lc_above_n_ = 0;
   int32_t lc_thresh_cn_ = IA_LC_THRESH_CN;
   int32_t force_cn_ = 0;
+  int32_t lc_raw_ = 0;
+  uint16_t lc_count_ = 0;
   uint8_t tare_left_ = 0;
   int32_t tare_sum_ = 0;
   bool lc_window_ = false;

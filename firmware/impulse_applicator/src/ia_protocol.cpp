@@ -161,6 +161,7 @@ void Protocol::feed(char c) {
       len_ = 0;
       bool echo = (line_[0] >= '0' && line_[0] <= '9') || line_[0] == '!';
       if (out_busy_ || echo) return;  // dropped without an answer
+      has_tag_ = false;  // the line (and its tag) is lost
       reply_code(E_LINE_TOO_LONG);
       return;
     }
@@ -178,15 +179,27 @@ void Protocol::feed(char c) {
   line_[len_++] = c;
 }
 
+LineWriter& Protocol::begin_reply(uint16_t code) {
+  LineWriter& w = begin_line();
+  w.u32(code).str(IA_PSTR(" ")).str(code_name(code));
+  if (has_tag_) w.kv(IA_PSTR("tag"), (uint32_t)tag_);
+  return w;
+}
+
 void Protocol::reply_code(uint16_t code) {
   p_.lock();
   State s = core_.state();
   p_.unlock();
-  LineWriter& w = begin_line();
-  w.u32(code).str(IA_PSTR(" ")).str(code_name(code)).kv(IA_PSTR("state"), state_name(s));
-  if (code == E_OUT_OF_RANGE) {
-    w.kv(IA_PSTR("min_ms"), (uint32_t)core_.config().min_duration_ms).kv(IA_PSTR("max_ms"), (uint32_t)core_.config().max_duration_ms);
-  }
+  begin_reply(code).kv(IA_PSTR("state"), state_name(s));
+  end_line();
+}
+
+void Protocol::reply_range(const char* key, int32_t lo, int32_t hi) {
+  p_.lock();
+  State s = core_.state();
+  p_.unlock();
+  begin_reply(E_OUT_OF_RANGE).kv(IA_PSTR("state"), state_name(s)).kv(IA_PSTR("key"), key);
+  out_.kvi(IA_PSTR("min"), lo).kvi(IA_PSTR("max"), hi);
   end_line();
 }
 
@@ -194,13 +207,15 @@ void Protocol::reply_hello() {
   p_.lock();
   Boot b = core_.boot();
   bool lc = core_.lc_live(), cal = core_.lc_cal_valid();
+  int32_t lc_cal = core_.lc_cal();
   uint16_t id = core_.boot_id(), bod = core_.bod_mv();
   p_.unlock();
-  LineWriter& w = begin_line();
-  w.str(IA_PSTR("200 OK")).kv(IA_PSTR("proto"), (uint32_t)IA_PROTO_VERSION).kv(IA_PSTR("fw"), IA_PSTR(IA_FW_VERSION)).kv(IA_PSTR("dev"), IA_PSTR("impulse-applicator"));
+  LineWriter& w = begin_reply(OK);
+  w.kv(IA_PSTR("proto"), (uint32_t)IA_PROTO_VERSION).kv(IA_PSTR("fw"), IA_PSTR(IA_FW_VERSION)).kv(IA_PSTR("dev"), IA_PSTR("impulse-applicator"));
   w.kv(IA_PSTR("min_ms"), (uint32_t)core_.config().min_duration_ms).kv(IA_PSTR("max_ms"), (uint32_t)core_.config().max_duration_ms);
   w.kv(IA_PSTR("tick_us"), (uint32_t)1000).kv(IA_PSTR("reset"), boot_name(b)).kv(IA_PSTR("lc"), (uint32_t)lc);
-  w.kv(IA_PSTR("cal"), (uint32_t)cal).kv(IA_PSTR("bod_mv"), (uint32_t)bod).str(IA_PSTR(" boot=")).hex16(id);
+  w.kv(IA_PSTR("cal"), (uint32_t)cal).kvi(IA_PSTR("lc_cal"), cal ? lc_cal : 0).kv(IA_PSTR("bod_mv"), (uint32_t)bod);
+  w.str(IA_PSTR(" boot=")).hex16(id);
 }
 
 void Protocol::reply_status() {
@@ -211,17 +226,20 @@ void Protocol::reply_status() {
   uint16_t dur = core_.duration_ms(), fires = core_.fires();
   bool key = core_.key_on(), estop = core_.estop_input(), hold = core_.hold(), couple = core_.couple();
   bool lc = core_.lc_live(), cal = core_.lc_cal_valid(), tare = core_.tared(), taring = core_.taring();
-  bool hfb = core_.hold_fb(), cfb = core_.couple_fb();
-  int32_t force = core_.force_cn();
+  bool hfb = core_.hold_fb(), cfb = core_.couple_fb(), interlock = core_.interlock();
+  int32_t force = core_.force_cn(), raw = core_.lc_raw();
+  uint16_t lc_n = core_.lc_samples();
   Boot b = core_.boot();
   uint16_t id = core_.boot_id(), bod = core_.bod_mv();
   p_.unlock();
-  LineWriter& w = begin_line();
-  w.str(IA_PSTR("200 OK")).kv(IA_PSTR("state"), state_name(s)).kv(IA_PSTR("dur_ms"), (uint32_t)dur).kv(IA_PSTR("key"), (uint32_t)key);
+  LineWriter& w = begin_reply(OK);
+  w.kv(IA_PSTR("state"), state_name(s)).kv(IA_PSTR("dur_ms"), (uint32_t)dur).kv(IA_PSTR("key"), (uint32_t)key);
+  w.kv(IA_PSTR("interlock"), (uint32_t)interlock);
   w.kv(IA_PSTR("estop"), (uint32_t)estop).kv(IA_PSTR("hold"), (uint32_t)hold).kv(IA_PSTR("couple"), (uint32_t)couple);
   w.kv(IA_PSTR("fault"), fault_name(f)).kv(IA_PSTR("fires"), (uint32_t)fires).kv(IA_PSTR("uptime_ms"), up).kv(IA_PSTR("reset"), boot_name(b));
   w.kv(IA_PSTR("lc"), (uint32_t)lc).kvi(IA_PSTR("force_cn"), lc ? force : -1).kv(IA_PSTR("cal"), (uint32_t)cal);
   w.kv(IA_PSTR("tare"), (uint32_t)tare).kv(IA_PSTR("taring"), (uint32_t)taring);
+  w.kvi(IA_PSTR("lc_raw"), lc ? raw : 0).kv(IA_PSTR("lc_n"), (uint32_t)lc_n);
   w.kv(IA_PSTR("hold_fb"), (uint32_t)hfb).kv(IA_PSTR("couple_fb"), (uint32_t)cfb).kv(IA_PSTR("bod_mv"), (uint32_t)bod);
   w.str(IA_PSTR(" boot=")).hex16(id);
   end_line();
@@ -232,17 +250,38 @@ void Protocol::handle_set(char* key, char* value) {
   if (!value || !parse_i32(value, v)) { reply_code(E_BAD_ARGUMENT); return; }
   uint16_t code;
   const char* name;
+  const char* upper = 0;  // the SET key, for a range refusal
+  int32_t lo = 0, hi = 0;
   bool save = false;
   p_.lock();
-  if (same(key, IA_PSTR("DURATION_MS"))) { code = v < 0 ? (uint16_t)E_OUT_OF_RANGE : core_.cmd_set_duration((uint32_t)v); name = IA_PSTR("dur_ms"); }
-  else if (same(key, IA_PSTR("LC_CAL"))) { code = core_.cmd_set_lc_cal(v); name = IA_PSTR("lc_cal"); save = true; }
-  else if (same(key, IA_PSTR("LC_THRESH_CN"))) { code = core_.cmd_set_lc_thresh(v); name = IA_PSTR("lc_thresh_cn"); }
-  else { code = E_BAD_ARGUMENT; name = 0; }
+  if (same(key, IA_PSTR("DURATION_MS"))) {
+    code = v < 0 ? (uint16_t)E_OUT_OF_RANGE : core_.cmd_set_duration((uint32_t)v);
+    name = IA_PSTR("dur_ms");
+    upper = IA_PSTR("DURATION_MS");
+    lo = core_.config().min_duration_ms;
+    hi = core_.config().max_duration_ms;
+  } else if (same(key, IA_PSTR("LC_CAL"))) {
+    code = core_.cmd_set_lc_cal(v);
+    name = IA_PSTR("lc_cal");
+    save = true;
+    upper = IA_PSTR("LC_CAL");  // counts per newton, non-zero, sign = the cell's polarity
+    lo = -10000000L;
+    hi = 10000000L;
+  } else if (same(key, IA_PSTR("LC_THRESH_CN"))) {
+    code = core_.cmd_set_lc_thresh(v);
+    name = IA_PSTR("lc_thresh_cn");
+    upper = IA_PSTR("LC_THRESH_CN");
+    lo = 1;
+    hi = 1000000L;
+  } else {
+    code = E_BAD_ARGUMENT;
+    name = 0;
+  }
   p_.unlock();
+  if (code == E_OUT_OF_RANGE) { reply_range(upper, lo, hi); return; }
   if (code != OK) { reply_code(code); return; }
   if (save) save_calibration(p_, v);  // stored with its CRC; restored at every boot
-  LineWriter& w = begin_line();
-  w.str(IA_PSTR("200 OK")).kvi(name, v);
+  begin_reply(OK).kvi(name, v);
   end_line();
 }
 
@@ -261,23 +300,43 @@ void Protocol::handle(char* line, uint8_t n) {
   if (!n) return;
   // Our own output echoed back (a terminal in echo mode): never answer it.
   if ((line[0] >= '0' && line[0] <= '9') || line[0] == '!') return;
-  // Optional "*XXXX" checksum suffix.
+  // Optional "*XXXX" checksum suffix, and before it an optional " #TAG" (0..65535) that
+  // the reply carries back. The tag is read first so that even a refusal of a damaged
+  // line (402) tells the host which of its commands was not run.
+  int16_t star = -1;
+  for (int16_t i = (int16_t)n - 1; i >= 0; --i)
+    if (line[i] == '*') { star = i; break; }
+  uint8_t body = star >= 0 ? (uint8_t)star : n;
+  has_tag_ = false;
+  {
+    int16_t h = (int16_t)body - 1;
+    uint32_t t = 0, scale = 1;
+    while (h >= 0 && line[h] >= '0' && line[h] <= '9' && scale <= 10000) {
+      t += (uint32_t)(line[h] - '0') * scale;
+      scale *= 10;
+      --h;
+    }
+    if (h >= 1 && line[h] == '#' && line[h - 1] == ' ' && h < (int16_t)body - 1 && t <= 0xFFFF) {
+      has_tag_ = true;
+      tag_ = (uint16_t)t;
+      body = (uint8_t)h;  // the command ends before " #TAG"
+    }
+  }
   bool checked = false;
-  for (int16_t i = (int16_t)n - 1; i >= 0; --i) {
-    if (line[i] != '*') continue;
-    if (n - i != 5) { reply_code(E_BAD_CHECKSUM); return; }
+  if (star >= 0) {
+    if (n - star != 5) { reply_code(E_BAD_CHECKSUM); return; }
     uint16_t want = 0;
     for (uint8_t k = 1; k <= 4; ++k) {
-      int8_t h = hexval(line[i + k]);
+      int8_t h = hexval(line[star + k]);
       if (h < 0) { reply_code(E_BAD_CHECKSUM); return; }
       want = (uint16_t)((want << 4) | (uint8_t)h);
     }
-    if (crc16(line, (uint16_t)i) != want) { reply_code(E_BAD_CHECKSUM); return; }
-    n = (uint8_t)i;
-    line[n] = 0;
+    if (crc16(line, (uint16_t)star) != want) { reply_code(E_BAD_CHECKSUM); return; }
     checked = true;
-    break;
   }
+  n = body;
+  line[n] = 0;
+  while (n && line[n - 1] == ' ') line[--n] = 0;
   // Upper-case and split into at most 4 tokens.
   char* tok[4] = {0, 0, 0, 0};
   uint8_t nt = 0;
@@ -310,8 +369,7 @@ void Protocol::handle(char* line, uint8_t n) {
     p_.lock();
     bool have = core_.last_fire_record(r);
     p_.unlock();
-    LineWriter& w = begin_line();
-    w.str(IA_PSTR("200 OK"));
+    LineWriter& w = begin_reply(OK);
     if (have) fired_fields(w, r);
     else w.str(IA_PSTR(" boot=")).hex16(core_.boot_id()).str(IA_PSTR(" seq=0"));
     end_line();
@@ -340,15 +398,14 @@ void Protocol::handle(char* line, uint8_t n) {
   p_.unlock();
   if (code != OK) { reply_code(code); return; }
   if (same(cmd, IA_PSTR("FIRE"))) {
-    LineWriter& w = begin_line();
-    w.str(IA_PSTR("200 OK")).kv(IA_PSTR("state"), IA_PSTR("FIRING")).kv(IA_PSTR("dur_ms"), (uint32_t)dur).kv(IA_PSTR("seq"), (uint32_t)seq);
+    LineWriter& w = begin_reply(OK);
+    w.kv(IA_PSTR("state"), IA_PSTR("FIRING")).kv(IA_PSTR("dur_ms"), (uint32_t)dur).kv(IA_PSTR("seq"), (uint32_t)seq);
     w.str(IA_PSTR(" boot=")).hex16(core_.boot_id());
     end_line();
     return;
   }
   if (same(cmd, IA_PSTR("SELFTEST"))) {
-    LineWriter& w = begin_line();
-    w.str(IA_PSTR("200 OK")).kv(IA_PSTR("selftest"), IA_PSTR("WDT"));
+    begin_reply(OK).kv(IA_PSTR("selftest"), IA_PSTR("WDT"));
     end_line();
     p_.selftest_watchdog();
     return;

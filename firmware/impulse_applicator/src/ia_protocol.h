@@ -2,10 +2,11 @@
  * @file ia_protocol.h
  * Line-based serial protocol, version IA_PROTO_VERSION (spec: docs/device.md).
  *
- * Host -> device:  "CMD [ARG ...][*CRC4]\n"   (checksum verified if present; required for
- *                  the state-changing commands ARM, FIRE, SET, TARE, SELFTEST)
+ * Host -> device:  "CMD [ARG ...][ #TAG][*CRC4]\n"   (checksum verified if present; required for
+ *                  the state-changing commands ARM, FIRE, SET, TARE, SELFTEST; TAG 0..65535)
  * Device -> host:  "<payload>*CRC4\r\n"
- *   reply payload:  "<code> <NAME> key=value ..."  (exactly one per command line)
+ *   reply payload:  "<code> <NAME>[ tag=TAG] key=value ..."  (exactly one per command line; the
+ *                   tag of the line it answers, so a host can tell its reply from a stale one)
  *   event payload:  "!<EVENT> key=value ..."       (asynchronous)
  * CRC4 is CRC-16/CCITT-FALSE of the payload bytes, four upper-case hex digits.
  *
@@ -91,8 +92,9 @@ class Protocol {
   /** Feed one received byte. A completed line is handled at once when no output
    *  is pending, else by the next poll_events(); bytes arriving meanwhile are dropped. */
   void feed(char c);
-  /** May the main loop feed another byte now? (no output pending, no line waiting) */
-  bool accepting() const { return !out_busy_ && !line_ready_; }
+  /** May the main loop feed another byte now? (no complete line waiting for its turn; input
+   *  keeps being read while a reply is still going out, so the receive buffer drains) */
+  bool accepting() const { return !line_ready_; }
   /** Write pending output as far as the transmit buffer allows; true when none is left. */
   bool flush();
   /** Flush; then handle a waiting line or turn queued core events into "!STATE" /
@@ -103,10 +105,13 @@ class Protocol {
 
  private:
   LineWriter& begin_line() { out_.clear(); return out_; }
+  /** "<code> <NAME>" and the tag of the line being answered. */
+  LineWriter& begin_reply(uint16_t code);
   void end_line();
   void fired_fields(LineWriter& w, const FireRecord& r);
   void handle(char* line, uint8_t n);
   void reply_code(uint16_t code);
+  void reply_range(const char* key, int32_t lo, int32_t hi);
   void reply_status();
   void reply_hello();
   void handle_set(char* key, char* value);
@@ -120,6 +125,8 @@ class Protocol {
   uint16_t out_sent_;
   bool out_busy_;
   uint16_t dropped_ = 0;
+  bool has_tag_ = false;   ///< the line being answered carried "#TAG"
+  uint16_t tag_ = 0;
 };
 
 }  // namespace ia

@@ -54,7 +54,7 @@ TEST(hello_reports_versions_and_limits) {
   PRig t;
   std::string r = t.one("HELLO");
   CHECK(r.rfind("200 OK", 0) == 0);
-  CHECK_EQ(field(r, "proto"), "2");
+  CHECK_EQ(field(r, "proto"), "3");
   CHECK_EQ(field(r, "fw"), IA_FW_VERSION);
   CHECK_EQ(field(r, "min_ms"), "50");
   CHECK_EQ(field(r, "max_ms"), "1000");
@@ -85,8 +85,17 @@ TEST(errors_have_codes) {
   CHECK(t.cmd("SET DURATION_MS 12345678901").rfind("401 ", 0) == 0);
   std::string r = t.cmd("SET DURATION_MS 5000");
   CHECK(r.rfind("422 OUT_OF_RANGE", 0) == 0);
-  CHECK_EQ(field(r, "min_ms"), "50");
-  CHECK_EQ(field(r, "max_ms"), "1000");
+  CHECK_EQ(field(r, "key"), "DURATION_MS");
+  CHECK_EQ(field(r, "min"), "50");
+  CHECK_EQ(field(r, "max"), "1000");
+  // each setting is refused with its own range, not the durations'
+  r = t.cmd("SET LC_CAL 20000000");
+  CHECK(r.rfind("422 OUT_OF_RANGE", 0) == 0);
+  CHECK_EQ(field(r, "key"), "LC_CAL");
+  CHECK_EQ(field(r, "min"), "-10000000");
+  CHECK_EQ(field(r, "max"), "10000000");
+  CHECK_EQ(field(t.cmd("SET LC_THRESH_CN 0"), "key"), "LC_THRESH_CN");
+  CHECK_EQ(field(t.cmd("SET LC_THRESH_CN 0"), "min"), "1");
   CHECK(t.cmd("SET DURATION_MS -300").rfind("422 ", 0) == 0);
   CHECK(t.cmd("FIRE").rfind("425 NOT_ARMED", 0) == 0);
   CHECK(t.cmd("ARM").rfind("424 KEY_OFF", 0) == 0);
@@ -208,7 +217,7 @@ TEST(banner_and_negative_numbers) {
   PRig t;
   t.proto.banner();
   std::vector<std::string> l = t.events();
-  CHECK(!l.empty() && l[0].rfind("!BOOT proto=2", 0) == 0);
+  CHECK(!l.empty() && l[0].rfind("!BOOT proto=3", 0) == 0);
   LineWriter w;
   w.i32(-2147483647 - 1).str(" ").i32(-5).str(" ").u32(4294967295u);
   CHECK_EQ(std::string(w.data(), w.size()), "-2147483648 -5 4294967295");
@@ -298,21 +307,28 @@ TEST(output_never_blocks_and_input_waits_for_it) {
   t.p.room = 10;  // a nearly full transmit buffer
   for (char c : t.with_crc("ARM")) t.proto.feed(c);
   t.proto.feed('\n');
-  CHECK(!t.proto.accepting());          // the reply is still being sent
   CHECK_EQ(t.p.out.size(), 10u);        // only what fitted was written
-  for (char c : std::string("STATUS\n")) t.proto.feed(c);  // a second line arrives meanwhile
+  CHECK(t.proto.accepting());           // input is still read while the reply goes out ...
+  for (char c : std::string("STATUS\n")) t.proto.feed(c);  // ... until a second line is complete
+  CHECK(!t.proto.accepting());
+  for (char c : std::string("STATUS\n")) t.proto.feed(c);  // a third line meanwhile: dropped, counted
+  CHECK_EQ(t.proto.dropped(), 7u);
   int loops = 0;
-  while (loops < 100) {
+  while (loops < 200 && !(t.proto.accepting() && t.proto.flush())) {
     t.proto.poll_events();
     ++loops;
-    if (t.proto.accepting()) break;
   }
+  t.proto.poll_events();
+  t.p.room = 0xFFFF;
+  t.proto.poll_events();
   std::vector<std::string> lines = t.p.lines();
   CHECK(loops > 5);
   CHECK_EQ(lines.size(), 3u);  // ARM reply, STATUS reply, !STATE ARMED
-  CHECK(verified_payload(lines[0]).rfind("200 OK state=ARMED", 0) == 0);
-  CHECK_EQ(field(verified_payload(lines[1]), "state"), "ARMED");
-  CHECK(verified_payload(lines[2]).rfind("!STATE state=ARMED", 0) == 0);
+  if (lines.size() == 3u) {
+    CHECK(verified_payload(lines[0]).rfind("200 OK state=ARMED", 0) == 0);
+    CHECK_EQ(field(verified_payload(lines[1]), "state"), "ARMED");
+    CHECK(verified_payload(lines[2]).rfind("!STATE state=ARMED", 0) == 0);
+  }
 }
 
 TEST(disarm_arm_fire_in_one_write_keeps_the_first_record) {
@@ -339,4 +355,87 @@ TEST(disarm_arm_fire_in_one_write_keeps_the_first_record) {
     CHECK(std::atoi(field(fired[0], "ticks").c_str()) > 200);
   }
   CHECK(out.size() >= 3 && out[2].rfind("429 BUSY", 0) == 0);
+}
+
+TEST(replies_carry_the_tag_of_their_line) {
+  PRig t;
+  t.r.key_on();
+  t.events();
+  std::string r = t.one(t.with_crc("STATUS #17"));
+  CHECK(r.rfind("200 OK tag=17 state=SAFE", 0) == 0);
+  CHECK(t.one("STATUS #65535").rfind("200 OK tag=65535 ", 0) == 0);
+  CHECK(t.one("STATUS").rfind("200 OK state=", 0) == 0);  // untagged line, untagged reply
+  CHECK(t.cmd("FIRE #3").rfind("425 NOT_ARMED tag=3 state=SAFE", 0) == 0);
+  CHECK(t.cmd("SET DURATION_MS 400 #4").rfind("200 OK tag=4 dur_ms=400", 0) == 0);
+  CHECK(t.cmd("SET DURATION_MS 4000 #5").rfind("422 OUT_OF_RANGE tag=5 ", 0) == 0);
+  CHECK(t.cmd("ARM #6").rfind("200 OK tag=6 state=ARMED", 0) == 0);
+  t.r.tick(200);
+  std::string f = t.cmd("FIRE #7");
+  CHECK(f.rfind("200 OK tag=7 state=FIRING", 0) == 0);
+  CHECK_EQ(field(f, "seq"), "1");
+  t.r.tick(2000);
+  t.events();
+  std::string last = t.one("LAST #8");
+  CHECK(last.rfind("200 OK tag=8 boot=1234 seq=1 ", 0) == 0);
+  // ARM, FIRE and SET need the checksum: a tag alone is not enough
+  CHECK(t.one("ARM #9").rfind("402 BAD_CHECKSUM tag=9 ", 0) == 0);
+  // a damaged line is refused with its tag, so the host knows that command did not run
+  std::string bad = t.with_crc("FIRE #10");
+  bad[0] = 'G';
+  CHECK(t.one(bad).rfind("402 BAD_CHECKSUM tag=10 ", 0) == 0);
+  // not tags: a tag too large, a tag without digits, "#" inside a word
+  CHECK(t.one("DISARM #65536").rfind("401 BAD_ARGUMENT state=", 0) == 0);
+  CHECK(t.one("DISARM #").rfind("401 BAD_ARGUMENT state=", 0) == 0);
+  CHECK(t.one("STATUS#5").rfind("400 UNKNOWN_COMMAND state=", 0) == 0);
+  // a line too long loses its tag with it
+  CHECK(t.one(std::string(100, 'A') + " #11").rfind("403 LINE_TOO_LONG state=", 0) == 0);
+}
+
+TEST(hello_answers_protocol_2_and_3_clients) {
+  PRig t;
+  std::string v3 = t.one(t.with_crc("HELLO #1"));
+  CHECK(v3.rfind("200 OK tag=1 proto=3 ", 0) == 0);
+  CHECK_EQ(field(v3, "echo"), "");
+  std::string v2 = t.one(t.with_crc("HELLO 5"));  // a protocol-2 client: its token echoed, so it can refuse us
+  CHECK_EQ(field(v2, "echo"), "5");
+  CHECK_EQ(field(v2, "proto"), "3");
+  CHECK_EQ(field(v3, "lc_cal"), "0");  // uncalibrated
+  t.cmd("SET LC_CAL 2135");
+  CHECK_EQ(field(t.one("HELLO #2"), "lc_cal"), "2135");
+  CHECK_EQ(field(t.one("HELLO #2"), "cal"), "1");
+}
+
+TEST(garbage_then_a_newline_then_a_tagged_command) {
+  PRig t;
+  t.r.key_on();
+  t.events();
+  // a modem probe and binary noise, no newline at the end: the host's leading newline ends it
+  std::string junk = "AT\r\nATZ\r\nAT+CGMI\r\n";
+  for (int i = 0; i < 500; ++i) junk += (char)(0x80 + (i * 37) % 100);
+  for (char c : junk) t.proto.feed(c);
+  std::string line = "\n" + t.with_crc("STATUS #42") + "\n";
+  for (char c : line) t.proto.feed(c);
+  std::vector<std::string> replies;
+  for (const std::string& l : t.p.lines()) replies.push_back(verified_payload(l));
+  CHECK(replies.size() >= 2u);
+  int tagged = 0;
+  for (const std::string& r : replies) {
+    if (field(r, "tag") == "42") { ++tagged; CHECK(r.rfind("200 OK tag=42 state=SAFE", 0) == 0); }
+    else CHECK_EQ(field(r, "tag"), "");  // the garbage's refusals carry no tag
+  }
+  CHECK_EQ(tagged, 1);
+}
+
+TEST(status_reports_the_interlock_and_the_raw_load_cell) {
+  PRig t;
+  t.r.core.begin(B_POWER, 0x1234, true);  // a cold boot, key ON
+  t.r.in.key_on = true;
+  t.r.tick(30);
+  std::string st = t.one("STATUS");
+  CHECK_EQ(field(st, "interlock"), "1");
+  CHECK(t.cmd("ARM").rfind("430 KEY_CYCLE", 0) == 0);
+  t.r.core.force_sample(12345 + 2000);
+  st = t.one("STATUS");
+  CHECK_EQ(field(st, "lc_raw"), "14345");  // not tared yet
+  CHECK_EQ(field(st, "lc_n"), "1");
 }
