@@ -44,6 +44,11 @@ FRAME_FIELDS: list[str] = list(dict.fromkeys(
 _CURRENT_TABLE = "CREATE TABLE IF NOT EXISTS current (trial_id TEXT PRIMARY KEY, seq INTEGER NOT NULL, fields TEXT NOT NULL)"
 _SUBMISSIONS_TABLE = ("CREATE TABLE IF NOT EXISTS submissions (submission_id TEXT PRIMARY KEY, "
                       "trial_id TEXT NOT NULL, version INTEGER NOT NULL, stored TEXT NOT NULL)")
+#: Pushes the impulse applicator fired that no trial record carries (the trial was skipped, taken
+#: again or not stored): kept with their time and the device's record, never discarded.
+_ORPHAN_PULLS_TABLE = ("CREATE TABLE IF NOT EXISTS orphan_pulls (id INTEGER PRIMARY KEY AUTOINCREMENT, "
+                       "trial_id TEXT NOT NULL, fired_at TEXT NOT NULL, stored_at TEXT NOT NULL, "
+                       "reason TEXT NOT NULL, pull TEXT NOT NULL)")
 _ADAPTER = pydantic.TypeAdapter(Record)
 #: The current version of every trial, in the order the trials were first stored.
 _CURRENT_SQL = ("SELECT {cols} FROM records r JOIN (SELECT trial_id, MAX(version) v FROM records GROUP BY trial_id) m"
@@ -506,3 +511,30 @@ class Store:
     def count(self) -> int:
         """Number of stored record versions (all versions)."""
         return int(self._conn.execute("SELECT COUNT(*) FROM records").fetchone()[0])
+
+    def add_orphan_pull(self, trial_id: str, pull: dict, reason: str) -> int:
+        """Keep a pull no record carries (``pull``: what the applicator reported, with its
+        ``fired_at``); returns its id. Its own transaction, created on first use."""
+        from datetime import datetime, timezone
+
+        stored_at = datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+        try:
+            self._conn.execute(_ORPHAN_PULLS_TABLE)
+            cur = self._conn.execute(
+                "INSERT INTO orphan_pulls (trial_id, fired_at, stored_at, reason, pull) VALUES (?, ?, ?, ?, ?)",
+                (trial_id, str(pull.get("fired_at") or stored_at), stored_at, reason, json.dumps(pull, sort_keys=True)))
+        except sqlite3.OperationalError as exc:
+            raise _write_failed(self.folder / STORE_FILE, exc) from None
+        return int(cur.lastrowid)
+
+    def orphan_pulls(self) -> list[dict]:
+        """Every kept orphan pull, oldest first: id, trial_id, fired_at, stored_at, reason, pull."""
+        try:
+            rows = self._conn.execute("SELECT id, trial_id, fired_at, stored_at, reason, pull FROM orphan_pulls "
+                                      "ORDER BY id").fetchall()
+        except sqlite3.OperationalError as exc:
+            if "no such table" in str(exc):
+                return []
+            raise
+        return [{"id": i, "trial_id": t, "fired_at": f, "stored_at": s, "reason": r, "pull": json.loads(p)}
+                for i, t, f, s, r, p in rows]

@@ -104,11 +104,16 @@ def register(app: typer.Typer) -> None:
             from ..records.session import run_session
             hook = None
             console = Console()
+
+            def ask(q: str) -> str:
+                try:
+                    return Prompt.ask(escape(q), console=console)
+                except EOFError:  # the input ended (a pipe, Ctrl-D): stop, as 'quit' does
+                    return "quit"
             if device:
                 from ..device.record_hook import device_hook
-                hook = device_hook(device, console=console)
-            n = run_session(campaign, lambda q: Prompt.ask(escape(q), console=console), console,
-                            operator=operator, device_hook=hook)
+                hook = device_hook(device, ask=ask, console=console)
+            n = run_session(campaign, ask, console, operator=operator, device_hook=hook)
             typer.echo(f"recorded {n} trial(s)")
             return
         values = _parse_sets(set_)

@@ -79,6 +79,7 @@ class ImpulseApplicator:
         self.info: DeviceInfo | None = None
         self.boot = ""           # the device's per-boot nonce (HELLO / !BOOT)
         self.resets_seen = 0     # !BOOT events with a new nonce since the handshake
+        self.last_fired_at = ""  # UTC time the last FIRE was accepted
 
     @property
     def corrupt_lines(self) -> int:
@@ -189,7 +190,8 @@ class ImpulseApplicator:
         boot, resets = self.boot, self.resets_seen
         seq, requested_ms = self._start_fire(before)
         pull = {"seq": seq, "boot": boot, "requested_ms": requested_ms, "fired_at": _now_utc(), "fields": None}
-        wait = timeout if timeout is not None else requested_ms / 1000.0 + FIRE_OVERHEAD_S + 3.0
+        wait = timeout if timeout is not None else requested_ms / 1000.0 + FIRE_OVERHEAD_S + max(3.0, self.timeout)
+        self.last_fired_at = pull["fired_at"]
         try:
             fields = self._wait_fire_record(seq, boot, wait, resets)
         except DeviceError as exc:
@@ -206,12 +208,15 @@ class ImpulseApplicator:
         """FIRE; (seq, requested ms). Lines are handled in order, so when FIRE's reply is lost a
         STATUS sent after it tells whether it ran; only a FIRE that provably did not is sent again."""
         for attempt in (1, 2):
+            unknown = {"seq": None, "boot": self.boot, "requested_ms": before.duration_ms,
+                       "fired_at": _now_utc(), "fields": None}
             try:
                 reply = self.command("FIRE")
                 return int(reply.fields.get("seq", "0")), int(reply.fields.get("dur_ms", before.duration_ms))
+            except DeviceDisconnected as exc:
+                raise PullNotRecorded(f"the port failed while FIRE was on its way; it may have fired ({exc})",
+                                      unknown) from None
             except DeviceTimeout as lost:
-                unknown = {"seq": None, "boot": self.boot, "requested_ms": before.duration_ms,
-                           "fired_at": _now_utc(), "fields": None}
                 try:
                     now = self.status()
                 except DeviceError:

@@ -7,7 +7,7 @@ rule is applied after every entry, so skipped repeats are never offered.
 """
 from __future__ import annotations
 
-from typing import Callable, Optional
+from typing import Any, Callable
 
 from rich.console import Console
 from rich.markup import escape
@@ -15,19 +15,21 @@ from rich.panel import Panel
 
 from ..campaign import Campaign
 from ..campaign.sheets import setting_texts
-from ..errors import SawbenchError, ValidationError
+from ..errors import SawbenchError
 from ..store import Store
-from ..trials.fields import asked_fields
 from ..trials.trial import Trial
 from .api import Entry, pending_trials, write_entries
-from .outcome import parse_log_window, screen_outcome
+from .device_walk import run_device_trial
+from .outcome import parse_log_window
+from .questions import ask_notes, ask_values, report_recorded
 
 LOG_PROMPT = "Motor log of the walk, for the energy (a file path; blank for none)"
 WINDOW_PROMPT = "Walking window START:END in seconds (blank: from the log's command column)"
 
-#: A device hook: called with the trial before the questions, returns measured fields
-#: (e.g. the duration timed by the impulse applicator) or None.
-DeviceHook = Callable[[Trial], Optional[dict]]
+#: A device hook: called with a push trial before the questions; returns a
+#: :class:`~sawbench.records.device_walk.DeviceOutcome` (what was fired and measured, or
+#: that the operator skipped), or plainly the measured fields (or None: none).
+DeviceHook = Callable[[Trial], Any]
 
 
 def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console | None = None, *,
@@ -37,7 +39,9 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
 
     ``ask(prompt) -> answer`` reads one answer (``rich.prompt.Prompt.ask`` at the
     terminal). Answer ``skip`` to leave a trial pending, ``abort`` to record it as
-    aborted, ``quit`` to stop.
+    aborted, ``quit`` to stop. A push trial with ``device_hook`` is fired by the impulse
+    applicator (:func:`~sawbench.records.device_walk.run_device_trial`): once, on an
+    explicit confirmation, and every fired pull is kept.
     """
     console = console or Console()
     recorded = 0
@@ -53,41 +57,25 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
         total = len(campaign.schedule)
         console.print(Panel("\n".join(setting_texts(row)), title=f"[bold]{escape(row.trial_id)}[/]  "
                             f"(trial {row.order} of {total}, {len(pending)} pending)", expand=False))
-        measured = device_hook(row) if (device_hook and row.test == "push") else None
-        values: dict[str, str] = {}
-        quit_now = skip = False
-        for question in asked_fields(row.test):
-            field, text, optional = question.name, question.prompt, question.ask == "optional"
-            if field == "angle_error_deg" and values.get("actual_rotation_deg"):
-                continue
-            while True:
-                answer = ask(text).strip()
-                low = answer.lower()
-                if low in ("quit", "q"):
-                    quit_now = True
-                    break
-                if low == "skip":
-                    skip = True
-                    break
-                if low == "abort":
-                    values = {"status": "aborted"}
-                    break
-                if answer == "" and optional:
-                    break
-                try:  # validate this one answer at once
-                    _check_field(row, {**values, field: answer}, measured)
-                    values[field] = answer
-                    break
-                except ValidationError as exc:
-                    console.print(f"[red]{escape(str(exc))}[/]")
-            if quit_now or skip or values.get("status") == "aborted":
+        if device_hook and row.test == "push":
+            done = run_device_trial(campaign, row, ask, console, device_hook, operator=operator)
+            if done == "quit":
+                console.print("stopped; resume with the same command")
                 break
-        if quit_now:
+            if done == "skip":
+                console.print("left pending; on to the next trial")
+                skipped.add(row.trial_id)
+            recorded += done == "recorded"
+            continue
+        values, action = ask_values(row, ask, console, None)
+        if action == "quit":
             console.print("stopped; resume with the same command")
             break
-        if skip:
+        if action == "skip":
             console.print("left pending; on to the next trial")
             skipped.add(row.trial_id)
+            continue
+        if action == "again":
             continue
         try:
             log = window = None
@@ -95,26 +83,12 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
                 if row.takes_energy:
                     log = ask(LOG_PROMPT).strip() or None
                     window = parse_log_window(ask(WINDOW_PROMPT)) if log else None
-                notes = ask("Notes (blank for none)").strip()
-                if notes:
-                    values["notes"] = notes
-            entry = Entry(row.trial_id, values, measured=measured, log=log, window_s=window)
+                ask_notes(ask, values)
+            entry = Entry(row.trial_id, values, log=log, window_s=window)
             result = write_entries(campaign, [entry], operator=operator)
         except SawbenchError as exc:
             console.print(f"[red]{escape(str(exc))}[/]\nlet us take this trial again")
             continue
         recorded += 1
-        stopped = [r.trial_id for r in result.not_run]
-        console.print(f"[green]recorded {escape(row.trial_id)}[/]" + (
-            f"; stop rule: {len(stopped)} trial(s) not run" if stopped else ""))
+        report_recorded(console, row, result)
     return recorded
-
-
-def _check_field(trial: Trial, values: dict, measured: dict | None) -> None:
-    """Parse and plausibility-check the answers given so far for one trial."""
-    try:
-        _, sus = screen_outcome(trial, values, measured)
-    except ValueError as exc:
-        raise ValidationError(str(exc)) from None
-    if sus:
-        raise ValidationError("suspicious value, check the units: " + "; ".join(sus))

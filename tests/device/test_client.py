@@ -1,90 +1,20 @@
-"""Client behaviour against scripted serial ports: reset on open, corrupt lines, fire records."""
+"""Client behaviour against scripted serial ports: reset on open, tags, stale replies, garbage,
+lost replies, fire records."""
 from __future__ import annotations
-
-import time
 
 import pytest
 
-from sawbench.device import DeviceError, FireResult, ImpulseApplicator, ProtocolError
-from sawbench.device.protocol import crc16
+from sawbench.device import (
+    CommandRefused,
+    DeviceError,
+    DeviceTimeout,
+    FireResult,
+    ImpulseApplicator,
+    ProtocolError,
+    PullNotRecorded,
+)
 
-
-def line(payload: str) -> bytes:
-    return payload.encode() + b"*%04X\r\n" % crc16(payload.encode())
-
-
-def corrupt(raw: bytes) -> bytes:
-    """The same line with one bit flipped in its third byte (as the simavr bridge does)."""
-    b = bytearray(raw)
-    b[2] ^= 0x01
-    return bytes(b)
-
-
-HELLO = ("200 OK proto=2 fw=2.0.0 dev=x min_ms=50 max_ms=1000 tick_us=1000 reset=UNKNOWN lc=0 cal=0 bod_mv=4300 "
-         "boot=00A1")
-STATUS = ("200 OK state=SAFE dur_ms=300 key=1 estop=0 hold=0 couple=0 fault=NONE fires={fires} uptime_ms=5 "
-          "reset=UNKNOWN lc=0 force_cn=-1 cal=0 tare=0 taring=0 hold_fb=1 couple_fb=1 bod_mv=4300 boot=00A1")
-
-
-def fired(seq=1, ticks=300, abort="NONE", rb=1, lc=0, cal=0, tare=0, boot="00A1", peak=-1, mean=-1, onset=-1,
-          end=-1, imp=-1, n=0):
-    return (f"!FIRED boot={boot} seq={seq} dur_ms=300 ticks={ticks} applied_us={ticks * 1000} release_ms=1000 "
-            f"decouple_ms={1000 + ticks} abort={abort} rb={rb} lc={lc} cal={cal} tare={tare} peak_cn={peak} "
-            f"mean_cn={mean} onset_ms={onset} end_ms={end} impulse_mns={imp} n={n}")
-
-
-def fields(payload: str) -> dict[str, str]:
-    return dict(tok.split("=", 1) for tok in payload.split() if "=" in tok)
-
-
-class Board:
-    """A scripted board. ``bootloader_s``: after opening, input is swallowed this long (DTR reset)."""
-
-    def __init__(self, bootloader_s: float = 0.0, on=None):
-        self.timeout = 0.1
-        self.rx = bytearray()
-        self.sent: list[str] = []
-        self.opened = time.monotonic()
-        self.bootloader_s = bootloader_s
-        self.on = on or {}
-        self.fires = 0
-
-    @property
-    def in_waiting(self):
-        return len(self.rx)
-
-    def reset_input_buffer(self):
-        self.rx.clear()
-
-    def write(self, data):
-        if time.monotonic() - self.opened < self.bootloader_s:
-            return  # Optiboot swallows it
-        text = data.split(b"*")[0].decode()
-        self.sent.append(text)
-        cmd = text.split()[0]
-        if cmd == "HELLO":
-            self.rx += line(HELLO + f" echo={text.split()[1]}")
-        elif cmd in self.on:
-            out = self.on[cmd]
-            self.rx += out.pop(0) if isinstance(out, list) else out
-        elif cmd == "STATUS":
-            self.rx += line(STATUS.format(fires=self.fires))
-        else:
-            self.rx += line("200 OK state=SAFE")
-
-    def flush(self):
-        pass
-
-    def read(self, n):
-        if not self.rx:
-            time.sleep(min(self.timeout, 0.02))
-            return b""
-        out = bytes(self.rx[:n])
-        del self.rx[:n]
-        return out
-
-    def close(self):
-        pass
+from .scripted import STATUS, Board, corrupt, fields, fired, line
 
 
 def open_board(board, **kw):
@@ -94,13 +24,12 @@ def open_board(board, **kw):
 def test_handshake_repeats_hello_through_the_bootloader():
     board = Board(bootloader_s=1.5)  # a stock Uno after its DTR reset
     dev = open_board(board)
-    assert dev.info.protocol == 2 and dev.boot == "00A1"
-    assert len(board.sent) >= 1 and board.sent[0].startswith("HELLO")
+    assert dev.info.protocol == 3 and dev.boot == "00A1"
+    assert board.sent and all(s == "HELLO" for s in board.sent)
+    assert len(set(board.tags)) == len(board.tags)  # every HELLO its own tag
 
 
 def test_handshake_gives_up_at_its_deadline():
-    from sawbench.device import DeviceTimeout
-
     with pytest.raises(DeviceTimeout, match="HELLO"):
         open_board(Board(bootloader_s=60), handshake_timeout=0.6)
 
@@ -108,14 +37,61 @@ def test_handshake_gives_up_at_its_deadline():
 def test_default_handshake_deadline_covers_an_uno_bootloader():
     import inspect
 
-    assert inspect.signature(ImpulseApplicator.open).parameters["handshake_timeout"].default >= 4.0
+    assert inspect.signature(ImpulseApplicator.open).parameters["handshake_timeout"].default >= 4.5
+
+
+def test_firmware_of_protocol_2_is_named_and_refused():
+    # protocol-2 firmware takes the tag for a HELLO token and echoes it; it knows no tag=
+    def v2_hello(board, tag, text):
+        return line(f"200 OK proto=2 fw=2.0.0 dev=impulse-applicator min_ms=50 max_ms=1000 tick_us=1000 "
+                    f"reset=UNKNOWN lc=0 cal=0 bod_mv=4300 boot=00A1 echo=#{tag}")
+
+    with pytest.raises(ProtocolError) as info:
+        open_board(Board(on={"HELLO": v2_hello}), handshake_timeout=2.0)
+    msg = str(info.value)
+    assert "firmware 2.0.0" in msg and "protocol 2" in msg and "protocol 3" in msg and "flash" in msg
+
+
+def test_each_command_starts_with_a_newline_and_carries_a_tag():
+    board = Board()
+    dev = open_board(board)
+    sent = []
+    board_write = board.write
+    board.write = lambda data: (sent.append(data), board_write(data))
+    dev.status()
+    assert sent[0].startswith(b"\nSTATUS #") and sent[0].endswith(b"\n")
+
+
+def test_stale_replies_and_garbage_are_skipped_and_reported():
+    # what 10 kB of a modem probe leave behind: error replies to lines that were not ours
+    board = Board()
+    noise = []
+    dev = open_board(board, on_noise=noise.append)
+    stale = b"".join(line(f"{code} {name} state=SAFE") for code, name in
+                     [(403, "LINE_TOO_LONG"), (400, "UNKNOWN_COMMAND")] * 20)
+    board.rx += stale + b"\x00\xff garbage without a line end" + line("!STATE state=SAFE cause=KEY")
+    for _ in range(3):
+        assert dev.status().state == "SAFE"
+    assert dev.link.stale_replies == 40
+    assert dev.link.garbage_bytes >= len(b"\x00\xff garbage without a line end")
+    assert any(e.name == "STATE" and e.fields["cause"] == "KEY" for e in dev.events)  # the event is kept
+    assert len(noise) == 1 and "40 stale replies" in noise[0] and "fake" in noise[0]
+
+
+def test_a_reply_behind_garbage_on_its_line_is_recovered():
+    noise = b"AT\x13\x11xx"
+    board = Board(on={"STATUS": lambda b, tag, text: noise + line(STATUS.format(tag=tag, fires=2, state="SAFE"))})
+    dev = open_board(board)
+    assert dev.status().fires == 2
+    assert board.sent.count("STATUS") == 1 and dev.link.garbage_bytes == len(noise)
 
 
 def test_late_hello_answers_are_not_taken_as_replies():
     board = Board()
     dev = open_board(board)
-    # two more answers to earlier HELLOs arrive late, just before the STATUS reply
-    board.rx += line(HELLO + " echo=2") + line(HELLO + " echo=3")
+    tag = board.tags[-1]
+    board.rx += line(f"200 OK tag={tag} proto=3 fw=3.0.0 dev=x min_ms=50 max_ms=1000 tick_us=1000 reset=UNKNOWN "
+                     "lc=0 boot=00A1")
     st = dev.status()
     assert st.state == "SAFE" and st.fires == 0
 
@@ -128,44 +104,107 @@ def test_corrupt_line_is_skipped():
     assert dev.corrupt_lines == 2
 
 
-def test_read_only_command_is_resent_when_its_reply_was_corrupt():
-    board = Board(on={"STATUS": [corrupt(line(STATUS.format(fires=0))), line(STATUS.format(fires=4))]})
+def test_a_damaged_command_is_sent_again():
+    # 402 with our tag: the device got our line damaged and did not run it
+    board = Board(on={"ARM": ["402 BAD_CHECKSUM tag={tag} state=SAFE", "200 OK tag={tag} state=ARMED"]})
+    dev = open_board(board)
+    dev.arm()
+    assert board.sent.count("ARM") == 2
+
+
+def test_a_repeatable_command_whose_reply_was_lost_is_sent_again():
+    board = Board(on={"STATUS": [None, STATUS.replace("fires={fires}", "fires=4").replace("state={state}",
+                                                                                          "state=SAFE")]})
     dev = open_board(board, timeout=0.3)
     assert dev.status().fires == 4
     assert board.sent.count("STATUS") == 2
 
 
+def test_fire_whose_reply_was_lost_is_not_fired_again():
+    board = Board(on={"FIRE": lambda b, tag, text: b.fire(tag, reply=False) or b""})
+    dev = open_board(board, timeout=0.3)
+    result = dev.fire(timeout=2.0)
+    assert result.seq == 1 and board.fires == 1
+    assert board.sent.count("FIRE") == 1  # STATUS said it fired
+
+
+def test_fire_that_never_reached_the_device_is_sent_once_more():
+    calls = []
+
+    def flaky(board, tag, text):
+        calls.append(tag)
+        if len(calls) == 1:
+            return b""  # the line was lost: nothing happened
+        board.fire(tag)
+        return b""
+
+    board = Board(on={"FIRE": flaky})
+    dev = open_board(board, timeout=0.3)
+    result = dev.fire(timeout=2.0)
+    assert result.seq == 1 and board.fires == 1 and len(calls) == 2
+
+
 def test_corrupt_fire_record_is_read_again_with_last():
-    record = fired(seq=1)
-    board = Board(on={
-        "FIRE": line("200 OK state=FIRING dur_ms=300 seq=1 boot=00A1") + corrupt(line(record)),
-        "LAST": line("200 OK" + record[len("!FIRED"):]),
-    })
+    def fire_corrupt(board, tag, text):
+        board.fires += 1
+        return line(f"200 OK tag={tag} state=FIRING dur_ms=300 seq=1 boot=00A1") + corrupt(line(fired(seq=1)))
+
+    board = Board(on={"FIRE": fire_corrupt})
     dev = open_board(board)
     result = dev.fire(timeout=2.0)
     assert result.seq == 1 and result.ticks == 300
     assert "LAST" in board.sent
 
 
+def test_a_lost_fire_record_is_read_with_last():
+    board = Board(record=False)  # the !FIRED line never arrives
+    dev = open_board(board)
+    result = dev.fire(timeout=0.6)
+    assert result.seq == 1 and board.sent[-1] == "LAST"
+
+
 def test_record_of_another_boot_is_not_accepted():
-    board = Board(on={
-        "FIRE": line("200 OK state=FIRING dur_ms=300 seq=1 boot=00A1") + line(fired(seq=1, boot="7777")),
-    })
+    board = Board(on={"FIRE": lambda b, tag, text: line(f"200 OK tag={tag} state=FIRING dur_ms=300 seq=1 boot=00A1")
+                      + line(fired(seq=1, boot="7777")),
+                      "LAST": "200 OK tag={tag} boot=00A1 seq=0"})
     dev = open_board(board)
-    from sawbench.device import DeviceTimeout
-
-    with pytest.raises(DeviceTimeout):
+    with pytest.raises(PullNotRecorded) as info:
         dev.fire(timeout=0.8)
+    assert info.value.pull["seq"] == 1 and info.value.pull["fired_at"]
 
 
-def test_reset_during_fire_is_an_error_not_a_record():
+def test_reset_during_fire_keeps_what_is_known_of_the_pull():
     board = Board(on={
-        "FIRE": line("200 OK state=FIRING dur_ms=300 seq=1 boot=00A1")
-        + line("!BOOT proto=2 fw=2.0.0 reset=WATCHDOG boot=00A2"),
+        "FIRE": lambda b, tag, text: line(f"200 OK tag={tag} state=FIRING dur_ms=300 seq=1 boot=00A1")
+        + line("!BOOT proto=3 fw=3.0.0 reset=WATCHDOG boot=00A2"),
     })
     dev = open_board(board)
-    with pytest.raises(DeviceError, match="reset during fire #1"):
+    with pytest.raises(PullNotRecorded, match="reset during fire #1") as info:
         dev.fire(timeout=2.0)
+    pull = info.value.pull
+    assert (pull["seq"], pull["boot"], pull["requested_ms"], pull["fields"]) == (1, "00A1", 300, None)
+    assert isinstance(info.value, DeviceError)
+
+
+def test_an_inconsistent_record_is_not_used_but_kept():
+    bad = fired(seq=1, ticks=0)
+    board = Board(on={"FIRE": lambda b, tag, text: line(f"200 OK tag={tag} state=FIRING dur_ms=300 seq=1 "
+                                                        "boot=00A1") + line(bad)})
+    dev = open_board(board)
+    with pytest.raises(PullNotRecorded, match="inconsistent") as info:
+        dev.fire(timeout=2.0)
+    assert info.value.pull["fields"] == fields(bad)
+
+
+def test_refusal_names_the_setting_and_its_range():
+    board = Board(on={"SET": "422 OUT_OF_RANGE tag={tag} state=SAFE key=LC_CAL min=-10000000 max=10000000"})
+    dev = open_board(board)
+    with pytest.raises(CommandRefused) as info:
+        dev.set_load_cell_calibration(20_000_000)
+    assert info.value.code == 422 and "counts per newton" in str(info.value) and "duration" not in str(info.value)
+    board.on["SET"] = "422 OUT_OF_RANGE tag={tag} state=SAFE key=DURATION_MS min=50 max=1000"
+    with pytest.raises(CommandRefused, match="from 50 to 1000 ms"):
+        dev.set_duration(5000)
 
 
 def test_complete_fire_with_wrong_ticks_is_rejected():

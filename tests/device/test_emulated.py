@@ -15,6 +15,8 @@ from sawbench.device import (
     ProtocolError,
 )
 
+from .conftest import LIVENESS_S, after_release, connect
+
 
 def key_cycle(emulator):
     emulator.key(False)
@@ -24,8 +26,8 @@ def key_cycle(emulator):
 
 
 def test_hello_and_status(emulated_device):
-    with ImpulseApplicator.open(emulated_device) as dev:
-        assert dev.info.protocol == 2
+    with connect(emulated_device) as dev:
+        assert dev.info.protocol == 3
         assert (dev.info.min_duration_ms, dev.info.max_duration_ms) == (50, 1000)
         st = dev.status()
         assert st.state == "SAFE" and st.key_on and not st.estop
@@ -33,7 +35,7 @@ def test_hello_and_status(emulated_device):
 
 
 def test_fire_300ms_is_exact_in_ticks_and_wall_time(emulator):
-    with ImpulseApplicator.open(emulator.port) as dev:
+    with connect(emulator.port) as dev:
         dev.arm()
         t0 = time.monotonic()
         result = dev.fire(300)
@@ -53,14 +55,15 @@ def test_fire_300ms_is_exact_in_ticks_and_wall_time(emulator):
     hold_on = next(e for e in edges if e.channel == "HOLD" and e.value == 1)
     couple_off = next(e for e in edges if e.channel == "COUPLE" and e.value == 0)
     assert abs((couple_off.sim_us - hold_on.sim_us) - 300_000) <= 1000  # simulated pins
-    # Throttled to real time: never faster (slower only when the host is overloaded).
-    wall_pull_us = couple_off.wall_us - hold_on.wall_us
-    assert wall_pull_us >= 0.95 * 300_000, wall_pull_us
-    assert wall >= 0.3  # FIRE .. FIRED took at least the pull
+    # Throttled to real time: the simulation never runs ahead of the wall clock (on a loaded
+    # host it falls behind, and catches up as fast as it can).
+    for e in edges:
+        assert e.wall_us >= e.true_us - 1000, e
+    assert wall > 0
 
 
 def test_fire_without_arm_is_refused_and_nothing_moves(emulator):
-    with ImpulseApplicator.open(emulator.port) as dev:
+    with connect(emulator.port) as dev:
         with pytest.raises(CommandRefused) as info:
             dev.fire(300)
         assert info.value.code == 425
@@ -69,31 +72,32 @@ def test_fire_without_arm_is_refused_and_nothing_moves(emulator):
 
 
 def test_duration_outside_limits_is_refused(emulated_device):
-    with ImpulseApplicator.open(emulated_device) as dev:
+    with connect(emulated_device) as dev:
         for bad in (10, 49, 1001, 5000):
             with pytest.raises(CommandRefused) as info:
                 dev.set_duration(bad)
-            assert info.value.code == 422 and info.value.fields["max_ms"] == "1000"
+            assert info.value.code == 422 and info.value.fields["max"] == "1000"
+            assert info.value.fields["key"] == "DURATION_MS"
         assert dev.status().duration_ms == 300
 
 
 def test_arm_needs_key(emulator):
     emulator.key(False)
     emulator.wait_sim(50)
-    with ImpulseApplicator.open(emulator.port) as dev:
+    with connect(emulator.port) as dev:
         with pytest.raises(CommandRefused) as info:
             dev.arm()
         assert info.value.code == 424
 
 
 def test_estop_during_fire_aborts_and_latches(emulator):
-    with ImpulseApplicator.open(emulator.port) as dev:
+    with connect(emulator.port) as dev:
         dev.set_duration(1000)
         dev.arm()
         dev.command("FIRE")
         emulator.wait_sim(300)
         emulator.estop(True)
-        ev = dev.wait_event("FIRED", 2.0)
+        ev = dev.wait_event("FIRED", LIVENESS_S)
         assert ev.fields["abort"] == "ESTOP"
         assert 0 < int(ev.fields["ticks"]) < 1000
         st = dev.status()
@@ -113,21 +117,21 @@ def test_estop_during_fire_aborts_and_latches(emulator):
 
 
 def test_fire_aborted_by_key_raises_with_result(emulator):
-    with ImpulseApplicator.open(emulator.port) as dev:
+    with connect(emulator.port) as dev:
         dev.set_duration(800)
         dev.arm()
         emulator.wait_sim(150)  # COUPLE settled: release follows FIRE on the next tick
         dev.command("FIRE")
         emulator.wait_sim(350)
         emulator.key(False)
-        ev = dev.wait_event("FIRED", 5.0)
+        ev = dev.wait_event("FIRED", LIVENESS_S)
     assert ev.fields["abort"] == "KEY"
     assert 300 < int(ev.fields["ticks"]) < 800
     assert int(ev.fields["applied_us"]) == pytest.approx(1000 * int(ev.fields["ticks"]), abs=20)
 
 
 def test_fire_aborted_raises_fire_aborted(emulator):
-    with ImpulseApplicator.open(emulator.port) as dev:
+    with connect(emulator.port) as dev:
         dev.arm()
         emulator.estop(True)  # e-stop already pressed: FIRE is refused outright
         with pytest.raises(CommandRefused) as info:
@@ -137,10 +141,7 @@ def test_fire_aborted_raises_fire_aborted(emulator):
         emulator.wait_sim(150)
         key_cycle(emulator)
         dev.arm()
-        import threading
-
-        stopper = threading.Thread(target=lambda: (emulator.wait_sim(250), emulator.estop(True)))
-        stopper.start()
+        stopper = after_release(emulator, 250, lambda: emulator.estop(True))  # 250 ms into the pull
         with pytest.raises(FireAborted) as aborted:
             dev.fire(900)
         stopper.join()
@@ -149,7 +150,7 @@ def test_fire_aborted_raises_fire_aborted(emulator):
 
 
 def test_timeout_when_device_hangs(emulator):
-    with ImpulseApplicator.open(emulator.port, timeout=0.5) as dev:
+    with connect(emulator.port, timeout=0.5) as dev:
         emulator.pause()
         t0 = time.monotonic()
         with pytest.raises(DeviceTimeout):
@@ -157,13 +158,12 @@ def test_timeout_when_device_hangs(emulator):
         assert time.monotonic() - t0 < 10.0  # bounded, not hung
         emulator.resume()
         emulator.wait_sim(100)
-        dev._ser.reset_input_buffer()
-        dev._buf.clear()
-        assert dev.status().state == "SAFE"
+        dev.timeout = LIVENESS_S / 4
+        assert dev.status().state == "SAFE"  # the late answers to the lost STATUS are skipped as stale
 
 
 def test_unplugged_device(emulator):
-    dev = ImpulseApplicator.open(emulator.port, timeout=1.0)
+    dev = connect(emulator.port, timeout=1.0)
     emulator.unplug()
     t0 = time.monotonic()
     with pytest.raises((DeviceDisconnected, DeviceTimeout)) as info:
@@ -177,14 +177,14 @@ def test_unplugged_device(emulator):
 
 
 def test_garbled_line_is_skipped(emulator):
-    with ImpulseApplicator.open(emulator.port) as dev:
+    with connect(emulator.port) as dev:
         emulator.inject("ZZ garbage without checksum")
         assert dev.status().state == "SAFE"
         assert dev.corrupt_lines == 1
 
 
 def test_bad_checksum_reply_is_skipped_and_asked_again(emulator):
-    with ImpulseApplicator.open(emulator.port) as dev:
+    with connect(emulator.port) as dev:
         emulator.corrupt_next_line()
         assert dev.status().state == "SAFE"  # the corrupted reply was dropped, STATUS sent again
         assert dev.corrupt_lines == 1
@@ -193,21 +193,19 @@ def test_bad_checksum_reply_is_skipped_and_asked_again(emulator):
 
 
 def test_device_rejects_bad_host_checksum(emulated_device):
-    from sawbench.device.protocol import parse_line
-
-    with ImpulseApplicator.open(emulated_device) as dev:
-        dev._write(b"ARM*0000\n")
-        reply = parse_line(dev._readline(time.monotonic() + 2, "ARM"))
-        assert (reply.code, reply.reason) == (402, "BAD_CHECKSUM")
+    with connect(emulated_device) as dev:
+        dev.link.write(b"\nARM #9*0000\n")
+        reply = dev.link.reply(9, time.monotonic() + LIVENESS_S, "ARM")
+        assert (reply.code, reply.reason, reply.tag) == (402, "BAD_CHECKSUM", 9)  # refused, with its tag
         assert dev.status().state == "SAFE"
 
 
 def test_watchdog_resets_to_safe(emulator):
-    with ImpulseApplicator.open(emulator.port) as dev:
+    with connect(emulator.port) as dev:
         dev.arm()
         assert dev.status().couple
         dev.command("SELFTEST WDT")
-        boot = dev.wait_event("BOOT", 2.0)
+        boot = dev.wait_event("BOOT", LIVENESS_S)
         assert boot.fields["reset"] == "WATCHDOG"
         st = dev.status()
         assert st.state == "SAFE" and not st.couple and st.reset_cause == "WATCHDOG"
@@ -215,21 +213,21 @@ def test_watchdog_resets_to_safe(emulator):
 
 
 def test_fire_button_long_press_arms_then_fires(emulator):
-    with ImpulseApplicator.open(emulator.port) as dev:
+    with connect(emulator.port) as dev:
         emulator.button(True)
         emulator.wait_sim(2300)
         emulator.button(False)
         assert dev.status().state == "ARMED"
         emulator.wait_sim(200)
         emulator.button(True)
-        ev = dev.wait_event("FIRED", 3.0)
+        ev = dev.wait_event("FIRED", LIVENESS_S)
         emulator.button(False)
         assert ev.fields["abort"] == "NONE" and ev.fields["ticks"] == "300"
 
 
 def test_load_cell_measures_force(emulator_hx711):
     emulator_hx711.load(98.1)
-    with ImpulseApplicator.open(emulator_hx711.port) as dev:
+    with connect(emulator_hx711.port) as dev:
         emulator_hx711.wait_sim(100)
         dev.set_load_cell_calibration(1000)  # the bridge's HX711 gives 1000 counts per newton
         dev.tare()

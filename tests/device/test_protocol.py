@@ -1,4 +1,4 @@
-"""Protocol framing and client error handling, without any device (fake serial port)."""
+"""Protocol framing and client error handling, without any device (scripted serial port)."""
 from __future__ import annotations
 
 import time
@@ -13,12 +13,10 @@ from sawbench.device import (
     ImpulseApplicator,
     ProtocolError,
 )
-from sawbench.device.protocol import Event, Reply, crc16, frame, parse_line
+from sawbench.device.protocol import Event, Reply, crc16, frame, parse_line, recover_line
 from sawbench.errors import SawbenchError
 
-
-def line(payload: str) -> bytes:
-    return payload.encode() + b"*%04X\r\n" % crc16(payload.encode())
+from .scripted import Board, line
 
 
 def test_crc_matches_firmware_vector():
@@ -26,9 +24,19 @@ def test_crc_matches_firmware_vector():
     assert frame("STATUS") == b"STATUS*%04X\n" % crc16(b"STATUS")
 
 
+def test_frame_with_a_tag():
+    assert frame("FIRE", 7) == b"FIRE #7*%04X\n" % crc16(b"FIRE #7")
+    for bad in (-1, 65536):
+        with pytest.raises(ValueError):
+            frame("FIRE", bad)
+    with pytest.raises(ValueError):
+        frame("FIRE #3")  # the tag is the frame's to add
+
+
 def test_parse_reply_and_event():
-    r = parse_line(line("200 OK state=ARMED"))
-    assert r == Reply(200, "OK", {"state": "ARMED"})
+    r = parse_line(line("200 OK tag=12 state=ARMED"))
+    assert r == Reply(200, "OK", {"tag": "12", "state": "ARMED"}) and r.tag == 12
+    assert parse_line(line("200 OK state=ARMED")).tag is None
     e = parse_line(line("!FIRED seq=1 ticks=300"))
     assert e == Event("FIRED", {"seq": "1", "ticks": "300"})
 
@@ -38,6 +46,8 @@ def test_parse_reply_and_event():
 def test_garbled_lines_raise(raw):
     with pytest.raises(ProtocolError):
         parse_line(raw)
+    with pytest.raises(ProtocolError):
+        recover_line(raw)
 
 
 def test_bad_checksum_raises():
@@ -47,61 +57,29 @@ def test_bad_checksum_raises():
         parse_line(bad)
 
 
+@pytest.mark.parametrize("noise", [b"AT\r", b"\x00\x00\xff\xfe", b"ATZ 200 OK", b"!!", b"123 456 "])
+def test_a_line_behind_noise_is_recovered(noise):
+    good = line("200 OK tag=5 state=SAFE")
+    item, skipped = recover_line(noise + good)
+    assert item == parse_line(good) and skipped == len(noise)
+    event, skipped = recover_line(noise + line("!STATE state=SAFE cause=KEY"))
+    assert event.name == "STATE" and skipped == len(noise)
+
+
 def test_errors_are_sawbench_errors():
     assert issubclass(DeviceError, SawbenchError)
     for cls in (DeviceTimeout, DeviceDisconnected, ProtocolError, CommandRefused):
         assert issubclass(cls, DeviceError)
 
 
-class FakeSerial:
-    """Scripted serial port: answers HELLO, then whatever the test queues."""
-
-    def __init__(self, replies=None, fail_on_read=False):
-        self.timeout = 0.1
-        self.rx = bytearray()
-        self.tx = bytearray()
-        self.replies = list(replies or [])
-        self.fail_on_read = fail_on_read
-
-    @property
-    def in_waiting(self):
-        return len(self.rx)
-
-    def reset_input_buffer(self):
-        self.rx.clear()
-
-    def write(self, data):
-        self.tx += data
-        if data.startswith(b"HELLO"):
-            token = data.split(b"*")[0].split()[-1].decode()
-            self.rx += line("200 OK proto=2 fw=2.0.0 dev=x min_ms=50 max_ms=1000 tick_us=1000 reset=POWER lc=0 "
-                            f"echo={token}")
-        elif self.replies:
-            self.rx += self.replies.pop(0)
-
-    def flush(self):
-        pass
-
-    def read(self, n):
-        if self.fail_on_read:
-            raise OSError(5, "Input/output error")
-        if not self.rx:
-            time.sleep(self.timeout)
-            return b""
-        out = bytes(self.rx[:n])
-        del self.rx[:n]
-        return out
-
-    def close(self):
-        pass
-
-
-def open_fake(fake, timeout=0.3):
-    return ImpulseApplicator.open("fake", timeout=timeout, serial_factory=lambda port, t: fake)
+def open_fake(board, timeout=0.3):
+    return ImpulseApplicator.open("fake", timeout=timeout, serial_factory=lambda port, t: board)
 
 
 def test_silent_device_times_out_quickly():
-    dev = open_fake(FakeSerial(replies=[]), timeout=0.3)
+    board = Board()
+    dev = open_fake(board)
+    board.on["STATUS"] = None
     t0 = time.monotonic()
     with pytest.raises(DeviceTimeout):
         dev.status()
@@ -109,9 +87,12 @@ def test_silent_device_times_out_quickly():
 
 
 def test_os_error_is_disconnected():
-    fake = FakeSerial()
-    dev = open_fake(fake)
-    fake.fail_on_read = True
+    board = Board()
+    dev = open_fake(board)
+
+    def fail(n):
+        raise OSError(5, "Input/output error")
+    board.read = fail
     with pytest.raises(DeviceDisconnected, match="unplugged"):
         dev.status()
 
@@ -122,24 +103,30 @@ def test_missing_port_is_disconnected():
         ImpulseApplicator.open("/dev/does-not-exist-sawbench")
 
 
-def test_endless_line_is_garbled():
-    dev = open_fake(FakeSerial(replies=[b"x" * 2000]))
-    with pytest.raises(ProtocolError):
-        dev.status()
+def test_endless_line_is_garbage_not_a_hang():
+    board = Board()
+    dev = open_fake(board)
+    board.rx += b"x" * 20000  # no line end: skipped in pieces, the reply behind it still read
+    assert dev.status().state == "SAFE"
+    assert dev.link.garbage_bytes == 20000
 
 
 def test_refusal_carries_code_and_hint():
-    dev = open_fake(FakeSerial(replies=[line("425 NOT_ARMED state=SAFE")]))
+    dev = open_fake(Board(on={"FIRE": "425 NOT_ARMED tag={tag} state=SAFE"}))
     with pytest.raises(CommandRefused) as info:
         dev.command("FIRE")
     assert info.value.code == 425
-    assert "arm first" in str(info.value)
+    assert "arm first" in str(info.value) and "tag" not in str(info.value)
+
+
+def test_power_up_interlock_is_explained():
+    dev = open_fake(Board(on={"ARM": "430 KEY_CYCLE tag={tag} state=SAFE"}))
+    with pytest.raises(CommandRefused, match="turn the key OFF and ON"):
+        dev.arm()
 
 
 def test_wrong_protocol_version_is_refused():
-    class V2(FakeSerial):
-        def write(self, data):
-            self.rx += line("200 OK proto=3 fw=9 dev=x min_ms=50 max_ms=1000 tick_us=1000 reset=POWER lc=0 echo=1")
-
-    with pytest.raises(ProtocolError, match="protocol 3"):
-        open_fake(V2())
+    hello = ("200 OK tag={tag} proto=4 fw=9.0.0 dev=x min_ms=50 max_ms=1000 tick_us=1000 reset=POWER lc=0 "
+             "boot=00A1")
+    with pytest.raises(ProtocolError, match="protocol 4.*protocol 3"):
+        open_fake(Board(on={"HELLO": hello}))

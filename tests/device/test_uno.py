@@ -4,65 +4,42 @@ from __future__ import annotations
 
 import threading
 import time
-from contextlib import contextmanager
 
 import pytest
 
-from sawbench.device import CommandRefused, ImpulseApplicator
-from sawbench.device import emulator as emu_mod
+from sawbench.device import CommandRefused
 from sawbench.device.protocol import Event, frame, parse_line
 from sawbench.errors import SawbenchError
 
-
-def after_release(emu, ms, action):
-    """A thread that runs ``action`` ``ms`` of simulated time after HOLD released the weight."""
-    def run():
-        deadline = time.monotonic() + 10
-        while not any(e.channel == "HOLD" and e.value == 1 for e in emu.edges()) and time.monotonic() < deadline:
-            time.sleep(0.005)
-        emu.wait_sim(ms)
-        action()
-    t = threading.Thread(target=run)
-    t.start()
-    return t
-
-
-@contextmanager
-def board(firmware_built, **kw):
-    emu = emu_mod.EmulatedApplicator(build_first=False, **kw)
-    emu.start()
-    try:
-        yield emu
-    finally:
-        emu.stop()
+from .conftest import LIVENESS_S, after_release, board, connect
 
 
 def test_client_connects_through_the_dtr_reset_and_fires(firmware_built):
     # Optiboot ignores input for 1.5 s after the reset that opening the port causes
     with board(firmware_built, dtr_reset_ms=1500, bootloader="stock") as emu:
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             assert emu.resets == 1
             assert dev.info.reset_cause == "UNKNOWN"  # r2 holds garbage (WDRF|BORF): not trusted
             result = dev.fire(300, arm=True)
         assert result.abort is None and result.ticks == 300
         # every open resets the board: a second connection starts from a new boot
-        with ImpulseApplicator.open(emu.port) as dev2:
+        with connect(emu.port) as dev2:
             assert emu.resets == 2
             assert dev2.status().fires == 0 and dev2.boot != dev.boot
 
 
 def test_selftest_reset_cause_is_proven_without_a_bootloader_that_passes_it(firmware_built):
     with board(firmware_built, bootloader="stock") as emu:
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             dev.command("SELFTEST WDT")
-            boot = dev.wait_event("BOOT", 2.0)
+            boot = dev.wait_event("BOOT", LIVENESS_S)
             assert boot.fields["reset"] == "WATCHDOG"  # from the .noinit magic, MCUSR was cleared
             assert dev.status().reset_cause == "WATCHDOG"
 
 
 def test_optiboot_8_reset_cause_from_r2(firmware_built):
     with board(firmware_built, bootloader="r2") as emu:
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             assert dev.info.reset_cause == "POWER"
 
 
@@ -70,7 +47,7 @@ def test_arm_is_refused_without_coil_supply(firmware_built):
     with board(firmware_built) as emu:
         emu.supply(False)
         emu.wait_sim(20)
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             assert not dev.status().hold_drain_high
             with pytest.raises(CommandRefused) as info:
                 dev.arm()
@@ -81,7 +58,7 @@ def test_arm_is_refused_without_coil_supply(firmware_built):
 def test_open_couple_mosfet_faults(firmware_built):
     with board(firmware_built) as emu:
         emu.mosfet("COUPLE", False)
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             dev.arm()
             emu.wait_sim(30)
             st = dev.status()
@@ -91,7 +68,7 @@ def test_open_couple_mosfet_faults(firmware_built):
 def test_supply_cut_during_the_pull_is_not_a_measured_success(firmware_built):
     with board(firmware_built, hx711=True) as emu:
         emu.load(98.1)
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             dev.set_load_cell_calibration(1000)
             dev.set_duration(500)
             dev.tare()
@@ -111,7 +88,7 @@ def test_supply_cut_during_the_pull_is_not_a_measured_success(firmware_built):
 def test_dead_load_cell_is_recorded_as_not_measured(firmware_built):
     with board(firmware_built, hx711=True) as emu:
         emu.load(98.1)
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             dev.set_load_cell_calibration(1000)
             dev.set_duration(400)
             dev.tare()
@@ -127,29 +104,29 @@ def test_dead_load_cell_is_recorded_as_not_measured(firmware_built):
 
 def test_calibration_survives_the_reset(firmware_built):
     with board(firmware_built, hx711=True, dtr_reset_ms=300) as emu:
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             assert not dev.info.calibrated
             dev.set_load_cell_calibration(1234)
-        with ImpulseApplicator.open(emu.port) as dev:  # reset on open: restored from EEPROM
+        with connect(emu.port) as dev:  # reset on open: restored from EEPROM
             assert emu.resets == 2
             assert dev.info.calibrated
 
 
 def test_brownout_fuse_below_4v3_refuses_arm(firmware_built):
     with board(firmware_built, efuse=0xFD) as emu:  # the Uno's default, 2.7 V
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             assert dev.info.bod_mv == 2700
             with pytest.raises(CommandRefused) as info:
                 dev.arm()
             assert info.value.code == 428
     with board(firmware_built) as emu:  # a board fused as the README asks
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             assert dev.info.bod_mv == 4300
 
 
 def test_resonator_error_is_invisible_to_the_mcu(firmware_built):
     with board(firmware_built, clock_ppm=-5000) as emu:  # 0.5 % slow, the Uno's ceramic resonator limit
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             result = dev.fire(300, arm=True)
         edges = emu.wait_edges(4)
     hold_on = next(e for e in edges if e.channel == "HOLD" and e.value == 1)
@@ -161,8 +138,9 @@ def test_resonator_error_is_invisible_to_the_mcu(firmware_built):
 
 
 def test_status_polled_at_100_hz_causes_no_reset_and_every_fire_reports(firmware_built):
-    """STATUS sent every 10 ms without waiting for the replies (each ~20 ms long at 115200
-    baud): the device falls behind and drops input, but never stops feeding its watchdog."""
+    """STATUS sent every 10 ms of the board's time without waiting for the replies (each ~20 ms
+    long at 115200 baud): the device falls behind and drops input, but never stops feeding its
+    watchdog. Paced on the simulated clock, so a loaded host changes nothing."""
     serial = pytest.importorskip("serial")
     with board(firmware_built) as emu:
         ser = serial.Serial(emu.port, 115200, timeout=0.05)
@@ -176,33 +154,28 @@ def test_status_polled_at_100_hz_causes_no_reset_and_every_fire_reports(firmware
         t = threading.Thread(target=reader)
         t.start()
 
-        def poll(seconds):
-            end = time.monotonic() + seconds
-            while time.monotonic() < end:
+        def poll(sim_ms):
+            end = emu.clock()[0] + sim_ms * 1000
+            while emu.clock()[0] < end:
                 ser.write(frame("STATUS"))
-                time.sleep(0.01)
+                emu.wait_sim(10)
 
         def quiet():
-            """Wait until the device has answered everything (no output for 0.1 s)."""
-            end = time.monotonic() + 15
-            while time.monotonic() < end:
-                n = len(got)
-                time.sleep(0.2)
-                if len(got) == n:
-                    return
+            """Let the device answer everything: its 64-byte input holds a few commands of ~20 ms each."""
+            emu.wait_sim(600)
 
         try:
             ser.write(frame("SET DURATION_MS 200"))
             for _ in range(3):
-                poll(1.0)
+                poll(1000)
                 # the commands go out on a quiet line (a newline first ends whatever partial
                 # line the dropped input left), the flood goes on around them
                 quiet()
                 ser.write(b"\n" + frame("ARM"))
-                time.sleep(0.15)
+                emu.wait_sim(150)
                 ser.write(b"\n" + frame("FIRE"))
-                poll(0.1)
-            poll(1.5)
+                poll(100)
+            poll(1500)
             quiet()
         finally:
             stop.set()
@@ -234,12 +207,12 @@ def test_tick_interrupt_latency_with_load_cell_and_status_polling(firmware_built
     handling mask interrupts only briefly (docs: README "Timing")."""
     with board(firmware_built, hx711=True) as emu:
         emu.load(98.1)
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             emu.latency()  # drop the boot, where the first compare waits for sei()
-            end = time.monotonic() + 2.0
-            while time.monotonic() < end:  # STATUS at about 40 Hz, as in the review
+            end = emu.clock()[0] + 2_000_000
+            while emu.clock()[0] < end:  # STATUS at about 40 Hz of the board's time, as in the review
                 dev.status()
-                time.sleep(0.025)
+                emu.wait_sim(25)
             lat = emu.latency()
     assert lat["n"] > 500  # ticks measured
     assert lat["p999_us"] <= 12.0, lat  # was 23 µs with digitalRead/digitalWrite HX711 clocking
@@ -254,10 +227,10 @@ def test_pin_layer_drives_the_channels_only_when_told(firmware_built, active_low
     with board(firmware_built, active_low=active_low) as emu:
         emu.wait_sim(50)
         assert emu.edges() == []  # booted without energising anything
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             result = dev.fire(200, arm=True)
             dev.command("SELFTEST WDT")
-            dev.wait_event("BOOT", 2.0)
+            dev.wait_event("BOOT", LIVENESS_S)
             emu.wait_sim(100)
         edges = emu.wait_edges(4)
     assert [(e.channel, e.value) for e in edges] == [("COUPLE", 1), ("HOLD", 1), ("HOLD", 0), ("COUPLE", 0)], edges
@@ -267,7 +240,7 @@ def test_pin_layer_drives_the_channels_only_when_told(firmware_built, active_low
 
 def test_corrupt_fire_record_is_read_again_and_the_pull_is_kept(firmware_built):
     with board(firmware_built) as emu:
-        with ImpulseApplicator.open(emu.port) as dev:
+        with connect(emu.port) as dev:
             emu.corrupt_next_line("!F")  # the !FIRED line of this fire arrives with a bad checksum
             result = dev.fire(300, arm=True)
             assert dev.corrupt_lines == 1
