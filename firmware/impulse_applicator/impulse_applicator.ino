@@ -58,7 +58,7 @@ uint16_t g_boot_counter_check __attribute__((section(".noinit")));
 // power-up it is random, and the chance of it matching is 2^-64.
 uint32_t g_warm __attribute__((section(".noinit")));
 uint32_t g_warm_check __attribute__((section(".noinit")));
-// The ESTOP/FAULT latch, updated every tick (README "Latches and resets").
+// The ESTOP/FAULT latch and the restart interlock, updated every tick (README "Latches and resets").
 volatile ia::RamLatch g_ram_latch __attribute__((section(".noinit")));
 }
 static const uint32_t kWarmMagic = 0x5741524DUL;  // "WARM"
@@ -189,7 +189,7 @@ ISR(TIMER1_COMPA_vect) {
   in.hold_fb = (fb & _BV(PC0)) != 0;
   in.couple_fb = (fb & _BV(PC1)) != 0;
   g_core.tick(in);
-  ia::ram_latch_set(g_ram_latch, g_core.latch(), g_core.fault());
+  ia::ram_latch_set(g_ram_latch, g_core.latch(), g_core.fault(), g_core.interlock());
   digitalWrite(PIN_LED, g_core.led() ? HIGH : LOW);
   digitalWrite(PIN_BUZZER, g_core.buzzer() ? HIGH : LOW);
 }
@@ -224,10 +224,10 @@ void setup() {
   bool ram_valid = g_warm == kWarmMagic && g_warm_check == ~kWarmMagic;
   ia::BootPlan plan = ia::plan_boot(trusted_boot_cause(), ram_valid, g_ram_latch, g_platform);
   g_latch_keeper.begin(plan.saved, plan.saved_fault);
-  ia::ram_latch_set(g_ram_latch, plan.latched, plan.fault);
+  ia::ram_latch_set(g_ram_latch, plan.latched, plan.fault, plan.interlock);
   g_warm = kWarmMagic;
   g_warm_check = ~kWarmMagic;
-  g_core.begin(plan.cause, next_boot_id(), plan.cold, plan.latched, plan.fault);
+  g_core.begin(plan.cause, next_boot_id(), plan.interlock, plan.latched, plan.fault);
   g_core.set_bod_mv(bod_mv_from_fuse());
   int32_t cal = 0;
   bool cal_ok = ia::load_calibration(g_platform, cal);

@@ -16,7 +16,7 @@ def ask_values(row: Trial, ask: Callable[[str], str], console: Console, measured
                ) -> tuple[dict[str, str], str | None]:
     """Ask the trial's questions, each answer checked at once: (values, action).
 
-    ``action`` is None when every question was answered (or the trial is ``abort``\ ed:
+    ``action`` is None when every question was answered (or the trial is aborted:
     values ``{"status": "aborted"}``), else what the operator typed instead: ``quit``,
     ``skip`` or ``again``. A required question is asked until it is answered.
     """

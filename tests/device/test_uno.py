@@ -246,3 +246,30 @@ def test_corrupt_fire_record_is_read_again_and_the_pull_is_kept(firmware_built):
             assert dev.corrupt_lines == 1
             assert result.seq == 1 and result.ticks == 300 and result.boot == dev.boot
             assert dev.status().fires == 1  # fired once, not again
+
+
+def test_a_live_load_cell_fires_through_dtr_and_watchdog_resets(firmware_built):
+    """The HX711 is a chip of its own: it keeps converting through every MCU reset, and the
+    calibration comes back from EEPROM, so the pull after each reset is measured."""
+    with board(firmware_built, hx711=True, dtr_reset_ms=300, bootloader="stock") as emu:
+        emu.load(98.1)
+        with connect(emu.port) as dev:
+            dev.set_load_cell_calibration(1000)
+            first = dev.fire(300, arm=True)
+        peaks = [first.peak_force_n]
+        for _ in range(2):  # each connection resets the board (DTR)
+            with connect(emu.port) as dev:
+                assert dev.info.calibrated and dev.info.counts_per_newton == 1000
+                emu.wait_sim(100)
+                assert dev.status().load_cell
+                result = dev.fire(300, arm=True)
+                assert result.measured, result.not_measured_reason
+                peaks.append(result.peak_force_n)
+                dev.command("SELFTEST WDT")  # and a watchdog reset under the same connection
+                dev.wait_event("BOOT", LIVENESS_S)
+                emu.wait_sim(100)
+                result = dev.fire(300, arm=True)
+                assert result.measured and result.seq == 1  # a new boot counts from 1
+                peaks.append(result.peak_force_n)
+        assert emu.reset_causes == ["DTR", "DTR", "DTR"]  # the watchdog resets happened inside the MCU
+    assert peaks == pytest.approx([98.1] * 5, abs=0.05)

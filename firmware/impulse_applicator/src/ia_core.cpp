@@ -80,7 +80,7 @@ const char* code_name(uint16_t code) {
 
 Core::Core(Hal& hal, const Config& cfg) : hal_(hal), cfg_(cfg), duration_ms_(cfg.default_duration_ms) {}
 
-void Core::begin(Boot boot, uint16_t boot_id, bool cold, State latched, Fault fault) {
+void Core::begin(Boot boot, uint16_t boot_id, bool interlock, State latched, Fault fault) {
   boot_ = boot;
   boot_id_ = boot_id;
   // A button stuck or held at power-up never arms: treat it as pressed until
@@ -92,7 +92,7 @@ void Core::begin(Boot boot, uint16_t boot_id, bool cold, State latched, Fault fa
   key_ = key_first_ = false;
   key_known_ = false;
   key_cnt_ = 0;
-  interlock_ = cold;
+  interlock_ = interlock;
   hold_ = couple_ = true;  // force a write of the rest state
   set_outputs(false, false);
   state_ = ST_SAFE;

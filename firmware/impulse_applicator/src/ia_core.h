@@ -136,11 +136,12 @@ class Core {
  public:
   Core(Hal& hal, const Config& cfg);
 
-  /** After any reset: outputs off, remember the reset cause and this boot's nonce. ``cold``:
-   *  a power-up (RAM lost), so ARM waits for the key to be seen OFF. ``latched`` (ST_ESTOP or
-   *  ST_FAULT, with ``fault``): a latch kept across the reset, restored (cause RESET);
-   *  anything else boots SAFE. */
-  void begin(Boot boot, uint16_t boot_id = 0, bool cold = false, State latched = ST_SAFE, Fault fault = F_NONE);
+  /** After any reset: outputs off, remember the reset cause and this boot's nonce.
+   *  ``interlock``: ARM waits for the key to be seen OFF (a power-up, or an interlock still
+   *  pending before a warm reset). ``latched`` (ST_ESTOP or ST_FAULT, with ``fault``): a
+   *  latch kept across the reset, restored (cause RESET); anything else boots SAFE. */
+  void begin(Boot boot, uint16_t boot_id = 0, bool interlock = false, State latched = ST_SAFE,
+             Fault fault = F_NONE);
   /** Brown-out detection level set by the fuses, in mV (0 = disabled); ARM needs >= IA_BOD_MIN_MV. */
   void set_bod_mv(uint16_t mv) { bod_mv_ = mv; }
   /** Calibration restored at boot (valid = EEPROM record with a good CRC). */

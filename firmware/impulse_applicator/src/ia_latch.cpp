@@ -8,8 +8,8 @@ namespace ia {
 
 static bool latched(uint8_t s) { return s == ST_ESTOP || s == ST_FAULT; }
 
-static uint16_t ram_check(uint8_t state, uint8_t fault) {
-  return (uint16_t)(0xA5C3u ^ (uint16_t)(state | ((uint16_t)fault << 8)));
+static uint16_t ram_check(uint8_t state, uint8_t fault, uint8_t interlock) {
+  return (uint16_t)(0xA5C3u ^ (uint16_t)(state | ((uint16_t)fault << 8)) ^ (uint16_t)(interlock * 0x3C5Au));
 }
 
 LatchLoad load_latch(Platform& p, State& state, Fault& fault) {
@@ -37,19 +37,22 @@ void save_latch(Platform& p, State state, Fault fault) {
   p.eeprom_write(kLatchAddr, b, kLatchSize);
 }
 
-void ram_latch_set(volatile RamLatch& ram, State state, Fault fault) {
+void ram_latch_set(volatile RamLatch& ram, State state, Fault fault, bool interlock) {
   uint8_t f = state == ST_FAULT ? (uint8_t)fault : (uint8_t)F_NONE;
-  if (ram.state == state && ram.fault == f && ram.check == ram_check(state, f)) return;
+  uint8_t i = interlock ? 1 : 0;
+  if (ram.state == state && ram.fault == f && ram.interlock == i && ram.check == ram_check(state, f, i)) return;
   ram.state = (uint8_t)state;
   ram.fault = f;
-  ram.check = ram_check(state, f);
+  ram.interlock = i;
+  ram.check = ram_check(state, f, i);
 }
 
-bool ram_latch_get(const volatile RamLatch& ram, State& state, Fault& fault) {
-  uint8_t s = ram.state, f = ram.fault;
-  if (ram.check != ram_check(s, f) || (s != ST_SAFE && !latched(s)) || f > F_LATCH_RECORD) return false;
+bool ram_latch_get(const volatile RamLatch& ram, State& state, Fault& fault, bool& interlock) {
+  uint8_t s = ram.state, f = ram.fault, i = ram.interlock;
+  if (ram.check != ram_check(s, f, i) || (s != ST_SAFE && !latched(s)) || f > F_LATCH_RECORD || i > 1) return false;
   state = (State)s;
   fault = (Fault)f;
+  interlock = i != 0;
   return true;
 }
 
@@ -60,9 +63,10 @@ static void keep_worse(State& state, Fault& fault, State s, Fault f) {
 }
 
 void boot_latch(Platform& p, bool ram_valid, const volatile RamLatch& ram, State& state, Fault& fault,
-                State& eeprom_state, Fault& eeprom_fault) {
+                bool& interlock, State& eeprom_state, Fault& eeprom_fault) {
   state = ST_SAFE;
   fault = F_NONE;
+  interlock = false;
   LatchLoad how = load_latch(p, eeprom_state, eeprom_fault);
   if (how == LATCH_CORRUPT) keep_worse(state, fault, ST_FAULT, F_LATCH_RECORD);
   else keep_worse(state, fault, eeprom_state, eeprom_fault);
@@ -70,8 +74,14 @@ void boot_latch(Platform& p, bool ram_valid, const volatile RamLatch& ram, State
   if (ram_valid) {
     State s;
     Fault f;
-    if (ram_latch_get(ram, s, f)) keep_worse(state, fault, s, f);
-    else keep_worse(state, fault, ST_FAULT, F_LATCH_RECORD);  // RAM survived but the copy is damaged
+    bool i;
+    if (ram_latch_get(ram, s, f, i)) {
+      keep_worse(state, fault, s, f);
+      interlock = i;
+    } else {
+      keep_worse(state, fault, ST_FAULT, F_LATCH_RECORD);  // RAM survived but the copy is damaged
+      interlock = true;
+    }
   }
 }
 
@@ -79,7 +89,9 @@ BootPlan plan_boot(Boot cause, bool ram_valid, const volatile RamLatch& ram, Pla
   BootPlan plan;
   plan.cause = (!ram_valid && cause == B_UNKNOWN) ? B_POWER : cause;  // RAM lost: the supply went away
   plan.cold = !ram_valid || plan.cause == B_POWER || plan.cause == B_BROWNOUT;
-  boot_latch(p, ram_valid, ram, plan.latched, plan.fault, plan.saved, plan.saved_fault);
+  bool pending = false;
+  boot_latch(p, ram_valid, ram, plan.latched, plan.fault, pending, plan.saved, plan.saved_fault);
+  plan.interlock = plan.cold || pending;
   return plan;
 }
 

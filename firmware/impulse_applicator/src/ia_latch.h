@@ -32,27 +32,32 @@ enum LatchLoad : uint8_t { LATCH_NONE, LATCH_OK, LATCH_CORRUPT };
 LatchLoad load_latch(Platform& p, State& state, Fault& fault);
 void save_latch(Platform& p, State state, Fault fault);
 
-/** The RAM copy (the pin layer places one in .noinit). */
+/** The RAM copy (the pin layer places one in .noinit): the latch, and the restart interlock,
+ *  which a warm reset (every port open on an Uno) must not clear either. */
 struct RamLatch {
   uint8_t state;
   uint8_t fault;
+  uint8_t interlock;
+  uint8_t spare;
   uint16_t check;
 };
 /** Update the RAM copy (cheap: writes only on a change; tick interrupt). */
-void ram_latch_set(volatile RamLatch& ram, State state, Fault fault);
-/** The RAM copy's state and fault; false if its check word does not match. */
-bool ram_latch_get(const volatile RamLatch& ram, State& state, Fault& fault);
+void ram_latch_set(volatile RamLatch& ram, State state, Fault fault, bool interlock);
+/** The RAM copy's state, fault and interlock; false if its check word does not match. */
+bool ram_latch_get(const volatile RamLatch& ram, State& state, Fault& fault, bool& interlock);
 
 /** What begin() restores: the more severe of the RAM copy (only when ``ram_valid``, i.e.
- *  RAM survived the reset) and the EEPROM record. ``eeprom_state``/``eeprom_fault``: what
- *  the EEPROM holds now (for LatchKeeper::begin). */
+ *  RAM survived the reset) and the EEPROM record, and whether the RAM copy held the
+ *  interlock. ``eeprom_state``/``eeprom_fault``: what the EEPROM holds now (for
+ *  LatchKeeper::begin). */
 void boot_latch(Platform& p, bool ram_valid, const volatile RamLatch& ram, State& state, Fault& fault,
-                State& eeprom_state, Fault& eeprom_fault);
+                bool& interlock, State& eeprom_state, Fault& eeprom_fault);
 
 /** How to start after a reset (what setup() hands to Core::begin and LatchKeeper::begin). */
 struct BootPlan {
   Boot cause;         ///< the reset cause, POWER when RAM was lost and the bootloader said nothing
-  bool cold;          ///< power-up or brown-out: the restart interlock applies
+  bool cold;          ///< power-up or brown-out
+  bool interlock;     ///< ARM waits for a key OFF -> ON: a cold boot, or one that was pending before the reset
   State latched;      ///< ST_ESTOP, ST_FAULT or ST_SAFE
   Fault fault;
   State saved;        ///< what the EEPROM record holds now

@@ -29,7 +29,7 @@ const char* reset_name(ResetKind k) {
 struct Board {
   FakeHal hal;
   FakePlatform eeprom;       // its EEPROM survives every reset
-  RamLatch ram = {0x5A, 0xA5, 0x1234};  // .noinit: garbage at first power-up
+  RamLatch ram = {0x5A, 0xA5, 0x77, 0x00, 0x1234};  // .noinit: garbage at first power-up
   bool ram_valid = false;
   Config cfg;
   std::unique_ptr<Core> core;
@@ -49,11 +49,11 @@ struct Board {
     BootPlan plan = plan_boot(cause, ram_valid, ram, eeprom);
     keeper = LatchKeeper();
     keeper.begin(plan.saved, plan.saved_fault);
-    ram_latch_set(ram, plan.latched, plan.fault);
+    ram_latch_set(ram, plan.latched, plan.fault, plan.interlock);
     ram_valid = true;  // setup() writes the warm signature
     hal.hold = hal.couple = false;
     core.reset(new Core(hal, cfg));
-    core->begin(plan.cause, 0x4242, plan.cold, plan.latched, plan.fault);
+    core->begin(plan.cause, 0x4242, plan.interlock, plan.latched, plan.fault);
     core->set_bod_mv(4300);
     last_plan = plan;
   }
@@ -65,7 +65,7 @@ struct Board {
       in.hold_fb = supply && !(hal.hold && hold_mosfet_ok);
       in.couple_fb = supply && !(hal.couple && couple_mosfet_ok);
       core->tick(in);
-      ram_latch_set(ram, core->latch(), core->fault());
+      ram_latch_set(ram, core->latch(), core->fault(), core->interlock());
       if (loop) keeper.poll(*core, eeprom);
     }
   }
@@ -246,6 +246,28 @@ TEST(power_up_with_the_key_on_refuses_arm_until_a_key_cycle) {
   }
 }
 
+TEST(the_interlock_survives_warm_resets_until_a_key_cycle) {
+  // powered up with the key ON; then every port open (DTR), the watchdog, the reset pin
+  Board b;
+  b.key(true);
+  b.reset(R_POWER);
+  b.tick(b.cfg.debounce_ms + 5);
+  CHECK(b.core->interlock());
+  for (ResetKind kind : {R_DTR, R_WATCHDOG, R_EXTERNAL, R_DTR}) {
+    b.reset(kind);
+    b.tick(b.cfg.debounce_ms + 5);
+    CHECK(b.core->interlock());
+    CHECK_EQ(b.core->cmd_arm(), E_KEY_CYCLE);
+  }
+  b.key_cycle();
+  CHECK_EQ(b.core->cmd_arm(), OK);
+  b.core->cmd_disarm();
+  b.reset(R_DTR);  // cleared: a warm reset does not bring it back
+  b.tick(b.cfg.debounce_ms + 5);
+  CHECK(!b.core->interlock());
+  CHECK_EQ(b.core->cmd_arm(), OK);
+}
+
 TEST(power_up_with_the_key_off_arms_once_it_is_turned_on) {
   Board b;
   b.tick(b.cfg.debounce_ms + 5);
@@ -331,12 +353,16 @@ TEST(the_eeprom_is_written_only_when_the_latch_changes) {
 }
 
 TEST(ram_copy_check_word) {
-  RamLatch r = {0, 0, 0};
+  RamLatch r = {0, 0, 0, 0, 0};
   State s;
   Fault f;
-  CHECK(!ram_latch_get(r, s, f));
-  ram_latch_set(r, ST_ESTOP, F_NONE);
-  CHECK(ram_latch_get(r, s, f) && s == ST_ESTOP);
+  bool i;
+  CHECK(!ram_latch_get(r, s, f, i));
+  ram_latch_set(r, ST_ESTOP, F_NONE, true);
+  CHECK(ram_latch_get(r, s, f, i) && s == ST_ESTOP && i);
   r.state = ST_SAFE;  // one byte changed: the check no longer matches
-  CHECK(!ram_latch_get(r, s, f));
+  CHECK(!ram_latch_get(r, s, f, i));
+  ram_latch_set(r, ST_SAFE, F_NONE, true);
+  r.interlock = 0;
+  CHECK(!ram_latch_get(r, s, f, i));
 }
