@@ -44,9 +44,26 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
     """sawbench."""
 
 
+#: Groups that import little, registered alone when the program runs one of their commands
+#: (``sawbench device status``), so it does not load every other command's libraries.
+LIGHT_GROUPS = ("device",)
+
+
+def _only_group() -> str | None:
+    from . import _running_as_the_command
+
+    first = sys.argv[1] if len(sys.argv) > 1 else ""
+    running = __name__ == "__main__" or _running_as_the_command()  # python -m sawbench.cli.main, or sawbench
+    return first if first in LIGHT_GROUPS and running else None
+
+
 def _register_all() -> None:
-    """Add every command module's commands; an import error is a bug and is raised."""
+    """Add every command module's commands (only the group run, for a light one); an import
+    error is a bug and is raised."""
+    only = _only_group()
     for module, group in COMMAND_MODULES:
+        if only is not None and group != only:
+            continue
         mod = importlib.import_module(f"{__package__}.{module}")
         if group:
             app.add_typer(mod.app, name=group)
