@@ -177,22 +177,53 @@ def compute_energy(path: str | Path, window_s: tuple[float, float] | None = None
     from .rosbag import is_bag
 
     if is_bag(path):
-        from .sources import read_log_data
-
-        data = read_log_data(path, fmt)
-        window, origin = data.window(window_s)
-        groups = data.motor_groups if motors is None else [g.select_motors([m for m in motors if m in g.motor_names])
-                                                           for g in data.motor_groups
-                                                           if any(m in g.motor_names for m in motors)]
-        if motors is not None:
-            known = {m for g in data.motor_groups for m in g.motor_names}
-            if set(motors) - known:
-                raise ValidationError(f"{path}: unknown motor(s) {', '.join(sorted(set(motors) - known))}; the bag "
-                                      f"has: {', '.join(sorted(known))}")
-        from .sources import energy_of_groups
-
-        result = energy_of_groups(groups, window, definition, required_channels, max_gap_factor, data.sha256,
-                                  data.source)
-        return result.model_copy(update={"window_from": origin})
+        return _bag_energy(path, window_s, definition, fmt, required_channels, motors, max_gap_factor)
     log = read_log(path, fmt)
     return energy_of_log(log, window_s, definition, required_channels, motors, max_gap_factor)
+
+
+def _bag_energy(path: str | Path, window_s: tuple[float, float] | None, definition: WorkDefinition,
+                fmt: LogFormat | str | Path | None, required_channels: list[str] | None, motors: list[str] | None,
+                max_gap_factor: float | None) -> EnergyResult:
+    """:func:`compute_energy` of a bag: every motor group over one window (given, or from the command topic)."""
+    from .rosbag import read_bag
+
+    if fmt is not None and not isinstance(fmt, LogFormat):
+        fmt = load_log_format(fmt)
+    bag = read_bag(path, fmt)
+    if window_s is not None:
+        window, origin = (float(window_s[0]), float(window_s[1])), "given"
+    elif bag.command is None:
+        raise ValidationError(f"{path}: the log has no command topic to find the motion in; give the window "
+                              "explicitly (--window START:END in seconds)")
+    else:
+        window, origin = bag.command.walking_window(), "command"
+    groups = bag.motor_groups
+    if motors is not None:
+        known = {m for g in groups for m in g.motor_names}
+        if set(motors) - known:
+            raise ValidationError(f"{path}: unknown motor(s) {', '.join(sorted(set(motors) - known))}; the bag "
+                                  f"has: {', '.join(sorted(known))}")
+        groups = [g.select_motors([m for m in motors if m in g.motor_names]) for g in groups
+                  if any(m in g.motor_names for m in motors)]
+    result = energy_of_groups(groups, window, definition, required_channels, max_gap_factor,
+                              files_sha256([bag.path]), str(path))
+    return result.model_copy(update={"window_from": origin})
+
+
+def energy_of_groups(groups: list[MotorLog], window_s: tuple[float, float], definition: WorkDefinition,
+                     required_channels: list[str] | None, max_gap_factor: float | None, sha256: str,
+                     source: str) -> EnergyResult:
+    """Sum the work of motor groups sampled at different times over one window.
+
+    Each group is checked and integrated on its own samples (:func:`energy_of_log`); the
+    result lists every motor. ``n_samples`` is that of the most densely sampled group.
+    """
+    parts = [energy_of_log(g, window_s, definition, required_channels, None, max_gap_factor, log_sha256=sha256)
+             for g in groups]
+    per_motor: dict[str, float] = {}
+    for p in parts:
+        per_motor.update(p.per_motor_j)
+    return EnergyResult(work_j=math.fsum(p.work_j for p in parts), definition=definition,
+                        window_s=parts[0].window_s, window_from="given", n_samples=max(p.n_samples for p in parts),
+                        motors=list(per_motor), per_motor_j=per_motor, log_path=source, log_sha256=sha256)

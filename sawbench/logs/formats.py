@@ -170,6 +170,9 @@ class RosSpec(_Strict):
     velocity_unit: Literal["rad/s", "deg/s", "rpm"] = "rad/s"
     stamp: Literal["header", "receive"] = Field(
         "header", description="Time of a message: its header.stamp, or when the recorder received it.")
+    publisher: str | None = Field(
+        None, description="The publisher of joint_states to read when several publish the same joints: a ROS 1 "
+                          "caller id (e.g. /robot_driver), or 'connection N' as the error message lists them.")
     command: CommandTopicSpec | None = Field(default_factory=CommandTopicSpec)
 
     @property
@@ -185,7 +188,8 @@ POSITION_UNITS = {"m": 1.0, "mm": 1e-3}
 class PoseSpec(_Strict):
     """Where the base pose (and the feet, for drift) come from.
 
-    ``odometry``: a ``nav_msgs/Odometry`` (or ``geometry_msgs/PoseStamped``) topic of a bag.
+    ``odometry``: a ``nav_msgs/Odometry`` (or ``geometry_msgs/PoseStamped``) topic of a bag; the
+    feet, if given, are pose topics too (a motion-capture system publishes one per rigid body).
     ``tf``: frames of ``/tf`` and ``/tf_static`` in a bag, resolved into ``world``.
     ``mocap``: a motion-capture CSV file (columns ``<body>.x``, ``.y``, ``.z`` and the base's
     orientation; see docs/logs.md).
@@ -196,7 +200,9 @@ class PoseSpec(_Strict):
     tf_topics: list[str] = Field(default_factory=lambda: ["/tf", "/tf_static"], min_length=1)
     world: str | None = Field(None, description="tf: the fixed frame positions are measured in (e.g. odom, map).")
     base: str | None = Field(None, description="tf: the base frame; mocap: the base body's column prefix.")
-    feet: list[str] = Field(default_factory=list, description="tf frames or mocap bodies whose positions give drift.")
+    feet: list[str] = Field(default_factory=list,
+                            description="Whose positions give drift: tf frames (tf), mocap bodies (mocap), or per-body "
+                                        "pose topics of the bag (odometry), e.g. /mocap/left_foot/pose.")
     time: TimeSpec = Field(default_factory=TimeSpec, description="mocap: the time column.")
     position_unit: Literal["m", "mm"] = Field("m", description="mocap: unit of the position columns.")
     heading: Literal["quaternion", "yaw_deg", "yaw_rad"] = Field(
@@ -208,8 +214,9 @@ class PoseSpec(_Strict):
             raise ValueError(f"base: a {self.source} pose source needs the base frame or body name")
         if self.source == "tf" and not self.world:
             raise ValueError("world: a tf pose source needs the fixed frame to measure in (e.g. odom or map)")
-        if self.source == "odometry" and self.feet:
-            raise ValueError("feet: an odometry topic carries only the base; take the feet from tf or mocap")
+        if self.source == "odometry" and any(not f.startswith("/") for f in self.feet):
+            raise ValueError("feet: with an odometry source the feet are pose topics of the bag (PoseStamped or "
+                             "Odometry, e.g. a motion-capture system's /mocap/left_foot/pose), starting with '/'")
         return self
 
     @property
@@ -237,6 +244,8 @@ class LogFormat(_Strict):
     command: CommandSpec | None = Field(default_factory=CommandSpec)
     ros: RosSpec = Field(default_factory=RosSpec, description="Topic map of bag and MCAP logs.")
     pose: PoseSpec | None = Field(None, description="Source of the base pose and feet (rotation, distance, drift).")
+    energy: bool = Field(True, description="False: the log holds no motor samples, and a walk planned to measure "
+                                           "energy is stored without it (said in the record's log_method).")
 
     @model_validator(mode="after")
     def _explicit_motors_complete(self) -> LogFormat:

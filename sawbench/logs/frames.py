@@ -14,13 +14,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ValidationError
+from .bagrows import Rows
 
 
 @dataclass
 class _Edge:
     parent: str
     static: bool
-    rows: list = field(default_factory=list)   # (t, x, y, z, qx, qy, qz, qw)
+    rows: Rows = field(default_factory=lambda: Rows(7))   # t; x, y, z, qx, qy, qz, qw
     t: np.ndarray | None = None
     xyz: np.ndarray | None = None
     slerp: object = None
@@ -41,7 +42,12 @@ class FrameTree:
         if edge.parent != parent:
             raise ValidationError(f"{self.source}: frame {child!r} has two parents, {edge.parent!r} and {parent!r}")
         edge.static = edge.static and static
-        edge.rows.append((t, *xyz, *quat))
+        edge.rows.add(t, (*xyz, *quat))
+
+    def backward(self) -> dict[str, tuple[str, int, list[str]]]:
+        """Moving transforms whose stamps went backwards as they arrived: child -> (parent, count, examples)."""
+        return {child: (e.parent, e.rows.backward, e.rows.describe_backward())
+                for child, e in self.edges.items() if e.rows.backward and not e.static}
 
     def finish(self) -> list[str]:
         """Sort and index the samples; returns notes on what was dropped."""
@@ -49,7 +55,7 @@ class FrameTree:
 
         notes = []
         for child, e in self.edges.items():
-            arr = np.array(e.rows, dtype=float)
+            arr = np.column_stack([e.rows.time_s, e.rows.values])
             if e.static:
                 arr = arr[-1:]
             arr = arr[np.argsort(arr[:, 0], kind="stable")]

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..inputs import check_regular
 from ..errors import ValidationError
-from .energy import DEFAULT_MAX_GAP_FACTOR, EnergyResult, energy_of_log, files_sha256, read_log
+from .energy import DEFAULT_MAX_GAP_FACTOR, EnergyResult, energy_of_groups, files_sha256, read_log
 from .formats import LogFormat, load_log_format
 from .motorlog import MotorLog
 from .pose import PoseTrack, read_mocap_csv
@@ -59,24 +59,6 @@ class LogData:
             raise ValidationError(f"{self.source}: the log has no motor samples (torque and velocity) for the energy")
         return energy_of_groups(self.motor_groups, window_s, definition, required_channels, max_gap_factor,
                                 self.sha256, self.source)
-
-
-def energy_of_groups(groups: list[MotorLog], window_s: tuple[float, float], definition: WorkDefinition,
-                     required_channels: list[str] | None, max_gap_factor: float | None, sha256: str,
-                     source: str) -> EnergyResult:
-    """Sum the work of motor groups sampled at different times over one window.
-
-    Each group is checked and integrated on its own samples (:func:`energy_of_log`); the
-    result lists every motor. ``n_samples`` is that of the most densely sampled group.
-    """
-    parts = [energy_of_log(g, window_s, definition, required_channels, None, max_gap_factor, log_sha256=sha256)
-             for g in groups]
-    per_motor: dict[str, float] = {}
-    for p in parts:
-        per_motor.update(p.per_motor_j)
-    return EnergyResult(work_j=math.fsum(p.work_j for p in parts), definition=definition,
-                        window_s=parts[0].window_s, window_from="given", n_samples=max(p.n_samples for p in parts),
-                        motors=list(per_motor), per_motor_j=per_motor, log_path=source, log_sha256=sha256)
 
 
 def _is_mocap(fmt: LogFormat | None) -> bool:

@@ -99,6 +99,11 @@ def prepare_entry(campaign: Campaign, entry: Entry, current: Record | None, *, s
         outcome, suspicions = screen_outcome(trial, entry.values, measured)
     except ValueError as exc:
         raise ValidationError(f"trial {trial.trial_id}: {exc}") from None
+    if entry.log is not None:
+        from .energy import missing_from_log
+        missing = missing_from_log(trial, entry.log, outcome)
+        if missing:
+            raise ValidationError(f"trial {trial.trial_id}: {missing}")
     if current is not None and not outcome.get("notes"):
         outcome["notes"] = current.notes  # a correction keeps the earlier notes unless it gives new ones
     if suspicions and not allow_suspicious:

@@ -6,9 +6,11 @@ its copy, the window and ``log_method`` (how each value was measured):
 
 - a walk of a campaign with an energy protocol: ``positive_work_j`` and
   ``work_definition`` from the motor samples (CSV, Parquet, roadrunner, bag joint states);
+  a log without motor samples is refused, unless its log format says so (``energy: false``
+  or ``ros.joint_states: null``), and then the record's ``log_method`` says it was not measured;
 - a walk whose log format names a pose source: ``distance_m`` and ``lateral_offset_m``;
 - a rotation whose log format names a pose source: ``actual_rotation_deg`` and, with
-  feet, ``drift_m``.
+  feet, ``drift_m`` (without feet the drift is typed: :data:`DRIFT_HINT`).
 
 The values go through the write path's screening like typed ones; a value also typed
 for the same trial must agree within the field's tolerance.
@@ -34,6 +36,31 @@ def _energy_protocol(campaign: Campaign, trial: Trial) -> EnergyProtocol | None:
     return None
 
 
+def _energy_waived(fmt) -> str | None:
+    """How the log format says its log holds no energy (None: it does not say so)."""
+    if fmt is None:
+        return None
+    if not fmt.energy:
+        return "energy: false"
+    if fmt.ros.joint_states is None:
+        return "ros.joint_states: null"
+    return None
+
+
+#: What to do when a rotation's log gives no drift (the record needs it).
+DRIFT_HINT = ("give the drift measured by hand with --set drift_m=METRES (how far the furthest foot ended outside "
+              "the circle, 0 if inside), or record the feet in the log: per-body pose topics of the bag "
+              "(pose: {source: odometry, feet: [/mocap/left_foot/pose, /mocap/right_foot/pose]}), tf frames "
+              "(source: tf, feet: [left_foot, right_foot]) or mocap bodies (source: mocap); see docs/logs.md")
+
+
+def missing_from_log(trial: Trial, log: str | Path, outcome: dict) -> str | None:
+    """Why a done record measured from ``log`` would lack a required outcome, and what to do (None: it does not)."""
+    if trial.test == "rotation" and outcome.get("status", "done") == "done" and outcome.get("drift_m") is None:
+        return f"{log} gives the rotation but no drift_m (its pose source has no feet): {DRIFT_HINT}"
+    return None
+
+
 def log_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tuple[float, float] | None,
                log_format: str | Path | None = None) -> dict:
     """Measure ``trial``'s outcomes from ``log``; return the record's fields (see the module docstring).
@@ -50,23 +77,34 @@ def log_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tupl
     fmt = load_log_format(log_format) if log_format else None
     has_pose = fmt is not None and fmt.pose is not None
     energy = _energy_protocol(campaign, trial) if trial.is_walk else None
+    waived = _energy_waived(fmt) if energy is not None else None
     if not has_pose:
         if trial.test == "rotation":
             raise ValidationError(f"log: trial {trial.trial_id} is a rotation; its log needs a pose source "
                                   "(pose: in the --log-format YAML, see docs/logs.md)")
-        if energy is None:
-            raise ValidationError(f"log: trial {trial.trial_id} does not measure energy (the campaign has no energy "
-                                  "protocol with this walk) and the log format names no pose source")
-    data = read_log_data(log, fmt, need_motors=energy is not None and not has_pose, motors=energy is not None)
+        if energy is None or waived:
+            raise ValidationError(f"log: trial {trial.trial_id} measures no energy from this log ("
+                                  + ("the campaign has no energy protocol with this walk" if energy is None
+                                     else f"the log format says {waived}") + ") and the log format names no pose "
+                                  "source")
+    measure_energy = energy is not None and not waived
+    data = read_log_data(log, fmt, need_motors=measure_energy, motors=measure_energy)
+    if measure_energy and not data.motor_groups:
+        raise ValidationError(
+            f"{log}: trial {trial.trial_id} is a walk planned to measure energy ({energy.name}), but this "
+            f"{data.kind} log has no motor samples; give its motor log with --log (and the distance with --set "
+            "distance_m=...), or set `energy: false` in the log format to store the walk without its energy")
     window, origin = data.window(window_s)
     fields: dict = {}
     methods = [f"window {window[0]:.3f}-{window[1]:.3f} s "
                + (f"from {data.command_from}" if origin == "command" else "as given")]
-    if energy is not None and data.motor_groups:
+    if measure_energy:
         result = data.energy(window, energy.work_definition, energy.required_channels)
         fields.update(positive_work_j=float(result.work_j), work_definition=result.definition)
         methods.append(f"positive_work_j: {result.definition} work of {len(result.motors)} motor(s) from "
                        f"{data.motors_from}")
+    elif energy is not None:
+        methods.append(f"positive_work_j: not measured, as the log format says ({waived})")
     protocol = campaign.protocols[trial.protocol]
     if has_pose:
         settle = float(getattr(protocol, "settle_after_s", 0.0))

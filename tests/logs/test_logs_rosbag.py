@@ -287,7 +287,7 @@ def test_sparse_yaw_samples_are_refused_rather_than_miscounted(tmp_path):
 def test_pose_source_validation_in_the_log_format():
     with pytest.raises(Exception, match="needs the fixed frame"):
         LogFormat.model_validate({"pose": {"source": "tf", "base": "base_link"}})
-    with pytest.raises(Exception, match="carries only the base"):
+    with pytest.raises(Exception, match="feet are pose topics of the bag"):
         LogFormat.model_validate({"pose": {"source": "odometry", "feet": ["l"]}})
 
 
