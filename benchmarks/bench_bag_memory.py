@@ -9,10 +9,12 @@ process, it measures the peak resident memory (``ru_maxrss``) of:
 
 - ``baseline``: importing sawbench.logs and opening nothing (the interpreter and libraries);
 - ``energy``: ``compute_energy(bag)`` end to end (the window from ``/cmd_vel``);
-- ``walk``: ``read_log_data`` with a pose source (odometry) as ``record --log`` does for a walk;
+- ``walk``: ``read_log_data`` with a pose source (odometry) as ``record --log`` does for a walk
+  (the joint samples of the walk's window kept);
+- ``all``: the same, keeping every joint sample of the bag (no window known);
 
 and prints them side by side with the memory per message above the baseline, and the
-load average. Target: under 300 MB for 1e6 messages (issue 28).
+load average. Target: under 300 MB for 1e6 messages.
 """
 from __future__ import annotations
 
@@ -110,8 +112,9 @@ PROBE = textwrap.dedent("""
     if what == "energy":
         r = compute_energy(path)
         out = {"work_j": r.work_j, "n_samples": r.n_samples, "window_s": r.window_s}
-    elif what == "walk":
-        d = read_log_data(path, LogFormat(pose=PoseSpec(source="odometry", topic="/odom")))
+    elif what in ("walk", "all"):
+        d = read_log_data(path, LogFormat(pose=PoseSpec(source="odometry", topic="/odom")),
+                          window_s="command" if what == "walk" else None)
         out = {"joint_rows": sum(g.n_samples for g in d.motor_groups), "poses": int(d.pose.time_s.size)}
     out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(json.dumps(out))
@@ -141,7 +144,7 @@ def main() -> None:
             base, _ = probe("baseline", path)
             print(f"{'':>9} {'peak MB':>8} {'above baseline':>15} {'bytes/message':>14} {'seconds':>8}")
             print(f"{'baseline':>9} {base['peak_mb']:8.0f}")
-            for what in ("energy", "walk"):
+            for what in ("energy", "walk", "all"):
                 got, secs = probe(what, path)
                 extra = got["peak_mb"] - base["peak_mb"]
                 print(f"{what:>9} {got['peak_mb']:8.0f} {extra:15.0f} {extra * 2**20 / args.messages:14.0f} "

@@ -18,7 +18,8 @@ from typing import Any, Callable
 from sawbench.device.errors import DeviceDisconnected, DeviceTimeout, ProtocolError
 from sawbench.device.protocol import MAX_TAG, Event, Reply, frame, recover_line
 
-# The longest device line is 247 bytes; a run without a line end longer than this is noise.
+# The longest device line is 283 bytes (the firmware's LineWriter::kMax); a run without a line
+# end longer than this is noise.
 MAX_LINE = 512
 
 

@@ -80,6 +80,7 @@ class Opened:
     start_ns: int
     messages: object     # callable(connections) -> iterator of (connection, time_ns, raw)
     deserialize: object  # callable(raw, msgtype) -> message
+    end_ns: int = 0      # the last message's log time
 
 
 def _typestore_from(connections):
@@ -151,7 +152,7 @@ def open_bag(path: Path) -> Iterator[Opened]:
         try:
             yield Opened(_index(reader.connections), int(reader.start_time),
                          _guarded_messages(lambda conns: reader.messages(connections=conns)),
-                         _guarded(reader.deserialize))
+                         _guarded(reader.deserialize), int(reader.end_time))
         finally:
             reader.close()
         return
@@ -167,7 +168,8 @@ def open_bag(path: Path) -> Iterator[Opened]:
     storage, store = _guarded(start)()
     try:
         yield Opened(_index(storage.connections), int(storage.metadata.start_time),
-                     _guarded_messages(storage.messages), _guarded(store.deserialize_cdr))
+                     _guarded_messages(storage.messages), _guarded(store.deserialize_cdr),
+                     int(storage.metadata.end_time))
     finally:
         storage.close()
 

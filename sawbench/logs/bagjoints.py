@@ -54,8 +54,18 @@ def dedupe(source: str, what: str, t: np.ndarray, values: np.ndarray, notes: lis
     return t, values
 
 
-def _read(source: str, opened: Opened, ros: RosSpec, conns: list) -> dict[tuple[int, tuple[str, ...]], Rows]:
-    """Rows (t, τ..., ω...) per (connection, joint names), in arrival order."""
+def _capacity(opened: Opened, conn, keep: tuple[float, float] | None) -> int:
+    """Rows to allocate for a connection: its message count, or its share inside ``keep``."""
+    count = int(conn.msgcount)
+    span_s = (opened.end_ns - opened.start_ns) * 1e-9
+    if keep is None or span_s <= 0:
+        return count
+    return min(count, int(count * (keep[1] - keep[0]) / span_s * 1.05) + 64)
+
+
+def _read(source: str, opened: Opened, ros: RosSpec, conns: list, keep: tuple[float, float] | None
+          ) -> dict[tuple[int, tuple[str, ...]], Rows]:
+    """Rows (t, τ..., ω...) per (connection, joint names), in arrival order (only around ``keep``)."""
     topic = ros.joint_states
     msgtype = opened.topics[topic][0]
     streams: dict[tuple[int, tuple[str, ...]], Rows] = {}
@@ -67,7 +77,8 @@ def _read(source: str, opened: Opened, ros: RosSpec, conns: list) -> dict[tuple[
             key = (conn.id, names)
             rows = streams.get(key)
             if rows is None:  # the index's count for the connection's first list of names
-                rows = streams[key] = Rows(2 * len(names), 0 if first_of.get(conn.id) else int(conn.msgcount))
+                capacity = 0 if first_of.get(conn.id) else _capacity(opened, conn, keep)
+                rows = streams[key] = Rows(2 * len(names), capacity, keep)
                 first_of[conn.id] = True
             rows.add(stamp_of(msg, t_ns, opened.start_ns, ros), np.concatenate((eff, vel)))
             continue
@@ -105,13 +116,18 @@ def _one_publisher_per_joint(source: str, topic: str, ros: RosSpec, conns: list,
             [f"{j}: {', '.join(sorted(publisher_name(by_id[i]) for i in ids))}" for j, ids in sorted(shared.items())[:8]])
 
 
-def joint_groups(source: str, opened: Opened, ros: RosSpec, notes: list[str]) -> list[MotorLog]:
-    """The joint states of ``ros.joint_states`` as motor groups (see the module docstring); [] if absent."""
+def joint_groups(source: str, opened: Opened, ros: RosSpec, notes: list[str],
+                 keep: tuple[float, float] | None = None) -> list[MotorLog]:
+    """The joint states of ``ros.joint_states`` as motor groups (see the module docstring); [] if absent.
+
+    ``keep`` (start, end): the window the energy will be measured over is known already;
+    only the samples it needs are kept (:class:`~sawbench.logs.bagrows.Rows`).
+    """
     topic = ros.joint_states
     conns = check_topic(opened, source, topic, JOINT_STATE, "energy")
     if conns is None:
         return []
-    streams = _read(source, opened, ros, conns)
+    streams = _read(source, opened, ros, conns, keep)
     if not streams:
         raise ValidationError(f"{source}: {topic}: no message carries both effort and velocity")
     _one_publisher_per_joint(source, topic, ros, conns, streams)

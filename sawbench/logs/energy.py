@@ -190,7 +190,7 @@ def _bag_energy(path: str | Path, window_s: tuple[float, float] | None, definiti
 
     if fmt is not None and not isinstance(fmt, LogFormat):
         fmt = load_log_format(fmt)
-    bag = read_bag(path, fmt)
+    bag = read_bag(path, fmt, window_s=window_s if window_s is not None else "command")
     if window_s is not None:
         window, origin = (float(window_s[0]), float(window_s[1])), "given"
     elif bag.command is None:

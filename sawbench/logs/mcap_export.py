@@ -108,7 +108,9 @@ def write_robot_mcap(series: RobotSeries, out: str | Path, start_ns: int = 0) ->
     tmp_root = Path(tempfile.mkdtemp(prefix=".tmp-mcap-", dir=out.parent))
     bag_dir = tmp_root / "bag"
     try:
-        with Writer(bag_dir, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        # rosbag2 metadata version 8: offered_qos_profiles as a YAML string, which Humble reads (it takes
+        # version 9's list for a string and fails) and Jazzy reads as well
+        with Writer(bag_dir, version=8, storage_plugin=StoragePlugin.MCAP) as w:
             conn = {name: w.add_connection(name, typ, typestore=ts) for name, typ in (
                 ("/joint_states", "sensor_msgs/msg/JointState"), ("/odom", "nav_msgs/msg/Odometry"),
                 ("/tf", "tf2_msgs/msg/TFMessage"), ("/cmd_vel", "geometry_msgs/msg/Twist"),

@@ -185,14 +185,25 @@ def _pose_from_tf(source: str, opened: Opened, spec: PoseSpec, ros: RosSpec, not
                      feet_at, list(spec.feet))
 
 
+def _walk_of(command: MotorLog | None) -> tuple[float, float] | None:
+    """The command's one walk, or None when it has none (the window must then be given)."""
+    try:
+        return command.walking_window() if command is not None else None
+    except ValidationError:
+        return None
+
+
 def read_bag(path: str | Path, fmt: LogFormat | None = None, *, need_joints: bool = True,
-             joints: bool = True) -> BagLog:
+             joints: bool = True, window_s: tuple[float, float] | str | None = None) -> BagLog:
     """Read the topics of ``fmt``'s topic map from a ROS 1 bag, a rosbag2 file or folder, or an MCAP file.
 
     ``need_joints``: a missing joint-states topic is an error (else the log has no motor
     part); ``joints=False`` does not read the joint states at all (a rotation needs none).
-    Any problem with the file (not a bag, truncated, corrupt messages, a topic of the wrong
-    type, stamps going backwards) is a :class:`ValidationError` naming the file.
+    ``window_s``: the window the energy will be measured over, (start, end) or ``"command"``
+    (the command topic's walk, read first); only the joint samples it needs are kept, so a
+    long recording costs the memory of the walk. Any problem with the file (not a bag,
+    truncated, corrupt messages, a topic of the wrong type, stamps going backwards) is a
+    :class:`ValidationError` naming the file.
     """
     fmt = fmt or LogFormat()
     given = Path(path)
@@ -209,13 +220,15 @@ def read_bag(path: str | Path, fmt: LogFormat | None = None, *, need_joints: boo
     out = BagLog(path=file, joint_topic=ros.joint_states)
     try:
         with open_bag(file) as opened:
+            out.command = _command(source, opened, ros, out.notes)
             if ros.joint_states is not None and joints:
-                out.motor_groups = joint_groups(source, opened, ros, out.notes)
+                keep = _walk_of(out.command) if window_s == "command" else window_s
+                out.motor_groups = joint_groups(source, opened, ros, out.notes,
+                                                tuple(keep) if keep is not None else None)
                 if not out.motor_groups and need_joints:
                     raise missing_topic(source, opened, ros.joint_states, "joint states (energy)",
                                         "set ros.joint_states in the log format (or `joint_states: null` to store "
                                         "a walk without its energy)")
-            out.command = _command(source, opened, ros, out.notes)
             if fmt.pose is not None:
                 if fmt.pose.source == "odometry":
                     out.pose = _pose_from_topic(source, opened, fmt.pose, ros, out.notes)

@@ -66,12 +66,15 @@ def _is_mocap(fmt: LogFormat | None) -> bool:
 
 
 def read_log_data(path: str | Path, fmt: LogFormat | str | Path | None = None, *,
-                  need_motors: bool = True, motors: bool = True) -> LogData:
+                  need_motors: bool = True, motors: bool = True,
+                  window_s: tuple[float, float] | str | None = None) -> LogData:
     """Read any supported log (see the module docstring) into a :class:`LogData`.
 
     ``fmt``: a :class:`LogFormat` or the path of its YAML. ``need_motors``: for a bag, a
     missing joint-states topic is an error (False: the bag may hold only poses);
     ``motors=False`` skips a bag's joint states (nothing to measure from them).
+    ``window_s``: the energy's window if known, (start, end) or ``"command"``: a bag then
+    keeps only the joint samples it needs (:func:`~sawbench.logs.rosbag.read_bag`).
     """
     if fmt is not None and not isinstance(fmt, LogFormat):
         fmt = load_log_format(fmt)
@@ -79,7 +82,7 @@ def read_log_data(path: str | Path, fmt: LogFormat | str | Path | None = None, *
     if not path.is_dir():
         check_regular(path)  # a FIFO or device would block or never end
     if is_bag(path):
-        bag = read_bag(path, fmt, need_joints=need_motors and motors, joints=motors)
+        bag = read_bag(path, fmt, need_joints=need_motors and motors, joints=motors, window_s=window_s)
         spec = (fmt or LogFormat()).ros
         return LogData(path=bag.path, source=str(path), kind="bag", sha256=files_sha256([bag.path]),
                        motor_groups=bag.motor_groups, command=bag.command, pose=bag.pose, notes=bag.notes,

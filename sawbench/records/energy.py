@@ -88,7 +88,8 @@ def log_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tupl
                                      else f"the log format says {waived}") + ") and the log format names no pose "
                                   "source")
     measure_energy = energy is not None and not waived
-    data = read_log_data(log, fmt, need_motors=measure_energy, motors=measure_energy)
+    data = read_log_data(log, fmt, need_motors=measure_energy, motors=measure_energy,
+                         window_s=window_s if window_s is not None else "command")
     if measure_energy and not data.motor_groups:
         raise ValidationError(
             f"{log}: trial {trial.trial_id} is a walk planned to measure energy ({energy.name}), but this "

@@ -122,6 +122,16 @@ def test_folder_output_and_refusals(tmp_path, monkeypatch):
     folder = write_robot_mcap(s, tmp_path / "bag")
     assert (folder / "metadata.yaml").is_file() and len(list(folder.glob("*.mcap"))) == 1
     assert compute_energy(folder, window_s=None, max_gap_factor=None).window_s == pytest.approx((2.0, 5.0))
+    # rosbag2 metadata version 8: Humble and Jazzy both read it (Humble reads offered_qos_profiles as
+    # a string; version 9 writes a list)
+    import yaml
+
+    meta = yaml.safe_load((folder / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 8
+    topics = meta["topics_with_message_count"]
+    assert {t["topic_metadata"]["name"] for t in topics} >= {"/joint_states", "/odom", "/tf", "/cmd_vel"}
+    assert all(isinstance(t["topic_metadata"]["offered_qos_profiles"], str) for t in topics)
+    assert meta["storage_identifier"] == "mcap"
     with pytest.raises(ValidationError, match="exists already"):
         write_robot_mcap(s, folder)
     from rosbags.rosbag2 import Writer

@@ -54,7 +54,7 @@ void save_calibration(Platform& p, int32_t counts_per_n);
 /** Builds one checksummed output line in a fixed buffer. */
 class LineWriter {
  public:
-  static const uint16_t kMax = 240;
+  static const uint16_t kMax = 296;  // the longest reply (LAST with every field at its widest) is 276
   LineWriter() : n_(0) {}
   void clear() { n_ = 0; }
   LineWriter& hex16(uint16_t v);

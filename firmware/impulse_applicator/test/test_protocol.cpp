@@ -439,3 +439,22 @@ TEST(status_reports_the_interlock_and_the_raw_load_cell) {
   CHECK_EQ(field(st, "lc_raw"), "14345");  // not tared yet
   CHECK_EQ(field(st, "lc_n"), "1");
 }
+
+TEST(the_longest_replies_fit_the_line_buffer) {
+  // LAST (and !FIRED) and STATUS with every field at its widest, tag included
+  const char* widest[] = {
+      "200 OK tag=65535 boot=ABCD seq=65535 dur_ms=1000 ticks=4294967295 applied_us=4294967295 "
+      "release_ms=4294967295 decouple_ms=4294967295 abort=READBACK rb=1 lc=1 cal=1 tare=1 peak_cn=-1000000 "
+      "mean_cn=-1000000 onset_ms=-2147483648 end_ms=-2147483648 impulse_mns=-2147483648 n=65535",
+      "200 OK tag=65535 state=RELEASED dur_ms=1000 key=1 interlock=0 estop=0 hold=0 couple=0 "
+      "fault=LATCH_RECORD fires=65535 uptime_ms=4294967295 reset=WATCHDOG lc=1 force_cn=-1000000 cal=1 "
+      "tare=1 taring=0 lc_raw=-20000000 lc_n=65535 hold_fb=1 couple_fb=1 bod_mv=4300 boot=ABCD"};
+  for (const char* payload : widest) {
+    LineWriter w;
+    w.str(payload);
+    CHECK_EQ(w.size(), std::strlen(payload));
+    w.finish();
+    CHECK_EQ(w.size(), std::strlen(payload) + 7);
+    CHECK_EQ(verified_payload(std::string(w.data(), w.size() - 2)), std::string(payload));
+  }
+}
