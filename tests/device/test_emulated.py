@@ -184,7 +184,7 @@ def test_garbled_line_is_skipped(emulator):
 
 
 def test_bad_checksum_reply_is_skipped_and_asked_again(emulator):
-    with connect(emulator.port) as dev:
+    with connect(emulator.port, timeout=1.0) as dev:  # how long a lost reply is waited for
         emulator.corrupt_next_line()
         assert dev.status().state == "SAFE"  # the corrupted reply was dropped, STATUS sent again
         assert dev.corrupt_lines == 1

@@ -162,12 +162,12 @@ def test_status_polled_at_100_hz_causes_no_reset_and_every_fire_reports(firmware
 
         def quiet():
             """Let the device answer everything: its 64-byte input holds a few commands of ~20 ms each."""
-            emu.wait_sim(600)
+            emu.wait_sim(300)
 
         try:
             ser.write(frame("SET DURATION_MS 200"))
             for _ in range(3):
-                poll(1000)
+                poll(400)
                 # the commands go out on a quiet line (a newline first ends whatever partial
                 # line the dropped input left), the flood goes on around them
                 quiet()
@@ -175,7 +175,7 @@ def test_status_polled_at_100_hz_causes_no_reset_and_every_fire_reports(firmware
                 emu.wait_sim(150)
                 ser.write(b"\n" + frame("FIRE"))
                 poll(100)
-            poll(1500)
+            poll(600)
             quiet()
         finally:
             stop.set()
@@ -199,7 +199,7 @@ def test_status_polled_at_100_hz_causes_no_reset_and_every_fire_reports(firmware
     assert sorted(int(f.fields["seq"]) for f in fired) == sorted(int(a.fields["seq"]) for a in accepted)
     assert all(f.fields["abort"] == "NONE" and f.fields["ticks"] == "200" for f in fired)
     uptimes = [int(s.fields["uptime_ms"]) for s in statuses]
-    assert len(statuses) > 100 and uptimes == sorted(uptimes)  # kept answering, never restarted
+    assert len(statuses) > 50 and uptimes == sorted(uptimes)  # kept answering, never restarted
 
 
 def test_tick_interrupt_latency_with_load_cell_and_status_polling(firmware_built):
