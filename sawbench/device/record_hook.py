@@ -19,6 +19,7 @@ opening the port resets an Uno.
 """
 from __future__ import annotations
 
+import dataclasses
 from datetime import datetime, timezone
 from typing import Callable
 
@@ -34,8 +35,9 @@ FIRE_PROMPT = ("Applicator set to {ms} ms. Rig the rope and hang the weight; typ
 
 
 def _pull_of(result, fired_at: str) -> dict:
+    """What is kept of a fired pull: the push record's fields and the device's whole record."""
     return {"seq": result.seq, "boot": result.boot, "requested_ms": result.requested_ms, "fired_at": fired_at,
-            "record": result.record_fields()}
+            "record": result.record_fields(), "device": dataclasses.asdict(result)}
 
 
 def device_hook(port: str, ask: Callable[[str], str] | None = None, console: Console | None = None,

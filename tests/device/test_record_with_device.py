@@ -83,6 +83,8 @@ def test_a_pull_whose_trial_is_skipped_or_taken_again_is_kept(push_campaign, emu
         record = o["pull"]["record"]
         assert record["measured_force_n"] == pytest.approx(78.45, abs=0.05)  # the load cell's record, whole
         assert record["commanded_duration_ms"] == 300 and o["pull"]["seq"] in (1, 3)
+        device = o["pull"]["device"]  # the applicator's whole record: samples, onset, end, boot nonce
+        assert device["samples"] > 50 and device["load_onset_ms"] is not None and device["boot"]
         assert o["fired_at"].endswith("+00:00")
 
 
