@@ -5,7 +5,7 @@ Run:  python benchmarks/bench_bag_memory.py  [--messages 1000000] [--joints 12] 
 Writes, per storage, a bag of ``--messages`` ``sensor_msgs/JointState`` messages at 1 kHz
 (``--joints`` joints, efforts and velocities), a 50 Hz ``/cmd_vel`` that walks in the
 middle third and a 100 Hz ``/odom``, into a temporary folder. Then, each in a fresh Python
-process, it measures the peak resident memory (``ru_maxrss``) of:
+process, it measures the peak resident memory (``VmHWM`` of ``/proc/self/status``) of:
 
 - ``baseline``: importing sawbench.logs and opening nothing (the interpreter and libraries);
 - ``energy``: ``compute_energy(bag)`` end to end (the window from ``/cmd_vel``);
@@ -103,7 +103,7 @@ def write_bag(folder: Path, kind: str, messages: int, joints: int) -> Path:
 
 
 PROBE = textwrap.dedent("""
-    import json, resource, sys
+    import json, sys
     from pathlib import Path
     from sawbench.logs import compute_energy, read_log_data
     from sawbench.logs.formats import LogFormat, PoseSpec
@@ -116,7 +116,10 @@ PROBE = textwrap.dedent("""
         d = read_log_data(path, LogFormat(pose=PoseSpec(source="odometry", topic="/odom")),
                           window_s="command" if what == "walk" else None)
         out = {"joint_rows": sum(g.n_samples for g in d.motor_groups), "poses": int(d.pose.time_s.size)}
-    out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    # VmHWM: the peak resident size of this process image (ru_maxrss would also count the parent's
+    # memory at the fork)
+    hwm = next(line for line in open("/proc/self/status") if line.startswith("VmHWM:"))
+    out["peak_mb"] = int(hwm.split()[1]) / 1024
     print(json.dumps(out))
 """)
 

@@ -5,7 +5,8 @@ errors that say how to repair a truncated file or order stamps that go backwards
 ``rosbags`` is a maintained, pure-Python reader and writer of all three formats that needs
 no ROS installation; the message definitions come from the file itself (MCAP, recent
 sqlite3 bags and ROS 1 bags embed them; older sqlite3 bags fall back to the standard ROS 2
-types).
+types). ROS 1 bags are read chunk by chunk (:mod:`sawbench.logs.bagros1`), with rosbags'
+message types and deserialiser.
 """
 from __future__ import annotations
 
@@ -68,7 +69,9 @@ def _reader_errors() -> tuple[type[BaseException], ...]:
     from rosbags.serde import SerdeError
     from rosbags.typesys import TypesysError
 
-    return (AnyReaderError, Reader1Error, Reader2Error, SerdeError, TypesysError, apsw.Error, OSError,
+    from .bagros1 import Ros1Error
+
+    return (AnyReaderError, Reader1Error, Reader2Error, SerdeError, TypesysError, apsw.Error, OSError, Ros1Error,
             struct.error, ValueError, IndexError, KeyError, UnicodeDecodeError, AssertionError, EOFError)
 
 
@@ -142,17 +145,12 @@ def open_bag(path: Path) -> Iterator[Opened]:
     """Open a ``.bag``, ``.mcap`` or ``.db3`` file; every library error becomes :class:`Unreadable`."""
     name = path.name.lower()
     if name.endswith(".bag"):
-        from rosbags.highlevel import AnyReader
+        from .bagros1 import Ros1Bag
 
-        def start():
-            r = AnyReader([path])
-            r.open()
-            return r
-        reader = _guarded(start)()
+        reader = _guarded(Ros1Bag)(path)
         try:
-            yield Opened(_index(reader.connections), int(reader.start_time),
-                         _guarded_messages(lambda conns: reader.messages(connections=conns)),
-                         _guarded(reader.deserialize), int(reader.end_time))
+            yield Opened(_index(reader.connections), reader.start_ns, _guarded_messages(reader.messages),
+                         _guarded(reader.deserialize), reader.end_ns)
         finally:
             reader.close()
         return
