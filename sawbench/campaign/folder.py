@@ -36,7 +36,7 @@ from ..trials.trial import SCHEDULE_COLUMNS, Trial
 from . import ids
 from .integrity import problems_of
 from .replacing import refuse_replacing
-from .schedule import MAX_TRIALS, build_schedule, read_schedule, schedule_frame, trials_of
+from .schedule import MAX_TRIALS, build_schedule, read_schedule, schedule_frame, schedule_text, trials_of
 
 CAMPAIGN_SCHEMA_VERSION = 1
 
@@ -90,16 +90,6 @@ class Campaign:
     def n_trials(self) -> int:
         """How many trials are planned (without building them)."""
         return len(self.columns.get("trial_id", ()))
-
-
-def schedule_text(trials: list[Trial]) -> str:
-    """schedule.csv's text for ``trials`` (as ``plan`` writes it)."""
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=SCHEDULE_COLUMNS, lineterminator="\n")
-    w.writeheader()
-    for t in trials:
-        w.writerow(t.row())
-    return buf.getvalue()
 
 
 def _results_csv(trials: list[Trial]) -> str:
@@ -242,3 +232,22 @@ def load_campaign(path: str | Path, *, check: bool = True) -> Campaign:
     for problem in campaign.problems:
         warnings.warn(problem, SawbenchWarning, stacklevel=2)
     return campaign
+
+
+def campaign_folder_problems(campaign) -> list[str]:
+    """What in a campaign folder no longer matches what ``plan`` recorded in its campaign.yaml.
+
+    ``campaign``: a :class:`~sawbench.campaign.Campaign` (loaded with ``check=False``) or
+    its folder. One line per problem, naming the file (and the lines of ``schedule.csv``
+    that differ, column by column): a protocol whose definition in campaign.yaml no longer
+    gives the hash stored beside it; a ``schedule.csv`` whose sha256 is not the one
+    campaign.yaml states. An empty list when everything matches. These are the problems
+    :func:`~sawbench.campaign.load_campaign` refuses a folder for; a report, which loads with
+    ``check=False``, shows them as warnings on its first screen. The folder is read again,
+    so the answer is about the files as they are now.
+    """
+    if not isinstance(campaign, Campaign):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SawbenchWarning)
+            campaign = load_campaign(campaign, check=False)
+    return problems_of(campaign, load_yaml(campaign.path / "campaign.yaml")[0])

@@ -3,7 +3,7 @@
 ``campaign.yaml`` records the hash of each resolved protocol and (since it was added) the
 sha256 of ``schedule.csv``. Every trial's settings are read from ``schedule.csv`` and
 every record is screened against its protocol, so an edit to either would silently
-change what was measured and how it is reported. :func:`campaign_folder_problems` lists
+change what was measured and how it is reported. :func:`~sawbench.campaign.folder.campaign_folder_problems` lists
 what no longer matches; :func:`~sawbench.campaign.folder.load_campaign` refuses such a
 folder (``CampaignError`` listing them), and the report, which reads it with
 ``check=False``, shows them as warnings.
@@ -81,8 +81,7 @@ def schedule_problem(campaign, expected_sha256: str | None) -> str | None:
         return None
     detail = ""
     try:  # name the lines: plan the schedule again from campaign.yaml and compare
-        from .folder import schedule_text
-        from .schedule import MAX_PLANNABLE, build_schedule
+        from .schedule import MAX_PLANNABLE, build_schedule, schedule_text
         for simulation in (False, True):
             trials = build_schedule(list(campaign.protocols.values()), campaign.controllers, campaign.seed,
                                     max_trials=MAX_PLANNABLE, simulation=simulation)
@@ -103,25 +102,3 @@ def problems_of(campaign, meta: dict) -> list[str]:
     problems = protocol_problems(campaign.path / "campaign.yaml", [e for e in meta["protocols"] if isinstance(e, dict)])
     stale = schedule_problem(campaign, meta.get("schedule_sha256"))
     return problems + ([stale] if stale else [])
-
-
-def campaign_folder_problems(campaign) -> list[str]:
-    """What in a campaign folder no longer matches what ``plan`` recorded in its campaign.yaml.
-
-    ``campaign``: a :class:`~sawbench.campaign.Campaign` (loaded with ``check=False``) or
-    its folder. One line per problem, naming the file (and the lines of ``schedule.csv``
-    that differ, column by column): a protocol whose definition in campaign.yaml no longer
-    gives the hash stored beside it; a ``schedule.csv`` whose sha256 is not the one
-    campaign.yaml states. An empty list when everything matches. These are the problems
-    :func:`~sawbench.campaign.load_campaign` refuses a folder for; a report, which loads with
-    ``check=False``, shows them as warnings on its first screen. The folder is read again,
-    so the answer is about the files as they are now.
-    """
-    from ..yamlio import load_yaml
-    from .folder import Campaign, load_campaign
-
-    if not isinstance(campaign, Campaign):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", SawbenchWarning)
-            campaign = load_campaign(campaign, check=False)
-    return problems_of(campaign, load_yaml(campaign.path / "campaign.yaml")[0])

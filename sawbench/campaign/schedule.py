@@ -19,6 +19,8 @@ Planned for hardware, the same protocol plans its grid (the search applies to si
 """
 from __future__ import annotations
 
+import csv
+import io
 import random
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -251,7 +253,6 @@ def read_schedule(path: Path) -> dict[str, np.ndarray]:
 
 def _absent_optional_columns(path: Path) -> set[str]:
     """The optional schedule.csv columns (see ``OPTIONAL_COLUMNS``) the file's header lacks."""
-    import csv
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             header = next(csv.reader(fh), [])
@@ -262,7 +263,6 @@ def _absent_optional_columns(path: Path) -> set[str]:
 
 def _locate_bad_cell(path: Path) -> None:
     """Parse schedule.csv row by row to name the first bad cell (raises ``ValueError``)."""
-    import csv
     with open(path, newline="", encoding="utf-8") as fh:
         reader = csv.DictReader(fh)
         missing = [c for c in column_kinds() if c not in (reader.fieldnames or []) and c not in OPTIONAL_COLUMNS]
@@ -298,3 +298,13 @@ def schedule_frame(columns: dict[str, np.ndarray]):
     df["commanded_distance_m"] = np.where(walk, commanded_distance_m(df["velocity_x_m_s"], df["velocity_y_m_s"],
                                                                      df["duration_s"]), np.nan)
     return df[SCHEDULE_COLUMNS]
+
+
+def schedule_text(trials: list[Trial]) -> str:
+    """schedule.csv's text for ``trials`` (as ``plan`` writes it)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=SCHEDULE_COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for t in trials:
+        w.writerow(t.row())
+    return buf.getvalue()

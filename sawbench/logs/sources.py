@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..inputs import check_regular
 from ..errors import ValidationError
-from .energy import DEFAULT_MAX_GAP_FACTOR, EnergyResult, energy_of_log, files_sha256, read_log
+from .energy import DEFAULT_MAX_GAP_FACTOR, EnergyResult, energy_of_groups, files_sha256, read_log
 from .formats import LogFormat, load_log_format
 from .limits import check_bag_start, check_whole_log
 from .motorlog import MotorLog
@@ -62,35 +62,20 @@ class LogData:
                                 self.sha256, self.source)
 
 
-def energy_of_groups(groups: list[MotorLog], window_s: tuple[float, float], definition: WorkDefinition,
-                     required_channels: list[str] | None, max_gap_factor: float | None, sha256: str,
-                     source: str) -> EnergyResult:
-    """Sum the work of motor groups sampled at different times over one window.
-
-    Each group is checked and integrated on its own samples (:func:`energy_of_log`); the
-    result lists every motor. ``n_samples`` is that of the most densely sampled group.
-    """
-    parts = [energy_of_log(g, window_s, definition, required_channels, None, max_gap_factor, log_sha256=sha256)
-             for g in groups]
-    per_motor: dict[str, float] = {}
-    for p in parts:
-        per_motor.update(p.per_motor_j)
-    return EnergyResult(work_j=math.fsum(p.work_j for p in parts), definition=definition,
-                        window_s=parts[0].window_s, window_from="given", n_samples=max(p.n_samples for p in parts),
-                        motors=list(per_motor), per_motor_j=per_motor, log_path=source, log_sha256=sha256)
-
-
 def _is_mocap(fmt: LogFormat | None) -> bool:
     return fmt is not None and fmt.pose is not None and fmt.pose.source == "mocap"
 
 
 def read_log_data(path: str | Path, fmt: LogFormat | str | Path | None = None, *,
-                  need_motors: bool = True, motors: bool = True) -> LogData:
+                  need_motors: bool = True, motors: bool = True,
+                  window_s: tuple[float, float] | str | None = None) -> LogData:
     """Read any supported log (see the module docstring) into a :class:`LogData`.
 
     ``fmt``: a :class:`LogFormat` or the path of its YAML. ``need_motors``: for a bag, a
     missing joint-states topic is an error (False: the bag may hold only poses);
     ``motors=False`` skips a bag's joint states (nothing to measure from them).
+    ``window_s``: the energy's window if known, (start, end) or ``"command"``: a bag then
+    keeps only the joint samples it needs (:func:`~sawbench.logs.rosbag.read_bag`).
     """
     if fmt is not None and not isinstance(fmt, LogFormat):
         fmt = load_log_format(fmt)
@@ -102,7 +87,7 @@ def read_log_data(path: str | Path, fmt: LogFormat | str | Path | None = None, *
     elif path.is_file():
         check_whole_log(path)
     if is_bag(path):
-        bag = read_bag(path, fmt, need_joints=need_motors and motors, joints=motors)
+        bag = read_bag(path, fmt, need_joints=need_motors and motors, joints=motors, window_s=window_s)
         spec = (fmt or LogFormat()).ros
         return LogData(path=bag.path, source=str(path), kind="bag", sha256=files_sha256([bag.path]),
                        motor_groups=bag.motor_groups, command=bag.command, pose=bag.pose, notes=bag.notes,

@@ -17,7 +17,8 @@ from .conflicts import DuplicateSubmission, RecordConflict, Submission, write_fa
 from .identity import campaign_id_of, check_campaign, stored_campaign_id
 from .logfiles import copy_log
 from .opening import SnapshotReader, check_tables, foreign_log_warning, prepare_writer
-from .schema import CURRENT_SQL, FRAME_FIELDS, SCHEMA, STORE_FILE, STORE_SCHEMA_VERSION, SUBMISSIONS_TABLE, frame_values
+from .schema import (CURRENT_SQL, FRAME_FIELDS, ORPHAN_PULLS_TABLE, SCHEMA, STORE_FILE, STORE_SCHEMA_VERSION,
+                     SUBMISSIONS_TABLE, frame_values)
 
 _ADAPTER = pydantic.TypeAdapter(Record)
 
@@ -316,3 +317,30 @@ class Store(CurrentTable):
     def count(self) -> int:
         """Number of stored record versions (all versions)."""
         return int(self._conn.execute("SELECT COUNT(*) FROM records").fetchone()[0])
+
+    def add_orphan_pull(self, trial_id: str, pull: dict, reason: str) -> int:
+        """Keep a pull no record carries (``pull``: what the applicator reported, with its
+        ``fired_at``); returns its id. Its own transaction, the table created on first use."""
+        from datetime import datetime, timezone
+
+        stored_at = datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+        try:
+            self._conn.execute(ORPHAN_PULLS_TABLE)
+            cur = self._conn.execute(
+                "INSERT INTO orphan_pulls (trial_id, fired_at, stored_at, reason, pull) VALUES (?, ?, ?, ?, ?)",
+                (trial_id, str(pull.get("fired_at") or stored_at), stored_at, reason, json.dumps(pull, sort_keys=True)))
+        except sqlite3.OperationalError as exc:
+            raise write_failed(self.path, exc) from None
+        return int(cur.lastrowid)
+
+    def orphan_pulls(self) -> list[dict]:
+        """Every kept orphan pull, oldest first: id, trial_id, fired_at, stored_at, reason, pull."""
+        try:
+            rows = self._conn.execute("SELECT id, trial_id, fired_at, stored_at, reason, pull FROM orphan_pulls "
+                                      "ORDER BY id").fetchall()
+        except sqlite3.OperationalError as exc:
+            if "no such table" in str(exc):
+                return []
+            raise
+        return [{"id": i, "trial_id": t, "fired_at": f, "stored_at": s, "reason": r, "pull": json.loads(p)}
+                for i, t, f, s, r, p in rows]

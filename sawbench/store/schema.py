@@ -18,6 +18,11 @@ CURRENT_COLUMNS = ("trial_id", "seq", "fields")
 CURRENT_TABLE = "CREATE TABLE IF NOT EXISTS current (trial_id TEXT PRIMARY KEY, seq INTEGER NOT NULL, fields TEXT NOT NULL)"
 SUBMISSIONS_TABLE = ("CREATE TABLE IF NOT EXISTS submissions (submission_id TEXT PRIMARY KEY, "
                      "trial_id TEXT NOT NULL, version INTEGER NOT NULL, stored TEXT NOT NULL)")
+#: Pushes the impulse applicator fired that no trial record carries (the trial was skipped, taken
+#: again or not stored): kept with their time and the device's record, never discarded.
+ORPHAN_PULLS_TABLE = ("CREATE TABLE IF NOT EXISTS orphan_pulls (id INTEGER PRIMARY KEY AUTOINCREMENT, "
+                      "trial_id TEXT NOT NULL, fired_at TEXT NOT NULL, stored_at TEXT NOT NULL, "
+                      "reason TEXT NOT NULL, pull TEXT NOT NULL)")
 #: The current version of every trial, in the order the trials were first stored.
 CURRENT_SQL = ("SELECT {cols} FROM records r JOIN (SELECT trial_id, MAX(version) v FROM records GROUP BY trial_id) m"
                " ON r.trial_id = m.trial_id AND r.version = m.v ORDER BY r.seq")

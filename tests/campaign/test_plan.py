@@ -243,7 +243,7 @@ def test_an_edited_schedule_is_refused_naming_the_line(small_campaign, edit, mes
 
 
 def test_a_protocol_edited_in_campaign_yaml_is_refused(small_campaign):
-    from sawbench.campaign.integrity import campaign_folder_problems
+    from sawbench.campaign.folder import campaign_folder_problems
 
     assert campaign_folder_problems(small_campaign.path) == []
     _edit(small_campaign.path / "campaign.yaml", "trials_per_condition: 3", "trials_per_condition: 2")
