@@ -21,8 +21,12 @@ The law runs in Python once per physics step, so it is written for speed: the
 constants are computed once, the operations write into preallocated buffers, and
 :meth:`Drive.advance` (the loop :class:`~sawbench.sim.robot.SimRobot` uses) reads the
 MuJoCo state through views bound once and works out the torques of a whole controller
-period in one vectorised pass after stepping. :meth:`Drive.ctrl` is the same law, one
-step at a time, for callers that hold their own state.
+period in one vectorised pass after stepping. With a delay line of ``d`` steps the command
+applied at a step was computed ``d`` steps earlier, so the law runs once per ``d`` steps on
+the states recorded meanwhile (a ``(d, n)`` block: the same operations element by element,
+hence the same numbers) instead of once per step. The law takes arrays with leading
+dimensions too (a block of steps, or a batch of trials). :meth:`Drive.ctrl` is the same
+law, one step at a time, for callers that hold their own state.
 """
 from __future__ import annotations
 
@@ -62,6 +66,8 @@ class Drive:
 
     #: True when the command depends on the state, so it must be recomputed every step.
     state_dependent = True
+    #: True when the law reads the joint velocities (qvel) of the state.
+    reads_velocity = False
 
     def __init__(self, qpos_idx, qvel_idx, gear, ctrl_low, ctrl_high, delay_steps: int = 0):
         self.qpos_idx = np.asarray(qpos_idx, dtype=np.intp)
@@ -74,7 +80,13 @@ class Drive:
         self.damping = np.zeros(self.n)  # joint damping the drive owns (kd_as_joint_damping)
         self._bound = None
         self._tape = np.zeros((0, self.n))
+        self._blocks: dict = {}          # work buffers of the law per leading shape
+        self._records: dict = {}         # state rows recorded over a block of steps
         self.set_delay(delay_steps)
+
+    def clone(self) -> "Drive":
+        """A drive with the same law, limits, gains and delay, and a state of its own (unbound)."""
+        raise NotImplementedError
 
     # -- state -----------------------------------------------------------------------------
 
@@ -155,6 +167,8 @@ class Drive:
         if n_steps < 1:
             raise ValueError(f"n_steps must be >= 1, got {n_steps}")
         self._ensure_tape(n_steps)
+        if self.delay_steps:
+            return self._advance_delayed(model, data, targets, n_steps, before_step, record)
         ids = self._bound[1]
         qpos, qvel, ctrl, actvel = data.qpos, data.qvel, data.ctrl, data.actuator_velocity
         rows, qv_log, d = self._rows, self._qvel_log, self.delay_steps
@@ -188,7 +202,11 @@ class Drive:
             step(model, data)
             if record:
                 qv_log[i + 1] = qvel[qvel_idx]
-        gear, damping = self.gear, self.damping
+        return self._finish(n_steps, record)
+
+    def _finish(self, n_steps: int, record: bool) -> Optional[tuple[np.ndarray, np.ndarray]]:
+        """Torques of the call's steps (and the tape carried): the end of :meth:`advance`."""
+        gear, damping, last = self.gear, self.damping, n_steps - 1
         if record:
             qv = self._qvel_log[:n_steps + 1]
             torque = self._tape[:n_steps] * gear - damping * qv[:n_steps]
@@ -196,16 +214,66 @@ class Drive:
             result = (torque, qv)
         else:
             # The same expression as a row of the recorded torque.
-            self.torque_nm = rows[last] * gear - damping * qv_log[last]
+            self.torque_nm = self._rows[last] * gear - damping * self._qvel_log[last]
             result = None
         self._carry(n_steps)
         return result
+
+    def _block_buffers(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(qpos, qvel, actuator velocity) rows recorded for one block of ``delay`` steps."""
+        key = (data.qpos.shape[0], data.qvel.shape[0], self.delay_steps)
+        bufs = self._records.get(key)
+        if bufs is None:
+            d = self.delay_steps
+            bufs = self._records[key] = (np.zeros((d, key[0])), np.zeros((d, key[1])), np.zeros((d, self.n)))
+        return bufs
+
+    def _advance_delayed(self, model, data, targets, n_steps, before_step, record):
+        """:meth:`advance` for a delay of ``d`` >= 1 steps: the command applied at step ``k`` was
+        computed from the state at step ``k - d``, so ``d`` steps can be taken with commands
+        already on the tape while their states are recorded, and the law then works out the
+        next ``d`` commands in one pass over those states (element by element the same
+        operations as one step at a time, so the same numbers)."""
+        ids = self._bound[1]
+        qpos, qvel, ctrl, actvel = data.qpos, data.qvel, data.ctrl, data.actuator_velocity
+        rows, qv_log, d, tape = self._rows, self._qvel_log, self.delay_steps, self._tape
+        qvel_idx, step, command = self._qvel_sel, mujoco.mj_step, self._command
+        q_rec, v_rec, a_rec = self._block_buffers(data)
+        with_velocity, last = self.reads_velocity, n_steps - 1
+        i = 0
+        while i < n_steps:
+            c = min(d, n_steps - i)
+            for j in range(c):
+                k = i + j
+                q_rec[j] = qpos
+                if ids is None:
+                    a_rec[j] = actvel
+                    ctrl[:] = rows[k]
+                else:
+                    a_rec[j] = actvel[ids]
+                    ctrl[ids] = rows[k]
+                if with_velocity:
+                    v_rec[j] = qvel
+                if record or k == last:
+                    qv_log[k] = qvel[qvel_idx]   # the damper's velocity in step k
+                if before_step is not None:
+                    before_step()
+                step(model, data)
+            # the commands of steps i .. i+c-1, applied d steps later
+            command(tape[i + d:i + c + d], targets, q_rec[:c], v_rec[:c], a_rec[:c])
+            i += c
+        if record:
+            qv_log[n_steps] = qvel[qvel_idx]
+        return self._finish(n_steps, record)
 
 
 class TorqueDrive(Drive):
     """Targets are joint-side torques in N·m."""
 
     state_dependent = False
+
+    def clone(self) -> "TorqueDrive":
+        return TorqueDrive(self.qpos_idx, self.qvel_idx, self.gear, self.ctrl_low, self.ctrl_high, self.delay_steps)
 
     def _command(self, out, targets, qpos, qvel, actuator_velocity):
         _divide(targets, self.gear, out=out)
@@ -254,11 +322,34 @@ class PDDrive(Drive):
             self._pair_floor = np.stack([self.ctrl_low, np.zeros(self.n)])
         self.set_gains(kp, kd)
 
+    def clone(self) -> "PDDrive":
+        return PDDrive(self.qpos_idx, self.qvel_idx, self.gear, self.ctrl_low, self.ctrl_high, self.kp, self.kd,
+                       self.delay_steps, kd_as_joint_damping=self.kd_as_joint_damping,
+                       max_motor_speed_rad_s=self.max_motor_speed)
+
+    @property
+    def reads_velocity(self) -> bool:
+        """The law reads q̇ unless the damper is MuJoCo's joint damping."""
+        return not self.kd_as_joint_damping
+
+    def _buffers(self, lead: tuple) -> tuple:
+        """Work buffers for commands of shape ``lead + (n,)``: (work, limit, pair, u, e, gain, floor)."""
+        bufs = self._blocks.get(lead)
+        if bufs is None:
+            pair = np.zeros((2,) + lead + (self.n,))
+            shape = (2,) + (1,) * len(lead) + (self.n,)
+            gain = getattr(self, "_pair_gain", np.zeros((2, self.n))).reshape(shape)
+            floor = getattr(self, "_pair_floor", np.zeros((2, self.n))).reshape(shape)
+            bufs = self._blocks[lead] = (np.zeros(lead + (self.n,)), np.zeros(lead + (self.n,)), pair,
+                                         pair[0], pair[1], gain, floor)
+        return bufs
+
     def set_gains(self, kp, kd) -> None:
         """Replace the gains (one per actuator, or one for all)."""
         self.kp = np.broadcast_to(np.asarray(kp, dtype=float), (self.n,)).copy()
         self.kd = np.broadcast_to(np.asarray(kd, dtype=float), (self.n,)).copy()
         self.damping = self.kd.copy() if self.kd_as_joint_damping else np.zeros(self.n)
+        self._blocks = {}   # block buffers hold the gains
         self._command = self._command_plain
         if self.max_motor_speed is not None and np.all(self.ctrl_low <= 0):
             self._pair_gain = np.stack([self.kp, self._slope])
@@ -267,15 +358,18 @@ class PDDrive(Drive):
     def _command_plain(self, out, targets, qpos, qvel, actuator_velocity):
         # The same operations, in the same order, as the plain formula
         # u = min(max(min(kp·(s − q)/gear, upper), low), high); only the buffers differ.
-        _subtract(targets, qpos[self._qpos_sel], out=out)
+        # ``out`` and the state may have leading dimensions (a block of steps, a batch).
+        if out.ndim == 1:
+            w, lim = self._work, self._limit
+        else:
+            w, lim = self._buffers(out.shape[:-1])[:2]
+        _subtract(targets, qpos[..., self._qpos_sel], out=out)
         _multiply(self.kp, out, out=out)
         if not self.kd_as_joint_damping:
-            w = self._work
-            _multiply(self.kd, qvel[self._qvel_sel], out=w)
+            _multiply(self.kd, qvel[..., self._qvel_sel], out=w)
             _subtract(out, w, out=out)
         _divide(out, self.gear, out=out)
         if self.max_motor_speed is not None:
-            lim = self._limit
             _abs(actuator_velocity, out=lim)
             _multiply(self._slope, lim, out=lim)
             _subtract(self._two_c, lim, out=lim)
@@ -289,18 +383,19 @@ class PDDrive(Drive):
         # Row 0: u = kp·(s − q)[− kd·q̇]/gear; row 1: e = max(2c − slope·|ω|, 0). Then
         # min(max(u, low), e, high), which equals the plain order min(max(min(u, e, c),
         # low), high) exactly (min and max only select) because low <= 0 <= e.
-        pair = self._pair
-        u, e = self._pair_rows
-        _subtract(targets, qpos[self._qpos_sel], out=u)
+        if out.ndim == 1:
+            pair, (u, e), gain, floor, w = self._pair, self._pair_rows, self._pair_gain, self._pair_floor, self._work
+        else:
+            w, _, pair, u, e, gain, floor = self._buffers(out.shape[:-1])
+        _subtract(targets, qpos[..., self._qpos_sel], out=u)
         _abs(actuator_velocity, out=e)
-        _multiply(self._pair_gain, pair, out=pair)
+        _multiply(gain, pair, out=pair)
         if not self.kd_as_joint_damping:
-            w = self._work
-            _multiply(self.kd, qvel[self._qvel_sel], out=w)
+            _multiply(self.kd, qvel[..., self._qvel_sel], out=w)
             _subtract(u, w, out=u)
         _divide(u, self.gear, out=u)
         _subtract(self._two_c, e, out=e)
-        _maximum(pair, self._pair_floor, out=pair)
+        _maximum(pair, floor, out=pair)
         _minimum(u, e, out=out)
         _minimum(out, self.ctrl_high, out=out)
 

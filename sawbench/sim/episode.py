@@ -4,10 +4,16 @@
 the controller called at its rate, its targets held in between, the robot stepped in
 whole controller periods unless an event falls inside one, and every row of the trial's
 trace (:mod:`sawbench.sim.trace`) recorded on the way.
+
+The loop is a generator: at every controller tick it yields the episode and waits for its
+:attr:`Episode.targets`. :func:`drive` answers each tick with the controller's own
+``act`` (one trial at a time, :meth:`Episode.run`); the lock-step engine
+(:mod:`sawbench.sim.lockstep`) answers the ticks of many trials with one batched policy
+call. Between two ticks a trial is stepped on its own, so both give the same trial.
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Callable, Generator, TypeVar
 
 import numpy as np
 
@@ -20,6 +26,22 @@ if TYPE_CHECKING:  # pragma: no cover
 
 #: Called after every controller period with the robot; used to grab video frames.
 Observer = Callable[["SimRobot"], None]
+
+T = TypeVar("T")
+#: An episode's steps: yields the episode at every controller tick (set its ``targets``, then
+#: resume), returns the procedure's result.
+Steps = Generator["Episode", None, T]
+
+
+def drive(steps: "Steps[T]") -> T:
+    """Run ``steps`` to the end, answering every controller tick with the controller's own ``act``."""
+    try:
+        ep = next(steps)
+        while True:
+            ep.targets = np.asarray(ep.controller.act(ep.robot.observation(), ep.command), dtype=float)
+            ep = steps.send(None)
+    except StopIteration as stop:
+        return stop.value
 
 
 class TrialError(SimulationError):
@@ -85,7 +107,7 @@ class Episode:
 
     def run(self, n_steps: int, on_control: Callable[["Episode"], bool | None] | None = None,
             work_log: list | None = None, dense: bool = False) -> bool:
-        """Advance ``n_steps`` physics steps.
+        """Advance ``n_steps`` physics steps, the controller called at its rate.
 
         ``on_control`` is called after each controller period boundary (and at the end);
         returning True stops early. ``dense`` adds a trace row (motor columns) after every
@@ -93,19 +115,24 @@ class Episode:
         appended after every physics step (stepping one step at a time). Returns True when
         stopped early.
         """
+        return drive(self.steps(n_steps, on_control, work_log, dense))
+
+    def steps(self, n_steps: int, on_control: Callable[["Episode"], bool | None] | None = None,
+              work_log: list | None = None, dense: bool = False) -> "Steps[bool]":
+        """:meth:`run` as a generator: yields this episode at every controller tick for its targets."""
         end = self.step + n_steps
         self._sample()   # the command or push force may have changed since the last row
         self.trace.reserve((n_steps if dense else 0) + n_steps // self.substeps + 2)
         try:
-            return self._run(end, on_control, work_log, dense)
+            return (yield from self._run(end, on_control, work_log, dense))
         finally:
             self._sample()   # the state where the run ends (the end of a phase, a fall, a failure)
 
-    def _run(self, end: int, on_control, work_log, dense: bool) -> bool:
+    def _run(self, end: int, on_control, work_log, dense: bool) -> "Steps[bool]":
         robot, trace, dt = self.robot, self.trace, self.dt
         while self.step < end:
             if self.step == self._next_control:
-                self.targets = np.asarray(self.controller.act(robot.observation(), self.command), dtype=float)
+                yield self   # the driver sets self.targets
                 self._next_control += self.substeps
             n = min(self._next_control, end) - self.step
             if work_log is not None:
@@ -142,13 +169,18 @@ class Episode:
     def stand_checked(self, seconds: float, phase: str, extra: Callable[["Episode"], None] | None = None,
                       dense: bool = False) -> None:
         """Run ``seconds`` under the current command; a fall is a :class:`TrialError`."""
+        drive(self.checked(seconds, phase, extra, dense))
+
+    def checked(self, seconds: float, phase: str, extra: Callable[["Episode"], None] | None = None,
+                dense: bool = False) -> "Steps[None]":
+        """:meth:`stand_checked` as a generator (see :meth:`steps`)."""
         def check(ep: "Episode"):
             if extra is not None:
                 extra(ep)
             reason = ep.robot.fall_reason()
             if reason is not None:
                 raise TrialError(f"robot fell {phase} at t = {ep.time_s:.2f} s ({reason})", "fell", ep.time_s)
-        self.run(self.steps_for(seconds), check, dense=dense)
+        yield from self.steps(self.steps_for(seconds), check, dense=dense)
 
     def finish(self) -> None:
         """Close the trace: a last row with the command and push force as they are now."""

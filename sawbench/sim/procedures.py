@@ -24,6 +24,11 @@ operator would write down (plus simulation-only ``details``):
 Every procedure records the trial's trace into a :class:`~sawbench.sim.trace.TraceRecorder`
 (its own, or the ``trace`` argument, which the runner passes to keep it).
 
+Each procedure is written once, as a generator of an episode's steps (:data:`STEPS`: it
+yields at every controller tick, :mod:`sawbench.sim.episode`); ``run_*_trial`` drives it
+with the controller's own ``act`` (:data:`PROCEDURES`), the lock-step engine
+(:mod:`sawbench.sim.lockstep`) drives many at once.
+
 A fall outside a push trial, or a numerical blow-up of the simulator, is an error of the
 trial (:class:`TrialError`, a :class:`SimulationError`), never a push fall.
 """
@@ -38,11 +43,12 @@ from ..errors import SimulationError
 from ..logs import energy_of_log, measure
 from ..trials.trial import Trial
 from .controller import STAND, Command, Controller
-from .episode import Episode, Observer, TrialError
+from .episode import Episode, Observer, Steps, TrialError, drive
 from .trace import TraceRecorder
 
-__all__ = ["PROCEDURES", "Episode", "Observer", "StepCounter", "TrialError", "heading_unit", "run_energy_trial",
-           "run_push_trial", "run_rotation_trial", "run_velocity_trial", "run_walk_trial", "trace_energy"]
+__all__ = ["PROCEDURES", "STEPS", "Episode", "Observer", "StepCounter", "TrialError", "heading_unit",
+           "run_energy_trial", "run_push_trial", "run_rotation_trial", "run_velocity_trial", "run_walk_trial",
+           "trace_energy"]
 
 if TYPE_CHECKING:  # pragma: no cover
     from .robot import SimRobot
@@ -112,16 +118,23 @@ def run_push_trial(robot: "SimRobot", controller: Controller, protocol, trial: T
 
     ``variation["push_onset_jitter_s"]`` (seconds) is added to the protocol's settle time.
     """
+    return drive(push_steps(robot, controller, protocol, trial, seed, variation, observer, trace))
+
+
+def push_steps(robot: "SimRobot", controller: Controller, protocol, trial: Trial, seed: int,
+               variation: Mapping[str, Any] | None = None, observer: Observer | None = None,
+               trace: TraceRecorder | None = None) -> "Steps[dict]":
+    """:func:`run_push_trial` as the steps of an episode (see :mod:`sawbench.sim.episode`)."""
     variation = variation or {}
     ep = Episode(robot, controller, seed, observer, trace)
     force_n, duration_ms, direction = float(trial.force_n), float(trial.duration_ms), str(trial.direction)
-    ep.stand_checked(_settle_s(protocol) + float(variation.get("push_onset_jitter_s", 0.0)), "before the push")
+    yield from ep.checked(_settle_s(protocol) + float(variation.get("push_onset_jitter_s", 0.0)), "before the push")
 
     onset_s = ep.time_s
     yaw = robot.base_yaw()
     unit = heading_unit(yaw, direction)
     force = np.array([unit[0] * force_n, unit[1] * force_n, 0.0])
-    push_steps = max(1, ep.steps_for(duration_ms / 1000.0))
+    push_n = max(1, ep.steps_for(duration_ms / 1000.0))
     rope = robot.rope_point()
     counter = StepCounter(robot.foot_points())
     fall: dict = {}
@@ -136,18 +149,18 @@ def run_push_trial(robot: "SimRobot", controller: Controller, protocol, trial: T
 
     robot.set_external_force(force)
     try:
-        stopped = ep.run(push_steps, watch)
+        stopped = yield from ep.steps(push_n, watch)
     finally:
         robot.set_external_force(None)
     if not stopped:
-        ep.run(ep.steps_for(float(protocol.recovery_window_s)), watch)
+        yield from ep.steps(ep.steps_for(float(protocol.recovery_window_s)), watch)
     ep.finish()
-    ep.trace.meta.update(push_window_s=[onset_s, onset_s + push_steps * ep.dt])
+    ep.trace.meta.update(push_window_s=[onset_s, onset_s + push_n * ep.dt])
     return {
         "fell": bool(fall),
         "steps_taken": counter.steps,
         "measured_force_n": force_n,
-        "measured_duration_ms": push_steps * ep.dt * 1000.0,
+        "measured_duration_ms": push_n * ep.dt * 1000.0,
         "details": {
             "push_onset_s": round(onset_s, 6),
             "heading_at_onset_rad": yaw,
@@ -166,10 +179,17 @@ def run_rotation_trial(robot: "SimRobot", controller: Controller, protocol, tria
                        observer: Observer | None = None, trace: TraceRecorder | None = None) -> dict:
     """One in-place rotation; returns ``angle_error_deg``, ``actual_rotation_deg``,
     ``drift_m`` and ``details``."""
+    return drive(rotation_steps(robot, controller, protocol, trial, seed, variation, observer, trace))
+
+
+def rotation_steps(robot: "SimRobot", controller: Controller, protocol, trial: Trial, seed: int,
+                   variation: Mapping[str, Any] | None = None, observer: Observer | None = None,
+                   trace: TraceRecorder | None = None) -> "Steps[dict]":
+    """:func:`run_rotation_trial` as the steps of an episode."""
     ep = Episode(robot, controller, seed, observer, trace)
     omega, duration_s = float(trial.omega_rad_s), float(trial.duration_s)
     radius = float(protocol.circle_diameter_m) / 2.0
-    ep.stand_checked(_settle_s(protocol), "while standing before the rotation")
+    yield from ep.checked(_settle_s(protocol), "while standing before the rotation")
 
     centre = robot.base_position()[:2].copy()
     yaws = [robot.base_yaw()]
@@ -179,10 +199,10 @@ def run_rotation_trial(robot: "SimRobot", controller: Controller, protocol, tria
 
     t0 = ep.time_s
     ep.command = Command(yaw_rate_rad_s=omega)
-    ep.stand_checked(duration_s, "while rotating", sample)
+    yield from ep.checked(duration_s, "while rotating", sample)
     t_stand = ep.time_s
     ep.command = STAND
-    ep.stand_checked(float(protocol.settle_after_s), "after the stand command", sample)
+    yield from ep.checked(float(protocol.settle_after_s), "after the stand command", sample)
     ep.finish()
 
     actual = unwrapped_rotation_deg(np.array(yaws))
@@ -215,12 +235,21 @@ def run_walk_trial(robot: "SimRobot", controller: Controller, protocol, trial: T
     The energy is the work over the walking window of the trace's rows (one per physics
     step there), integrated by :func:`sawbench.logs.energy_of_log`.
     """
+    return drive(walk_steps(robot, controller, protocol, trial, seed, variation, observer, measure_energy,
+                            work_definition, trace))
+
+
+def walk_steps(robot: "SimRobot", controller: Controller, protocol, trial: Trial, seed: int,
+               variation: Mapping[str, Any] | None = None, observer: Observer | None = None,
+               measure_energy: bool | None = None, work_definition: str | None = None,
+               trace: TraceRecorder | None = None) -> "Steps[dict]":
+    """:func:`run_walk_trial` as the steps of an episode."""
     ep = Episode(robot, controller, seed, observer, trace)
     vx, vy, duration_s = float(trial.velocity_x_m_s or 0.0), float(trial.velocity_y_m_s or 0.0), float(trial.duration_s)
     if measure_energy is None:
         measure_energy = trial.takes_energy
     definition = work_definition or getattr(protocol, "work_definition", "positive_per_joint")
-    ep.stand_checked(_settle_s(protocol), "while standing before the walk")
+    yield from ep.checked(_settle_s(protocol), "while standing before the walk")
 
     start = robot.base_position()[:2].copy()
     start_yaw = robot.base_yaw()
@@ -234,10 +263,10 @@ def run_walk_trial(robot: "SimRobot", controller: Controller, protocol, trial: T
         return False
 
     # The trace's row at t0 (the state at the walk command) opens the window.
-    ep.run(ep.steps_for(duration_s), check, dense=bool(measure_energy))
+    yield from ep.steps(ep.steps_for(duration_s), check, dense=bool(measure_energy))
     t_stand = ep.time_s
     ep.command = STAND
-    ep.stand_checked(float(protocol.settle_after_s), "after the stand command")
+    yield from ep.checked(float(protocol.settle_after_s), "after the stand command")
     ep.finish()
 
     distance, lateral = walk_displacement(start, robot.base_position()[:2], start_yaw, vx, vy)
@@ -270,25 +299,46 @@ def trace_energy(trace: TraceRecorder, window_s: tuple[float, float], definition
     return energy_of_log(trace.motor_log(), window_s, definition, max_gap_factor=None, log_sha256="")
 
 
-def run_velocity_trial(robot, controller, protocol, trial, seed, variation=None, observer=None,
-                       work_definition: str | None = None, trace: TraceRecorder | None = None) -> dict:
+def velocity_steps(robot, controller, protocol, trial, seed, variation=None, observer=None,
+                   work_definition: str | None = None, trace: TraceRecorder | None = None) -> "Steps[dict]":
     """A velocity trial; carries the energy too when the schedule row says ``measures_energy``
     (``work_definition`` then comes from the campaign's energy protocol)."""
-    return run_walk_trial(robot, controller, protocol, trial, seed, variation, observer,
-                          work_definition=work_definition, trace=trace)
+    return walk_steps(robot, controller, protocol, trial, seed, variation, observer,
+                      work_definition=work_definition, trace=trace)
+
+
+def energy_steps(robot, controller, protocol, trial, seed, variation=None, observer=None,
+                 trace: TraceRecorder | None = None) -> "Steps[dict]":
+    """An energy trial: the walk with work over the walking window, by the protocol's definition."""
+    return walk_steps(robot, controller, protocol, trial, seed, variation, observer,
+                      measure_energy=True, work_definition=protocol.work_definition, trace=trace)
+
+
+def run_velocity_trial(robot, controller, protocol, trial, seed, variation=None, observer=None,
+                       work_definition: str | None = None, trace: TraceRecorder | None = None) -> dict:
+    """A velocity trial (:func:`velocity_steps`, driven by the controller's own ``act``)."""
+    return drive(velocity_steps(robot, controller, protocol, trial, seed, variation, observer,
+                                work_definition=work_definition, trace=trace))
 
 
 def run_energy_trial(robot, controller, protocol, trial, seed, variation=None, observer=None,
                      trace: TraceRecorder | None = None) -> dict:
-    """An energy trial: the walk with work over the walking window, by the protocol's definition."""
-    return run_walk_trial(robot, controller, protocol, trial, seed, variation, observer,
-                          measure_energy=True, work_definition=protocol.work_definition, trace=trace)
+    """An energy trial (:func:`energy_steps`, driven by the controller's own ``act``)."""
+    return drive(energy_steps(robot, controller, protocol, trial, seed, variation, observer, trace=trace))
 
 
-#: Procedure per test name.
+#: Procedure per test name, run to the end: ``procedure(robot, controller, protocol, trial, seed,
+#: variation=..., observer=..., trace=..., [work_definition=...])`` returns the outcome.
 PROCEDURES: dict[str, Callable[..., dict]] = {
     "push": run_push_trial,
     "rotation": run_rotation_trial,
     "velocity": run_velocity_trial,
     "energy": run_energy_trial,
+}
+#: The same procedures as generators of an episode's steps (the same arguments).
+STEPS: dict[str, Callable[..., "Steps[dict]"]] = {
+    "push": push_steps,
+    "rotation": rotation_steps,
+    "velocity": velocity_steps,
+    "energy": energy_steps,
 }

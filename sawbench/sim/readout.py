@@ -12,7 +12,33 @@ from typing import Optional
 import mujoco
 import numpy as np
 
+from ..errors import ValidationError
+
 _OBJ = mujoco.mjtObj
+
+
+def sole_points(m: mujoco.MjModel, foot, bodies, geoms, robot_name: str) -> tuple[int, np.ndarray]:
+    """(body id, points in that body's frame) outlining ``foot``: its ``sole_points_m``, else the
+    corners of the boxes bounding its (colliding) geoms."""
+    if foot.sole_points_m is not None:
+        return bodies[0], np.asarray(foot.sole_points_m, dtype=float)
+    ids = list(geoms) + [g for b in bodies for g in np.flatnonzero(m.geom_bodyid == b)]
+    colliding = [g for g in ids if m.geom_contype[g] or m.geom_conaffinity[g]]
+    ids = colliding or ids
+    if not ids:
+        raise ValidationError(f"robot {robot_name!r}: foot {foot.name!r} has no geoms; give sole_points_m")
+    body = int(m.geom_bodyid[ids[0]])
+    pts = []
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+    for g in ids:
+        if m.geom_bodyid[g] != body:
+            continue
+        centre, half = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, m.geom_quat[g])
+        corners = centre + signs * half
+        pts.append(m.geom_pos[g] + corners @ rot.reshape(3, 3).T)
+    return body, np.vstack(pts)
 
 
 def quat_yaw(q) -> float:

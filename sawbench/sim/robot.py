@@ -8,6 +8,7 @@ readings (base, feet, contacts, falls, drive torques) are inherited from
 """
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 from typing import Optional
@@ -20,7 +21,7 @@ from .controller import Observation
 from .drives import Drive, PDDrive, TorqueDrive, rpm_to_rad_s
 from .limits import torque_limits
 from .profile import RobotProfile, resolve_profile
-from .readout import RobotReadout, quat_yaw  # noqa: F401 (quat_yaw: part of this module's API)
+from .readout import RobotReadout, quat_yaw, sole_points  # noqa: F401 (quat_yaw: part of this module's API)
 from .variation import Variation
 
 _OBJ = mujoco.mjtObj
@@ -65,7 +66,9 @@ class SimRobot(RobotReadout):
         self.physics_dt_s = float(m.opt.timestep)
         self._resolve_indices()
         # The model as compiled, so a reused robot can take a new variation (set_variation).
-        self._masses_changed = False
+        # Shared with the siblings (lock-step slots on this model): whether its masses differ
+        # from the compiled ones.
+        self._model_state = {"masses_changed": False}
         self._nominal = {"geom_friction": m.geom_friction.copy(), "body_mass": m.body_mass.copy(),
                          "body_inertia": m.body_inertia.copy()}
         self.drive = self._make_drive()
@@ -84,6 +87,24 @@ class SimRobot(RobotReadout):
     def from_profile(cls, profile: "RobotProfile | str | Path", variation: Optional[Variation] = None) -> "SimRobot":
         """A robot from a profile object, a shipped profile name, or a YAML path."""
         return cls(resolve_profile(profile), variation)
+
+    def sibling(self) -> "SimRobot":
+        """A robot on this robot's model with an ``MjData``, a drive and a rope of its own.
+
+        The model is shared: a variation set on either (:meth:`set_variation`) changes it
+        for both, so lock-step slots put their own variation back before stepping
+        (:class:`sawbench.sim.backend.MujocoBatch`). The drive is a clone of this one (gains
+        a controller set included).
+        """
+        twin = copy.copy(self)
+        twin.data = mujoco.MjData(self.model)
+        twin.drive = self.drive.clone()
+        twin.drive.bind(twin.data, self.actuator_ids)
+        twin._xfrc_row = twin.data.xfrc_applied[self.rope_body_id]
+        twin._velocity6 = np.zeros(6)
+        twin._force = None
+        twin.reset(0)
+        return twin
 
     # -- construction ------------------------------------------------------------------
 
@@ -125,7 +146,7 @@ class SimRobot(RobotReadout):
             self.foot_geom_ids.update(geoms)
             for b in bodies:
                 self.foot_geom_ids.update(np.flatnonzero(m.geom_bodyid == b).tolist())
-            self._sole[foot.name] = self._sole_points(foot, bodies, geoms)
+            self._sole[foot.name] = sole_points(m, foot, bodies, geoms, p.name)
         # Each foot's geoms (its listed geoms and every geom of its bodies), for the contacts.
         self._foot_index = {name: i for i, name in enumerate(self.foot_body_ids)}
         self._foot_of_geom: dict[int, int] = {}
@@ -153,29 +174,6 @@ class SimRobot(RobotReadout):
         else:
             self._rope_site = None
             self.rope_body_id = _id(m, _OBJ.mjOBJ_BODY, rope.body, "rope body", p)
-
-    def _sole_points(self, foot, bodies, geoms) -> tuple[int, np.ndarray]:
-        """(body id, points in that body's frame) outlining the foot."""
-        m = self.model
-        if foot.sole_points_m is not None:
-            return bodies[0], np.asarray(foot.sole_points_m, dtype=float)
-        ids = list(geoms) + [g for b in bodies for g in np.flatnonzero(m.geom_bodyid == b)]
-        colliding = [g for g in ids if m.geom_contype[g] or m.geom_conaffinity[g]]
-        ids = colliding or ids
-        if not ids:
-            raise ValidationError(f"robot {self.profile.name!r}: foot {foot.name!r} has no geoms; give sole_points_m")
-        body = int(m.geom_bodyid[ids[0]])
-        pts = []
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-        for g in ids:
-            if m.geom_bodyid[g] != body:
-                continue
-            centre, half = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
-            rot = np.zeros(9)
-            mujoco.mju_quat2Mat(rot, m.geom_quat[g])
-            corners = centre + signs * half
-            pts.append(m.geom_pos[g] + corners @ rot.reshape(3, 3).T)
-        return body, np.vstack(pts)
 
     def _make_drive(self) -> Drive:
         m, act = self.model, self.profile.actuation
@@ -226,11 +224,11 @@ class SimRobot(RobotReadout):
         if v.mass_scale != 1.0:
             m.body_mass[1:] *= v.mass_scale
             m.body_inertia[1:] *= v.mass_scale
-        if v.mass_scale != 1.0 or self._masses_changed:
+        if v.mass_scale != 1.0 or self._model_state["masses_changed"]:
             # derived constants (subtree masses, inverse weights) follow the new masses; without
             # this MuJoCo's centre of mass and its Jacobian would be off by the mass scale
             mujoco.mj_setConst(m, self.data)
-        self._masses_changed = v.mass_scale != 1.0
+        self._model_state["masses_changed"] = v.mass_scale != 1.0
 
     def set_variation(self, variation: Optional[Variation]) -> None:
         """Give this robot ``variation`` in place of its current one.

@@ -7,10 +7,12 @@
   process and checks that the controller starts every episode afresh
   (:func:`sawbench.sim.checker.check_loaded_controller`); every trial then re-applies
   its own variation to the cached robot.
-- :func:`run_task` runs the trial's procedure (:data:`sawbench.sim.procedures.PROCEDURES`)
+- :func:`run_task` runs the trial's procedure (:data:`sawbench.sim.procedures.STEPS`)
   and returns its outcome, its provenance (``sim``) and its trace as Parquet bytes,
-  compressed here. Workers never write into the campaign folder: the process that runs
-  the campaign writes traces and records (:mod:`sawbench.sim.runner`).
+  compressed here; :func:`start_trial` and :func:`finish_trial` are its two ends, which
+  the lock-step engine (:mod:`sawbench.sim.lockstep`) uses for many trials at once.
+  Workers never write into the campaign folder: the process that runs the campaign
+  writes traces and records (:mod:`sawbench.sim.runner`).
 """
 from __future__ import annotations
 
@@ -23,7 +25,7 @@ import numpy as np
 
 from .. import __version__
 from ..trials.trial import Trial
-from .procedures import PROCEDURES, TrialError
+from .episode import TrialError
 from .seeding import push_onset_jitter_s
 
 
@@ -129,45 +131,80 @@ def _protocol(task: TrialTask):
     return protocol_from_data(task.protocol, f"protocol {task.trial.protocol}")
 
 
-def run_task(task: TrialTask, observer: Callable | None = None) -> dict:
-    """Run one trial in this process; returns ``{trial_id, status, outcome, sim, notes, trace}``.
+@dataclass
+class TrialRun:
+    """One trial under way: its task, provenance (``sim``), trace and the procedure's steps."""
 
-    A fall outside a push or a simulator blow-up gives status ``aborted`` with the reason
-    in ``notes``; other errors (bad profile, unknown controller) propagate. ``trace`` is
-    the trial's trace as Parquet bytes (None when ``task.traces`` is off), with
-    ``trace_rows`` its number of rows.
+    task: TrialTask
+    sim: dict
+    trace: Any
+    steps: Any   # the procedure as a generator of an episode's steps (sawbench.sim.episode)
+
+
+def start_trial(task: TrialTask, loaded: _Loaded, robot=None, controller=None, observer: Callable | None = None,
+                variation=None) -> TrialRun:
+    """Set ``robot`` up for ``task`` (its variation) and the procedure's steps, not yet started.
+
+    ``robot`` and ``controller`` default to the pair's own; the lock-step engine passes a
+    slot's (and applies the variation itself, ``variation``).
     """
+    from .procedures import STEPS
     from .trace import TraceRecorder
     from .variation import Variation
 
     protocol = _protocol(task)
-    loaded = _load(task.robot, task.controller)
-    variation = Variation.draw(protocol.sim, task.seed)
-    apply_variation(loaded, variation)
+    robot = loaded.robot if robot is None else robot
+    controller = loaded.controller if controller is None else controller
+    if variation is None:
+        variation = Variation.draw(protocol.sim, task.seed)
+        robot.set_variation(variation)
     applied = variation.as_dict()
     if task.trial.test == "push":
         applied["push_onset_jitter_s"] = push_onset_jitter_s(task.seed, protocol.sim.push_onset_jitter_s)
     sim = {"seed": task.seed, "campaign_seed": task.campaign_seed, "variation": applied, **loaded.info,
-           "robot_mass_kg": loaded.robot.mass_kg}
-    procedure = PROCEDURES[task.trial.test]
+           "robot_mass_kg": robot.mass_kg}
     kwargs = {"work_definition": task.work_definition} if task.trial.test == "velocity" else {}
-    trace = TraceRecorder(loaded.robot)
+    trace = TraceRecorder(robot)
     trace.meta.update(trial_id=task.trial_id, test=task.trial.test, controller=task.trial.controller,
                       robot=loaded.info["robot"]["name"], seed=task.seed)
-    try:
-        outcome = procedure(loaded.robot, loaded.controller, protocol, task.trial, task.seed,
-                            variation=applied, observer=observer, trace=trace, **kwargs)
-    except TrialError as exc:
-        sim["error"] = {"kind": exc.kind, "time_s": exc.time_s}
-        trace.meta.update(status="aborted", notes=str(exc), error_kind=exc.kind,
-                          fall_time_s=exc.time_s if exc.kind == "fell" else None)
-        return {"trial_id": task.trial_id, "status": "aborted", "outcome": {}, "sim": sim, "notes": str(exc),
+    steps = STEPS[task.trial.test](robot, controller, protocol, task.trial, task.seed, variation=applied,
+                                   observer=observer, trace=trace, **kwargs)
+    return TrialRun(task, sim, trace, steps)
+
+
+def finish_trial(run: TrialRun, outcome: dict | None = None, error: TrialError | None = None) -> dict:
+    """The worker's result of a trial that ended with ``outcome`` or with ``error`` (see :func:`run_task`)."""
+    task, sim, trace = run.task, run.sim, run.trace
+    if error is not None:
+        sim["error"] = {"kind": error.kind, "time_s": error.time_s}
+        trace.meta.update(status="aborted", notes=str(error), error_kind=error.kind,
+                          fall_time_s=error.time_s if error.kind == "fell" else None)
+        return {"trial_id": task.trial_id, "status": "aborted", "outcome": {}, "sim": sim, "notes": str(error),
                 **_trace_result(trace, task)}
     sim["details"] = _plain(outcome.pop("details", {}))
     trace.meta.update(status="done", fell=bool(outcome.get("fell", False)),
                       fall_reason=sim["details"].get("fall_reason"), fall_time_s=sim["details"].get("fall_time_s"))
     return {"trial_id": task.trial_id, "status": "done", "outcome": outcome, "sim": sim, "notes": "",
             **_trace_result(trace, task)}
+
+
+def run_task(task: TrialTask, observer: Callable | None = None) -> dict:
+    """Run one trial in this process; returns ``{trial_id, status, outcome, sim, notes, trace}``.
+
+    A fall outside a push or a simulator blow-up gives status ``aborted`` with the reason
+    in ``notes``; other errors (bad profile, unknown controller) propagate. ``trace`` is
+    the trial's trace as Parquet bytes (None when ``task.traces`` is off), with
+    ``trace_rows`` its number of rows. The controller is called once per tick for this
+    trial alone (the one-trial engine, ``--batch 1``).
+    """
+    from .episode import drive
+
+    run = start_trial(task, _load(task.robot, task.controller), observer=observer)
+    try:
+        outcome = drive(run.steps)
+    except TrialError as exc:
+        return finish_trial(run, error=exc)
+    return finish_trial(run, outcome)
 
 
 def _trace_result(trace, task: TrialTask) -> dict:

@@ -58,6 +58,22 @@ class RecurrentSpec(Strict):
         return self
 
 
+def _axis_choices(shapes: list[list[int]]) -> list[list[int]]:
+    """Candidate batch axes of memory tensors: PyTorch's (layers, batch, hidden) first, then
+    the first axis of size 1, the same rule for every tensor."""
+    def pick(shape, rule):
+        if rule == 0 and len(shape) == 3 and shape[1] == 1:
+            return 1
+        ones = [i for i, n in enumerate(shape) if n == 1]
+        return ones[0] if ones else None
+    out = []
+    for rule in (0, 1):
+        axes = [pick(shape, rule) for shape in shapes]
+        if None not in axes and axes not in out:
+            out.append(axes)
+    return out
+
+
 class NetworkRunner:
     """Calls an exported network on one observation vector, and clears its memory on :meth:`reset`."""
 
@@ -171,6 +187,41 @@ class NetworkRunner:
                 self.states = [self.torch.zeros(*shape) for shape in self.shapes]
             else:
                 self.states = [np.zeros(shape, np.float32) for shape in self.shapes]
+
+    def batch_candidates(self, rows: int, input_size: int) -> list:
+        """Ways to call this network for ``rows`` lock-step trials at once, the likeliest first.
+
+        Declared hidden states get a batch axis (the second of a 3-D state, as in PyTorch's
+        (layers, batch, hidden), else the first axis of size 1); memory a TorchScript module
+        keeps in buffers (the buffers a call changes) is resized on a fresh copy of the
+        module; a network without memory takes the rows as they are. Each way is checked
+        before use (:func:`sawbench.sim.batching.check_batched`).
+        """
+        from .batched import RunnerBatch
+
+        if self.hidden:
+            return [lambda axes=axes: RunnerBatch(self, rows, state_axes=axes)
+                    for axes in _axis_choices([list(shape) for shape in self.shapes])]
+        if self.format != "torchscript":
+            return [lambda: RunnerBatch(self, rows)]
+        fresh = self._load_module()
+        memory = self._memory_buffers(fresh, input_size)
+        if not memory:
+            return [lambda: RunnerBatch(self, rows, module=fresh)]
+        names = [name for name, _ in memory]
+        return [lambda axes=axes: RunnerBatch(self, rows, module=self._load_module(), buffers=list(zip(names, axes)))
+                for axes in _axis_choices([list(shape) for _, shape in memory])]
+
+    def _memory_buffers(self, module, size: int) -> list[tuple[str, tuple]]:
+        """(name, shape) of the buffers of ``module`` that a call on ``size`` inputs changes (its memory)."""
+        torch = self.torch
+        before = {name: buf.clone() for name, buf in module.named_buffers()}
+        if not before:
+            return []
+        with torch.no_grad():
+            module(torch.from_numpy(np.random.default_rng(0).normal(0, 0.5, (1, size)).astype(np.float32)))
+        return [(name, tuple(buf.shape)) for name, buf in module.named_buffers()
+                if not torch.equal(buf, before[name])]
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         x = obs.astype(np.float32)[None, :]

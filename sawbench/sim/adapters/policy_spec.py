@@ -35,6 +35,7 @@ it is cleared at every trial start (:mod:`sawbench.sim.adapters.network`).
 """
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 from typing import Literal, Optional, Union
@@ -264,7 +265,36 @@ class PolicyController:
 
     def act(self, obs: Observation, command: Command) -> np.ndarray:
         """Joint position setpoints in the robot's actuator order."""
-        action = self.runner(self.observation_vector(obs, command))
+        return self.end_act(self.runner(self.begin_act(obs, command)), command)
+
+    # -- lock-step batching (sawbench.sim.batching) -------------------------------------------
+
+    @property
+    def network(self):
+        """The exported network (one trial)."""
+        return self.runner
+
+    @property
+    def input_size(self) -> int:
+        """Length of the network's input."""
+        return int(self.obs_dim)
+
+    def batch_candidates(self, rows: int) -> list:
+        """Makers of the network over ``rows`` trials (:meth:`NetworkRunner.batch_candidates`)."""
+        return self.runner.batch_candidates(rows, self.obs_dim) if hasattr(self.runner, "batch_candidates") else []
+
+    def with_network(self, network) -> "PolicyController":
+        """A copy with its own last action and gait phase, calling ``network``."""
+        twin = copy.copy(self)
+        twin.runner = network
+        return twin
+
+    def begin_act(self, obs: Observation, command: Command) -> np.ndarray:
+        """The network input of :meth:`act`."""
+        return self.observation_vector(obs, command)
+
+    def end_act(self, action: np.ndarray, command: Command) -> np.ndarray:
+        """The setpoints of :meth:`act` for the network's ``action``."""
         if action.shape != (self.n,):
             raise ValidationError(f"policy returned {action.shape[0]} actions for {self.n} joints")
         return self.apply_action(action, command)

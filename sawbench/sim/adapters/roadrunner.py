@@ -17,6 +17,7 @@ with ``backend: numpy``) from ``actor_weights.npz`` + ``actor_meta.json``.
 """
 from __future__ import annotations
 
+import copy
 import json
 import math
 from pathlib import Path
@@ -95,6 +96,11 @@ class NumpyLSTM:
             x = self.h[k]
         return (self.head_w @ x + self.head_b).astype(np.float64)
 
+    def batched(self, rows: int):
+        """The same network over ``rows`` lock-step trials (:mod:`sawbench.sim.adapters.batched`)."""
+        from .batched import NumpyLSTMBatch
+        return NumpyLSTMBatch(self, rows)
+
 
 class TorchLSTM:
     """The same network run by torch from ``actor.pt``."""
@@ -135,6 +141,11 @@ class TorchLSTM:
             x = torch.as_tensor(obs, dtype=torch.float32).view(1, 1, -1)
             y, self.state = self.lstm(x, self.state)
             return self.head(y[0, 0]).numpy().astype(np.float64)
+
+    def batched(self, rows: int):
+        """The same network over ``rows`` lock-step trials (:mod:`sawbench.sim.adapters.batched`)."""
+        from .batched import TorchLSTMBatch
+        return TorchLSTMBatch(self, rows)
 
 
 def _single_thread(torch) -> None:
@@ -266,9 +277,38 @@ class RoadrunnerController:
 
     def act(self, obs: Observation, command: Command) -> np.ndarray:
         """Joint position setpoints (rad) for the next policy period."""
+        return self.end_act(self.net(self.begin_act(obs, command)), command)
+
+    # -- lock-step batching (sawbench.sim.batching) -------------------------------------------
+
+    @property
+    def network(self):
+        """The LSTM (one trial)."""
+        return self.net
+
+    @property
+    def input_size(self) -> int:
+        """Length of the network's input."""
+        return int(self.net.obs_dim)
+
+    def batch_candidates(self, rows: int) -> list:
+        """Makers of the LSTM over ``rows`` trials (one way: the LSTM's batch dimension)."""
+        return [lambda: self.net.batched(rows)] if hasattr(self.net, "batched") else []
+
+    def with_network(self, network) -> "RoadrunnerController":
+        """A copy with its own heading reference and clock, calling ``network``."""
+        twin = copy.copy(self)
+        twin.net = network
+        return twin
+
+    def begin_act(self, obs: Observation, command: Command) -> np.ndarray:
+        """The network input of :meth:`act`."""
         if self.psi_ref is None:
             self.psi_ref = _yaw(obs.qpos[self.quat_adr:self.quat_adr + 4])
-        action = self.net(self.observation_vector(obs, command))
+        return self.observation_vector(obs, command)
+
+    def end_act(self, action: np.ndarray, command: Command) -> np.ndarray:
+        """The setpoints of :meth:`act` for the network's ``action``."""
         # Roadrunner updates the heading reference and the clock after choosing the
         # action and before the next observation.
         self.psi_ref += command.yaw_rate_rad_s / self.rate_hz
