@@ -200,6 +200,8 @@ class RobotProfile(Strict):
     default_controller: Optional[str] = None
     reward_targets: RewardTargetsSpec = Field(default_factory=RewardTargetsSpec,
                                               description="Targets of the training reward (sawbench.envs).")
+    batch: int = Field(1, ge=1, le=1024, description="Trials a simulate worker advances together in lock step "
+                                                     "by default (1: one trial at a time; docs/simulate.md).")
 
     _source: Optional[Path] = PrivateAttr(None)
 

@@ -19,6 +19,9 @@ How a run is organised (each job in a module of its own):
   screening, and the same stop-rule code (:func:`sawbench.campaign.stoprules.trials_to_skip`)
   storing the ``not_run`` records in the same transaction. An interrupted run loses at
   most the trials in flight; a new run skips every recorded trial.
+- services (:mod:`sawbench.sim.services`): where trials run; with a batch over one
+  (``batch``, default the robot profile's), workers advance that many trials together in
+  lock step (:mod:`sawbench.sim.lockstep`), one policy call per control tick;
 - progress is a callback (``progress(finished, total)``); the command line draws it
   as a bar (:mod:`sawbench.cli.simulate`).
 """
@@ -27,13 +30,13 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import time
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from concurrent.futures import Executor
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from pydantic import BaseModel, ConfigDict
 
-from ..errors import CampaignError, SawbenchError, ValidationError
+from ..errors import CampaignError, SawbenchError, SimulationError, ValidationError
 from ..trials.trial import Trial
 from .chains import build_chains, chain_key
 from .search_chain import SearchChain, is_search_chain
@@ -73,6 +76,9 @@ class SimulationSummary(BaseModel):
     robot: str
     controllers: dict[str, str]
     workers: int
+    #: trials each worker advanced together (1: one at a time), and the rows of the policy calls
+    batch: int = 1
+    policy_rows: int = 1
     scheduler: str | None = None
     trials_planned: int
     trials_already_recorded: int
@@ -94,169 +100,260 @@ def simulate_campaign(campaign_dir: str | Path, robot: str | None = None,
                       scheduler: str | None = None, progress: "ProgressCallback | bool | None" = None,
                       seed: int | None = None,
                       trial_ids: list[str] | None = None, operator: str | None = None,
-                      executor: "tuple[Executor, int] | None" = None, traces: bool = True) -> SimulationSummary:
+                      executor: "tuple[Executor, int] | Any | None" = None, traces: bool = True,
+                      batch: int | None = None, policy_rows: int | None = None) -> SimulationSummary:
     """Run the campaign's schedule in simulation and append ``source: sim`` records.
 
     ``robot`` is a profile name or YAML path (default: the campaign's robot, else
     ``default-biped``); ``controller`` maps the campaign's controller names to specs (see
-    :func:`controller_specs`). ``workers`` > 1 uses a local process pool, ``scheduler``
+    :func:`controller_specs`). ``workers`` > 1 uses local worker processes, ``scheduler``
     (``tcp://HOST:PORT``) a Dask cluster. ``seed`` overrides the campaign seed for the
     per-trial seeds. ``trial_ids`` limits the run to those trials. Recorded trials are
-    skipped, so an interrupted run resumes where it stopped. ``executor`` (an executor and
-    how many tasks it runs at once) reuses a pool the caller owns, e.g. one kept warm
-    across several campaigns, instead of ``workers``/``scheduler``. ``traces`` (default on)
-    writes every run trial's trace to ``traces/<trial_id>.parquet`` (see
-    :mod:`sawbench.sim.trace`). ``progress`` is a :data:`ProgressCallback` (a bool is
-    accepted and means no callback: drawing a bar is the caller's business).
+    skipped, so an interrupted run resumes where it stopped. ``executor`` reuses a pool
+    the caller owns, e.g. one kept warm across several campaigns, instead of
+    ``workers``/``scheduler``: an executor and how many tasks it runs at once, or a
+    :class:`~sawbench.sim.services.LockstepPool`. ``traces`` (default on) writes every
+    run trial's trace to ``traces/<trial_id>.parquet`` (see :mod:`sawbench.sim.trace`).
+    ``progress`` is a :data:`ProgressCallback` (a bool is accepted and means no callback:
+    drawing a bar is the caller's business).
+
+    ``batch`` is how many trials a worker advances together in lock step (default: the
+    robot profile's ``batch``; 1 runs one trial at a time, the one-trial engine).
+    ``policy_rows`` (default :data:`sawbench.sim.batching.POLICY_ROWS` with a batch over
+    one, else 1) is the rows of every batched policy call: a trial's record depends on it
+    (it is stored as ``sim.policy_rows``) but not on ``batch`` or on the other trials.
     """
-    from ..campaign import load_campaign
-    from ..records import Entry, Store, write_entries
-    from .executors import make_executor
+    return _CampaignRun(campaign_dir, robot, controller, seed, trial_ids, operator, traces, batch,
+                        policy_rows).run(workers, scheduler, executor, progress)
 
-    started = time.perf_counter()
-    campaign = load_campaign(campaign_dir)
-    robot_spec = str(robot or campaign.robot or DEFAULT_ROBOT)
-    specs = controller_specs(campaign, controller)
-    campaign_seed = campaign.seed if seed is None else int(seed)
-    records_robot = robot_name(robot_spec)
 
-    rows = [t for t in campaign.schedule if t.controller in specs]
-    if trial_ids is not None:
-        wanted = set(trial_ids)
-        for tid in wanted:
-            campaign.trial(tid)  # unknown ids raise with suggestions
-        rows = [t for t in rows if t.trial_id in wanted]
+class _CampaignRun:
+    """The state of one :func:`simulate_campaign` call and its run loop."""
 
-    summary = dict(campaign_dir=str(campaign.path), robot=records_robot, controllers=specs, workers=workers,
-                   scheduler=scheduler, trials_planned=len(rows), trials_run=0, done=0, fell=0,
-                   not_run=0, search_not_run=0, aborted=0, errors=[], simulated_time_s=0.0, physics_steps=0)
+    def __init__(self, campaign_dir, robot, controller, seed, trial_ids, operator, traces, batch, policy_rows):
+        from ..campaign import load_campaign
+        from .batching import POLICY_ROWS
 
-    with Store.open(campaign.path) as store:
-        current = store.current()
-        hardware = sorted({rec.controller for rec in current.values() if rec.source == "hardware"} & set(specs))
+        self.started = time.perf_counter()
+        self.campaign = campaign = load_campaign(campaign_dir)
+        self.robot_spec = str(robot or campaign.robot or DEFAULT_ROBOT)
+        self.specs = controller_specs(campaign, controller)
+        self.campaign_seed = campaign.seed if seed is None else int(seed)
+        self.records_robot = robot_name(self.robot_spec)
+        self.operator, self.traces = operator, traces
+        self.batch = int(batch) if batch is not None else _profile_batch(self.robot_spec)
+        if self.batch < 1:
+            raise SimulationError(f"batch must be at least 1, got {self.batch}")
+        self.policy_rows = int(policy_rows) if policy_rows is not None else (POLICY_ROWS if self.batch > 1 else 1)
+        rows = [t for t in campaign.schedule if t.controller in self.specs]
+        if trial_ids is not None:
+            wanted = set(trial_ids)
+            for tid in wanted:
+                campaign.trial(tid)  # unknown ids raise with suggestions
+            rows = [t for t in rows if t.trial_id in wanted]
+        self.rows = rows
+        self.summary: dict = dict(
+            campaign_dir=str(campaign.path), robot=self.records_robot, controllers=self.specs, workers=1,
+            batch=self.batch, policy_rows=1, scheduler=None, trials_planned=len(rows), trials_run=0, done=0,
+            fell=0, not_run=0, search_not_run=0, aborted=0, errors=[], simulated_time_s=0.0, physics_steps=0)
+        self.in_flight: set[str] = set()
+        self.pending: set[str] = set()
+        self.bar: "_Counter | None" = None
+
+    # -- the run --------------------------------------------------------------------------
+
+    def run(self, workers: int, scheduler: str | None, executor, progress) -> SimulationSummary:
+        from ..records import Store
+
+        self.summary["scheduler"] = scheduler
+        with Store.open(self.campaign.path) as store:
+            self.store = store
+            current = store.current()
+            self._refuse_hardware(current)
+            queues = self._queues(current)
+            todo = len(self.pending)
+            warm = [(self.robot_spec, s) for s in dict.fromkeys(self.specs[t.controller] for t in self.rows
+                                                                if t.trial_id in self.pending)]
+            self.bar = _Counter(progress if callable(progress) else None, todo)
+            with self._service(workers, scheduler, executor, warm) as service:
+                self.bar.start()
+                self._write([])  # a resumed run may have falls whose consequences are unrecorded
+                for q in queues:
+                    if isinstance(q, SearchChain):
+                        self._close_search(q)  # a resumed search may have stopped already
+                try:
+                    self._loop(service, queues)
+                except BaseException:
+                    service.cancel()
+                    raise
+        self.summary["wall_time_s"] = time.perf_counter() - self.started
+        return SimulationSummary(**self.summary)
+
+    def _refuse_hardware(self, current: dict) -> None:
+        hardware = sorted({rec.controller for rec in current.values() if rec.source == "hardware"} & set(self.specs))
         if hardware:
             # simulated records would take the ids of trials still to be run on the robot
             raise CampaignError(
-                f"campaign {campaign.path} holds hardware records of controller(s) {', '.join(hardware)}; "
+                f"campaign {self.campaign.path} holds hardware records of controller(s) {', '.join(hardware)}; "
                 "simulate into a campaign of its own (sawbench simulate PROTOCOL... --out DIR) and report "
                 "both folders together")
-        recorded = set(current)
-        summary["trials_already_recorded"] = sum(1 for t in rows if t.trial_id in recorded)
+
+    def _queues(self, current: dict) -> list:
+        """One queue per chain of trials still to run (a search's design replayed from its records)."""
+        campaign = self.campaign
+        self.recorded = set(current)
+        self.summary["trials_already_recorded"] = sum(1 for t in self.rows if t.trial_id in self.recorded)
         # every slot of each search (recorded ones included): a resumed search replays them
         search_slots = {chain_key(c[0]): c for c in build_chains(
-            [t for t in campaign.schedule if t.controller in specs and t.is_search_slot])}
-        chains = [[t for t in chain if t.trial_id not in recorded] for chain in build_chains(rows)]
+            [t for t in campaign.schedule if t.controller in self.specs and t.is_search_slot])}
+        chains = [[t for t in chain if t.trial_id not in self.recorded] for chain in build_chains(self.rows)]
         chains = [c for c in chains if c]
-        todo = sum(len(c) for c in chains)
+        self.pending = {t.trial_id for c in chains for t in c}
+        return [SearchChain(campaign.protocol_of(c[0]), search_slots[chain_key(c[0])], current)
+                if is_search_chain(c) else list(c) for c in chains]
 
-        def make_task(trial: Trial) -> TrialTask:
-            return task_for(campaign, trial, robot_spec, specs[trial.controller], campaign_seed, traces)
+    @contextlib.contextmanager
+    def _service(self, workers: int, scheduler: str | None, executor, warm):
+        """The service the trials go to (:mod:`sawbench.sim.services`)."""
+        from .executors import InProcessExecutor, make_executor
+        from .lockstep import LockstepEngine
+        from .services import EngineService, FutureService, LockstepPool
 
-        def write(entries: list[Entry]) -> "WriteResult":
-            # the one write path: screened like every other source, the stop rule applied in the same
-            # transaction; trials still running keep their own result
-            # a simulated value that looks like a unit slip is kept, flagged in the notes: it was measured
-            try:
-                result = write_entries(campaign, entries, source="sim", operator=operator, robot=records_robot,
-                                       allow_suspicious=True, running=in_flight_ids, store=store)
-            except ValidationError as exc:  # an impossible simulated value: keep the trial, marked invalid
-                (e,) = entries
-                summary["errors"].append(f"{e.trial_id}: {exc}")
-                bad = Entry(e.trial_id, measured={"status": "invalid", "notes": f"refused by screening: {exc}"},
-                            sim=e.sim)
-                result = write_entries(campaign, [bad], source="sim", operator=operator, robot=records_robot,
-                                       running=in_flight_ids, store=store)
-            for rec in result.stored:
-                recorded.add(rec.trial_id)
-            for rec in result.not_run:
-                if rec.trial_id in pending_ids:
-                    pending_ids.discard(rec.trial_id)
-                    summary["not_run"] += 1
-                    bar.advance()
-            return result
+        lockstep = self.batch > 1 or self.policy_rows > 1
+        self.summary["policy_rows"] = self.policy_rows
+        if isinstance(executor, LockstepPool):
+            self.summary["workers"] = len(executor.procs)
+            yield executor
+        elif executor is not None:
+            self.summary["workers"] = executor[1]
+            yield FutureService(*executor, execute_trial)
+        elif scheduler or (workers > 1 and not lockstep):
+            with make_executor(workers, scheduler, warm) as (pool, slots):
+                self.summary["workers"] = slots
+                yield FutureService(pool, slots, execute_trial)
+        elif workers > 1:
+            self.summary["workers"] = workers
+            with LockstepPool(workers, self.batch, self.policy_rows, warm) as pool:
+                yield pool
+        elif lockstep:
+            yield EngineService(LockstepEngine(self.batch, self.policy_rows))
+        else:
+            yield FutureService(InProcessExecutor(), 1, execute_trial)
 
-        def close_search(search: SearchChain) -> None:
-            # a stopped search: its unrun slots are recorded not_run, saying why
-            left = search.leftover(pending_ids)
-            if not left:
+    def _loop(self, service, queues: list) -> None:
+        busy: set[int] = set()
+        chain_of: dict[str, int] = {}
+        while True:
+            for i, q in enumerate(queues):
+                if len(self.in_flight) >= service.capacity:
+                    break
+                if i in busy:
+                    continue
+                row = self._next_row(q)
+                if row is None:
+                    continue
+                service.submit(self._task(row))
+                busy.add(i)
+                chain_of[row.trial_id] = i
+                self.in_flight.add(row.trial_id)
+                self.rows_by_id[row.trial_id] = row
+            if not self.in_flight:
                 return
-            note = search.leftover_note()
-            write_entries(campaign, [Entry(t.trial_id, measured={"status": "not_run", "notes": note}) for t in left],
-                          source="sim", operator=operator, robot=records_robot, running=in_flight_ids, store=store)
-            for t in left:
-                recorded.add(t.trial_id)
-                pending_ids.discard(t.trial_id)
-                summary["not_run"] += 1
-                summary["search_not_run"] += 1
-                bar.advance()
+            for tid, outcome in service.wait():
+                i = chain_of.pop(tid)
+                busy.discard(i)
+                self._finished(self.rows_by_id.pop(tid), outcome, queues[i])
 
-        pending_ids = {t.trial_id for c in chains for t in c}
-        in_flight_ids: set[str] = set()
-        warm = [(robot_spec, s) for s in dict.fromkeys(specs[t.controller] for c in chains for t in c)]
-        pool = contextlib.nullcontext(executor) if executor is not None else make_executor(workers, scheduler, warm)
-        bar = _Counter(progress if callable(progress) else None, todo)
-        with pool as (executor, slots):
-            summary["workers"] = slots
-            bar.start()
-            write([])  # a resumed run may have falls whose consequences are unrecorded
-            queues: list = [list(c) for c in chains]
-            for i, c in enumerate(chains):
-                if is_search_chain(c):  # the design replayed from the chain's recorded slots
-                    queues[i] = SearchChain(campaign.protocol_of(c[0]), search_slots[chain_key(c[0])], current)
-                    close_search(queues[i])  # a resumed search may have stopped already
-            running: dict[Future, tuple[int, Trial]] = {}
+    @property
+    def rows_by_id(self) -> dict:
+        if not hasattr(self, "_rows_by_id"):
+            self._rows_by_id: dict = {}
+        return self._rows_by_id
 
-            def next_row(q) -> Trial | None:
-                if isinstance(q, SearchChain):
-                    return q.next_trial(pending_ids)
-                while q and q[0].trial_id not in pending_ids:
-                    q.pop(0)
-                return q.pop(0) if q else None
+    def _task(self, trial: Trial) -> TrialTask:
+        task = task_for(self.campaign, trial, self.robot_spec, self.specs[trial.controller], self.campaign_seed,
+                        self.traces)
+        return dataclasses.replace(task, policy_rows=self.policy_rows)
 
-            busy: set[int] = set()
-            try:
-                while True:
-                    for i, q in enumerate(queues):
-                        if len(running) >= slots:
-                            break
-                        if i in busy:
-                            continue
-                        row = next_row(q)
-                        if row is None:
-                            continue
-                        fut = executor.submit(execute_trial, make_task(row))
-                        running[fut] = (i, row)
-                        busy.add(i)
-                        in_flight_ids.add(row.trial_id)
-                    if not running:
-                        break
-                    finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
-                    for fut in finished:
-                        i, row = running.pop(fut)
-                        busy.discard(i)
-                        in_flight_ids.discard(row.trial_id)
-                        pending_ids.discard(row.trial_id)
-                        entry = _collect(fut, row, summary, campaign.path)
-                        bar.advance()
-                        q = queues[i]
-                        if isinstance(q, SearchChain):
-                            entry = dataclasses.replace(entry, sim={**(entry.sim or {}), "search": q.search_info(row)})
-                        result = write([entry])
-                        if isinstance(q, SearchChain):
-                            for rec in result.stored:
-                                if rec.trial_id == row.trial_id:
-                                    q.learn(row, rec)
-                            close_search(q)
-            except BaseException:
-                for fut in running:
-                    fut.cancel()
-                raise
-    summary["wall_time_s"] = time.perf_counter() - started
-    return SimulationSummary(**summary)
+    def _next_row(self, q) -> Trial | None:
+        if isinstance(q, SearchChain):
+            return q.next_trial(self.pending)
+        while q and q[0].trial_id not in self.pending:
+            q.pop(0)
+        return q.pop(0) if q else None
+
+    def _finished(self, row: Trial, outcome, q) -> None:
+        """Store a finished trial, apply the stop rule, let a search learn from it."""
+        self.in_flight.discard(row.trial_id)
+        self.pending.discard(row.trial_id)
+        entry = _collect(outcome, row, self.summary, self.campaign.path)
+        self.bar.advance()
+        if isinstance(q, SearchChain):
+            entry = dataclasses.replace(entry, sim={**(entry.sim or {}), "search": q.search_info(row)})
+        result = self._write([entry])
+        if isinstance(q, SearchChain):
+            for rec in result.stored:
+                if rec.trial_id == row.trial_id:
+                    q.learn(row, rec)
+            self._close_search(q)
+
+    # -- writing --------------------------------------------------------------------------
+
+    def _write(self, entries: list) -> "WriteResult":
+        # the one write path: screened like every other source, the stop rule applied in the same
+        # transaction; trials still running keep their own result
+        # a simulated value that looks like a unit slip is kept, flagged in the notes: it was measured
+        from ..records import Entry, write_entries
+
+        kw = dict(source="sim", operator=self.operator, robot=self.records_robot, running=self.in_flight,
+                  store=self.store)
+        try:
+            result = write_entries(self.campaign, entries, allow_suspicious=True, **kw)
+        except ValidationError as exc:  # an impossible simulated value: keep the trial, marked invalid
+            (e,) = entries
+            self.summary["errors"].append(f"{e.trial_id}: {exc}")
+            bad = Entry(e.trial_id, measured={"status": "invalid", "notes": f"refused by screening: {exc}"}, sim=e.sim)
+            result = write_entries(self.campaign, [bad], **kw)
+        for rec in result.stored:
+            self.recorded.add(rec.trial_id)
+        for rec in result.not_run:
+            if rec.trial_id in self.pending:
+                self.pending.discard(rec.trial_id)
+                self.summary["not_run"] += 1
+                self.bar.advance()
+        return result
+
+    def _close_search(self, search: SearchChain) -> None:
+        # a stopped search: its unrun slots are recorded not_run, saying why
+        from ..records import Entry, write_entries
+
+        left = search.leftover(self.pending)
+        if not left:
+            return
+        note = search.leftover_note()
+        write_entries(self.campaign, [Entry(t.trial_id, measured={"status": "not_run", "notes": note}) for t in left],
+                      source="sim", operator=self.operator, robot=self.records_robot, running=self.in_flight,
+                      store=self.store)
+        for t in left:
+            self.recorded.add(t.trial_id)
+            self.pending.discard(t.trial_id)
+            self.summary["not_run"] += 1
+            self.summary["search_not_run"] += 1
+            self.bar.advance()
 
 
-def _collect(fut: Future, trial: Trial, summary: dict, campaign_dir: Path) -> "Entry":
-    """Turn one finished future into the entry to record (and count it in the summary).
+def _profile_batch(robot_spec: str) -> int:
+    """The robot profile's default batch (1 when it cannot be read here: the worker reports why)."""
+    from .profile import resolve_profile
+    try:
+        return int(resolve_profile(robot_spec).batch)
+    except SawbenchError:
+        return 1
+
+
+def _collect(outcome, trial: Trial, summary: dict, campaign_dir: Path) -> "Entry":
+    """Turn one finished trial (its result, or the exception it raised) into the entry to record
+    (and count it in the summary).
 
     A returned trace is written to the campaign first (atomically), and the entry's
     ``sim.trace`` refers to it.
@@ -265,11 +362,11 @@ def _collect(fut: Future, trial: Trial, summary: dict, campaign_dir: Path) -> "E
     from .trace import write_trace_bytes
     tid = trial.trial_id
     summary["trials_run"] += 1
-    try:
-        result = fut.result()
-    except SawbenchError as exc:
-        summary["errors"].append(f"{tid}: {exc}")
-        raise
+    if isinstance(outcome, BaseException):
+        if isinstance(outcome, SawbenchError):
+            summary["errors"].append(f"{tid}: {outcome}")
+        raise outcome
+    result = outcome
     outcome = dict(result["outcome"])
     if result["status"] != "done":
         outcome = {"status": result["status"], "notes": result["notes"]}

@@ -42,6 +42,7 @@ class TrialTask:
     campaign_seed: int
     work_definition: str | None = None
     traces: bool = True         # return the trial's trace (Parquet bytes) with the result
+    policy_rows: int = 1        # rows of the policy calls (> 1: a lock-step engine's records, sawbench.sim.lockstep)
 
 
 _CACHE: dict[tuple[str, str], Any] = {}
@@ -121,7 +122,7 @@ def _mujoco_version() -> str:
     return mujoco.__version__
 
 
-def apply_variation(loaded: _Loaded, variation) -> None:
+def apply_variation(loaded: _Loaded, variation) -> None:  # noqa: D401 (kept for callers)
     """Give the cached robot ``variation``, as if it had been built with it."""
     loaded.robot.set_variation(variation)
 
@@ -142,11 +143,13 @@ class TrialRun:
 
 
 def start_trial(task: TrialTask, loaded: _Loaded, robot=None, controller=None, observer: Callable | None = None,
-                variation=None) -> TrialRun:
+                apply_variation: Callable | None = None, policy_rows: int | None = None) -> TrialRun:
     """Set ``robot`` up for ``task`` (its variation) and the procedure's steps, not yet started.
 
     ``robot`` and ``controller`` default to the pair's own; the lock-step engine passes a
-    slot's (and applies the variation itself, ``variation``).
+    slot's, how to give the slot its variation (``apply_variation(variation)``, default
+    ``robot.set_variation``) and the rows of its batched policy calls (stored in the
+    record as ``sim.policy_rows``; None: the controller is called per trial).
     """
     from .procedures import STEPS
     from .trace import TraceRecorder
@@ -155,14 +158,15 @@ def start_trial(task: TrialTask, loaded: _Loaded, robot=None, controller=None, o
     protocol = _protocol(task)
     robot = loaded.robot if robot is None else robot
     controller = loaded.controller if controller is None else controller
-    if variation is None:
-        variation = Variation.draw(protocol.sim, task.seed)
-        robot.set_variation(variation)
+    variation = Variation.draw(protocol.sim, task.seed)
+    (robot.set_variation if apply_variation is None else apply_variation)(variation)
     applied = variation.as_dict()
     if task.trial.test == "push":
         applied["push_onset_jitter_s"] = push_onset_jitter_s(task.seed, protocol.sim.push_onset_jitter_s)
     sim = {"seed": task.seed, "campaign_seed": task.campaign_seed, "variation": applied, **loaded.info,
            "robot_mass_kg": robot.mass_kg}
+    if policy_rows is not None:
+        sim["policy_rows"] = int(policy_rows)
     kwargs = {"work_definition": task.work_definition} if task.trial.test == "velocity" else {}
     trace = TraceRecorder(robot)
     trace.meta.update(trial_id=task.trial_id, test=task.trial.test, controller=task.trial.controller,
@@ -214,9 +218,28 @@ def _trace_result(trace, task: TrialTask) -> dict:
     return {"trace": trace.to_parquet_bytes(), "trace_rows": trace.n}
 
 
+#: Lock-step engines of this process for tasks with policy_rows > 1, by rows.
+_ENGINES: dict[int, Any] = {}
+
+
 def execute_trial(task: TrialTask) -> dict:
-    """Worker entry point (module level, so process pools and Dask can import it)."""
-    return run_task(task)
+    """Worker entry point (module level, so process pools and Dask can import it).
+
+    A task with ``policy_rows`` > 1 runs in a one-slot lock-step engine of this process, so
+    that its record is the one a lock-step batch would give it; a trial error other than a
+    fall or a blow-up is raised, as :func:`run_task` raises it.
+    """
+    if task.policy_rows <= 1:
+        return run_task(task)
+    from .lockstep import LockstepEngine
+
+    engine = _ENGINES.get(task.policy_rows)
+    if engine is None:
+        engine = _ENGINES[task.policy_rows] = LockstepEngine(1, task.policy_rows)
+    (result,) = engine.run([task])
+    if "error" in result:
+        raise result["error"]
+    return result
 
 
 def _plain(value):

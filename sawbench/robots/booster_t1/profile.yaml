@@ -39,6 +39,8 @@ fall:
   base_height_min_m: 0.45
   tilt_max_deg: 45
   non_foot_contact: true
+# trials a worker advances together, one policy call for all of them per tick (docs/simulate.md)
+batch: 16
 controllers:
   walk: policy.yaml
 default_controller: walk

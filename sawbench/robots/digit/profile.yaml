@@ -39,6 +39,8 @@ fall:
   base_height_min_m: 0.6
   tilt_max_deg: 45
   non_foot_contact: true
+# trials a worker advances together, one policy call for all of them per tick (docs/simulate.md)
+batch: 16
 controllers:
   single-contact: single-contact.yaml
   clock: clock.yaml
