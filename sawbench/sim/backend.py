@@ -16,8 +16,8 @@ not fit in a worker's memory) and one ``MjData`` per slot. A trial's variation c
 few small arrays of the model (friction, masses, inertias and the constants MuJoCo
 derives from them); the batch keeps each slot's copy of those arrays and writes them back
 when it selects the slot (``varied_fields``, found by applying a test variation and
-comparing every array of the model), so each slot steps on exactly the model a lone
-trial would have.
+comparing every array of the model; those only rendering reads are left), so each slot
+steps on exactly the physics a lone trial would have.
 
 An accelerator backend (MJX, MuJoCo Warp) would implement the same operations on device
 arrays: ``start`` as a reset of rows of a batched ``Data`` (and of the varied model
@@ -38,6 +38,9 @@ if TYPE_CHECKING:  # pragma: no cover
     from .robot import SimRobot
     from .variation import Variation
 
+#: Model arrays a variation changes that only rendering reads (cameras and lights following the
+#: centre of mass): not swapped between slots.
+_RENDER_PREFIXES = ("cam_", "light_")
 #: Model arrays never changed by a variation (large: meshes, their trees, textures, names).
 _FIXED_PREFIXES = ("mesh_", "bvh_", "tex_", "hfield_", "skin_", "flex", "oct_", "name", "paths", "text_", "plugin")
 
@@ -74,7 +77,8 @@ def varied_fields(robot: "SimRobot") -> list[str]:
     robot.set_variation(Variation(seed=0, friction_scale=1.07, mass_scale=1.05))
     changed = [n for n, before in arrays.items() if not np.array_equal(getattr(m, n), before, equal_nan=True)]
     robot.set_variation(kept)
-    return sorted(set(changed) | {"geom_friction", "body_mass", "body_inertia"})
+    physics = [n for n in changed if not n.startswith(_RENDER_PREFIXES)]
+    return sorted(set(physics) | {"geom_friction", "body_mass", "body_inertia"})
 
 
 class MujocoBatch:

@@ -77,6 +77,7 @@ class Drive:
         self.ctrl_low = np.asarray(ctrl_low, dtype=float)
         self.ctrl_high = np.asarray(ctrl_high, dtype=float)
         self.n = len(self.gear)
+        self._unit_gear = bool(np.all(self.gear == 1.0))   # then u / gear is u: the division is left out
         self.damping = np.zeros(self.n)  # joint damping the drive owns (kd_as_joint_damping)
         self._bound = None
         self._tape = np.zeros((0, self.n))
@@ -240,25 +241,40 @@ class Drive:
         qvel_idx, step, command = self._qvel_sel, mujoco.mj_step, self._command
         q_rec, v_rec, a_rec = self._block_buffers(data)
         with_velocity, last = self.reads_velocity, n_steps - 1
+        lean = ids is None and before_step is None and not record and not with_velocity
         i = 0
         while i < n_steps:
             c = min(d, n_steps - i)
-            for j in range(c):
-                k = i + j
-                q_rec[j] = qpos
-                if ids is None:
+            if lean:
+                # the common case (all actuators, no push, no record, the damper in MuJoCo), kept lean
+                for j in range(c - 1 if i + c == n_steps else c):
+                    q_rec[j] = qpos
                     a_rec[j] = actvel
-                    ctrl[:] = rows[k]
-                else:
-                    a_rec[j] = actvel[ids]
-                    ctrl[ids] = rows[k]
-                if with_velocity:
-                    v_rec[j] = qvel
-                if record or k == last:
-                    qv_log[k] = qvel[qvel_idx]   # the damper's velocity in step k
-                if before_step is not None:
-                    before_step()
-                step(model, data)
+                    ctrl[:] = rows[i + j]
+                    step(model, data)
+                if i + c == n_steps:
+                    q_rec[c - 1] = qpos
+                    a_rec[c - 1] = actvel
+                    ctrl[:] = rows[last]
+                    qv_log[last] = qvel[qvel_idx]   # the damper's velocity in the last step
+                    step(model, data)
+            else:
+                for j in range(c):
+                    k = i + j
+                    q_rec[j] = qpos
+                    if ids is None:
+                        a_rec[j] = actvel
+                        ctrl[:] = rows[k]
+                    else:
+                        a_rec[j] = actvel[ids]
+                        ctrl[ids] = rows[k]
+                    if with_velocity:
+                        v_rec[j] = qvel
+                    if record or k == last:
+                        qv_log[k] = qvel[qvel_idx]   # the damper's velocity in step k
+                    if before_step is not None:
+                        before_step()
+                    step(model, data)
             # the commands of steps i .. i+c-1, applied d steps later
             command(tape[i + d:i + c + d], targets, q_rec[:c], v_rec[:c], a_rec[:c])
             i += c
@@ -276,7 +292,10 @@ class TorqueDrive(Drive):
         return TorqueDrive(self.qpos_idx, self.qvel_idx, self.gear, self.ctrl_low, self.ctrl_high, self.delay_steps)
 
     def _command(self, out, targets, qpos, qvel, actuator_velocity):
-        _divide(targets, self.gear, out=out)
+        if self._unit_gear:
+            out[...] = targets
+        else:
+            _divide(targets, self.gear, out=out)
         _maximum(out, self.ctrl_low, out=out)
         _minimum(out, self.ctrl_high, out=out)
 
@@ -368,7 +387,8 @@ class PDDrive(Drive):
         if not self.kd_as_joint_damping:
             _multiply(self.kd, qvel[..., self._qvel_sel], out=w)
             _subtract(out, w, out=out)
-        _divide(out, self.gear, out=out)
+        if not self._unit_gear:
+            _divide(out, self.gear, out=out)
         if self.max_motor_speed is not None:
             _abs(actuator_velocity, out=lim)
             _multiply(self._slope, lim, out=lim)
@@ -393,7 +413,8 @@ class PDDrive(Drive):
         if not self.kd_as_joint_damping:
             _multiply(self.kd, qvel[..., self._qvel_sel], out=w)
             _subtract(u, w, out=u)
-        _divide(u, self.gear, out=u)
+        if not self._unit_gear:
+            _divide(u, self.gear, out=u)
         _subtract(self._two_c, e, out=e)
         _maximum(pair, floor, out=pair)
         _minimum(u, e, out=out)

@@ -43,7 +43,7 @@ def sole_points(m: mujoco.MjModel, foot, bodies, geoms, robot_name: str) -> tupl
 
 def quat_yaw(q) -> float:
     """Heading (rad, wrapped to (-π, π]) of a (w, x, y, z) quaternion: the yaw of its x axis."""
-    w, x, y, z = q
+    w, x, y, z = q.tolist() if isinstance(q, np.ndarray) else q
     return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 

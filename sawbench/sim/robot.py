@@ -33,6 +33,12 @@ _BLOWUP_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_B
 _BLOWUP_IDX = np.array([int(w) for w in _BLOWUP_WARNINGS])
 
 
+def _finite(values: np.ndarray) -> bool:
+    """True when every value is finite (a dot product first: non-finite when any value is, or
+    huge; only then each value is looked at)."""
+    return math.isfinite(values.dot(values)) or bool(np.isfinite(values).all())
+
+
 def _id(model: mujoco.MjModel, kind, name: str, what: str, profile: RobotProfile) -> int:
     idx = mujoco.mj_name2id(model, kind, name)
     if idx < 0:
@@ -322,13 +328,13 @@ class SimRobot(RobotReadout):
         if targets.shape != (self.n_actuators,):
             raise SimulationError(f"controller returned targets of shape {targets.shape}; robot "
                                   f"{self.profile.name!r} expects ({self.n_actuators},)")
-        if not np.isfinite(targets).all():
+        if not _finite(targets):
             raise SimulationError(f"controller returned non-finite targets at t={self.data.time:.3f} s")
         if n_substeps < 1:
             return None
         m, d, drive = self.model, self.data, self.drive
         t0 = d.time
-        before = d.warning.number[_BLOWUP_IDX]
+        before = self._warnings()
         recorded = None
         if not drive.state_dependent and drive.delay_steps == 0 and self._force is None and not record:
             # Nothing to do between the physics steps: let MuJoCo run them in one call.
@@ -340,11 +346,18 @@ class SimRobot(RobotReadout):
         self._check_blowup(t0, n_substeps, before)
         return recorded
 
-    def _check_blowup(self, t0: float, n: int, before: np.ndarray) -> None:
+    def _warnings(self) -> list[int]:
+        """MuJoCo's counts of the instability warnings (a view of the data's counters, bound once)."""
         d = self.data
-        changed = d.warning.number[_BLOWUP_IDX] != before
-        bad = [w.name for w, c in zip(_BLOWUP_WARNINGS, changed) if c] if changed.any() else []
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        if getattr(self, "_warning_data", None) is not d:
+            self._warning_data, self._warning_counts = d, d.warning.number
+        return self._warning_counts[_BLOWUP_IDX].tolist()
+
+    def _check_blowup(self, t0: float, n: int, before: list) -> None:
+        d = self.data
+        now = self._warnings()
+        bad = [w.name for w, a, b in zip(_BLOWUP_WARNINGS, now, before) if a != b] if now != before else []
+        if not (_finite(d.qpos) and _finite(d.qvel)):
             bad.append("non-finite state")
         # A time other than t0 + n·dt means MuJoCo reset the state in between.
         if abs(d.time - (t0 + n * self.physics_dt_s)) > 0.5 * self.physics_dt_s:

@@ -121,6 +121,9 @@ class PolicySpec(Strict):
         return self
 
 
+_DOWN = np.array([0.0, 0.0, -1.0])
+
+
 def _rotate_inverse(q, v) -> np.ndarray:
     """v expressed in the frame of the (w, x, y, z) rotation q."""
     mat = np.zeros(9)
@@ -180,6 +183,7 @@ class PolicyController:
         self.qvel_idx = model.jnt_dofadr[joint_ids].copy()
         self.free = self._base_adr(model)
         self.sensors: dict[str, tuple[int, int]] = {}
+        self._plan: list = []    # (term, start, end, scale or None for one) of the observation vector
         total = 0
         for t in self.spec.observation:
             if t.source.startswith("sensor:"):
@@ -190,7 +194,10 @@ class PolicyController:
                 self.sensors[name] = (int(model.sensor_adr[sid]), int(model.sensor_dim[sid]))
             elif t.term in TERM_SIZES and t.term != "command" and self.free is None:
                 raise ValidationError(f"policy spec: {t.term} from 'base' needs a free joint on the base body")
-            total += self._size(t)
+            size = self._size(t)
+            scale = np.asarray(t.scale, float)
+            self._plan.append((t, total, total + size, None if np.all(scale == 1.0) else scale))
+            total += size
         self.obs_dim = total
         self.last_action = np.zeros(self.n)
         self.phase = 0.0
@@ -231,11 +238,11 @@ class PolicyController:
 
     def observation_vector(self, obs: Observation, command: Command) -> np.ndarray:
         """The policy input for ``obs`` and ``command`` (updates nothing)."""
-        parts = []
+        x = np.empty(self.obs_dim)
         gait_on = self._gait_on(command)
-        for t in self.spec.observation:
+        for t, lo, hi, scale in self._plan:
             if t.term == "projected_gravity":
-                v = _rotate_inverse(self._quat(obs, t), np.array([0.0, 0.0, -1.0]))
+                v = _rotate_inverse(self._quat(obs, t), _DOWN)
             elif t.term == "base_quat":
                 v = np.asarray(self._quat(obs, t), float)
             elif t.term in ("base_ang_vel", "base_lin_vel"):
@@ -257,8 +264,10 @@ class PolicyController:
                 v = self.last_action
             else:
                 v = np.asarray(t.values, float)
-            parts.append(np.asarray(v, float) * np.asarray(t.scale, float))
-        x = np.concatenate(parts)
+            if scale is None:           # a scale of one: x * 1.0 is x
+                x[lo:hi] = v
+            else:
+                np.multiply(v, scale, out=x[lo:hi])
         if self.spec.observation_clip is not None:
             x = np.clip(x, -self.spec.observation_clip, self.spec.observation_clip)
         return x
