@@ -16,10 +16,10 @@ operator would write down (plus simulation-only ``details``):
   ground plane (the tape runs from the base's start mark to its end position),
   projected on the commanded direction in the heading frame at the start (signed), the
   lateral offset its perpendicular part.
-- energy: the same walk; work is integrated over the walking window (walk command to
-  stand command) from the drive torque and joint velocity sampled every physics step,
-  which the trial's trace holds (:mod:`sawbench.sim.trace`), by the code that integrates
-  hardware logs (:func:`sawbench.logs.energy_of_log`).
+- energy: the same walk; the work over the walking window (walk command to stand
+  command) is summed per physics step from the drive torque of the step and the joint
+  velocity after it (:mod:`sawbench.sim.energy`), which the trial's trace holds
+  (:mod:`sawbench.sim.trace`).
 
 Every procedure records the trial's trace into a :class:`~sawbench.sim.trace.TraceRecorder`
 (its own, or the ``trace`` argument, which the runner passes to keep it).
@@ -40,9 +40,10 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 import numpy as np
 
 from ..errors import SimulationError
-from ..logs import energy_of_log, measure
+from ..logs import measure
 from ..trials.trial import Trial
 from .controller import STAND, Command, Controller
+from .energy import step_energy
 from .episode import Episode, Observer, Steps, TrialError, drive
 from .trace import TraceRecorder
 
@@ -232,8 +233,8 @@ def run_walk_trial(robot: "SimRobot", controller: Controller, protocol, trial: T
     """One commanded walk: ``distance_m``, ``lateral_offset_m`` and, when energy is
     measured, ``positive_work_j``, ``work_definition`` and ``window_s``.
 
-    The energy is the work over the walking window of the trace's rows (one per physics
-    step there), integrated by :func:`sawbench.logs.energy_of_log`.
+    The energy is the work over the walking window summed per physics step from the
+    trace's rows (one per physics step there, :func:`trace_energy`).
     """
     return drive(walk_steps(robot, controller, protocol, trial, seed, variation, observer, measure_energy,
                             work_definition, trace))
@@ -285,18 +286,16 @@ def walk_steps(robot: "SimRobot", controller: Controller, protocol, trial: Trial
     if measure_energy:
         energy = trace_energy(ep.trace, (t0, t_stand), definition)
         outcome.update(positive_work_j=energy.work_j, work_definition=definition, window_s=[t0, t_stand])
-        outcome["details"]["work_samples"] = energy.n_samples
+        outcome["details"]["work_steps"] = energy.steps
         ep.trace.meta.update(energy_window_s=[t0, t_stand], work_definition=definition)
     return outcome
 
 
 def trace_energy(trace: TraceRecorder, window_s: tuple[float, float], definition: str):
-    """The work over ``window_s`` of a trace's motor columns (an :class:`~sawbench.logs.EnergyResult`).
-
-    The rows are uneven (a controller period outside the energy window, a physics step
-    inside), so the gap check of hardware logs does not apply.
-    """
-    return energy_of_log(trace.motor_log(), window_s, definition, max_gap_factor=None, log_sha256="")
+    """The work over ``window_s`` of a trace's motor columns, summed per physics step (a
+    :class:`~sawbench.sim.energy.StepEnergy`; see :mod:`sawbench.sim.energy`)."""
+    return step_energy(trace.time_s, trace.matrix("torque_nm"), trace.matrix("velocity_rad_s"), trace.physics_dt_s,
+                       window_s, definition)
 
 
 def velocity_steps(robot, controller, protocol, trial, seed, variation=None, observer=None,

@@ -15,15 +15,16 @@ Rows:
 - inside an energy window (walk command to stand command of a trial that measures
   energy) one row after every physics step, holding time, command, push force and the
   motor columns; the other state columns are NaN there (no per-step kinematics are
-  computed). The trial's energy is integrated from these rows by
-  :func:`sawbench.logs.energy_of_log`, the code that integrates hardware logs, so the
-  record's ``positive_work_j`` is the trace's energy by construction.
+  computed). The trial's energy is the sum over these rows, one per physics step
+  (:func:`sawbench.sim.energy.step_energy`), so the record's ``positive_work_j`` is the
+  trace's energy by construction.
 
 The command and the push force of a row hold from its time until the next row; the
-torque of a row is the one the drive applied in the physics step that ended at its time.
-``time_s`` is float64 (exact step counts × dt); every other number is float32, and the
-energy is integrated from the float32 values the file holds, so integrating the file
-gives the record's value.
+torque of a row is the one the drive applied in the physics step that ended at its time,
+its velocity the joint velocity after that step. ``time_s``, the torques and the
+velocities are float64 (the energy is summed per physics step from them,
+:mod:`sawbench.sim.energy`, so summing the file's rows gives the record's value); every
+other number is float32.
 
 :class:`TraceRecorder` buffers rows in preallocated numpy arrays (grown by doubling) and
 turns them into Parquet bytes once, at the end of the trial; :func:`write_trace_bytes`
@@ -49,7 +50,9 @@ if TYPE_CHECKING:  # pragma: no cover
     from .robot import SimRobot
 
 #: Version of the trace layout (in the file's metadata under ``sawbench.trace``).
-TRACE_LAYOUT_VERSION = 1
+TRACE_LAYOUT_VERSION = 2
+#: Layouts this version reads (1: torques and velocities in float32).
+READABLE_LAYOUTS = (1, 2)
 #: Folder of the traces inside a campaign folder.
 TRACE_DIR = "traces"
 #: Most full-state rows per second (events add their own).
@@ -94,8 +97,8 @@ class TraceRecorder:
         self._arrays = {
             "time": np.zeros(capacity), "command": np.zeros((capacity, 3), f32),
             "push": np.zeros((capacity, 3), f32), "base": np.zeros((capacity, len(BASE_COLUMNS)), f32),
-            "position": np.zeros((capacity, m), f32), "velocity": np.zeros((capacity, m), f32),
-            "torque": np.zeros((capacity, m), f32), "contact": np.zeros((capacity, f), f32),
+            "position": np.zeros((capacity, m), f32), "velocity": np.zeros((capacity, m)),
+            "torque": np.zeros((capacity, m)), "contact": np.zeros((capacity, f), f32),
         }
         self._bind()
 
@@ -165,6 +168,11 @@ class TraceRecorder:
     def time_s(self) -> np.ndarray:
         """Row times (s), a view."""
         return self._time[:self.n]
+
+    def matrix(self, kind: str) -> np.ndarray:
+        """(rows, motors) view of ``torque_nm``, ``velocity_rad_s`` or ``position_rad``."""
+        arrays = {"torque_nm": self._torque, "velocity_rad_s": self._velocity, "position_rad": self._position}
+        return arrays[kind][:self.n]
 
     def motor_log(self, source: str = "<trace>") -> MotorLog:
         """The trace as a :class:`~sawbench.logs.MotorLog` (the hardware log's form)."""
@@ -268,6 +276,11 @@ class Trace:
         return list(self.meta.get("motors", []))
 
     @property
+    def physics_dt_s(self) -> float:
+        """The physics time step (s)."""
+        return float(self.meta["physics_dt_s"])
+
+    @property
     def feet(self) -> list[str]:
         """Foot names."""
         return list(self.meta.get("feet", []))
@@ -341,9 +354,9 @@ def read_trace(path: str | Path) -> Trace:
     if raw is None:
         raise ValidationError(f"{p}: not a sawbench trace (no {METADATA_KEY.decode()} metadata)")
     meta = json.loads(raw)
-    if meta.get("layout") != TRACE_LAYOUT_VERSION:
-        raise ValidationError(f"{p}: trace layout {meta.get('layout')!r}; this sawbench reads layout "
-                              f"{TRACE_LAYOUT_VERSION}")
+    if meta.get("layout") not in READABLE_LAYOUTS:
+        raise ValidationError(f"{p}: trace layout {meta.get('layout')!r}; this sawbench reads layouts "
+                              f"{', '.join(map(str, READABLE_LAYOUTS))}")
     cols = {}
     for name in table.column_names:
         col = table.column(name)

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from ..logs import energy_of_log
+from .energy import trace_step_energy
 from .trace import Trace
 
 
@@ -43,8 +44,10 @@ def summarize_trace(trace: Trace) -> dict[str, Any]:
     """The trial in numbers (plain JSON types); see ``docs/simulate.md`` for each key.
 
     ``energy_j`` is the work over the energy window (walk to stand command) by the
-    trace's work definition, integrated by :func:`sawbench.logs.energy_of_log` exactly
-    as the record's; None for a trial that measured no energy.
+    trace's work definition, computed as the record's: summed per physics step
+    (:func:`sawbench.sim.energy.trace_step_energy`); for a trace of layout 1 (written
+    before that) integrated as a hardware log (:func:`sawbench.logs.energy_of_log`), as
+    its record was. None for a trial that measured no energy.
     """
     meta, c, t = trace.meta, trace.columns, trace.time_s
     full = trace.full_rows()
@@ -72,8 +75,11 @@ def summarize_trace(trace: Trace) -> dict[str, Any]:
     window = meta.get("energy_window_s")
     if window:
         definition = meta.get("work_definition", "positive_per_joint")
-        result = energy_of_log(trace.motor_log(), (float(window[0]), float(window[1])), definition,
-                               max_gap_factor=None, log_sha256="")
+        span = (float(window[0]), float(window[1]))
+        if meta.get("layout") == 1:
+            result = energy_of_log(trace.motor_log(), span, definition, max_gap_factor=None, log_sha256="")
+        else:
+            result = trace_step_energy(trace, span, definition)
         out.update(energy_j=result.work_j, energy_window_s=[float(window[0]), float(window[1])],
                    work_definition=definition)
     return out

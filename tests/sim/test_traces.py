@@ -13,6 +13,7 @@ from sawbench.campaign import plan_campaign
 from sawbench.logs import compute_energy, read_log
 from sawbench.records import Store
 from sawbench.sim import runner
+from sawbench.sim.energy import trace_step_energy
 from sawbench.sim.trace import read_trace, trace_path, write_trace_bytes
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # toy_robots, also for worker processes
@@ -62,22 +63,24 @@ def test_every_simulated_trial_has_its_trace(biped):
 def test_energy_from_the_trace_is_the_records(biped):
     folder, _, records = biped
     (walk,) = [r for r in records.values() if r.test == "velocity"]
-    assert walk.positive_work_j > 0
+    assert walk.positive_work_j > 0 and walk.sim["details"]["work_steps"] == 2000
     path = trace_path(folder, walk.trial_id)
-    # the trace read as a hardware motor log; the window from its own command column
-    result = compute_energy(path, window_s=None, definition=walk.work_definition, max_gap_factor=None)
-    assert result.window_s == pytest.approx(tuple(walk.window_s), abs=1e-12)
-    assert result.work_j == pytest.approx(walk.positive_work_j, rel=1e-9)
-    # a second method: the rectangle rule over the per-step samples of the window, by hand
+    tr = read_trace(path)
+    assert tr.meta["layout"] == 2 and tr.columns[f"{tr.motors[0]}.torque_nm"].dtype == np.float64
+    # by hand: one row per physics step of the window, the step's torque times the velocity after it
     log = read_log(path)
     t = log.time_s
-    inside = (t >= walk.window_s[0]) & (t <= walk.window_s[1])
+    inside = (t > walk.window_s[0]) & (t <= walk.window_s[1] + 1e-9)
     dt = 0.001                                          # the default biped's physics step
     assert np.allclose(np.diff(t[inside]), dt, rtol=0, atol=1e-12)   # one row per physics step
-    assert inside.sum() == round((walk.window_s[1] - walk.window_s[0]) / dt) + 1
+    assert inside.sum() == round((walk.window_s[1] - walk.window_s[0]) / dt)
     power = np.maximum(log.torque_nm[inside] * log.velocity_rad_s[inside], 0.0)
-    rectangle = float(power[1:].sum() * dt)
-    assert rectangle == pytest.approx(walk.positive_work_j, rel=0.02)
+    assert math.fsum(power.ravel()) * dt == pytest.approx(walk.positive_work_j, rel=1e-12)
+    assert trace_step_energy(tr).work_j == walk.positive_work_j     # the trace file gives the record
+    # the trace read as a hardware motor log (power linear between samples): within a percent
+    result = compute_energy(path, window_s=None, definition=walk.work_definition, max_gap_factor=None)
+    assert result.window_s == pytest.approx(tuple(walk.window_s), abs=1e-12)
+    assert result.work_j == pytest.approx(walk.positive_work_j, rel=0.01)
 
 
 def test_trace_columns_agree_with_each_other_and_the_record(biped):
@@ -204,10 +207,14 @@ def test_mcap_export_round_trips_the_records_energy_and_distance(biped, tmp_path
     (walk,) = [r for r in records.values() if r.test == "velocity"]
     out = export_trace_mcap(read_trace(trace_path(folder, walk.trial_id)), tmp_path / name)
     assert out.is_file() == name.endswith(".mcap") and (name.endswith(".mcap") or (out / "metadata.yaml").is_file())
-    # energy by the bag path of sawbench.logs, the window from /cmd_vel
+    # energy by the bag path of sawbench.logs, the window from /cmd_vel: the same samples as the trace
+    # file read as a motor log (integrated as a hardware log, within a percent of the per-step sum)
     result = compute_energy(out, window_s=None, definition=walk.work_definition, max_gap_factor=None)
+    as_log = compute_energy(trace_path(folder, walk.trial_id), window_s=None, definition=walk.work_definition,
+                            max_gap_factor=None)
     assert result.window_s == pytest.approx(tuple(walk.window_s), abs=1e-9)
-    assert result.work_j == pytest.approx(walk.positive_work_j, rel=1e-9)
+    assert result.work_j == pytest.approx(as_log.work_j, rel=1e-9)
+    assert result.work_j == pytest.approx(walk.positive_work_j, rel=0.01)
     # distance from /odom by the pose-log definitions equals the simulated record's
     bag = read_bag(out, LogFormat.model_validate({"pose": {"source": "odometry", "topic": "/odom"}}))
     settle_after = 1.0
