@@ -32,6 +32,19 @@ Example (a torque-driven biped whose rope is tied to a site)::
 Paths (``model.mjcf`` and controller spec files) may be a single string or a list of
 candidates; the first one that exists is used, so one profile serves several layouts
 (e.g. an extracted model folder and a full roadrunner checkout).
+
+A variant of a robot is a profile that ``extends`` another one (a shipped name or a
+profile YAML) and gives only what differs: every section it names replaces the other
+profile's, except ``model``, whose fields are merged, so that ``model: {body_mass_kg:
+{chest: 23.0}}`` keeps the model and changes one mass (the body's inertia scales with it)::
+
+    schema_version: 1
+    name: default_biped_heavy
+    extends: default_biped
+    model:
+      body_mass_kg: {chest: 23.0}
+
+Relative paths of the extended profile stay relative to its own folder.
 """
 from __future__ import annotations
 
@@ -67,6 +80,17 @@ class ModelSpec(Strict):
     timestep_s: Optional[float] = Field(None, gt=0, le=0.02, description="Override of opt.timestep.")
     clear_disable_flags: bool = Field(False, description="Set opt.disableflags to 0 (roadrunner turns midphase back on).")
     floor_geom: str = Field("floor", description="Name of the ground geom (for contact-based fall detection).")
+    body_mass_kg: dict[str, float] = Field(
+        default_factory=dict, description="Masses (kg) replacing the model's, per body name; each body's "
+                                          "inertia is scaled by the same ratio (its shape is kept).")
+
+    @field_validator("body_mass_kg")
+    @classmethod
+    def _positive(cls, v):
+        bad = [name for name, kg in v.items() if not kg > 0]
+        if bad:
+            raise ValueError(f"masses must be positive (body {bad[0]!r})")
+        return v
 
 
 class FootSpec(Strict):
@@ -188,6 +212,7 @@ class RobotProfile(Strict):
     schema_version: Literal[1] = PROFILE_SCHEMA_VERSION
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
+    extends: Optional[str] = Field(None, description="The profile (shipped name or YAML) this one is a variant of.")
     model: ModelSpec
     base_body: str
     feet: list[FootSpec] = Field(min_length=1)
@@ -204,6 +229,7 @@ class RobotProfile(Strict):
                                                      "by default (1: one trial at a time; docs/simulate.md).")
 
     _source: Optional[Path] = PrivateAttr(None)
+    _sources: list = PrivateAttr(default_factory=list)   # this file, then the files it extends
 
     @field_validator("feet")
     @classmethod
@@ -224,6 +250,11 @@ class RobotProfile(Strict):
     def source(self) -> Optional[Path]:
         """The YAML file this profile was read from (None if built in code)."""
         return self._source
+
+    @property
+    def sources(self) -> list[Path]:
+        """The YAML files this profile was made from: its own, then those it extends."""
+        return list(self._sources) or ([self._source] if self._source is not None else [])
 
     @property
     def base_dir(self) -> Path:
@@ -248,11 +279,57 @@ def profile_from_data(data, name: str, line_map=None, source: Optional[Path] = N
     return profile
 
 
-def load_profile(path: str | Path) -> RobotProfile:
+def load_profile(path: str | Path, _seen: tuple = ()) -> RobotProfile:
     """Read and validate a robot profile YAML file (not yet checked against its model)."""
     path = Path(path).resolve()
     data, lines = load_yaml(path)
-    return profile_from_data(data, str(path), lines, source=path)
+    parent = None
+    if isinstance(data, dict) and data.get("extends") is not None:
+        if path in _seen:
+            raise ValidationError(f"{path}: extends itself (through {', '.join(p.name for p in _seen)})")
+        parent = _extended(str(data["extends"]), path, lines, _seen + (path,))
+        data = _merge(parent, data)
+    profile = profile_from_data(data, str(path), lines, source=path)
+    profile._sources = [path] + (parent.sources if parent is not None else [])
+    return profile
+
+
+def _extended(name: str, path: Path, lines, seen: tuple) -> RobotProfile:
+    """The profile ``name`` (a shipped name, or a YAML path relative to ``path``'s folder) extends."""
+    candidate = path.parent / name
+    try:
+        if candidate.suffix in (".yaml", ".yml") or candidate.is_file():
+            return load_profile(candidate, seen)
+        shipped = shipped_profiles()
+        key = name if name in shipped else name.replace("-", "_")
+        if key in shipped:
+            return load_profile(shipped[key], seen)
+        return resolve_profile(name)
+    except LookupFailed as exc:
+        raise ValidationError(f"{path}: line {lines.line_of(('extends',)) if lines else '?'}: extends: {exc}") from None
+
+
+def _absolute(value, base: Path):
+    """A path or list of candidate paths made absolute against ``base`` (``${VAR}`` and
+    ``module:attr`` left as they are)."""
+    if isinstance(value, list):
+        return [_absolute(v, base) for v in value]
+    text = str(value)
+    if text.startswith("$") or Path(text).is_absolute() or (":" in text and not text.endswith((".yaml", ".yml"))):
+        return text
+    return str(base / text)
+
+
+def _merge(parent: RobotProfile, child: dict) -> dict:
+    """The child's fields over the parent's (``model`` merged field by field)."""
+    base = parent.model_dump(mode="json", exclude_unset=True)
+    base["model"]["mjcf"] = _absolute(parent.model.mjcf, parent.base_dir)
+    base["controllers"] = {k: _absolute(v, parent.base_dir) for k, v in parent.controllers.items()}
+    merged = {**base, **{k: v for k, v in child.items() if k != "model"}}
+    merged["model"] = {**base["model"], **(child.get("model") or {})}
+    if "body_mass_kg" in (child.get("model") or {}):
+        merged["model"]["body_mass_kg"] = {**parent.model.body_mass_kg, **child["model"]["body_mass_kg"]}
+    return merged
 
 
 def profile_from_entry_point(name: str) -> Optional[RobotProfile]:

@@ -4,7 +4,7 @@
 with: reset to the standing pose, step with controller targets, read where the base,
 the feet and the rope point are, pull on the rope, and ask whether the robot fell. The
 readings (base, feet, contacts, falls, drive torques) are inherited from
-:class:`~sawbench.sim.readout.RobotReadout`.
+:class:`~sawbench.sim.readout.RobotReadout`, the rope from :class:`~sawbench.sim.rope.RopePull`.
 """
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ from .drives import Drive, PDDrive, TorqueDrive, rpm_to_rad_s
 from .limits import torque_limits
 from .profile import RobotProfile, resolve_profile
 from .readout import RobotReadout, quat_yaw, sole_points  # noqa: F401 (quat_yaw: part of this module's API)
+from .rope import RopePull
 from .variation import Variation
 
 _OBJ = mujoco.mjtObj
@@ -52,7 +53,7 @@ def yaw_quat(yaw: float) -> np.ndarray:
     return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
 
 
-class SimRobot(RobotReadout):
+class SimRobot(RobotReadout, RopePull):
     """A robot profile instantiated in MuJoCo (see the shared contract in the docs)."""
 
     def __init__(self, profile: RobotProfile, variation: Optional[Variation] = None):
@@ -69,6 +70,7 @@ class SimRobot(RobotReadout):
         if profile.model.clear_disable_flags:
             m.opt.disableflags = 0
         self.data = mujoco.MjData(m)
+        self._override_masses()
         self.physics_dt_s = float(m.opt.timestep)
         self._resolve_indices()
         # The model as compiled, so a reused robot can take a new variation (set_variation).
@@ -181,6 +183,17 @@ class SimRobot(RobotReadout):
             self._rope_site = None
             self.rope_body_id = _id(m, _OBJ.mjOBJ_BODY, rope.body, "rope body", p)
 
+    def _override_masses(self) -> None:
+        """The profile's ``model.body_mass_kg``: each body's mass replaced, its inertia scaled with it."""
+        m, p = self.model, self.profile
+        for name, kg in p.model.body_mass_kg.items():
+            b = _id(m, _OBJ.mjOBJ_BODY, name, "model.body_mass_kg body", p)
+            if m.body_mass[b] > 0:
+                m.body_inertia[b] *= kg / m.body_mass[b]
+            m.body_mass[b] = kg
+        if p.model.body_mass_kg:
+            mujoco.mj_setConst(m, self.data)   # subtree masses and the derived constants follow
+
     def _make_drive(self) -> Drive:
         m, act = self.model, self.profile.actuation
         ids = self.actuator_ids
@@ -255,14 +268,6 @@ class SimRobot(RobotReadout):
         self.drive.set_delay(self.profile.actuation.delay_steps + self.variation.delay_steps)
         self.mass_kg = float(m.body_mass.sum())
         self.reset(0)
-
-    def _rope_offset(self) -> Optional[np.ndarray]:
-        """Rope point in the rope body's frame, fixed from the standing pose."""
-        if self._rope_site is not None:
-            return None
-        d, b = self.data, self.rope_body_id
-        point = np.array([d.xpos[b, 0], d.xpos[b, 1], self.profile.rope.height_m])
-        return d.xmat[b].reshape(3, 3).T @ (point - d.xpos[b])
 
     # -- episode -------------------------------------------------------------------------
 
@@ -365,44 +370,3 @@ class SimRobot(RobotReadout):
         if bad:
             raise SimulationError(f"robot {self.profile.name!r}: simulation became unstable near "
                                   f"t={t0 + n * self.physics_dt_s:.3f} s ({', '.join(bad)})")
-
-    # -- the push ----------------------------------------------------------------------
-
-    def rope_point(self) -> np.ndarray:
-        """World xyz of the rope attachment."""
-        d = self.data
-        if self._rope_site is not None:
-            return d.site_xpos[self._rope_site].copy()
-        b = self.rope_body_id
-        return d.xpos[b] + d.xmat[b].reshape(3, 3) @ self._rope_local
-
-    @property
-    def external_force_n(self) -> Optional[np.ndarray]:
-        """The world-frame force pulling at the rope point (N), or None when released."""
-        return self._force
-
-    def set_external_force(self, force_world_n: Optional[np.ndarray]) -> None:
-        """Pull at the rope point with a world-frame force (N); None releases the rope."""
-        d = self.data
-        if force_world_n is None:
-            self._force = None
-            d.xfrc_applied[self.rope_body_id] = 0.0
-            return
-        f = np.asarray(force_world_n, dtype=float)
-        if f.shape != (3,) or not np.all(np.isfinite(f)):
-            raise SimulationError(f"external force must be 3 finite numbers, got {force_world_n!r}")
-        self._force = f
-        self._apply_force()
-
-    def _apply_force(self) -> None:
-        # xfrc_applied acts at the body's centre of mass; add the moment of the offset.
-        # Runs before every physics step of a push: the cross product is written out
-        # (the same products and differences as numpy.cross, without its overhead).
-        ax, ay, az = (self.rope_point() - self.data.xipos[self.rope_body_id]).tolist()
-        f = self._force
-        fx, fy, fz = f.tolist()
-        row = self._xfrc_row
-        row[:3] = f
-        row[3] = ay * fz - az * fy
-        row[4] = az * fx - ax * fz
-        row[5] = ax * fy - ay * fx

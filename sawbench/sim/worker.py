@@ -66,6 +66,20 @@ def _file_sha(path) -> str | None:
         return None
 
 
+def _files_sha(paths) -> str | None:
+    """Hash of a profile's file, or, for a variant that extends others, of all of them in order."""
+    paths = [p for p in paths if p is not None]
+    if len(paths) <= 1:
+        return _file_sha(paths[0]) if paths else None
+    try:
+        h = hashlib.sha256()
+        for p in paths:
+            h.update(hashlib.sha256(Path(p).read_bytes()).digest())
+        return h.hexdigest()[:16]
+    except OSError:
+        return None
+
+
 def _model_sha(mjcf) -> str:
     """Hash of the model's MJCF, its includes and its assets (:mod:`sawbench.sim.provenance`)."""
     from .provenance import RECORD_DIGITS, model_sha256
@@ -94,7 +108,7 @@ def _load(robot_spec: str, controller_spec: str) -> _Loaded:
     check_loaded_controller(controller, robot, controller_spec)
     profile = robot.profile
     info = {
-        "robot": {"name": profile.name, "profile_sha256": _file_sha(profile.source),
+        "robot": {"name": profile.name, "profile_sha256": _files_sha(profile.sources),
                   "model_sha256": _model_sha(profile.mjcf_path())},
         "controller": {"spec": controller_spec,
                        "type": type(controller).__module__ + "." + type(controller).__qualname__,

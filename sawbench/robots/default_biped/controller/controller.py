@@ -14,6 +14,7 @@ import numpy as np
 
 from sawbench.sim.controller import Command, Observation
 from . import dcm
+from .geometry import STAND_PELVIS_M, BipedGeometry
 from .gait import (RECOVERY_SHIFT_S, RECOVERY_STEP_S, REPLAN_UNTIL, SHIFT, STAND, STEP_S, SWING,
                    WALK_SHIFT_S, GaitState, SwingTrajectory, other, touchdown)
 from .wbc import FOOT_SIDES, Task, WholeBodyController, orientation_error, yaw_rotation
@@ -21,12 +22,12 @@ from .wbc import FOOT_SIDES, Task, WholeBodyController, orientation_error, yaw_r
 #: Command ramps (per second).
 LINEAR_RAMP_M_S2 = 0.5
 YAW_RAMP_RAD_S2 = 2.0
-#: Pelvis heights (m): standing, and walking (lower, to keep the stance knee bent).
-STAND_PELVIS_M = 0.96
-WALK_PELVIS_M = 0.86
+#: Pelvis heights (m): standing is the ``stand`` keyframe's (:mod:`.geometry`, 0.96 m for the
+#: shipped model), walking this much lower, to keep the stance knee bent.
+WALK_DROP_M = 0.10
+WALK_PELVIS_M = STAND_PELVIS_M - WALK_DROP_M
 PELVIS_RATE_M_S = 0.25
-#: Nominal step width (m) and the pendulum height behind omega.
-STEP_WIDTH_M = 0.20
+#: The pendulum height behind omega (the nominal step width is the hips' spacing, :mod:`.geometry`).
 PENDULUM_HEIGHT_M = 0.90
 #: Step limits, heading frame, relative to the stance foot (m).
 WALK_X_M = (-0.35, 0.50)
@@ -105,18 +106,27 @@ class DefaultBipedController:
     ``step_s`` single-support time of a walking step, ``recovery_step_s`` that of the first
     push-recovery step, ``recovery_stepping`` whether a push that moves the DCM out of the
     feet is answered with a step (otherwise ankles and hips alone), ``walk_pelvis_m`` the
-    pelvis height while stepping.
+    pelvis height while stepping (default: :data:`WALK_DROP_M` below the standing height).
+    The robot's dimensions are read from the model at every reset (:mod:`.geometry`).
     """
 
     rate_hz = 500.0
 
     def __init__(self, *, step_s: float = STEP_S, recovery_step_s: float = RECOVERY_STEP_S,
-                 recovery_stepping: bool = True, walk_pelvis_m: float = WALK_PELVIS_M) -> None:
+                 recovery_stepping: bool = True, walk_pelvis_m: float | None = None) -> None:
         self.step_s = float(step_s)
         self.recovery_step_s = float(recovery_step_s)
         self.recovery_stepping = bool(recovery_stepping)
-        self.walk_pelvis_m = float(walk_pelvis_m)
+        self._walk_pelvis_m = None if walk_pelvis_m is None else float(walk_pelvis_m)
+        self.geometry = BipedGeometry()
         self.wbc: WholeBodyController | None = None
+
+    @property
+    def walk_pelvis_m(self) -> float:
+        """Pelvis height while stepping (m)."""
+        if self._walk_pelvis_m is not None:
+            return self._walk_pelvis_m
+        return self.geometry.stand_pelvis_m - WALK_DROP_M
 
     # ------------------------------------------------------------------ setup
     def reset(self, model: mujoco.MjModel, seed: int) -> None:
@@ -129,7 +139,8 @@ class DefaultBipedController:
         """
         model = copy.deepcopy(model)
         mujoco.mj_setConst(model, mujoco.MjData(model))
-        self.wbc = WholeBodyController(model)
+        self.geometry = BipedGeometry.from_model(model)
+        self.wbc = WholeBodyController(model, self.geometry.sole_half_m)
         self.nv = model.nv
         joint_ids = model.actuator_trnid[:, 0]
         self._act_qpos = model.jnt_qposadr[joint_ids].astype(int)
@@ -156,7 +167,7 @@ class DefaultBipedController:
         self.gait = GaitState(step_s=self.step_s)
         self.cmd = np.zeros(3)  # ramped vx, vy, yaw rate
         self.heading: float | None = None
-        self.pelvis_ref = STAND_PELVIS_M
+        self.pelvis_ref = self.geometry.stand_pelvis_m
         self.last_time: float | None = None
         self.stand_com_target: np.ndarray | None = None
         #: One entry per touchdown: (time s, landed foot, sole xy, step velocity in the heading frame).
@@ -175,8 +186,9 @@ class DefaultBipedController:
         for side in FOOT_SIDES:
             r = st.sole_rot[side][:2, :2]
             c = st.sole_pos[side][:2]
-            for sx in (0.11, -0.11):
-                for sy in (0.05, -0.05):
+            hx, hy = self.geometry.sole_half_m
+            for sx in (hx, -hx):
+                for sy in (hy, -hy):
                     pts.append(c + r @ np.array([sx, sy]))
         return _convex_hull(np.array(pts))
 
@@ -201,7 +213,7 @@ class DefaultBipedController:
         xi_t = dcm.predict_dcm(xi, p_st, self.omega, t_left)
         yaw_t = self.heading + self.cmd[2] * max(t_left, 0.0)
         vel = np.array([self.cmd[0] * (1.0 + g.speed_correction[0]), self.cmd[1] + g.speed_correction[1]])
-        d1, d2 = dcm.step_vectors(g.swing_side, vel, self.step_s, STEP_WIDTH_M)
+        d1, d2 = dcm.step_vectors(g.swing_side, vel, self.step_s, self.geometry.step_width_m)
         rot = dcm.rot2(yaw_t)
         beta = rot @ dcm.periodic_offset(d1, d2, self.omega, self.step_s)
         step_h = rot.T @ (xi_t - beta - p_st)
@@ -296,7 +308,8 @@ class DefaultBipedController:
 
         # ---------------------------------------------------------------- tasks
         walking = g.phase != STAND
-        self.pelvis_ref = _ramp(self.pelvis_ref, self.walk_pelvis_m if walking else STAND_PELVIS_M, PELVIS_RATE_M_S, dt)
+        self.pelvis_ref = _ramp(self.pelvis_ref, self.walk_pelvis_m if walking else self.geometry.stand_pelvis_m,
+                                PELVIS_RATE_M_S, dt)
         tasks: list[Task] = []
         if g.phase == SWING:
             stance = (g.stance_side,)
@@ -362,7 +375,7 @@ class DefaultBipedController:
             xi_ref = p_st
         else:
             # the stance foot's own periodic offset: it was "placed" by the step d2 before the swing step d1
-            d1, d2 = dcm.step_vectors(g.swing_side, self.cmd[:2], self.step_s, STEP_WIDTH_M)
+            d1, d2 = dcm.step_vectors(g.swing_side, self.cmd[:2], self.step_s, self.geometry.step_width_m)
             xi_ref = p_st + rot @ dcm.periodic_offset(d2, d1, self.omega, self.step_s)
         xi = dcm.dcm(st.com[:2], st.com_vel[:2], self.omega)
         remaining = max(g.shift_s - (self.last_time - g.phase_start_s), 0.05)

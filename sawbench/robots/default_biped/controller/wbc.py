@@ -26,8 +26,9 @@ FOOT_SIDES = ("left", "right")
 
 #: Friction coefficient assumed by the controller (below the model's 1.0 on purpose).
 MU = 0.6
-#: Half-length / half-width of the sole rectangle used for the contact corners (m); a
-#: few millimetres inside the real 0.11 x 0.05 so the centre of pressure keeps a margin.
+#: How far inside the sole's edges the contact corners are (m), so that the centre of pressure
+#: keeps a margin; the shipped sole's corners are then 0.105 x 0.045 from its centre.
+SOLE_MARGIN_M = 0.005
 SOLE_HALF_X_M = 0.105
 SOLE_HALF_Y_M = 0.045
 
@@ -119,7 +120,7 @@ class WholeBodyController:
     touched.
     """
 
-    def __init__(self, model: mujoco.MjModel):
+    def __init__(self, model: mujoco.MjModel, sole_half_m: tuple[float, float] | None = None):
         self.model = model
         self.data = mujoco.MjData(model)
         nv = model.nv
@@ -143,8 +144,10 @@ class WholeBodyController:
         # Friction-pyramid edges (world frame, floor normal +z), 4 per corner.
         edges = np.array([[MU, 0, 1], [-MU, 0, 1], [0, MU, 1], [0, -MU, 1]], dtype=float)
         self._edges16 = np.tile(edges, (4, 1)).T  # (3, 16)
-        corners = np.array([[sx * SOLE_HALF_X_M, sy * SOLE_HALF_Y_M, 0.0]
-                            for sx in (1, -1) for sy in (1, -1)])
+        # the corners a margin inside the sole (rounded to the micrometre: 0.05 - 0.005 is 0.045)
+        hx, hy = ((SOLE_HALF_X_M, SOLE_HALF_Y_M) if sole_half_m is None
+                  else (round(sole_half_m[0] - SOLE_MARGIN_M, 6), round(sole_half_m[1] - SOLE_MARGIN_M, 6)))
+        corners = np.array([[sx * hx, sy * hy, 0.0] for sx in (1, -1) for sy in (1, -1)])
         self._corners_local = np.repeat(corners, 4, axis=0)  # (16, 3), one row per edge
         self.last_contact_force = {s: np.zeros(3) for s in FOOT_SIDES}
 
