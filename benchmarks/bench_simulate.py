@@ -1,18 +1,24 @@
 """Speed of ``sawbench simulate``, measured side by side in one run.
 
-1. Physics throughput of the simulate loop (traces on) against a bare ``mj_step`` loop
-   of the same model for the same number of steps, with the policy included (target
-   >= 0.9), without the time spent in the policy and with its targets replayed; on
-   Digit (0.5 ms step, single-contact policy) and on the Booster T1 (2 ms step, walk).
-2. Two local workers against one on a 40-trial Digit push campaign, warm and cold
+1. Throughput per core against a bare ``mj_step`` loop of the same model for the same
+   motion (the loop replays the controls of a trial, so both integrate the same contacts):
+   the one-trial engine (``--batch 1``) and the lock-step engine (16 trials advanced
+   together, one batched policy call per control tick), both with the policy and traces
+   on; targets with the policy: Digit >= 0.9 (0.5 ms step, single-contact LSTM), Booster T1
+   >= 0.7 (2 ms, MLP), a recurrent TorchScript policy on a 2 ms model >= 0.45 (the T1 with
+   an LSTM policy, ``recurrent_policy.py``). For each lock-step run, where its time goes:
+   microseconds per physics step by stage (``lockstep_measure.py``).
+2. Memory of a worker running 64 Digit trials in lock step (target < 1 GB).
+3. Levers: one batched policy call against one call per trial
+   (``bench_policy_batching.py``), the start-up of a pool's workers with ``spawn`` and with
+   ``fork``, a worker switching between two controllers with one pair cached and with four.
+4. Two local workers against one on a 40-trial Digit push campaign, warm and cold
    (target >= 1.9x).
-3. Levers: on the T1, the PD law inside MuJoCo's actuators (one ``mj_step(model, data,
-   n)`` per policy period) against the drive law in Python; one batched policy call for
-   several lock-step trials against one call each (``bench_policy_batching.py``); the
-   start-up of a pool's workers with ``spawn`` and with ``fork`` after one build here; the
-   cost of a worker switching between two controllers with one pair cached and with four.
-4. Wall time of the full paper campaign (protocols/push, rotation, velocity, energy)
-   for Digit with both policies (single-contact and clock; skipped with --quick).
+5. The full paper campaign (protocols/push, rotation, velocity, energy) for Digit with
+   both policies on 2 workers, against its bare-physics floor (its physics steps at the
+   bare ``mj_step`` cost, on 2 cores; target within 1.15x), and the same with the adaptive
+   push search (protocols/push-search.yaml) in place of the grid (target 2 minutes);
+   skipped with --quick.
 
 Digit is read from ``../shared/third_party/roadrunner-digit`` (or $SAWBENCH_DIGIT_DIR),
 the T1 from ``../shared/third_party/booster-t1`` (or $SAWBENCH_T1_DIR; its rows are
@@ -21,7 +27,7 @@ skipped when neither exists).
 Other processes on the machine show in the worker scaling; the header prints the load
 average so a result can be judged.
 
-Usage: python benchmarks/bench_simulate.py [--quick] [--workers N] [--repeats N]
+Usage: python benchmarks/bench_simulate.py [--quick] [--workers N] [--repeats N] [--levers]
 """
 from __future__ import annotations
 
@@ -231,33 +237,6 @@ def actuator_pd_lever(robot_spec: str, controller_spec: str, seconds: float, rep
             "base_diff_m": float(np.max(np.abs(robot.data.qpos[:3] - pd_data.qpos[:3])))}
 
 
-def torch_threads_lever(robot_spec: str, controller_spec: str, calls: int) -> dict:
-    """CPU seconds per policy call with torch's default intra-op threads and with one."""
-    import torch
-
-    from sawbench.sim.controller import Command
-    from sawbench.sim.runner import _load
-
-    loaded = _load(robot_spec, controller_spec)
-    robot, controller = loaded.robot, loaded.controller
-    default = torch.get_num_threads()
-    out = {}
-    try:
-        for threads in sorted({default, 1}, reverse=True):
-            torch.set_num_threads(threads)
-            robot.reset(1)
-            controller.reset(robot.model, 1)
-            obs, command = robot.observation(), Command(yaw_rate_rad_s=0.5)
-            w0, c0 = clocks()
-            for _ in range(calls):
-                controller.act(obs, command)
-            w1, c1 = clocks()
-            out[threads] = ((w1 - w0) / calls, (c1 - c0) / calls)
-    finally:
-        torch.set_num_threads(default)
-    return out
-
-
 def worker_startup(robot_spec: str, controller_spec: str, workers: int) -> dict:
     """Seconds until every worker of a new pool holds the (robot, controller) pair.
 
@@ -330,112 +309,191 @@ def push_campaign(folder: Path, trials: int, settle_s: float, recovery_s: float)
     return plan_campaign([proto], ["policy"], folder / "camp40", seed=1).path
 
 
+def throughput_rows(label: str, robot: str, controller: str, seconds: float, repeats: int, target: float,
+                    batch: int = 16) -> tuple[list, float]:
+    """Rows of section 1 for one robot and controller, and the bare mj_step cost (us/step)."""
+    import lockstep_measure as lm
+
+    # the loops alternate, so that a busy moment of the machine slows all of them alike; the best run counts
+    ph, ls = None, None
+    for _ in range(repeats):
+        p = physics_ratio(robot, controller, seconds=seconds, repeats=1)
+        if ph is None:
+            ph = p
+        else:
+            for clock in ("cpu", "wall"):
+                ph[clock] = {k: min(ph[clock][k], p[clock][k]) for k in ph[clock]}
+            ph["same_trajectory"] = ph["same_trajectory"] and p["same_trajectory"]
+        bare_now = p["cpu"]["bare_s"] / p["steps"] * 1e6
+        run = lm.lockstep_throughput(robot, controller, seconds, batch, bare_now, repeats=1)
+        if ls is None or run["cpu_s"] / run["steps"] < ls["cpu_s"] / ls["steps"]:
+            ls = run
+    cpu = ph["cpu"]
+    bare = cpu["bare_s"] / ph["steps"] * 1e6
+    one = cpu["loop_s"] / ph["steps"] * 1e6
+    per = ls["cpu_s"] / max(ls["steps"], 1) * 1e6
+    same = "same trajectory" if ph["same_trajectory"] else "TRAJECTORIES DIFFER"
+    batched = f"{ls['rows']}-row policy calls" if ls["rows"] > 1 else f"policy per trial ({ls['not_batched']})"
+    rows = [(f"{label}: bare mj_step loop", f"{bare:.1f} us/step", f"{ph['steps']} steps replayed, {same}"),
+            (f"{label}: one-trial engine (--batch 1)", f"{bare / one:.2f}", f"{one:.1f} us/step with the policy; "
+             f"targets replayed {cpu['bare_s'] / cpu['replay_s']:.2f}"),
+            (f"{label}: lock-step, {batch} trials", f"{bare / per:.2f}",
+             f"{per:.1f} us/step with the policy, {batched}; {bare * (1 / per - 1 / one) * 100:+.0f} points, "
+             f"{one / per:.1f}x the one-trial engine; target >= {target}"
+             + (f"; {ls['aborted']} trial(s) aborted" if ls["aborted"] else ""))]
+    stages = ", ".join(f"{k} {v:.2f}" for k, v in ls["stages_us"].items())
+    rows.append((f"{label}: lock-step, us per step", f"{per - bare:.2f}", f"above bare: {stages}"))
+    return rows, bare
+
+
+def section_throughput(args, t1_dir, tmp) -> tuple[list, float]:
+    rows = []
+    seconds = 2.0 if args.quick else 5.0
+    r, digit_bare = throughput_rows("Digit", "digit", "single-contact", seconds, args.repeats, 0.9)
+    rows += r
+    if t1_dir:
+        rows += throughput_rows("T1", "booster_t1", "walk", seconds, args.repeats, 0.7)[0]
+        from recurrent_policy import write_recurrent_policy
+        t1_policy = Path(t1_dir) / "policy" / "T1.pt"
+        if not t1_policy.is_file():
+            t1_policy = Path(t1_dir) / "deploy" / "models" / "T1.pt"
+        spec = write_recurrent_policy(tmp / "recurrent", t1_policy)
+        rows += throughput_rows("recurrent TorchScript, 2 ms", "booster_t1", str(spec), seconds, args.repeats, 0.45)[0]
+    return rows, digit_bare
+
+
+def section_memory() -> list:
+    import lockstep_measure as lm
+
+    mem = lm.worker_memory("digit", "single-contact", 64)
+    p, w = mem["parent"], mem["worker"]
+    return [("memory: Digit + policy loaded (a pool's parent)", f"{p['rss']:.0f} MB",
+             f"resident (peak {p['hwm']:.0f} MB, while compiling the model)"),
+            ("memory: worker running 64 Digit trials", f"{w['rss']:.0f} MB",
+             f"resident, of which {w['private']:.0f} MB its own (the rest shared with the parent it was "
+             f"forked from); {mem['done']} of 64 done; target < 1024 MB")]
+
+
+def section_levers(args, robot, controller) -> list:
+    import bench_policy_batching
+
+    rows = [(f"policy batching, {name}", value, note)
+            for name, value, note in bench_policy_batching.report(500 if args.quick else 2000)]
+    up = worker_startup(robot, controller, args.workers)
+    for method, r in up.items():
+        rows.append((f"worker start-up, {method}", f"{r['ready_s']:.2f} s",
+                     f"{args.workers} workers holding Digit + policy after the pool starts"
+                     + (f"; built once beforehand in this process in {r['build_s']:.2f} s" if method == "fork" else "")
+                     + ("" if r["ok"] else "; NOT READY")))
+    for cached in (1, 4):
+        rows.append((f"controller switch, {cached} pair(s) cached", f"{controller_switch(robot, [controller, 'clock'], cached):.2f} s",
+                     "per trial when a worker alternates single-contact and clock"))
+    if args.levers and os.environ.get("SAWBENCH_T1_DIR"):
+        lever = actuator_pd_lever("booster_t1", "walk", 2.0 if args.quick else 10.0, args.repeats)
+        if lever is not None:
+            per = 1e6 / lever["steps"]
+            rows.append(("T1 lever: drive law in Python per step", f"{lever['python_law_s']:.2f} s",
+                         f"{lever['python_law_s'] * per:.1f} us/step, policy targets replayed open-loop"))
+            rows.append(("T1 lever: PD in MuJoCo actuators", f"{lever['actuator_pd_s']:.2f} s",
+                         f"{lever['actuator_pd_s'] * per:.1f} us/step; final state differs by "
+                         f"{lever['max_joint_diff_rad']:.1e} rad, {lever['base_diff_m']:.1e} m"))
+    return rows
+
+
+def section_workers(args, robot, controller, tmp) -> list:
+    from sawbench.sim import worker
+    from sawbench.sim.runner import simulate_campaign
+    from sawbench.sim.services import LockstepPool
+
+    rows, cold, warm = [], {}, {}
+    settle, recovery = (0.5, 0.5) if args.quick else (1.0, 1.5)
+    for n in (1, args.workers):
+        # Cold: as `sawbench simulate --workers n` runs it, start-up included (one worker runs in
+        # this process and builds its own robot and batch, as a worker process does).
+        worker._CACHE.clear()
+        camp = push_campaign(tmp / f"w{n}", 40, settle, recovery)
+        s = simulate_campaign(camp, robot=robot, controller=controller, workers=n, progress=False)
+        cold[n] = s.wall_time_s
+        rows.append((f"40 push trials, {n} worker(s), cold", f"{s.wall_time_s:.1f} s",
+                     f"{s.done} done, batch {s.batch}, {s.simulated_time_s:.0f} simulated s, start-up included"))
+        # Warm: workers that already ran a few trials, as in any campaign longer than a few dozen
+        # trials: the scaling of the simulation itself.
+        prime = push_campaign(tmp / f"warm{n}", 2 * n, settle, recovery)
+        camp = push_campaign(tmp / f"w{n}b", 40, settle, recovery)
+        if n == 1:
+            simulate_campaign(prime, robot=robot, controller=controller, progress=False)
+            s = simulate_campaign(camp, robot=robot, controller=controller, progress=False)
+        else:
+            with LockstepPool(n, 16, 16, warm=[(robot, controller)]) as pool:
+                simulate_campaign(prime, robot=robot, controller=controller, progress=False, executor=pool)
+                s = simulate_campaign(camp, robot=robot, controller=controller, progress=False, executor=pool)
+        warm[n] = s.wall_time_s
+        rows.append((f"40 push trials, {n} worker(s), warm", f"{s.wall_time_s:.1f} s", f"{s.done} done"))
+    rows.append((f"scaling {args.workers} vs 1 workers, warm", f"{warm[1] / warm[args.workers]:.2f}x", "target >= 1.9x"))
+    rows.append((f"scaling {args.workers} vs 1 workers, cold", f"{cold[1] / cold[args.workers]:.2f}x",
+                 "includes each worker's start-up (imports, model compile); target >= 1.9x"))
+    return rows
+
+
+def section_campaigns(args, robot, tmp, bare_us: float) -> list:
+    import lockstep_measure as lm
+    from sawbench.campaign import plan_campaign
+    from sawbench.sim.runner import simulate_campaign
+
+    rows = []
+    controllers = {"single_contact": "single-contact", "clock": "clock"}
+    for label, push in (("grid", "push"), ("adaptive search", "push-search")):
+        protocols = [REPO / "protocols" / f"{n}.yaml" for n in (push, "rotation", "velocity", "energy")]
+        camp = plan_campaign(protocols, list(controllers), tmp / f"paper-{push}", seed=0, robot=robot,
+                             simulation=True).path
+        s = simulate_campaign(camp, robot=robot, controller=controllers, workers=args.workers, progress=False)
+        floor = lm.campaign_floor(s, bare_us, args.workers)
+        target = "target 2 min" if push == "push-search" else f"target within 1.15x of the floor"
+        rows.append((f"full paper campaign ({label}), both policies, {args.workers} workers",
+                     f"{s.wall_time_s / 60:.2f} min",
+                     f"{s.trials_run} run, {s.not_run} not run, {s.aborted} aborted, {s.simulated_time_s:.0f} "
+                     f"simulated s, {s.physics_steps / 1e6:.2f} M steps; bare-physics floor {floor / 60:.2f} min "
+                     f"({s.wall_time_s / floor:.2f}x); {target}"))
+    return rows
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="Shorter runs; skip the full paper campaign.")
+    parser.add_argument("--quick", action="store_true", help="Shorter runs; skip the full paper campaigns.")
     parser.add_argument("--workers", type=int, default=2, help="Workers for the scaling and paper runs.")
-    parser.add_argument("--repeats", type=int, default=5, help="Alternating runs of each physics loop (best counts).")
+    parser.add_argument("--repeats", type=int, default=4, help="Alternating runs of each physics loop (best counts).")
+    parser.add_argument("--levers", action="store_true", help="Also the T1's PD-in-actuators lever (not kept).")
     args = parser.parse_args()
     digit_dir = os.environ.get("SAWBENCH_DIGIT_DIR") or (str(SHARED_DIGIT) if SHARED_DIGIT.is_dir() else None)
     if digit_dir is None:
         print("Digit model not found: set SAWBENCH_DIGIT_DIR (see docs/simulate.md)")
         return 1
     os.environ["SAWBENCH_DIGIT_DIR"] = digit_dir
-    from sawbench.sim import runner
-    from sawbench.sim.runner import simulate_campaign
-    from sawbench.sim.executors import make_executor
-
     t1_dir = os.environ.get("SAWBENCH_T1_DIR") or (str(SHARED_T1) if SHARED_T1.is_dir() else None)
     if t1_dir is not None:
         os.environ["SAWBENCH_T1_DIR"] = t1_dir
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
     robot, controller = "digit", "single-contact"
     tmp = Path(tempfile.mkdtemp(prefix="bench_simulate."))
     load_before = os.getloadavg()[0]
     rows = []
     try:
-        pairs = [("Digit", robot, controller)] + ([("T1", "booster_t1", "walk")] if t1_dir else [])
-        for label, robot_spec, controller_spec in pairs:
-            ph = physics_ratio(robot_spec, controller_spec, seconds=2.0 if args.quick else 10.0,
-                               repeats=args.repeats)
-            per_step = 1e6 / ph["steps"]
-            cpu, wall = ph["cpu"], ph["wall"]
-            same = "same trajectory" if ph["same_trajectory"] else "TRAJECTORIES DIFFER"
-            rows.append((f"{label} physics: bare mj_step loop", f"{cpu['bare_s']:.2f} s",
-                         f"{ph['steps']} steps, {cpu['bare_s'] * per_step:.0f} us/step, {same}"))
-            for name, key, extra in ((", targets replayed", "replay_s", ""),
-                                     (" minus policy time", "no_policy_s", ""),
-                                     (" with policy", "loop_s", " (target >= 0.9)")):
-                rows.append((f"{label} physics: simulate loop{name}", f"{cpu[key]:.2f} s",
-                             f"{cpu[key] * per_step:.0f} us/step, throughput ratio "
-                             f"{cpu['bare_s'] / cpu[key]:.2f}{extra}; by wall time {wall['bare_s'] / wall[key]:.2f}"))
-
-        if t1_dir:
-            lever = actuator_pd_lever("booster_t1", "walk", 2.0 if args.quick else 10.0, args.repeats)
-            per = 1e6 / lever["steps"]
-            rows.append(("T1 lever: drive law in Python per step", f"{lever['python_law_s']:.2f} s",
-                         f"{lever['python_law_s'] * per:.1f} us/step, policy targets replayed open-loop"))
-            rows.append(("T1 lever: PD in MuJoCo actuators", f"{lever['actuator_pd_s']:.2f} s",
-                         f"{lever['actuator_pd_s'] * per:.1f} us/step, one mj_step(m, d, n) per period; "
-                         f"final state differs by {lever['max_joint_diff_rad']:.1e} rad, {lever['base_diff_m']:.1e} m"))
-        # lock-step batches of trials: what one batched policy call would save, and whether it keeps
-        # each trial's actions its own (benchmarks/bench_policy_batching.py)
-        sys.path.insert(0, str(Path(__file__).resolve().parent))
-        import bench_policy_batching
-        rows += [(f"policy batching, {name}", value, note)
-                 for name, value, note in bench_policy_batching.report(500 if args.quick else 2000)]
-        up = worker_startup(robot, controller, args.workers)
-        for method, r in up.items():
-            rows.append((f"worker start-up, {method}", f"{r['ready_s']:.2f} s",
-                         f"{args.workers} workers holding Digit + policy after the pool starts"
-                         + (f"; built once beforehand in this process in {r['build_s']:.2f} s" if method == "fork" else "")
-                         + ("" if r["ok"] else "; NOT READY")))
-        for cached in (1, 4):
-            rows.append((f"controller switch, {cached} pair(s) cached", f"{controller_switch(robot, [controller, 'clock'], cached):.2f} s",
-                         "per trial when a worker alternates single-contact and clock"))
-
-        settle, recovery = (0.5, 0.5) if args.quick else (1.0, 1.5)
-        times, warm = {}, {}
-        for n in (1, args.workers):
-            # Cold: as `sawbench simulate --workers n` runs it, start-up included (the one
-            # worker runs in this process and builds its own robot, as pool workers do).
-            runner._CACHE.clear()
-            camp = push_campaign(tmp / f"w{n}", 40, settle, recovery)
-            s = simulate_campaign(camp, robot=robot, controller=controller, workers=n, progress=False)
-            times[n] = s.wall_time_s
-            rows.append((f"40 push trials, {n} worker(s), cold", f"{s.wall_time_s:.1f} s",
-                         f"{s.done} done, {s.simulated_time_s:.0f} simulated s, start-up included"))
-            # Warm: the same pool already ran a few trials (robots built, torch imported), as in
-            # any campaign longer than a few dozen trials: the scaling of the simulation itself.
-            with make_executor(n) as pool:
-                simulate_campaign(push_campaign(tmp / f"warm{n}", 2 * n, settle, recovery), robot=robot,
-                                  controller=controller, progress=False, executor=pool)
-                camp = push_campaign(tmp / f"w{n}b", 40, settle, recovery)
-                s = simulate_campaign(camp, robot=robot, controller=controller, progress=False, executor=pool)
-            warm[n] = s.wall_time_s
-            rows.append((f"40 push trials, {n} worker(s), warm", f"{s.wall_time_s:.1f} s", f"{s.done} done"))
-        rows.append((f"scaling {args.workers} vs 1 workers, warm", f"{warm[1] / warm[args.workers]:.2f}x",
-                     "target >= 1.9x"))
-        rows.append((f"scaling {args.workers} vs 1 workers, cold", f"{times[1] / times[args.workers]:.2f}x",
-                     "includes each worker's start-up (imports, model compile)"))
-
+        r, digit_bare = section_throughput(args, t1_dir, tmp)
+        rows += r
+        rows += section_memory()
+        rows += section_levers(args, robot, controller)
+        rows += section_workers(args, robot, controller, tmp)
         if not args.quick:
-            from sawbench.campaign import plan_campaign
-            protocols = [REPO / "protocols" / f"{n}.yaml" for n in ("push", "rotation", "velocity", "energy")]
-            camp = plan_campaign(protocols, ["single_contact", "clock"], tmp / "paper", seed=0, robot=robot).path
-            s = simulate_campaign(camp, robot=robot, controller={"single_contact": "single-contact", "clock": "clock"},
-                                  workers=args.workers, progress=False)
-            rows.append((f"full paper campaign, both policies, {args.workers} workers", f"{s.wall_time_s / 60:.1f} min",
-                         f"{s.trials_run} run, {s.not_run} not run (stop rule), {s.aborted} aborted, "
-                         f"{s.simulated_time_s:.0f} simulated s; target 4 min"))
+            rows += section_campaigns(args, robot, tmp, digit_bare)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     width = max(len(r[0]) for r in rows)
     load = f"load average {load_before:.1f} before, {os.getloadavg()[0]:.1f} after"
     print(f"\nsawbench simulate benchmark (Digit {controller} and clock, T1 walk; traces on; "
           f"{os.cpu_count()} cores, {load})")
-    print("  (physics: CPU seconds of this process, best of --repeats; the rest: wall time)")
+    print("  (throughput: CPU time of this process, ratio to bare mj_step; the rest: wall time)")
     for name, value, note in rows:
-        print(f"  {name:<{width}}  {value:>10}  {note}")
+        print(f"  {name:<{width}}  {value:>14}  {note}")
     return 0
 
 

@@ -19,6 +19,7 @@ process) and splits that time into stages by timing, around the engine's own fun
 """
 from __future__ import annotations
 
+import os
 import time
 from contextlib import contextmanager
 
@@ -96,6 +97,9 @@ def lockstep_throughput(robot: str, controller: str, seconds: float, batch: int,
             t = time.process_time()
             results = engine.run(tasks)
             total = time.process_time() - t
+        errors = [r for r in results if "error" in r]
+        if errors:
+            raise errors[0]["error"]
         steps = sum(r["sim"].get("details", {}).get("physics_steps", 0) for r in results)
         aborted = sum(r.get("status") != "done" for r in results)
         s = clock.spent
@@ -109,3 +113,59 @@ def lockstep_throughput(robot: str, controller: str, seconds: float, batch: int,
         if best is None or total / max(steps, 1) < best["cpu_s"] / max(best["steps"], 1):
             best = run
     return best
+
+
+MEMORY_SNIPPET = """
+import multiprocessing, sys
+sys.path.insert(0, {bench!r})
+import lockstep_measure as lm
+from sawbench.sim.executors import warm_up
+warm_up([({robot!r}, {controller!r})])        # as a worker pool's parent does before it forks
+parent = lm.memory_now()
+
+def child(out):
+    from sawbench.sim.lockstep import LockstepEngine
+    results = LockstepEngine({batch}, 16).run(lm.rotation_tasks({robot!r}, {controller!r}, {batch}, {seconds}, 16))
+    out.put((lm.memory_now(), sum(r.get("status") == "done" for r in results)))
+
+q = multiprocessing.get_context("fork").Queue()
+p = multiprocessing.get_context("fork").Process(target=child, args=(q,))
+p.start()
+worker, done = q.get()
+p.join()
+print(repr((parent, worker, done)))
+"""
+
+
+def memory_now() -> dict:
+    """This process's resident memory (MB): ``rss``, its peak ``hwm`` and ``private`` (pages no other
+    process shares, e.g. with the parent it was forked from)."""
+    status = {k: int(v.split()[0]) / 1024 for k, v in
+              (line.split(":", 1) for line in open("/proc/self/status") if line.startswith(("VmRSS", "VmHWM")))}
+    private = 0.0
+    with open("/proc/self/smaps_rollup") as fh:
+        for line in fh:
+            if line.startswith(("Private_Clean", "Private_Dirty")):
+                private += int(line.split()[1]) / 1024
+    return {"rss": status["VmRSS"], "hwm": status["VmHWM"], "private": private}
+
+
+def worker_memory(robot: str, controller: str, batch: int, seconds: float = 1.0) -> dict:
+    """Memory (MB) of a lock-step worker running ``batch`` trials: a fresh process loads the pair
+    (as a pool's parent does), then forks a worker that runs the batch (see :func:`memory_now`)."""
+    import ast
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = MEMORY_SNIPPET.format(bench=str(Path(__file__).resolve().parent), robot=robot, controller=controller,
+                                 batch=batch, seconds=seconds)
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    parent, worker, done = ast.literal_eval(out.stdout.strip().splitlines()[-1])
+    return {"parent": parent, "worker": worker, "done": done}
+
+
+def campaign_floor(summary, bare_us: float, cores: int) -> float:
+    """Seconds the campaign's physics steps take at the bare ``mj_step`` cost, spread over ``cores``."""
+    return summary.physics_steps * bare_us * 1e-6 / cores

@@ -167,7 +167,8 @@ def register(app: typer.Typer) -> None:
         with progress_bar(progress) as bar:
             s = simulate_campaign(campaign_dir, robot=robot, controller=controller, workers=workers,
                                   scheduler=scheduler, progress=bar, seed=seed, traces=traces, batch=batch)
-        typer.echo(f"simulated {s.trials_run} trial(s) of {s.trials_planned} in {s.wall_time_s:.1f} s "
+        batched = f", {s.batch} at a time per worker" if s.batch > 1 else ""
+        typer.echo(f"simulated {s.trials_run} trial(s) of {s.trials_planned} in {s.wall_time_s:.1f} s{batched} "
                    f"({s.trials_already_recorded} already recorded): {s.done} done ({s.fell} fell), "
                    f"{s.not_run - s.search_not_run} not run by the stop rule, "
                    + (f"{s.search_not_run} search slot(s) not needed (the search stopped early), " if s.search_not_run

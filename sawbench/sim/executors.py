@@ -78,11 +78,23 @@ def warm_up(pairs: Iterable[tuple[str, str]]) -> None:
     it again and reports the error with its own message.
     """
     from .worker import _load
+    pairs = list(pairs)
     for robot_spec, controller_spec in pairs:
         try:
             _load(robot_spec, controller_spec)
         except Exception:  # noqa: BLE001 (reported by the trial, see above)
             pass
+    if pairs:
+        _release_asset_cache()
+
+
+def _release_asset_cache() -> None:
+    """Empty MuJoCo's cache of decoded mesh files once the robots are built (for Digit about
+    100 MB that every forked worker would otherwise carry; a later build reads the files again)."""
+    import mujoco
+
+    if hasattr(mujoco, "mj_clearCache"):
+        mujoco.mj_clearCache(mujoco.mj_getCache())
 
 
 def _ready() -> int:

@@ -65,7 +65,7 @@ class _Group:
         self.rows = policy_rows if self.maker is not None else 1
         self.batches: list = []
         self.slots: list[_Slot] = []
-        self.queue: deque[TrialTask] = deque()
+        self.queue: deque[tuple[TrialTask, Any]] = deque()   # (task, observer)
         self.inputs: list[np.ndarray] = []
 
     @property
@@ -86,11 +86,16 @@ class _Group:
             self.inputs.append(np.zeros((self.rows, base.input_size)))
         return _Slot(index, robot, base.with_network(RowHandle(self.batches[chunk], row)), (chunk, row))
 
-    def _start(self, slot: _Slot, task: TrialTask, done: list) -> None:
+    def _start(self, slot: _Slot, queued: tuple, done: list) -> None:
         physics = self.physics
-        slot.run = start_trial(task, self.loaded, slot.robot, slot.controller,
-                               apply_variation=lambda v: physics.start(slot.index, v),
-                               policy_rows=self.rows if self.maker is not None else None)
+        task, observer = queued
+        try:
+            slot.run = start_trial(task, self.loaded, slot.robot, slot.controller, observer=observer,
+                                   apply_variation=lambda v: physics.start(slot.index, v),
+                                   policy_rows=self.rows if self.maker is not None else None)
+        except Exception as exc:  # noqa: BLE001 (a protocol or variation this robot cannot take)
+            done.append({"trial_id": task.trial_id, "error": exc})
+            return
         self._resume(slot, done, first=True)
 
     def _resume(self, slot: _Slot, done: list, first: bool = False) -> None:
@@ -120,6 +125,7 @@ class _Group:
     def tick(self) -> list[dict]:
         """One controller period of every trial of the pair; the results of the trials that ended."""
         done: list[dict] = []
+        self.physics.current = None   # the model may have been changed since (another engine, a lone trial)
         self._fill(done)
         active = [s for s in self.slots if s.ep is not None]
         if self.maker is not None:
@@ -184,13 +190,14 @@ class LockstepEngine:
         self.batch, self.policy_rows = max(1, int(batch)), max(1, int(policy_rows))
         self.groups: dict[tuple[str, str], _Group] = {}
 
-    def add(self, task: TrialTask) -> None:
-        """Queue ``task``; it starts at the next :meth:`advance` with a free slot of its pair."""
+    def add(self, task: TrialTask, observer=None) -> None:
+        """Queue ``task``; it starts at the next :meth:`advance` with a free slot of its pair.
+        ``observer(robot)`` is called after every controller period of the trial (video frames)."""
         key = (task.robot, task.controller)
         group = self.groups.get(key)
         if group is None:
             group = self.groups[key] = _Group(task.robot, task.controller, self.batch, self.policy_rows)
-        group.queue.append(task)
+        group.queue.append((task, observer))
 
     @property
     def busy(self) -> int:

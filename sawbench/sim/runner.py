@@ -27,7 +27,6 @@ How a run is organised (each job in a module of its own):
 """
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import time
 from concurrent.futures import Executor
@@ -47,6 +46,7 @@ from .targets import (  # noqa: F401 (importable from here as before)
     campaign_for,
     controller_label,
     controller_specs,
+    profile_batch,
     robot_name,
     task_for,
 )
@@ -141,7 +141,7 @@ class _CampaignRun:
         self.campaign_seed = campaign.seed if seed is None else int(seed)
         self.records_robot = robot_name(self.robot_spec)
         self.operator, self.traces = operator, traces
-        self.batch = int(batch) if batch is not None else _profile_batch(self.robot_spec)
+        self.batch = int(batch) if batch is not None else profile_batch(self.robot_spec)
         if self.batch < 1:
             raise SimulationError(f"batch must be at least 1, got {self.batch}")
         self.policy_rows = int(policy_rows) if policy_rows is not None else (POLICY_ROWS if self.batch > 1 else 1)
@@ -212,33 +212,13 @@ class _CampaignRun:
         return [SearchChain(campaign.protocol_of(c[0]), search_slots[chain_key(c[0])], current)
                 if is_search_chain(c) else list(c) for c in chains]
 
-    @contextlib.contextmanager
     def _service(self, workers: int, scheduler: str | None, executor, warm):
-        """The service the trials go to (:mod:`sawbench.sim.services`)."""
-        from .executors import InProcessExecutor, make_executor
-        from .lockstep import LockstepEngine
-        from .services import EngineService, FutureService, LockstepPool
+        """The service the trials go to (:func:`sawbench.sim.services.open_service`)."""
+        from .services import open_service
 
-        lockstep = self.batch > 1 or self.policy_rows > 1
         self.summary["policy_rows"] = self.policy_rows
-        if isinstance(executor, LockstepPool):
-            self.summary["workers"] = len(executor.procs)
-            yield executor
-        elif executor is not None:
-            self.summary["workers"] = executor[1]
-            yield FutureService(*executor, execute_trial)
-        elif scheduler or (workers > 1 and not lockstep):
-            with make_executor(workers, scheduler, warm) as (pool, slots):
-                self.summary["workers"] = slots
-                yield FutureService(pool, slots, execute_trial)
-        elif workers > 1:
-            self.summary["workers"] = workers
-            with LockstepPool(workers, self.batch, self.policy_rows, warm) as pool:
-                yield pool
-        elif lockstep:
-            yield EngineService(LockstepEngine(self.batch, self.policy_rows))
-        else:
-            yield FutureService(InProcessExecutor(), 1, execute_trial)
+        return open_service(workers, scheduler, executor, self.batch, self.policy_rows, warm, execute_trial,
+                            self.summary)
 
     def _loop(self, service, queues: list) -> None:
         busy: set[int] = set()
@@ -340,15 +320,6 @@ class _CampaignRun:
             self.summary["not_run"] += 1
             self.summary["search_not_run"] += 1
             self.bar.advance()
-
-
-def _profile_batch(robot_spec: str) -> int:
-    """The robot profile's default batch (1 when it cannot be read here: the worker reports why)."""
-    from .profile import resolve_profile
-    try:
-        return int(resolve_profile(robot_spec).batch)
-    except SawbenchError:
-        return 1
 
 
 def _collect(outcome, trial: Trial, summary: dict, campaign_dir: Path) -> "Entry":

@@ -16,16 +16,52 @@ submitted; ``cancel()`` drops what is still queued.
 """
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import pickle
 import queue
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
-from typing import Callable, Iterable, Union
+from typing import Callable, Iterable, Iterator, Union
 
 from ..errors import SimulationError
 from .worker import TrialTask, execute_trial
 
 Outcome = Union[dict, BaseException]
+
+
+@contextlib.contextmanager
+def open_service(workers: int, scheduler: str | None, executor, batch: int, policy_rows: int,
+                 warm: Iterable[tuple[str, str]] = (), function: Callable[[TrialTask], dict] = execute_trial,
+                 summary: dict | None = None) -> Iterator:
+    """The service for a run (see the module docstring); ``summary["workers"]`` is set to its width.
+
+    ``executor``: a caller's :class:`LockstepPool`, or (executor, tasks at once); else
+    ``scheduler`` (a Dask address) or ``workers`` local processes, each a lock-step engine of
+    ``batch`` trials when ``batch`` or ``policy_rows`` is over one; ``workers == 1`` runs in
+    this process. ``function`` runs one trial for the executor kinds.
+    """
+    from .executors import InProcessExecutor, make_executor
+    from .lockstep import LockstepEngine
+
+    summary = {} if summary is None else summary
+    lockstep = batch > 1 or policy_rows > 1
+    if isinstance(executor, LockstepPool):
+        summary["workers"] = len(executor.procs)
+        yield executor
+    elif executor is not None:
+        summary["workers"] = executor[1]
+        yield FutureService(*executor, function)
+    elif scheduler or (workers > 1 and not lockstep):
+        with make_executor(workers, scheduler, warm) as (pool, slots):
+            summary["workers"] = slots
+            yield FutureService(pool, slots, function)
+    elif workers > 1:
+        summary["workers"] = workers
+        with LockstepPool(workers, batch, policy_rows, warm) as pool:
+            yield pool
+    else:
+        summary["workers"] = 1
+        yield EngineService(LockstepEngine(batch, policy_rows)) if lockstep else FutureService(InProcessExecutor(), 1, function)
 
 
 class FutureService:

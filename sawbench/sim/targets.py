@@ -4,6 +4,7 @@
   protocol files planned into ``--out``);
 - :func:`controller_specs`: the campaign's controller names mapped to controller specs;
 - :func:`robot_name`: the name a robot spec's records carry;
+- :func:`profile_batch`: the robot profile's default lock-step batch;
 - :func:`task_for`: the worker's task for one trial.
 """
 from __future__ import annotations
@@ -77,6 +78,15 @@ def robot_name(robot_spec: str) -> str:
         raise
     except Exception:
         return Path(robot_spec).stem
+
+
+def profile_batch(robot_spec: str) -> int:
+    """The robot profile's default lock-step batch (1 when the profile cannot be read here: the
+    worker that loads it reports why)."""
+    try:
+        return int(resolve_profile(robot_spec).batch)
+    except SawbenchError:
+        return 1
 
 
 def controller_label(spec: str) -> str:

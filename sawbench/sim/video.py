@@ -120,12 +120,37 @@ def _render_here(campaign_dir: Path, trial_id: str, out: Path, robot: str | None
         writer.add(renderer.render())
 
     try:
-        result = run_task(task, observer=grab)
+        rows = _policy_rows(campaign, trial_id, task.robot)
+        if rows > 1:   # the trial as a lock-step batch runs it (sim.policy_rows of its record)
+            from dataclasses import replace
+
+            from .lockstep import LockstepEngine
+            engine = LockstepEngine(1, rows)
+            engine.add(replace(task, policy_rows=rows), observer=grab)
+            (result,) = engine.run([])
+            if "error" in result:
+                raise result["error"]
+        else:
+            result = run_task(task, observer=grab)
     finally:
         if state["renderer"] is not None:
             state["renderer"].close()  # OSMesa fails if left to the garbage collector
         writer.close()
     return {"path": str(out), "frames": writer.frames, "status": result["status"], "notes": result["notes"]}
+
+
+def _policy_rows(campaign, trial_id: str, robot_spec: str) -> int:
+    """Rows of the policy calls the trial was recorded with (``sim.policy_rows``), else those a
+    simulate run would use now (the robot profile's batch)."""
+    from ..records import Store
+    from .batching import POLICY_ROWS
+    from .targets import profile_batch
+
+    with Store.open(campaign.path) as store:
+        rec = store.current().get(trial_id)
+    if rec is not None and rec.source == "sim" and rec.sim:
+        return int(rec.sim.get("policy_rows", 1))
+    return POLICY_ROWS if profile_batch(robot_spec) > 1 else 1
 
 
 def render_trial_video(campaign_dir: str | Path, trial_id: str, out: str | Path | None = None, *,

@@ -256,3 +256,12 @@ def test_a_hardware_campaign_is_not_simulated_into(tmp_path):
     record_trial(c, "rotation-a-0.5rads-1s-r1", {"angle_error_deg": "1", "drift_m": "0"})
     with pytest.raises(CampaignError, match="hardware records of controller"):
         simulate_campaign(c.path, controller="a=default", progress=False)
+
+
+def test_no_function_of_the_run_loop_is_over_80_lines():
+    import ast
+
+    source = Path(runner.__file__).read_text(encoding="utf-8")
+    long = [(node.name, node.end_lineno - node.lineno + 1) for node in ast.walk(ast.parse(source))
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.end_lineno - node.lineno + 1 > 80]
+    assert not long, long

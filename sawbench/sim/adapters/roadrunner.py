@@ -195,8 +195,8 @@ def _torch_available() -> bool:
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product of (w, x, y, z) quaternions."""
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
+    w1, x1, y1, z1 = a.tolist() if isinstance(a, np.ndarray) else a   # (Python floats: the same
+    w2, x2, y2, z2 = b.tolist() if isinstance(b, np.ndarray) else b   # products, computed faster)
     return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
                      w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
                      w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
@@ -214,6 +214,7 @@ class RoadrunnerController:
         self.base_body = base_body
         self.offset = np.asarray(spec.action_offset_rad, dtype=float)
         n_in = 7 + 2 * len(actuator_names) + 2 * len(spec.passive_joints) + 3 + (6 if spec.clock else 0)
+        self.obs_size = int(n_in)
         if network.obs_dim != n_in:
             raise ValidationError(f"roadrunner policy expects {network.obs_dim} inputs; this spec builds {n_in} "
                                   f"({'with' if spec.clock else 'without'} clock); check 'clock' in the spec")
@@ -262,18 +263,24 @@ class RoadrunnerController:
         """The policy input for ``obs`` and ``command`` (updates nothing)."""
         q = obs.qpos[self.quat_adr:self.quat_adr + 4]
         psi = self.psi_ref if self.psi_ref is not None else _yaw(q)
-        q_obs = quat_mul(np.array([math.cos(-psi / 2), 0.0, 0.0, math.sin(-psi / 2)]), q)
+        q_obs = quat_mul((math.cos(-psi / 2), 0.0, 0.0, math.sin(-psi / 2)), q)
         if q_obs[0] < 0:
             q_obs = -q_obs
         parts = [q_obs, obs.sensordata[self.gyro_adr:self.gyro_adr + 3],
                  obs.qpos[self.motor_qpos], obs.qvel[self.motor_qvel],
                  obs.qpos[self.passive_qpos], obs.qvel[self.passive_qvel],
-                 [command.vx_m_s, command.vy_m_s, command.yaw_rate_rad_s]]
+                 (command.vx_m_s, command.vy_m_s, command.yaw_rate_rad_s)]
         if self.spec.clock is not None:
             c = self.spec.clock
             angle = 2 * math.pi * self.phase_s / c.cycle_time_s
-            parts.append([*c.swing_ratios, *c.period_shifts, math.sin(angle), math.cos(angle)])
-        return np.concatenate([np.asarray(p, dtype=float) for p in parts])
+            parts.append((*c.swing_ratios, *c.period_shifts, math.sin(angle), math.cos(angle)))
+        x = np.empty(self.obs_size)
+        start = 0
+        for part in parts:     # written in place: the values np.concatenate would give
+            end = start + len(part)
+            x[start:end] = part
+            start = end
+        return x
 
     def act(self, obs: Observation, command: Command) -> np.ndarray:
         """Joint position setpoints (rad) for the next policy period."""
@@ -289,7 +296,7 @@ class RoadrunnerController:
     @property
     def input_size(self) -> int:
         """Length of the network's input."""
-        return int(self.net.obs_dim)
+        return self.obs_size
 
     def batch_candidates(self, rows: int) -> list:
         """Makers of the LSTM over ``rows`` trials (one way: the LSTM's batch dimension)."""
@@ -320,7 +327,7 @@ class RoadrunnerController:
 
 
 def _yaw(q) -> float:
-    w, x, y, z = q
+    w, x, y, z = q.tolist() if isinstance(q, np.ndarray) else q
     return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
