@@ -54,6 +54,29 @@ class RowHandle:
         raise RuntimeError("a lock-step trial's network is called for the whole batch")
 
 
+class NetworkController:
+    """What a controller that runs a network needs for batching, given the attribute that holds the
+    network (``_network_attr``): ``act`` is ``end_act(network(begin_act(...)))``, ``network`` and
+    ``with_network`` (a shallow copy that keeps its own per-trial state, calling another network)."""
+
+    _network_attr = "net"
+
+    @property
+    def network(self):
+        """The network of one trial."""
+        return getattr(self, self._network_attr)
+
+    def act(self, obs, command):
+        """The targets for ``obs`` and ``command``: the network between :meth:`begin_act` and :meth:`end_act`."""
+        return self.end_act(self.network(self.begin_act(obs, command)), command)
+
+    def with_network(self, network):
+        """A copy with its own per-trial state (its reset assigns it afresh), calling ``network``."""
+        twin = copy.copy(self)
+        setattr(twin, self._network_attr, network)
+        return twin
+
+
 def check_batched(single, batch, input_size: int, calls: int = CHECK_CALLS, seed: int = 0) -> Optional[str]:
     """None when ``batch`` is a faithful batched form of ``single``, else what is wrong.
 

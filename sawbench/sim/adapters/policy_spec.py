@@ -35,7 +35,6 @@ it is cleared at every trial start (:mod:`sawbench.sim.adapters.network`).
 """
 from __future__ import annotations
 
-import copy
 import math
 from pathlib import Path
 from typing import Literal, Optional, Union
@@ -47,6 +46,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from ...errors import ValidationError
 from ...yamlio import validate_document
 from ..controller import Command, Observation
+from ..batching import NetworkController
 from ..specpaths import PathCandidates, resolve_path
 from .network import NetworkRunner, RecurrentSpec
 
@@ -131,8 +131,10 @@ def _rotate_inverse(q, v) -> np.ndarray:
     return mat.reshape(3, 3).T @ v
 
 
-class PolicyController:
+class PolicyController(NetworkController):
     """An exported policy run as the spec says (see the module docstring)."""
+
+    _network_attr = "runner"
 
     def __init__(self, spec: PolicySpec, runner, robot):
         self.spec = spec
@@ -272,16 +274,7 @@ class PolicyController:
             x = np.clip(x, -self.spec.observation_clip, self.spec.observation_clip)
         return x
 
-    def act(self, obs: Observation, command: Command) -> np.ndarray:
-        """Joint position setpoints in the robot's actuator order."""
-        return self.end_act(self.runner(self.begin_act(obs, command)), command)
-
-    # -- lock-step batching (sawbench.sim.batching) -------------------------------------------
-
-    @property
-    def network(self):
-        """The exported network (one trial)."""
-        return self.runner
+    # -- lock-step batching (sawbench.sim.batching); act: NetworkController's ----------------
 
     @property
     def input_size(self) -> int:
@@ -291,12 +284,6 @@ class PolicyController:
     def batch_candidates(self, rows: int) -> list:
         """Makers of the network over ``rows`` trials (:meth:`NetworkRunner.batch_candidates`)."""
         return self.runner.batch_candidates(rows, self.obs_dim) if hasattr(self.runner, "batch_candidates") else []
-
-    def with_network(self, network) -> "PolicyController":
-        """A copy with its own last action and gait phase, calling ``network``."""
-        twin = copy.copy(self)
-        twin.runner = network
-        return twin
 
     def begin_act(self, obs: Observation, command: Command) -> np.ndarray:
         """The network input of :meth:`act`."""

@@ -17,7 +17,6 @@ with ``backend: numpy``) from ``actor_weights.npz`` + ``actor_meta.json``.
 """
 from __future__ import annotations
 
-import copy
 import json
 import math
 from pathlib import Path
@@ -30,6 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from ...errors import NotAvailable, ValidationError
 from ...yamlio import validate_document
 from ..controller import Command, Observation
+from ..batching import NetworkController
 from ..specpaths import PathCandidates, resolve_path
 
 
@@ -203,7 +203,7 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
 
 
-class RoadrunnerController:
+class RoadrunnerController(NetworkController):
     """A roadrunner Digit LSTM policy behind sawbench's controller interface."""
 
     def __init__(self, spec: RoadrunnerSpec, network, actuator_names: list[str], base_body: str):
@@ -282,16 +282,7 @@ class RoadrunnerController:
             start = end
         return x
 
-    def act(self, obs: Observation, command: Command) -> np.ndarray:
-        """Joint position setpoints (rad) for the next policy period."""
-        return self.end_act(self.net(self.begin_act(obs, command)), command)
-
-    # -- lock-step batching (sawbench.sim.batching) -------------------------------------------
-
-    @property
-    def network(self):
-        """The LSTM (one trial)."""
-        return self.net
+    # -- lock-step batching (sawbench.sim.batching); act: NetworkController's ----------------
 
     @property
     def input_size(self) -> int:
@@ -301,12 +292,6 @@ class RoadrunnerController:
     def batch_candidates(self, rows: int) -> list:
         """Makers of the LSTM over ``rows`` trials (one way: the LSTM's batch dimension)."""
         return [lambda: self.net.batched(rows)] if hasattr(self.net, "batched") else []
-
-    def with_network(self, network) -> "RoadrunnerController":
-        """A copy with its own heading reference and clock, calling ``network``."""
-        twin = copy.copy(self)
-        twin.net = network
-        return twin
 
     def begin_act(self, obs: Observation, command: Command) -> np.ndarray:
         """The network input of :meth:`act`."""
