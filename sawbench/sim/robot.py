@@ -4,10 +4,11 @@
 with: reset to the standing pose, step with controller targets, read where the base,
 the feet and the rope point are, pull on the rope, and ask whether the robot fell. The
 readings (base, feet, contacts, falls, drive torques) are inherited from
-:class:`~sawbench.sim.readout.RobotReadout`.
+:class:`~sawbench.sim.readout.RobotReadout`, the rope from :class:`~sawbench.sim.rope.RopePull`.
 """
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 from typing import Optional
@@ -20,7 +21,8 @@ from .controller import Observation
 from .drives import Drive, PDDrive, TorqueDrive, rpm_to_rad_s
 from .limits import torque_limits
 from .profile import RobotProfile, resolve_profile
-from .readout import RobotReadout, quat_yaw  # noqa: F401 (quat_yaw: part of this module's API)
+from .readout import RobotReadout, quat_yaw, sole_points  # noqa: F401 (quat_yaw: part of this module's API)
+from .rope import RopePull
 from .variation import Variation
 
 _OBJ = mujoco.mjtObj
@@ -30,6 +32,12 @@ _OBJ = mujoco.mjtObj
 _BLOWUP_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADCTRL,
                     mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
 _BLOWUP_IDX = np.array([int(w) for w in _BLOWUP_WARNINGS])
+
+
+def _finite(values: np.ndarray) -> bool:
+    """True when every value is finite (a dot product first: non-finite when any value is, or
+    huge; only then each value is looked at)."""
+    return math.isfinite(values.dot(values)) or bool(np.isfinite(values).all())
 
 
 def _id(model: mujoco.MjModel, kind, name: str, what: str, profile: RobotProfile) -> int:
@@ -45,7 +53,7 @@ def yaw_quat(yaw: float) -> np.ndarray:
     return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
 
 
-class SimRobot(RobotReadout):
+class SimRobot(RobotReadout, RopePull):
     """A robot profile instantiated in MuJoCo (see the shared contract in the docs)."""
 
     def __init__(self, profile: RobotProfile, variation: Optional[Variation] = None):
@@ -62,10 +70,13 @@ class SimRobot(RobotReadout):
         if profile.model.clear_disable_flags:
             m.opt.disableflags = 0
         self.data = mujoco.MjData(m)
+        self._override_masses()
         self.physics_dt_s = float(m.opt.timestep)
         self._resolve_indices()
         # The model as compiled, so a reused robot can take a new variation (set_variation).
-        self._masses_changed = False
+        # Shared with the siblings (lock-step slots on this model): whether its masses differ
+        # from the compiled ones.
+        self._model_state = {"masses_changed": False}
         self._nominal = {"geom_friction": m.geom_friction.copy(), "body_mass": m.body_mass.copy(),
                          "body_inertia": m.body_inertia.copy()}
         self.drive = self._make_drive()
@@ -84,6 +95,24 @@ class SimRobot(RobotReadout):
     def from_profile(cls, profile: "RobotProfile | str | Path", variation: Optional[Variation] = None) -> "SimRobot":
         """A robot from a profile object, a shipped profile name, or a YAML path."""
         return cls(resolve_profile(profile), variation)
+
+    def sibling(self) -> "SimRobot":
+        """A robot on this robot's model with an ``MjData``, a drive and a rope of its own.
+
+        The model is shared: a variation set on either (:meth:`set_variation`) changes it
+        for both, so lock-step slots put their own variation back before stepping
+        (:class:`sawbench.sim.backend.MujocoBatch`). The drive is a clone of this one (gains
+        a controller set included).
+        """
+        twin = copy.copy(self)
+        twin.data = mujoco.MjData(self.model)
+        twin.drive = self.drive.clone()
+        twin.drive.bind(twin.data, self.actuator_ids)
+        twin._xfrc_row = twin.data.xfrc_applied[self.rope_body_id]
+        twin._velocity6 = np.zeros(6)
+        twin._force = None
+        twin.reset(0)
+        return twin
 
     # -- construction ------------------------------------------------------------------
 
@@ -125,7 +154,7 @@ class SimRobot(RobotReadout):
             self.foot_geom_ids.update(geoms)
             for b in bodies:
                 self.foot_geom_ids.update(np.flatnonzero(m.geom_bodyid == b).tolist())
-            self._sole[foot.name] = self._sole_points(foot, bodies, geoms)
+            self._sole[foot.name] = sole_points(m, foot, bodies, geoms, p.name)
         # Each foot's geoms (its listed geoms and every geom of its bodies), for the contacts.
         self._foot_index = {name: i for i, name in enumerate(self.foot_body_ids)}
         self._foot_of_geom: dict[int, int] = {}
@@ -154,28 +183,16 @@ class SimRobot(RobotReadout):
             self._rope_site = None
             self.rope_body_id = _id(m, _OBJ.mjOBJ_BODY, rope.body, "rope body", p)
 
-    def _sole_points(self, foot, bodies, geoms) -> tuple[int, np.ndarray]:
-        """(body id, points in that body's frame) outlining the foot."""
-        m = self.model
-        if foot.sole_points_m is not None:
-            return bodies[0], np.asarray(foot.sole_points_m, dtype=float)
-        ids = list(geoms) + [g for b in bodies for g in np.flatnonzero(m.geom_bodyid == b)]
-        colliding = [g for g in ids if m.geom_contype[g] or m.geom_conaffinity[g]]
-        ids = colliding or ids
-        if not ids:
-            raise ValidationError(f"robot {self.profile.name!r}: foot {foot.name!r} has no geoms; give sole_points_m")
-        body = int(m.geom_bodyid[ids[0]])
-        pts = []
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-        for g in ids:
-            if m.geom_bodyid[g] != body:
-                continue
-            centre, half = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
-            rot = np.zeros(9)
-            mujoco.mju_quat2Mat(rot, m.geom_quat[g])
-            corners = centre + signs * half
-            pts.append(m.geom_pos[g] + corners @ rot.reshape(3, 3).T)
-        return body, np.vstack(pts)
+    def _override_masses(self) -> None:
+        """The profile's ``model.body_mass_kg``: each body's mass replaced, its inertia scaled with it."""
+        m, p = self.model, self.profile
+        for name, kg in p.model.body_mass_kg.items():
+            b = _id(m, _OBJ.mjOBJ_BODY, name, "model.body_mass_kg body", p)
+            if m.body_mass[b] > 0:
+                m.body_inertia[b] *= kg / m.body_mass[b]
+            m.body_mass[b] = kg
+        if p.model.body_mass_kg:
+            mujoco.mj_setConst(m, self.data)   # subtree masses and the derived constants follow
 
     def _make_drive(self) -> Drive:
         m, act = self.model, self.profile.actuation
@@ -226,11 +243,11 @@ class SimRobot(RobotReadout):
         if v.mass_scale != 1.0:
             m.body_mass[1:] *= v.mass_scale
             m.body_inertia[1:] *= v.mass_scale
-        if v.mass_scale != 1.0 or self._masses_changed:
+        if v.mass_scale != 1.0 or self._model_state["masses_changed"]:
             # derived constants (subtree masses, inverse weights) follow the new masses; without
             # this MuJoCo's centre of mass and its Jacobian would be off by the mass scale
             mujoco.mj_setConst(m, self.data)
-        self._masses_changed = v.mass_scale != 1.0
+        self._model_state["masses_changed"] = v.mass_scale != 1.0
 
     def set_variation(self, variation: Optional[Variation]) -> None:
         """Give this robot ``variation`` in place of its current one.
@@ -251,14 +268,6 @@ class SimRobot(RobotReadout):
         self.drive.set_delay(self.profile.actuation.delay_steps + self.variation.delay_steps)
         self.mass_kg = float(m.body_mass.sum())
         self.reset(0)
-
-    def _rope_offset(self) -> Optional[np.ndarray]:
-        """Rope point in the rope body's frame, fixed from the standing pose."""
-        if self._rope_site is not None:
-            return None
-        d, b = self.data, self.rope_body_id
-        point = np.array([d.xpos[b, 0], d.xpos[b, 1], self.profile.rope.height_m])
-        return d.xmat[b].reshape(3, 3).T @ (point - d.xpos[b])
 
     # -- episode -------------------------------------------------------------------------
 
@@ -324,13 +333,13 @@ class SimRobot(RobotReadout):
         if targets.shape != (self.n_actuators,):
             raise SimulationError(f"controller returned targets of shape {targets.shape}; robot "
                                   f"{self.profile.name!r} expects ({self.n_actuators},)")
-        if not np.isfinite(targets).all():
+        if not _finite(targets):
             raise SimulationError(f"controller returned non-finite targets at t={self.data.time:.3f} s")
         if n_substeps < 1:
             return None
         m, d, drive = self.model, self.data, self.drive
         t0 = d.time
-        before = d.warning.number[_BLOWUP_IDX]
+        before = self._warnings()
         recorded = None
         if not drive.state_dependent and drive.delay_steps == 0 and self._force is None and not record:
             # Nothing to do between the physics steps: let MuJoCo run them in one call.
@@ -342,11 +351,18 @@ class SimRobot(RobotReadout):
         self._check_blowup(t0, n_substeps, before)
         return recorded
 
-    def _check_blowup(self, t0: float, n: int, before: np.ndarray) -> None:
+    def _warnings(self) -> list[int]:
+        """MuJoCo's counts of the instability warnings (a view of the data's counters, bound once)."""
         d = self.data
-        changed = d.warning.number[_BLOWUP_IDX] != before
-        bad = [w.name for w, c in zip(_BLOWUP_WARNINGS, changed) if c] if changed.any() else []
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        if getattr(self, "_warning_data", None) is not d:
+            self._warning_data, self._warning_counts = d, d.warning.number
+        return self._warning_counts[_BLOWUP_IDX].tolist()
+
+    def _check_blowup(self, t0: float, n: int, before: list) -> None:
+        d = self.data
+        now = self._warnings()
+        bad = [w.name for w, a, b in zip(_BLOWUP_WARNINGS, now, before) if a != b] if now != before else []
+        if not (_finite(d.qpos) and _finite(d.qvel)):
             bad.append("non-finite state")
         # A time other than t0 + n·dt means MuJoCo reset the state in between.
         if abs(d.time - (t0 + n * self.physics_dt_s)) > 0.5 * self.physics_dt_s:
@@ -354,44 +370,3 @@ class SimRobot(RobotReadout):
         if bad:
             raise SimulationError(f"robot {self.profile.name!r}: simulation became unstable near "
                                   f"t={t0 + n * self.physics_dt_s:.3f} s ({', '.join(bad)})")
-
-    # -- the push ----------------------------------------------------------------------
-
-    def rope_point(self) -> np.ndarray:
-        """World xyz of the rope attachment."""
-        d = self.data
-        if self._rope_site is not None:
-            return d.site_xpos[self._rope_site].copy()
-        b = self.rope_body_id
-        return d.xpos[b] + d.xmat[b].reshape(3, 3) @ self._rope_local
-
-    @property
-    def external_force_n(self) -> Optional[np.ndarray]:
-        """The world-frame force pulling at the rope point (N), or None when released."""
-        return self._force
-
-    def set_external_force(self, force_world_n: Optional[np.ndarray]) -> None:
-        """Pull at the rope point with a world-frame force (N); None releases the rope."""
-        d = self.data
-        if force_world_n is None:
-            self._force = None
-            d.xfrc_applied[self.rope_body_id] = 0.0
-            return
-        f = np.asarray(force_world_n, dtype=float)
-        if f.shape != (3,) or not np.all(np.isfinite(f)):
-            raise SimulationError(f"external force must be 3 finite numbers, got {force_world_n!r}")
-        self._force = f
-        self._apply_force()
-
-    def _apply_force(self) -> None:
-        # xfrc_applied acts at the body's centre of mass; add the moment of the offset.
-        # Runs before every physics step of a push: the cross product is written out
-        # (the same products and differences as numpy.cross, without its overhead).
-        ax, ay, az = (self.rope_point() - self.data.xipos[self.rope_body_id]).tolist()
-        f = self._force
-        fx, fy, fz = f.tolist()
-        row = self._xfrc_row
-        row[:3] = f
-        row[3] = ay * fz - az * fy
-        row[4] = az * fx - ax * fz
-        row[5] = ax * fy - ay * fx

@@ -189,7 +189,7 @@ def test_reduced_demo_campaign_plans_simulates_and_reports(tmp_path, monkeypatch
 
     result = demo.run_demo(tmp_path / "demo", workers=1, progress=False, tests=("push", "rotation", "velocity"))
     # two controllers x (rotation 1 + velocity 1 + the first push trial)
-    assert result.controllers == {"base": "default", "quick": "default-quick"}
+    assert result.controllers == {"base": "default", "quick": "default-quick-ankle"}
     assert result.trials_run == 6
     assert result.trials_not_run == 2
     assert result.report_html.is_file()
@@ -214,6 +214,6 @@ def test_reduced_demo_campaign_plans_simulates_and_reports(tmp_path, monkeypatch
     monkeypatch.setenv("COLUMNS", "160")
     cli = CliRunner().invoke(app, ["demo", "--out", str(tmp_path / "demo"), "--workers", "1"])
     assert cli.exit_code == 0, cli.output
-    assert "(0 trials simulated; controllers base = default, quick = default-quick)" in cli.output
+    assert "(0 trials simulated; controllers base = default, quick = default-quick-ankle)" in cli.output
     assert "2 trials not run by the stop rule" in cli.output
     assert str(result.report_html) in cli.output

@@ -39,7 +39,7 @@ def stands(force_n: float, duration_ms: float, seed: int) -> bool:
 
 
 def synthetic_trial(task):
-    """Stands in for :func:`sawbench.sim.worker.execute_trial` (in process, workers=1)."""
+    """Stands in for :func:`sawbench.sim.dispatch.execute_trial` (in process, workers=1)."""
     t = task.trial
     assert t.force_n is not None, "a search slot must reach the worker with its force"
     return {"status": "done", "notes": "", "trace": None,

@@ -29,7 +29,9 @@ from pydantic import BaseModel, ConfigDict, Field
 from ...errors import NotAvailable, ValidationError
 from ...yamlio import validate_document
 from ..controller import Command, Observation
+from ..batching import NetworkController
 from ..specpaths import PathCandidates, resolve_path
+from .batched import _sigmoid
 
 
 class ClockSpec(BaseModel):
@@ -58,10 +60,6 @@ class RoadrunnerSpec(BaseModel):
 
 
 # -- networks -----------------------------------------------------------------------------
-
-
-def _sigmoid(x):
-    return 1.0 / (1.0 + np.exp(-x))
 
 
 class NumpyLSTM:
@@ -94,6 +92,11 @@ class NumpyLSTM:
             self.h[k] = o * np.tanh(self.c[k])
             x = self.h[k]
         return (self.head_w @ x + self.head_b).astype(np.float64)
+
+    def batched(self, rows: int):
+        """The same network over ``rows`` lock-step trials (:mod:`sawbench.sim.adapters.batched`)."""
+        from .batched import NumpyLSTMBatch
+        return NumpyLSTMBatch(self, rows)
 
 
 class TorchLSTM:
@@ -135,6 +138,11 @@ class TorchLSTM:
             x = torch.as_tensor(obs, dtype=torch.float32).view(1, 1, -1)
             y, self.state = self.lstm(x, self.state)
             return self.head(y[0, 0]).numpy().astype(np.float64)
+
+    def batched(self, rows: int):
+        """The same network over ``rows`` lock-step trials (:mod:`sawbench.sim.adapters.batched`)."""
+        from .batched import TorchLSTMBatch
+        return TorchLSTMBatch(self, rows)
 
 
 def _single_thread(torch) -> None:
@@ -184,15 +192,15 @@ def _torch_available() -> bool:
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product of (w, x, y, z) quaternions."""
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
+    w1, x1, y1, z1 = a.tolist() if isinstance(a, np.ndarray) else a   # (Python floats: the same
+    w2, x2, y2, z2 = b.tolist() if isinstance(b, np.ndarray) else b   # products, computed faster)
     return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
                      w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
                      w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
                      w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
 
 
-class RoadrunnerController:
+class RoadrunnerController(NetworkController):
     """A roadrunner Digit LSTM policy behind sawbench's controller interface."""
 
     def __init__(self, spec: RoadrunnerSpec, network, actuator_names: list[str], base_body: str):
@@ -203,6 +211,7 @@ class RoadrunnerController:
         self.base_body = base_body
         self.offset = np.asarray(spec.action_offset_rad, dtype=float)
         n_in = 7 + 2 * len(actuator_names) + 2 * len(spec.passive_joints) + 3 + (6 if spec.clock else 0)
+        self.obs_size = int(n_in)
         if network.obs_dim != n_in:
             raise ValidationError(f"roadrunner policy expects {network.obs_dim} inputs; this spec builds {n_in} "
                                   f"({'with' if spec.clock else 'without'} clock); check 'clock' in the spec")
@@ -251,24 +260,44 @@ class RoadrunnerController:
         """The policy input for ``obs`` and ``command`` (updates nothing)."""
         q = obs.qpos[self.quat_adr:self.quat_adr + 4]
         psi = self.psi_ref if self.psi_ref is not None else _yaw(q)
-        q_obs = quat_mul(np.array([math.cos(-psi / 2), 0.0, 0.0, math.sin(-psi / 2)]), q)
+        q_obs = quat_mul((math.cos(-psi / 2), 0.0, 0.0, math.sin(-psi / 2)), q)
         if q_obs[0] < 0:
             q_obs = -q_obs
         parts = [q_obs, obs.sensordata[self.gyro_adr:self.gyro_adr + 3],
                  obs.qpos[self.motor_qpos], obs.qvel[self.motor_qvel],
                  obs.qpos[self.passive_qpos], obs.qvel[self.passive_qvel],
-                 [command.vx_m_s, command.vy_m_s, command.yaw_rate_rad_s]]
+                 (command.vx_m_s, command.vy_m_s, command.yaw_rate_rad_s)]
         if self.spec.clock is not None:
             c = self.spec.clock
             angle = 2 * math.pi * self.phase_s / c.cycle_time_s
-            parts.append([*c.swing_ratios, *c.period_shifts, math.sin(angle), math.cos(angle)])
-        return np.concatenate([np.asarray(p, dtype=float) for p in parts])
+            parts.append((*c.swing_ratios, *c.period_shifts, math.sin(angle), math.cos(angle)))
+        x = np.empty(self.obs_size)
+        start = 0
+        for part in parts:     # written in place: the values np.concatenate would give
+            end = start + len(part)
+            x[start:end] = part
+            start = end
+        return x
 
-    def act(self, obs: Observation, command: Command) -> np.ndarray:
-        """Joint position setpoints (rad) for the next policy period."""
+    # -- lock-step batching (sawbench.sim.batching); act: NetworkController's ----------------
+
+    @property
+    def input_size(self) -> int:
+        """Length of the network's input."""
+        return self.obs_size
+
+    def batch_candidates(self, rows: int) -> list:
+        """Makers of the LSTM over ``rows`` trials (one way: the LSTM's batch dimension)."""
+        return [lambda: self.net.batched(rows)] if hasattr(self.net, "batched") else []
+
+    def begin_act(self, obs: Observation, command: Command) -> np.ndarray:
+        """The network input of :meth:`act`."""
         if self.psi_ref is None:
             self.psi_ref = _yaw(obs.qpos[self.quat_adr:self.quat_adr + 4])
-        action = self.net(self.observation_vector(obs, command))
+        return self.observation_vector(obs, command)
+
+    def end_act(self, action: np.ndarray, command: Command) -> np.ndarray:
+        """The setpoints of :meth:`act` for the network's ``action``."""
         # Roadrunner updates the heading reference and the clock after choosing the
         # action and before the next observation.
         self.psi_ref += command.yaw_rate_rad_s / self.rate_hz
@@ -280,7 +309,7 @@ class RoadrunnerController:
 
 
 def _yaw(q) -> float:
-    w, x, y, z = q
+    w, x, y, z = q.tolist() if isinstance(q, np.ndarray) else q
     return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 

@@ -21,8 +21,12 @@ The law runs in Python once per physics step, so it is written for speed: the
 constants are computed once, the operations write into preallocated buffers, and
 :meth:`Drive.advance` (the loop :class:`~sawbench.sim.robot.SimRobot` uses) reads the
 MuJoCo state through views bound once and works out the torques of a whole controller
-period in one vectorised pass after stepping. :meth:`Drive.ctrl` is the same law, one
-step at a time, for callers that hold their own state.
+period in one vectorised pass after stepping. With a delay line of ``d`` steps the command
+applied at a step was computed ``d`` steps earlier, so the law runs once per ``d`` steps on
+the states recorded meanwhile (a ``(d, n)`` block: the same operations element by element,
+hence the same numbers) instead of once per step. The law takes arrays with leading
+dimensions too (a block of steps, or a batch of trials). :meth:`Drive.ctrl` is the same
+law, one step at a time, for callers that hold their own state.
 """
 from __future__ import annotations
 
@@ -62,6 +66,8 @@ class Drive:
 
     #: True when the command depends on the state, so it must be recomputed every step.
     state_dependent = True
+    #: True when the law reads the joint velocities (qvel) of the state.
+    reads_velocity = False
 
     def __init__(self, qpos_idx, qvel_idx, gear, ctrl_low, ctrl_high, delay_steps: int = 0):
         self.qpos_idx = np.asarray(qpos_idx, dtype=np.intp)
@@ -71,10 +77,17 @@ class Drive:
         self.ctrl_low = np.asarray(ctrl_low, dtype=float)
         self.ctrl_high = np.asarray(ctrl_high, dtype=float)
         self.n = len(self.gear)
+        self._unit_gear = bool(np.all(self.gear == 1.0))   # then u / gear is u: the division is left out
         self.damping = np.zeros(self.n)  # joint damping the drive owns (kd_as_joint_damping)
         self._bound = None
         self._tape = np.zeros((0, self.n))
+        self._blocks: dict = {}          # work buffers of the law per leading shape
+        self._records: dict = {}         # state rows recorded over a block of steps
         self.set_delay(delay_steps)
+
+    def clone(self) -> "Drive":
+        """A drive with the same law, limits, gains and delay, and a state of its own (unbound)."""
+        raise NotImplementedError
 
     # -- state -----------------------------------------------------------------------------
 
@@ -155,6 +168,8 @@ class Drive:
         if n_steps < 1:
             raise ValueError(f"n_steps must be >= 1, got {n_steps}")
         self._ensure_tape(n_steps)
+        if self.delay_steps:
+            return self._advance_delayed(model, data, targets, n_steps, before_step, record)
         ids = self._bound[1]
         qpos, qvel, ctrl, actvel = data.qpos, data.qvel, data.ctrl, data.actuator_velocity
         rows, qv_log, d = self._rows, self._qvel_log, self.delay_steps
@@ -188,7 +203,11 @@ class Drive:
             step(model, data)
             if record:
                 qv_log[i + 1] = qvel[qvel_idx]
-        gear, damping = self.gear, self.damping
+        return self._finish(n_steps, record)
+
+    def _finish(self, n_steps: int, record: bool) -> Optional[tuple[np.ndarray, np.ndarray]]:
+        """Torques of the call's steps (and the tape carried): the end of :meth:`advance`."""
+        gear, damping, last = self.gear, self.damping, n_steps - 1
         if record:
             qv = self._qvel_log[:n_steps + 1]
             torque = self._tape[:n_steps] * gear - damping * qv[:n_steps]
@@ -196,113 +215,72 @@ class Drive:
             result = (torque, qv)
         else:
             # The same expression as a row of the recorded torque.
-            self.torque_nm = rows[last] * gear - damping * qv_log[last]
+            self.torque_nm = self._rows[last] * gear - damping * self._qvel_log[last]
             result = None
         self._carry(n_steps)
         return result
 
+    def _block_buffers(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(qpos, qvel, actuator velocity) rows recorded for one block of ``delay`` steps."""
+        key = (data.qpos.shape[0], data.qvel.shape[0], self.delay_steps)
+        bufs = self._records.get(key)
+        if bufs is None:
+            d = self.delay_steps
+            bufs = self._records[key] = (np.zeros((d, key[0])), np.zeros((d, key[1])), np.zeros((d, self.n)))
+        return bufs
 
-class TorqueDrive(Drive):
-    """Targets are joint-side torques in N·m."""
-
-    state_dependent = False
-
-    def _command(self, out, targets, qpos, qvel, actuator_velocity):
-        _divide(targets, self.gear, out=out)
-        _maximum(out, self.ctrl_low, out=out)
-        _minimum(out, self.ctrl_high, out=out)
-
-    def hold(self, data: mujoco.MjData, targets: np.ndarray) -> None:
-        """Write the command for ``targets`` into ``data.ctrl`` (undelayed drives only).
-
-        The command of an undelayed torque drive does not depend on the state, so it can
-        be held over several physics steps stepped by MuJoCo alone.
-        """
-        if self.delay_steps:
-            raise RuntimeError("TorqueDrive.hold needs a drive without delay")
-        row = self._rows[0]
-        self._command(row, targets, None, None, None)
-        ids = self._bound[1] if self._bound is not None else None
-        if ids is None:
-            data.ctrl[:] = row
-        else:
-            data.ctrl[ids] = row
-        # No damper on a torque drive: the torque is the command times the gear.
-        self.torque_nm = row * self.gear
-
-
-class PDDrive(Drive):
-    """Targets are joint position setpoints in rad; see the module docstring."""
-
-    def __init__(self, qpos_idx, qvel_idx, gear, ctrl_low, ctrl_high, kp, kd, delay_steps: int = 0,
-                 kd_as_joint_damping: bool = False, max_motor_speed_rad_s=None):
-        self.kd_as_joint_damping = kd_as_joint_damping
-        self.max_motor_speed = None if max_motor_speed_rad_s is None else np.asarray(max_motor_speed_rad_s, float)
-        super().__init__(qpos_idx, qvel_idx, gear, ctrl_low, ctrl_high, delay_steps)
-        self._work = np.zeros(self.n)
-        self._limit = np.zeros(self.n)
-        self._zero = np.zeros(self.n)
-        # With the speed limit, the setpoint error and the speed limit are worked on as the
-        # two rows of one array where their steps coincide (fewer, equally exact calls).
-        self._pair = np.zeros((2, self.n))
-        self._pair_rows = tuple(self._pair)
-        if self.max_motor_speed is not None:
-            # Roadrunner's speed-torque curve: full torque up to half the no-load speed,
-            # falling linearly to zero at it: upper = clip(2c - (2c/ω_max)·|ω|, 0, c).
-            self._two_c = 2 * self.ctrl_high
-            self._slope = self._two_c / self.max_motor_speed
-            self._pair_floor = np.stack([self.ctrl_low, np.zeros(self.n)])
-        self.set_gains(kp, kd)
-
-    def set_gains(self, kp, kd) -> None:
-        """Replace the gains (one per actuator, or one for all)."""
-        self.kp = np.broadcast_to(np.asarray(kp, dtype=float), (self.n,)).copy()
-        self.kd = np.broadcast_to(np.asarray(kd, dtype=float), (self.n,)).copy()
-        self.damping = self.kd.copy() if self.kd_as_joint_damping else np.zeros(self.n)
-        self._command = self._command_plain
-        if self.max_motor_speed is not None and np.all(self.ctrl_low <= 0):
-            self._pair_gain = np.stack([self.kp, self._slope])
-            self._command = self._command_paired
-
-    def _command_plain(self, out, targets, qpos, qvel, actuator_velocity):
-        # The same operations, in the same order, as the plain formula
-        # u = min(max(min(kp·(s − q)/gear, upper), low), high); only the buffers differ.
-        _subtract(targets, qpos[self._qpos_sel], out=out)
-        _multiply(self.kp, out, out=out)
-        if not self.kd_as_joint_damping:
-            w = self._work
-            _multiply(self.kd, qvel[self._qvel_sel], out=w)
-            _subtract(out, w, out=out)
-        _divide(out, self.gear, out=out)
-        if self.max_motor_speed is not None:
-            lim = self._limit
-            _abs(actuator_velocity, out=lim)
-            _multiply(self._slope, lim, out=lim)
-            _subtract(self._two_c, lim, out=lim)
-            _maximum(lim, self._zero, out=lim)
-            # The clip's upper bound c is ctrl_high, which the final limit applies anyway.
-            _minimum(out, lim, out=out)
-        _maximum(out, self.ctrl_low, out=out)
-        _minimum(out, self.ctrl_high, out=out)
-
-    def _command_paired(self, out, targets, qpos, qvel, actuator_velocity):
-        # Row 0: u = kp·(s − q)[− kd·q̇]/gear; row 1: e = max(2c − slope·|ω|, 0). Then
-        # min(max(u, low), e, high), which equals the plain order min(max(min(u, e, c),
-        # low), high) exactly (min and max only select) because low <= 0 <= e.
-        pair = self._pair
-        u, e = self._pair_rows
-        _subtract(targets, qpos[self._qpos_sel], out=u)
-        _abs(actuator_velocity, out=e)
-        _multiply(self._pair_gain, pair, out=pair)
-        if not self.kd_as_joint_damping:
-            w = self._work
-            _multiply(self.kd, qvel[self._qvel_sel], out=w)
-            _subtract(u, w, out=u)
-        _divide(u, self.gear, out=u)
-        _subtract(self._two_c, e, out=e)
-        _maximum(pair, self._pair_floor, out=pair)
-        _minimum(u, e, out=out)
-        _minimum(out, self.ctrl_high, out=out)
+    def _advance_delayed(self, model, data, targets, n_steps, before_step, record):
+        """:meth:`advance` for a delay of ``d`` >= 1 steps: the command applied at step ``k`` was
+        computed from the state at step ``k - d``, so ``d`` steps can be taken with commands
+        already on the tape while their states are recorded, and the law then works out the
+        next ``d`` commands in one pass over those states (element by element the same
+        operations as one step at a time, so the same numbers)."""
+        ids = self._bound[1]
+        qpos, qvel, ctrl, actvel = data.qpos, data.qvel, data.ctrl, data.actuator_velocity
+        rows, qv_log, d, tape = self._rows, self._qvel_log, self.delay_steps, self._tape
+        qvel_idx, step, command = self._qvel_sel, mujoco.mj_step, self._command
+        q_rec, v_rec, a_rec = self._block_buffers(data)
+        with_velocity, last = self.reads_velocity, n_steps - 1
+        lean = ids is None and before_step is None and not record and not with_velocity
+        i = 0
+        while i < n_steps:
+            c = min(d, n_steps - i)
+            if lean:
+                # the common case (all actuators, no push, no record, the damper in MuJoCo), kept lean
+                for j in range(c - 1 if i + c == n_steps else c):
+                    q_rec[j] = qpos
+                    a_rec[j] = actvel
+                    ctrl[:] = rows[i + j]
+                    step(model, data)
+                if i + c == n_steps:
+                    q_rec[c - 1] = qpos
+                    a_rec[c - 1] = actvel
+                    ctrl[:] = rows[last]
+                    qv_log[last] = qvel[qvel_idx]   # the damper's velocity in the last step
+                    step(model, data)
+            else:
+                for j in range(c):
+                    k = i + j
+                    q_rec[j] = qpos
+                    if ids is None:
+                        a_rec[j] = actvel
+                        ctrl[:] = rows[k]
+                    else:
+                        a_rec[j] = actvel[ids]
+                        ctrl[ids] = rows[k]
+                    if with_velocity:
+                        v_rec[j] = qvel
+                    if record or k == last:
+                        qv_log[k] = qvel[qvel_idx]   # the damper's velocity in step k
+                    if before_step is not None:
+                        before_step()
+                    step(model, data)
+            # the commands of steps i .. i+c-1, applied d steps later
+            command(tape[i + d:i + c + d], targets, q_rec[:c], v_rec[:c], a_rec[:c])
+            i += c
+        if record:
+            qv_log[n_steps] = qvel[qvel_idx]
+        return self._finish(n_steps, record)
 
 
 def rpm_to_rad_s(rpm) -> np.ndarray:
