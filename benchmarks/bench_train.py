@@ -26,9 +26,14 @@ updates), and, when a trend is not significant, the budget its slope would need.
 ``--zero-action``: how long a zero action holds the default pose under each randomization
 of the Single Contact recipe alone (docs/train.md).
 
+``--mass-spread``: how much the recipe's per-body mass and centre-of-mass draws move the
+whole body of each robot, and the default biped's ranges that move it as much as Digit's
+(the recipes' ``robots`` ranges, docs/train.md).
+
 Usage: python benchmarks/bench_train.py [--envs 32] [--steps 400] [--repeats 5]
        python benchmarks/bench_train.py --learn [--minutes 30] [--out DIR]
        python benchmarks/bench_train.py --zero-action
+       python benchmarks/bench_train.py --mass-spread
 """
 from __future__ import annotations
 
@@ -123,7 +128,7 @@ def speed(n_envs: int, steps: int, repeats: int) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--envs", type=int, default=None, help="robots in the batch (default 32; --learn: 16)")
+    ap.add_argument("--envs", type=int, default=None, help="robots in the batch (default 32; --learn: see learn_curve.py)")
     ap.add_argument("--steps", type=int, default=400, help="vector steps per block")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--learn", action="store_true", help="train and test the curve for a rising trend")
@@ -131,7 +136,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=None, help="--learn: the training's output folder")
     ap.add_argument("--zero-action", action="store_true",
                     help="episode lengths of a zero action under each randomization of the sc recipe")
+    ap.add_argument("--mass-spread", action="store_true",
+                    help="the whole-body spread of the per-body mass and centre-of-mass draws of each robot")
     args = ap.parse_args(argv)
+    if args.mass_spread:
+        sys.path.insert(0, str(REPO / "benchmarks"))
+        from zero_action import mass_spread
+        return mass_spread()
     if args.zero_action:
         sys.path.insert(0, str(REPO / "benchmarks"))
         from zero_action import zero_action
@@ -139,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.learn:
         sys.path.insert(0, str(REPO / "benchmarks"))
         from learn_curve import learn
-        return learn(args.minutes, args.out, args.envs or 16)
+        return learn(args.minutes, args.out, args.envs)
     print(f"load average (1, 5, 15 min) before: {_load()}")
     r = speed(args.envs or 32, args.steps, args.repeats)
     print(f"default biped, recipe sc, {r['envs']} robots in one SaWVectorEnv, {r['decimation']} physics steps "

@@ -61,3 +61,52 @@ def zero_action(seeds: int = 6) -> int:
         lengths = _lengths(path, range(2 * seeds))
         print(f"  {'all (sc, pushes off), seeds 0-' + str(2 * seeds - 1):32s} {lengths}, mean {np.mean(lengths):.0f}")
     return 0
+
+
+#: Where the third-party robots are read from (beside the repository), unless their variables are set.
+SHARED = REPO.parent / "shared" / "third_party"
+ROBOTS = (("default-biped", None, None), ("digit", "SAWBENCH_DIGIT_DIR", "roadrunner-digit"),
+          ("booster-t1", "SAWBENCH_T1_DIR", "booster-t1"))
+
+
+def concentration(masses: np.ndarray) -> float:
+    """``sqrt(sum m_i^2) / sum m_i``: with a per-body draw of spread ``s`` (independent, equal for
+    every body) the whole body's mass, and its centre of mass under per-body offsets, vary with
+    the spread ``s`` times this."""
+    m = np.asarray(masses, dtype=float)
+    return float(np.sqrt(np.sum(m ** 2)) / np.sum(m))
+
+
+def mass_spread() -> int:
+    """Print how the Single Contact recipe's per-body mass and centre-of-mass draws move each
+    robot's whole body, and the default biped's ranges that move it as much as Digit's."""
+    import os
+
+    from sawbench.reward import shipped_recipe
+    from sawbench.sim.robot import SimRobot
+
+    d = shipped_recipe("sc").domain_randomization      # the authors' ranges (no robot's own)
+    mass_half = (d.mass_scale_range[1] - d.mass_scale_range[0]) / 2
+    rows = {}
+    print(f"per-body draws of the sc recipe: mass x U({d.mass_scale_range[0]}, {d.mass_scale_range[1]}), "
+          f"centre of mass + U(-{d.com_offset_m}, {d.com_offset_m}) m per axis")
+    print(f"  {'robot':14s} {'bodies':>6} {'mass kg':>8} {'heaviest':>8} {'concentration':>13} "
+          f"{'whole-body mass sd':>18} {'whole-body CoM sd':>17}")
+    for name, var, folder in ROBOTS:
+        if var is not None and not os.environ.get(var) and (SHARED / folder).is_dir():
+            os.environ[var] = str(SHARED / folder)
+        try:
+            sim = SimRobot.from_profile(name)
+        except Exception as exc:          # a robot whose model is not installed
+            print(f"  {name:14s} not available ({str(exc).splitlines()[0]})")
+            continue
+        m = sim.model.body_mass[1:]
+        k = rows[name] = concentration(m)
+        uniform_sd = 1 / np.sqrt(3)     # of U(-1, 1)
+        print(f"  {name:14s} {len(m):>6} {m.sum():>8.1f} {m.max():>8.1f} {k:>13.3f} "
+              f"{100 * mass_half * uniform_sd * k:>16.1f} % {100 * d.com_offset_m * uniform_sd * k:>14.2f} cm")
+    if "digit" in rows:
+        ratio = rows["digit"] / rows["default-biped"]
+        print(f"the default biped's ranges that move its whole body as much as Digit's: mass x "
+              f"[{1 - mass_half * ratio:.3f}, {1 + mass_half * ratio:.3f}], centre of mass +-{d.com_offset_m * ratio:.4f} m")
+    return 0

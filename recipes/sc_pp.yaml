@@ -82,3 +82,18 @@ observation_noise:
 initial_state:
   heading_rad: [-3.141593, 3.141593]
   joint_position_noise_rad: 0.0
+
+# The authors sized the per-body mass and centre-of-mass draws for Digit, whose 47.9 kg are spread
+# over 37 bodies (the heaviest 15 kg). Drawn per body, they move Digit's whole body by a standard
+# deviation of 5.4 % of its mass and 1.08 cm of its centre of mass; the default biped carries 27 of
+# its 47.2 kg in one body, so the same draws would move it by 8.6 % and 1.73 cm. Its own ranges
+# move it as much as Digit's (python benchmarks/bench_train.py --mass-spread; docs/train.md).
+robots:
+  default_biped:
+    reason: >-
+      per-body mass and centre-of-mass draws scaled by 0.627 (Digit's mass concentration 0.375
+      over the biped's 0.598), so that they move the biped's whole-body mass and centre of mass
+      as much as the authors' ranges move Digit's
+    domain_randomization:
+      mass_scale_range: [0.843, 1.157]
+      com_offset_m: 0.031

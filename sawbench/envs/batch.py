@@ -84,6 +84,7 @@ class EnvBatch:
         self.recipe, recipe_path = resolve_recipe(recipe)
         self.reward_spec = resolve_reward(reward, self.recipe, recipe_path)
         first = Robot(robot, None, self.recipe)
+        self.recipe = self.recipe.for_robot(first.sim.profile.name)   # the robot's own ranges, if any
         self.robots = [first] + [Robot(robot, first.spec, self.recipe) for _ in range(self.n - 1)]
         self.spec = first.spec
         self.decimation = int(self.spec["decimation"])

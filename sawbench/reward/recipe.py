@@ -228,6 +228,22 @@ class Clock(BaseModel):
     random_phase: bool = True
 
 
+class RobotRanges(BaseModel):
+    """A robot's own randomization ranges, where the recipe's were sized for another robot."""
+
+    model_config = _STRICT
+    #: Why the robot's ranges differ (docs/train.md quotes it).
+    reason: str = Field(..., min_length=1)
+    #: Fields of ``domain_randomization`` that replace the recipe's for this robot.
+    domain_randomization: dict[str, object] = Field(..., min_length=1)
+
+    @field_validator("domain_randomization")
+    @classmethod
+    def _fields(cls, v):
+        DomainRandomization(**v)     # each field as domain_randomization checks it, unknown ones refused
+        return v
+
+
 class Recipe(BaseModel):
     """A training recipe (docs/reward.md lists every field)."""
 
@@ -248,6 +264,21 @@ class Recipe(BaseModel):
     initial_state: InitialState = InitialState()
     #: A periodic gait clock (the clock baseline); None: no clock (the paper's controller).
     clock: Optional[Clock] = None
+    #: Per robot profile name: randomization ranges that replace the recipe's for that robot
+    #: (:meth:`for_robot`); robots not named train with the recipe's.
+    robots: dict[str, RobotRanges] = {}
+
+    def _merged(self, robot: str) -> DomainRandomization:
+        return DomainRandomization(**{**self.domain_randomization.model_dump(),
+                                      **self.robots[robot].domain_randomization})
+
+    def for_robot(self, robot: str) -> "Recipe":
+        """This recipe as ``robot`` (a profile name, e.g. ``default_biped``) trains with it: its
+        ``robots`` entry's randomization ranges in place of the recipe's (the recipe itself when
+        it names none for the robot)."""
+        if robot not in self.robots:
+            return self
+        return self.model_copy(update={"domain_randomization": self._merged(robot)})
 
     @model_validator(mode="after")
     def _durations_fit_steps(self):

@@ -9,7 +9,11 @@ log (``reward_log.csv``) gets one row per rollout:
   rollout (empty when none finished); the reward is the environment's, before any scaling;
 - ``reward_mean``: the environment's reward per control step, averaged over the rollout;
 - ``term_<name>``: per reward term of ``info["reward_terms"]``, its mean per control step
-  over the rollout's steps (when the environment reports terms).
+  over the rollout's steps (when the environment reports terms);
+- ``share_<phase>`` and ``<phase>_term_<name>`` for each command phase of
+  :data:`~sawbench.train.vecenv.PHASES` (when the environment reports ``info["command"]``):
+  the share of the rollout's steps under a command of that phase, and each term's mean per
+  control step over those steps (empty when there were none).
 
 Checkpoints are ``checkpoints/step_XXXXXX.zip`` (the model after the update that learnt
 from the rollout ending at step XXXXXX, loadable with ``RecurrentPPO.load``; the last one is
@@ -29,7 +33,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecNormalize
 
 from .config import TrainConfig
-from .vecenv import flat_terms
+from .vecenv import PHASES, command_phase, flat_terms
 
 #: ``progress(step, total, stats)``: called after every vector step with ``stats`` empty, and at
 #: the end of every rollout with that rollout's row of the reward log (``rollout_end`` true).
@@ -119,6 +123,8 @@ class TrainingCallback(BaseCallback):
         self._ep_lengths: list[int] = []
         self._term_sums: dict[str, float] = {}
         self._term_steps = 0
+        self._phase_sums: dict[str, dict[str, float]] = {p: {} for p in PHASES}
+        self._phase_steps: dict[str, int] = {p: 0 for p in PHASES}
         self._reward_sum = 0.0
         self._reward_steps = 0
 
@@ -145,6 +151,8 @@ class TrainingCallback(BaseCallback):
                 self._term_steps += 1
                 for name, value in terms.items():
                     self._term_sums[name] = self._term_sums.get(name, 0.0) + value
+                if info.get("command") is not None:
+                    self._add_phase(PHASES[int(command_phase(info["command"]))], terms, 1)
             episode = info.get("episode")
             if episode is not None:
                 self.episodes += 1
@@ -166,6 +174,8 @@ class TrainingCallback(BaseCallback):
             for name, value in sums.items():
                 self._term_sums[name] = self._term_sums.get(name, 0.0) + value
             self._term_steps += steps
+            for phase, (phase_sums, phase_steps) in self.adapter.take_phases().items():
+                self._add_phase(phase, phase_sums, phase_steps)
             env = self.adapter.env_seconds - self._env0
             self._times["env_s"] += env
             self._times["policy_s"] += (now - self._rollout_t0) - env
@@ -179,6 +189,13 @@ class TrainingCallback(BaseCallback):
             self.term_names = sorted(self._term_sums)
         for name in self.term_names or []:
             row[f"term_{name}"] = (self._term_sums.get(name, 0.0) / self._term_steps) if self._term_steps else None
+        if self.term_names and sum(self._phase_steps.values()):
+            total = sum(self._phase_steps.values())
+            for phase in PHASES:
+                n = self._phase_steps[phase]
+                row[f"share_{phase}"] = n / total
+                for name in self.term_names:
+                    row[f"{phase}_term_{name}"] = self._phase_sums[phase].get(name, 0.0) / n if n else None
         if row["episode_reward_mean"] is not None:
             self._last = {k: row[k] for k in ("episode_reward_mean", "episode_length_mean")}
         self.rows.append(row)
@@ -187,8 +204,16 @@ class TrainingCallback(BaseCallback):
         if self.progress is not None:
             self.progress(min(self.num_timesteps, self.config.steps), self.config.steps, {**row, "rollout_end": True})
 
+    def _add_phase(self, phase: str, sums: dict[str, float], steps: int) -> None:
+        self._phase_steps[phase] += steps
+        for name, value in sums.items():
+            self._phase_sums[phase][name] = self._phase_sums[phase].get(name, 0.0) + value
+
     def _write_row(self, row: dict) -> None:
         columns = list(LOG_COLUMNS) + [f"term_{n}" for n in self.term_names or []]
+        if any(f"share_{p}" in row for p in PHASES):
+            columns += [f"share_{p}" for p in PHASES]
+            columns += [f"{p}_term_{n}" for p in PHASES for n in self.term_names or []]
         new = not self.log_path.exists()
         if not new:   # a resumed run appends to the rows it was given, under their header
             with self.log_path.open(newline="", encoding="utf-8") as f:

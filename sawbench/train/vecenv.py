@@ -8,7 +8,9 @@ first observation of the next episode with the last one in ``info["terminal_obse
 value), and ``info["episode"]`` (``r``: return, ``l``: length, ``t``: wall time) at the end
 of every episode. Other steps get empty infos: the per-term rewards are summed here, over
 the robots and steps, from the vector info's arrays (:meth:`GymnasiumVecEnv.take_terms`),
-and so is the time spent stepping the environment (:attr:`GymnasiumVecEnv.env_seconds`).
+also per command phase (:data:`PHASES`, from each step's ``info["command"]``;
+:meth:`GymnasiumVecEnv.take_phases`), and so is the time spent stepping the environment
+(:attr:`GymnasiumVecEnv.env_seconds`).
 """
 from __future__ import annotations
 
@@ -17,6 +19,20 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+
+#: The command phases the reward log splits the terms by: ``standing`` (``c = [0, 0, 0]``, the
+#: reward's ``c_s`` branches), ``turning`` (in place: ``c_x = c_y = 0``, ``c_yaw != 0``) and
+#: ``walking`` (``c_x`` or ``c_y`` not 0).
+PHASES = ("standing", "turning", "walking")
+
+
+def command_phase(command) -> np.ndarray:
+    """The index into :data:`PHASES` of each command ``[c_x, c_y, c_yaw]`` (any leading axes)."""
+    c = np.asarray(command, dtype=float)
+    walking = np.any(c[..., :2] != 0.0, axis=-1)
+    turning = ~walking & (c[..., 2] != 0.0)
+    return np.where(walking, 2, np.where(turning, 1, 0))
 
 
 def same_step_kwargs() -> dict:
@@ -67,6 +83,8 @@ class GymnasiumVecEnv(VecEnv):
         self._start = time.time()
         self._term_sums: dict[str, float] = {}
         self._term_steps = 0
+        self._phase_sums: list[dict[str, float]] = [{} for _ in PHASES]
+        self._phase_steps = np.zeros(len(PHASES), dtype=int)
         #: Wall time spent in the vector environment's ``step`` (s).
         self.env_seconds = 0.0
 
@@ -104,9 +122,19 @@ class GymnasiumVecEnv(VecEnv):
         return obs, np.asarray(rewards, dtype=np.float32), dones, infos
 
     def _add_terms(self, info: dict, dones: np.ndarray) -> None:
-        """Sum this step's weighted reward terms over the robots (a finished episode's last
-        step's come from its ``final_info``)."""
-        for part, mask in ((info.get("reward_terms"), None), (info.get("final_info", {}).get("reward_terms"), dones)):
+        """Sum this step's weighted reward terms over the robots, in all and per command phase
+        (a finished episode's last step's terms and command come from its ``final_info``)."""
+        final = info.get("final_info", {})
+        phase = None
+        if "command" in info or "command" in final:
+            command = np.zeros((self.num_envs, 3))
+            for part, mask in ((info, ~dones), (final, dones)):
+                if "command" in part:
+                    sel = mask & np.asarray(part.get("_command", np.ones(self.num_envs, dtype=bool)), dtype=bool)
+                    command[sel] = np.asarray(part["command"], dtype=float)[sel]
+            phase = command_phase(command)
+            self._phase_steps += np.bincount(phase, minlength=len(PHASES))
+        for part, mask in ((info.get("reward_terms"), None), (final.get("reward_terms"), dones)):
             if not part:
                 continue
             for name, values in part.items():
@@ -116,7 +144,11 @@ class GymnasiumVecEnv(VecEnv):
                 sel = np.ones(self.num_envs, dtype=bool) if have is None else np.asarray(have, dtype=bool)
                 if mask is not None:
                     sel = sel & mask
-                self._term_sums[name] = self._term_sums.get(name, 0.0) + float(np.asarray(values, float)[sel].sum())
+                values = np.asarray(values, float)
+                self._term_sums[name] = self._term_sums.get(name, 0.0) + float(values[sel].sum())
+                if phase is not None:
+                    for k, total in enumerate(np.bincount(phase[sel], weights=values[sel], minlength=len(PHASES))):
+                        self._phase_sums[k][name] = self._phase_sums[k].get(name, 0.0) + float(total)
         self._term_steps += self.num_envs
 
     def take_terms(self) -> tuple[dict[str, float], int]:
@@ -124,6 +156,13 @@ class GymnasiumVecEnv(VecEnv):
         out = (dict(self._term_sums), self._term_steps)
         self._term_sums, self._term_steps = {}, 0
         return out
+
+    def take_phases(self) -> dict[str, tuple[dict[str, float], int]]:
+        """Per command phase (:data:`PHASES`): the sums of each weighted term since the last call
+        and the robot-steps of that phase (empty when the environment reports no command)."""
+        out = {p: (dict(self._phase_sums[k]), int(self._phase_steps[k])) for k, p in enumerate(PHASES)}
+        self._phase_sums, self._phase_steps = [{} for _ in PHASES], np.zeros(len(PHASES), dtype=int)
+        return out if any(steps for _, steps in out.values()) else {}
 
     def close(self) -> None:
         self.venv.close()

@@ -100,8 +100,10 @@ def test_per_body_randomization_is_applied_from_the_model_as_built():
     _, info = env.reset(seed=3)
     scale = np.array(info["domain"]["mass_scale"])
     np.testing.assert_allclose(m.body_mass[1:], fresh.body_mass[1:] * scale)
-    assert scale.min() >= 0.75 and scale.max() <= 1.25 and np.unique(scale).size == scale.size
+    # the biped draws from its own ranges in the sc recipe (recipes/sc.yaml, robots.default_biped)
+    assert scale.min() >= 0.843 and scale.max() <= 1.157 and np.unique(scale).size == scale.size
     offset = np.array(info["domain"]["com_offset_m"])
+    assert np.abs(offset).max() <= 0.031 and offset.shape == (m.nbody - 1, 3)
     np.testing.assert_allclose(m.body_ipos[1:], fresh.body_ipos[1:] + offset)
     floor = env.robot.floor_id
     roll, pitch = info["domain"]["floor_tilt_rad"]
@@ -113,6 +115,20 @@ def test_per_body_randomization_is_applied_from_the_model_as_built():
     np.testing.assert_allclose(m.geom_solref[feet, 0], fresh.geom_solref[feet, 0] * info["domain"]["contact_stiffness_scale"])
     strength = info["domain"]["motor_strength"]
     np.testing.assert_allclose(m.actuator_gainprm[:, 0], strength)          # the biped's motors: gain 1
+
+
+def test_a_robot_the_recipe_names_draws_from_its_own_ranges_and_others_from_the_recipes(tmp_path):
+    extra = ("domain_randomization: {per_body: true, com_offset_m: 0.05, mass_scale_range: [0.75, 1.25]}\n"
+             "robots:\n  ROBOT: {reason: test, domain_randomization: {com_offset_m: 0.01}}\n")
+    def draws(robot_name):
+        env = _env(_with(tmp_path, extra.replace("ROBOT", robot_name), name=f"{robot_name}.yaml"))
+        got = [env.reset(seed=s)[1]["domain"] for s in range(4)]
+        return np.array([d["com_offset_m"] for d in got]), np.array([d["mass_scale"] for d in got])
+    own, own_mass = draws("default_biped")
+    other, other_mass = draws("digit")                     # the biped is not named: the recipe's
+    assert np.abs(own).max() <= 0.01 < 0.03 < np.abs(other).max() <= 0.05
+    assert own_mass.min() < 0.8 and own_mass.max() > 1.2     # fields it does not name: the recipe's
+    np.testing.assert_allclose(own, other * 0.01 / 0.05)     # the same draws, scaled (same seeds)
 
 
 def test_motor_strength_scales_the_torque_the_reward_reads(tmp_path):

@@ -56,6 +56,20 @@ def test_the_recipes_carry_the_authors_randomization():
     assert clock.commands.category_weights == (0.2, 0.2, 0.3, 0.1, 0.2)
 
 
+def test_the_default_biped_has_its_own_mass_and_centre_of_mass_ranges_and_digit_the_authors():
+    # by hand: Digit's mass concentration sqrt(sum m^2)/M is 0.375, the biped's 0.598
+    # (benchmarks/bench_train.py --mass-spread); 0.25 x 0.375 / 0.598 = 0.157, 0.05 x 0.627 = 0.031
+    for name in ("sc", "sc_pp", "clock"):
+        r = shipped_recipe(name)
+        biped = r.for_robot("default_biped").domain_randomization
+        assert biped.mass_scale_range == (0.843, 1.157) and biped.com_offset_m == 0.031
+        assert biped.model_dump(exclude={"mass_scale_range", "com_offset_m"}) == \
+            r.domain_randomization.model_dump(exclude={"mass_scale_range", "com_offset_m"})
+        assert "0.627" in r.robots["default_biped"].reason
+        for other in ("digit", "booster_t1"):
+            assert r.for_robot(other) is r and r.domain_randomization.com_offset_m == 0.05
+
+
 def test_the_torque_delay_is_drawn_over_whole_physics_steps():
     recipe = shipped_recipe("sc")
     rng = np.random.default_rng(3)
@@ -87,6 +101,11 @@ def _write_bad(tmp_path, old, new):
     ("torque_delay_s: [0.002, 0.0035]", "torque_delay_s: [0.004, 0.002]", "domain_randomization.torque_delay_s",
      "must not exceed"),
     ("categories: [standing, sagittal", "categories: [standng, sagittal", "commands.categories.0", "standing"),
+    ("      com_offset_m: 0.031", "      com_offset: 0.031", "robots.default_biped.domain_randomization.com_offset",
+     "unknown field"),
+    ("mass_scale_range: [0.843, 1.157]", "mass_scale_range: [1.157, 0.843]",
+     "robots.default_biped.domain_randomization.mass_scale_range", "must not exceed"),
+    ("    reason: >-", "    why: >-", "robots.default_biped.why", "unknown field"),
 ])
 def test_a_bad_recipe_names_file_line_and_field(tmp_path, old, new, field, message):
     f, line = _write_bad(tmp_path, old, new)

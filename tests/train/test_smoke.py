@@ -77,6 +77,14 @@ def test_the_reward_log_has_one_row_per_rollout_and_terms_that_add_up(run):
         assert sum(float(r[k]) for k in terms) == pytest.approx(float(r["reward_mean"]), abs=2e-5)
         if r["episode_length_mean"]:
             assert 1 <= float(r["episode_length_mean"]) <= 800   # 16 s at 50 Hz
+        # the command phases cover every step, and each term's overall mean is their shares'
+        # average of its means per phase (a phase without steps has empty cells)
+        shares = {p: float(r[f"share_{p}"]) for p in ("standing", "turning", "walking")}
+        assert sum(shares.values()) == pytest.approx(1.0, abs=1e-5)
+        for k in terms:
+            parts = [shares[p] * float(r[f"{p}_{k}"]) for p in shares if r[f"{p}_{k}"] != ""]
+            assert sum(parts) == pytest.approx(float(r[k]), abs=2e-5), k
+            assert all(r[f"{p}_{k}"] == "" for p in shares if shares[p] == 0)
 
 
 def test_the_spec_validates_with_a_relative_policy_and_the_lstm_memory(run):

@@ -56,3 +56,62 @@ def test_vector_infos_split_per_environment_with_their_masks():
 def test_terms_flatten_to_floats():
     assert flat_terms({"a": np.float32(0.5), "raw": {"b": 2}, "label": "text"}) == {"a": 0.5, "raw.b": 2.0}
     assert flat_terms(None) == {}
+
+
+def test_command_phases_by_hand():
+    from sawbench.train.vecenv import PHASES, command_phase
+
+    commands = [[0, 0, 0], [0, 0, 0.3], [0.4, 0, 0], [0, -0.2, 0], [0.5, 0.1, -0.2], [-0.0, 0.0, 0.0]]
+    assert [PHASES[k] for k in command_phase(commands)] == ["standing", "turning", "walking", "walking",
+                                                             "walking", "standing"]
+    assert command_phase([[0.0, 0.0, 0.1]]).shape == (1,)
+
+
+def test_the_terms_are_summed_per_command_phase_as_single_environments_give_them(tmp_path):
+    # a second computation: each robot as its own SaW-v0 (the same seeds and actions), its step
+    # infos' commands put into phases by hand; short command windows and episodes, and large
+    # actions, so that every phase, falls and time limits all occur
+    import sys
+    from pathlib import Path
+
+    import sawbench.envs  # noqa: F401
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "envs"))
+    from recipes import WALK, write_recipe
+
+    recipe = write_recipe(tmp_path, WALK.replace("window_steps: [40, 100]", "window_steps: [8, 15]"), 1.2)
+    n, steps = 3, 130
+    venv = make_vec_env("sawbench/SaW-v0", n, {"robot": "default-biped", "recipe": str(recipe)})
+    venv.seed(5)
+    venv.reset()
+    singles = [gymnasium.make("sawbench/SaW-v0", robot="default-biped", recipe=str(recipe)) for _ in range(n)]
+    for i, env in enumerate(singles):
+        env.reset(seed=5 + i)
+    actions = np.random.default_rng(1).uniform(-1, 1, (steps, n, 12)).astype(np.float32)
+    sums = {p: {} for p in ("standing", "turning", "walking")}
+    counts = dict.fromkeys(sums, 0)
+    ends = 0
+    for a in actions:
+        venv.step(a)
+        for i, env in enumerate(singles):
+            _, _, term, trunc, info = env.step(a[i])
+            cx, cy, cyaw = info["command"]
+            phase = "standing" if cx == cy == cyaw == 0 else "turning" if cx == cy == 0 else "walking"
+            counts[phase] += 1
+            for name, value in info["reward_terms"].items():
+                sums[phase][name] = sums[phase].get(name, 0.0) + value
+            if term or trunc:
+                ends += 1
+                env.reset()
+    phases = venv.take_phases()
+    assert ends >= n and all(counts.values()), (ends, counts)
+    assert {p: s for p, (_, s) in phases.items()} == counts
+    for p, (got, _) in phases.items():
+        assert set(got) == set(sums[p])
+        for name, value in sums[p].items():
+            assert got[name] == pytest.approx(value, rel=1e-9, abs=1e-9), (p, name)
+    totals, robot_steps = venv.take_terms()
+    assert robot_steps == n * steps
+    for name, value in totals.items():
+        assert value == pytest.approx(sum(sums[p].get(name, 0.0) for p in sums), rel=1e-9)
+    assert venv.take_phases() == {}       # taken: nothing since
+    venv.close()
