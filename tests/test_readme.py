@@ -45,14 +45,23 @@ def test_the_two_commands_are_near_the_top():
 
 
 def test_quick_start_commands_run(tmp_path):
+    """The Quick start as pasted into a shell: its block run by bash, in a folder like a clone's
+    (``protocols/`` and the set-up ``.venv``), with no ``sawbench`` on the path before it."""
     (tmp_path / "protocols").symlink_to(REPO / "protocols")
+    (tmp_path / ".venv").symlink_to(Path(sys.prefix))
+    (block,) = _blocks("Quick start")
     commands = _commands("Quick start")
-    assert len(commands) >= 10
-    for line in commands:
-        argv = shlex.split(line, comments=True)
-        assert argv[0] == "sawbench", line
-        interactive = argv[1] == "record" and len(argv) == 3
-        _run(SAWBENCH + argv[1:], tmp_path, stdin="no\n\n\nquit\n" if interactive else None)
+    assert commands[0] == "source .venv/bin/activate"
+    assert len(commands) >= 11 and all(shlex.split(c, comments=True)[0] == "sawbench" for c in commands[1:])
+    assert sum(1 for c in commands if shlex.split(c, comments=True)[1:2] == ["record"] and
+               len(shlex.split(c, comments=True)) == 3) == 1  # the walk: the only command that reads stdin
+    path = os.pathsep.join(p for p in os.environ.get("PATH", "").split(os.pathsep)
+                           if not (Path(p) / "sawbench").exists())
+    env = {**os.environ, "PATH": path, "COLUMNS": "160", "MPLBACKEND": "Agg"}
+    env.pop("VIRTUAL_ENV", None)
+    proc = subprocess.run(["bash", "-euo", "pipefail", "-c", block], cwd=tmp_path, input="no\n\n\nq\n",
+                          capture_output=True, text=True, env=env, timeout=1200)
+    assert proc.returncode == 0, f"the Quick start failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}"
     summary = json.loads((tmp_path / "out/both/summary.json").read_text())
     sources = {r["source"] for r in summary["push"]} | {r["source"] for r in summary["velocity"]}
     assert sources == {"hardware", "sim"}

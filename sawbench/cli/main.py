@@ -25,6 +25,25 @@ app = typer.Typer(
 )
 err_console = Console(stderr=True)
 
+
+def _hide_flag_types() -> None:
+    """Show no type beside a flag in ``--help`` (recent typer prints ``<bool>`` there, which says
+    nothing a flag's name does not). A no-op where typer has no such hook; tests/test_cli_help.py
+    checks every command's help."""
+    option = getattr(typer.core, "TyperOption", None)
+    original = getattr(option, "display_type_rich", None)
+    if original is None or getattr(original, "_sawbench", False):
+        return
+
+    def display_type_rich(self, ctx):
+        return None if getattr(self, "is_flag", False) else original(self, ctx)
+
+    display_type_rich._sawbench = True
+    option.display_type_rich = display_type_rich
+
+
+_hide_flag_types()
+
 #: Modules adding commands, in help order: (module, typer-group name or None).
 COMMAND_MODULES = [
     ("plan", None), ("validate", None), ("schema", None), ("record", None), ("status", None),

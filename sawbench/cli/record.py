@@ -81,7 +81,7 @@ def register(app: typer.Typer) -> None:
 
         `sawbench record out/c --trial rotation-a-0.5rads-5s-r1 --log run.mcap --log-format topics.yaml`
 
-        `sawbench record out/c` (interactive; Ctrl-C to leave, run again to resume)
+        `sawbench record out/c` (interactive; q or Ctrl-C to leave, run again to resume)
         """
         if (window or log_format) and not log:
             raise ValidationError("--window and --log-format go with --log FILE")

@@ -32,6 +32,12 @@ WINDOW_PROMPT = "Walking window START:END in seconds (blank: from the log's comm
 DeviceHook = Callable[[Trial], Any]
 
 
+#: Said once when the walk starts: the answers that are not values.
+HOW_TO_STOP = ("At any question: [bold]q[/] stops (every trial recorded so far is kept; run the command again "
+               "to resume), [bold]skip[/] leaves the trial pending, [bold]abort[/] records it as aborted. "
+               "Ctrl-C stops too.")
+
+
 def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console | None = None, *,
                 operator: str | None = None, device_hook: DeviceHook | None = None,
                 limit: int | None = None) -> int:
@@ -44,6 +50,7 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
     explicit confirmation, and every fired pull is kept.
     """
     console = console or Console()
+    console.print(HOW_TO_STOP)
     recorded = 0
     skipped: set[str] = set()  # left pending in this session; offered again next time
     while limit is None or recorded < limit:

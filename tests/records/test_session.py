@@ -35,3 +35,14 @@ def test_markup_in_an_answer_is_shown_as_typed(small_campaign):
     with Store.open(small_campaign.path) as st:
         (rec,) = [st.latest(t) for t in st.recorded_ids()]
     assert rec.notes == "[bold]slipped[/bold]"
+
+
+def test_the_walk_says_how_to_stop_and_q_stops_keeping_what_was_entered(small_campaign):
+    answers = iter(["no", "", "", "q"])  # the first trial recorded, then q at the second's first question
+    console, out = _console()
+    n = run_session(small_campaign, lambda q: next(answers), console)
+    assert n == 1
+    text = out.getvalue()
+    assert text.index("q stops") < text.index("stopped; resume with the same command")
+    with Store.open(small_campaign.path) as st:
+        assert len(st.recorded_ids()) == 1
