@@ -5,7 +5,6 @@
 """
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -17,21 +16,19 @@ import sawbench
 from sawbench.errors import CampaignError
 from sawbench.report import output, summary
 from sawbench.report.render import background
-from sawbench.report.metrics import checks, registry
+from sawbench.report.metrics import checks
 from sawbench.report.verdict import compare
 from sawbench.report.metrics import continuous
-from sawbench.report.render import figure_jobs
+from sawbench.report.render import figure_jobs, figure_plan
 from sawbench.report.render import figures
 from sawbench.report.metrics import frame
 from sawbench.report.render import html
-from sawbench.report.render import walk_power as power
 from sawbench.report.metrics import push
 from sawbench.report.metrics import tolerance
 from sawbench.report.render import tradeoff
 from sawbench.report.render import verdict_text as verdict_format
-from sawbench.report.metrics.frame import EXCLUDED, NOT_RUN, PENDING, RUN, fill_source
+from sawbench.report.metrics.campaigns import campaign_headers, label_campaigns, status_counts
 from sawbench.report.render.trace_links import trace_links
-from sawbench.report.render import search_figures
 from sawbench.report.metrics import search_tolerance
 from sawbench.report.render.reward_audit import reward_audit_section
 from sawbench.report.stats.core import CONTINUOUS_TESTS
@@ -92,84 +89,6 @@ def comparison_tables(records: pd.DataFrame) -> dict[str, pd.DataFrame]:
     return {"comparisons": compare.push_condition_comparisons(records)}
 
 
-def label_campaigns(records: pd.DataFrame, pool: bool = False) -> pd.DataFrame:
-    """Keep results of one controller from different campaigns apart unless ``pool``.
-
-    When the same controller, source and test appear in several campaigns (this month
-    against last), the controller is reported as ``"name [campaign_id]"`` so the two runs
-    are compared rather than silently merged.
-    """
-    if pool or records.empty:
-        return records
-    # pending rows have no source of their own yet: group them with their campaign's
-    source = fill_source(records) if records["source"].isna().any() else records["source"]
-    # only a controller measured on the same test with the same source in several campaigns is
-    # split (push in one campaign and walks in another are the same run of that controller)
-    by = ["controller", "source"] + (["test"] if "test" in records else [])
-    per_test = records.assign(source=source).groupby(by)["campaign_id"]
-    repeated = per_test.transform("nunique") > 1
-    keys = records.loc[repeated, "controller"].unique()
-    n = records["controller"].isin(keys).astype(int) + 1
-    split = n > 1
-    if not split.any():  # nothing to tell apart: the frame as it is (copying 100 000 rows costs)
-        return records
-    out = records.copy()
-    out.loc[split, "controller"] = out.loc[split, "controller"].astype(str) + " [" + \
-        out.loc[split, "campaign_id"].astype(str) + "]"
-    return out
-
-
-def _counts(df: pd.DataFrame) -> dict:
-    s = df["status"].astype(str)
-    return {"planned": len(df), "done": int((s == RUN).sum()), "not_run": int((s == NOT_RUN).sum()),
-            "pending": int((s == PENDING).sum()), "excluded": int(s.isin(EXCLUDED).sum()),
-            "aborted": int((s == "aborted").sum()), "invalid": int((s == "invalid").sum())}
-
-
-def _date(v) -> str | None:
-    if v is None or pd.isna(v):
-        return None
-    return pd.Timestamp(v).isoformat()
-
-
-def campaign_headers(records: pd.DataFrame, campaigns: dict | None = None) -> list[dict]:
-    """One header per campaign: protocols and hashes, controllers, sources, dates, counts."""
-    campaigns = campaigns or {}
-    heads = []
-    # the columns read here only: splitting every column of 100 000 rows by campaign is the slow part
-    cols = [c for c in ("campaign_id", "protocol", "protocol_hash", "recorded_at", "robot", "controller", "status",
-                        "source") if c in records]
-    for cid, df in records[cols].groupby("campaign_id", sort=True):
-        meta = campaigns.get(cid)
-        protos = {}
-        if "protocol" in df:
-            for name, h in df[["protocol", "protocol_hash"]].drop_duplicates().itertuples(index=False):
-                if not pd.isna(name):
-                    protos.setdefault(str(name), set()).add(None if pd.isna(h) else str(h))
-        if meta is not None and getattr(meta, "protocol_hashes", None):
-            for name, h in dict(meta.protocol_hashes).items():
-                protos.setdefault(str(name), set()).add(str(h))
-        # each distinct time parsed once (a campaign repeats few of them per trial, a bulk import one)
-        recorded = pd.Series([], dtype="datetime64[ns, UTC]")
-        if "recorded_at" in df:
-            times = pd.Series(df["recorded_at"].dropna().unique(), dtype=object)
-            recorded = pd.to_datetime(times, utc=True, errors="coerce")
-        heads.append({
-            "campaign_id": str(cid),
-            "robot": (str(meta.robot) if meta is not None and getattr(meta, "robot", None)
-                      else (str(df["robot"].dropna().iloc[0]) if "robot" in df and df["robot"].notna().any() else None)),
-            "created_at": _date(getattr(meta, "created_at", None)) if meta is not None else None,
-            "protocols": [{"name": n, "hash": ", ".join(sorted(h for h in hs if h)) or None}
-                          for n, hs in sorted(protos.items())],
-            "controllers": sorted(df["controller"].astype(str).unique()),
-            "sources": sorted(df.loc[df["status"] != PENDING, "source"].dropna().astype(str).unique()),
-            "first_recorded_at": _date(recorded.min()) if recorded.notna().any() else None,
-            "last_recorded_at": _date(recorded.max()) if recorded.notna().any() else None,
-            "counts": _counts(df),
-        })
-    return heads
-
-
 def load_campaign_records(campaign_dirs: list[Path], robot_mass_kg: float | None = None
                           ) -> tuple[pd.DataFrame, dict]:
     """Load and concatenate the records of several campaign folders."""
@@ -222,134 +141,6 @@ def _warning_groups(warn: pd.DataFrame) -> list[dict]:
             items.append(f"{where}: {r.message}" if where else r.message)
         groups.append({"category": cat, "count": len(g), "entries": items, "truncated": len(g) > MAX_WARNINGS_SHOWN})
     return groups
-
-
-def _figure_entry(paths: dict[str, Path], name: str, caption: str, width_in: float | None = None) -> dict:
-    src = html.embed_png(paths["png"]) if "png" in paths else ""
-    return {"name": name, "src": src, "alt": caption, "caption": caption,
-            "width_in": round(float(width_in), 2) if width_in else None}
-
-
-class _SharedGrids:
-    """One :class:`figures.PushGrids` per process, made on first use (each drawing process has its own)."""
-
-    def __init__(self, push: pd.DataFrame, colours: dict):
-        self.push, self.colours, self._grids, self._pid = push, colours, None, None
-
-    def figure(self, ctrl: str, src: str, label: str):
-        if self._grids is None or self._pid != os.getpid():
-            self._grids, self._pid = figures.PushGrids(self.push, self.colours), os.getpid()
-        return self._grids.figure(ctrl, src, label)
-
-    def release(self) -> None:
-        if self._grids is not None and self._grids.fig is not None:
-            figures.plt.close(self._grids.fig)
-        self._grids = None
-
-
-def success_impulse_caption(tolerance: pd.DataFrame) -> str:
-    """The caption of the success-against-impulse figure: says which fits are drawn, and only those."""
-    pooled = tolerance[tolerance["duration_ms"].isna()] if not tolerance.empty else tolerance
-    fitted = int((pooled["status"] == "ok").sum()) if not pooled.empty else 0
-    text = "Success rate against impulse (successes / trials run at each impulse, pooled over durations)"
-    if fitted == 0:
-        return text + "; no logistic fit is drawn: no side has one (the impulse-tolerance table says why)"
-    return (text + f"; the pooled logistic fit drawn for the {fitted} of {len(pooled)} series where the "
-            "impulse-tolerance table gives one (status ok)")
-
-
-def figure_jobs_for(tables: dict[str, pd.DataFrame], colours: dict, labels: dict | None = None,
-                    records: pd.DataFrame | None = None, campaign_dirs: dict | None = None
-                    ) -> list[figure_jobs.FigureJob]:
-    """The report's figures as drawing jobs, in report order (see :mod:`sawbench.report.render.figure_jobs`).
-
-    Each job names the tables it is drawn from (its cache key): a push grid its own
-    controller's rows and the conditions of all (the grids share axes), the other metric
-    figures their whole tables, a trade-off panel its metric's points.
-    """
-    Job = figure_jobs.FigureJob
-    jobs = []
-    p = tables["push"]
-    if not p.empty:
-        axes = p[["direction", "force_n", "duration_ms"]].drop_duplicates().sort_values(
-            ["direction", "force_n", "duration_ms"]).reset_index(drop=True)
-        grids = _SharedGrids(p, colours)
-        for ctrl, src in figures._series(p):
-            label = figures._label(labels, ctrl, src)
-            mine = p[(p["controller"] == ctrl) & (p["source"] == src)]
-            jobs.append(Job("push", figures.safe_name("push-grid", ctrl, src),
-                            lambda ctrl=ctrl, src=src, label=label: (grids.figure(ctrl, src, label), {}),
-                            (mine, axes, colours.get(ctrl), label), cost=4.0, reused=True, release=grids.release,
-                            info={"caption": f"Push success grid, {label}: successes/trials run per force and "
-                                             "duration; hatched: not run (stop rule); plain white: pending or "
-                                             "not tested"}))
-        if (p["trials"] > 0).any():
-            jobs.append(Job("tolerance", "push-success-impulse",
-                            lambda: (figures.success_impulse_figure(p, tables["impulse_tolerance"], colours, labels),
-                                     {}),
-                            (p, tables["impulse_tolerance"], colours, labels), cost=3.0,
-                            info={"caption": success_impulse_caption(tables["impulse_tolerance"])}))
-        jobs.extend(search_figures.search_jobs(records, tables["impulse_tolerance"], labels))
-    if (tables["rotation"]["trials"] > 0).any() if not tables["rotation"].empty else False:
-        jobs.append(Job("rotation", "rotation", lambda: (figures.rotation_figure(tables["rotation"], colours, labels), {}),
-                        (tables["rotation"], colours, labels), cost=1.5,
-                        info={"caption": "Lateral drift and |angular error| per rotation duration (error bars: "
-                                         "sample std; none for a single trial, marked n = 1)"}))
-    if (not tables["velocity"].empty and (tables["velocity"]["trials"] > 0).any()) or not tables["energy"].empty:
-        jobs.append(Job("walk", "walk",
-                        lambda: (figures.walk_figure(tables["velocity"], tables["energy"], colours, labels), {}),
-                        (tables["velocity"], tables["energy"], colours, labels), cost=2.0,
-                        info={"caption": "Distance walked, mean velocity and positive work per metre (error bars: "
-                                         "sample std; none for a single trial, marked n = 1)"}))
-    if records is not None:
-        def draw_power():
-            traces = power.walk_power_traces(records, campaign_dirs)
-            info = {"power_note": power.note(records, traces)}
-            if not traces:
-                return None, info
-            return power.power_figure(traces, colours, labels), {**info, "caption": power.caption(traces)}
-
-        jobs.append(Job("power", "power", draw_power, None, cost=1.0))
-    points = tradeoff.panel_data(tables, records)
-    for metric in registry.METRIC_IDS:
-        mine = points[points["metric"] == metric]
-        if mine.empty:
-            continue
-        title = registry.label(metric)
-        jobs.append(Job("tradeoff", f"tradeoff-{metric}",
-                        lambda metric=metric: (tradeoff.panel_figure(points, metric, colours, labels), {}),
-                        (mine, colours, labels), cost=1.0,
-                        info={"metric": metric, "title": title,
-                              "alt": f"{title} per controller with 95 % intervals"}))
-    return jobs
-
-
-def _figure_sections(drawn: list[figure_jobs.DrawnFigure], jobs: list[figure_jobs.FigureJob], formats
-                     ) -> tuple[dict, list[dict], list[Path]]:
-    """The figure entries of report.html per section, the trade-off panels, and the files kept.
-
-    The PNG of every figure is embedded; files in formats not asked for are removed.
-    """
-    out = {"push": [], "tolerance": [], "rotation": [], "walk": [], "power": [], "power_note": ""}
-    panels, written = [], []
-    for job, fig in zip(jobs, drawn):
-        if job.section == "power":
-            out["power_note"] = fig.info.get("power_note", "")
-        if not fig.paths:
-            continue
-        if job.section == "tradeoff":
-            panels.append({"name": job.name, "metric": fig.info["metric"], "title": fig.info["title"],
-                           "src": html.embed_png(fig.paths["png"]), "alt": fig.info["alt"]})
-        else:
-            out[job.section].append(_figure_entry(fig.paths, job.name, fig.info["caption"], fig.width_in))
-        for f, path in fig.paths.items():
-            if f in formats:
-                written.append(path)
-            else:
-                path.unlink()
-    # the metric figures first, then the panels (as the files were listed before)
-    written.sort(key=lambda p: p.name.startswith("tradeoff-"))
-    return out, panels, written
 
 
 def compute_verdict(records: pd.DataFrame, continuous_test: str = "welch") -> list[dict]:
@@ -480,7 +271,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         dirs = {str(k): Path(m.path) for k, m in (campaigns or {}).items() if getattr(m, "path", None) is not None}
         # the figures are drawn by forked processes as soon as their tables exist, while the comparisons,
         # warnings, CSVs and summary are computed here; then here too (see figure_jobs)
-        jobs = figure_jobs_for(tables, colours, labels, records, dirs)
+        jobs = figure_plan.figure_jobs_for(tables, colours, labels, records, dirs)
         drawing = figure_jobs.Drawing(jobs, out_dir / "figures", formats, parallel)
         tables.update(comparison_tables(records))
         # the reward audit reads every simulated trace (tens of ms each): another forked process
@@ -502,7 +293,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         raise
 
     step("drawing figures")
-    figs, panels, fig_paths = _figure_sections(drawing.finish(), jobs, formats)
+    figs, panels, fig_paths = figure_plan.figure_sections(drawing.finish(), jobs, formats)
 
     step("rendering HTML")
     t = tables
@@ -514,7 +305,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         # a campaign folder that no longer matches what was planned: said on the first screen
         "folder_problems": [f"{cid}: {problem}" for cid, meta in (campaigns or {}).items()
                             for problem in getattr(meta, "problems", None) or []],
-        "totals": _counts(records) if len(records) else _counts(pd.DataFrame({"status": []})),
+        "totals": status_counts(records) if len(records) else status_counts(pd.DataFrame({"status": []})),
         "controllers": [{"name": c, "colour": col} for c, col in colours.items()],
         "sources": sorted(records["source"].dropna().astype(str).unique()) if len(records) else [],
         "warnings": _warning_groups(warn),

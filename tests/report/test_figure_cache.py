@@ -7,6 +7,7 @@ import pytest
 
 from sawbench.report import build_report_from_records, compute_metrics
 from sawbench.report.render import figures
+from sawbench.report.render.push_grids import PushGrids, push_grid_figure
 from sawbench.report.metrics import frame
 from sawbench.report.render.figure_jobs import MANIFEST, FigureJob, figure_key
 from sawbench.report.render.tradeoff import panel_data
@@ -93,10 +94,10 @@ def test_the_reused_push_grid_is_the_same_image_as_a_fresh_one(golden, tmp_path)
     colours = figures.controller_colours(golden["controller"].unique())
     series = figures._series(push)
     assert len(series) >= 2
-    grids = figures.PushGrids(push, colours)
+    grids = PushGrids(push, colours)
     for ctrl, src in reversed(series):            # b first: a's grid is drawn on b's figure
         reused = figures.save_figure(grids.figure(ctrl, src), tmp_path / "reused", f"{ctrl}-{src}", close=False)
-        fresh = figures.save_figure(figures.push_grid_figure(push, ctrl, src, colours), tmp_path / "fresh",
+        fresh = figures.save_figure(push_grid_figure(push, ctrl, src, colours), tmp_path / "fresh",
                                     f"{ctrl}-{src}")
         assert reused["png"].read_bytes() == fresh["png"].read_bytes()
         labels = [t.get_text() for t in grids.fig.axes[0].texts if t.get_gid() == "cell-label"]

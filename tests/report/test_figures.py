@@ -10,13 +10,13 @@ from sawbench.report.render.figures import (
     OKABE_ITO,
     SUCCESS_CMAP,
     controller_colours,
-    push_grid_figure,
     rotation_figure,
     series_labels,
     success_impulse_figure,
     walk_figure,
 )
 from sawbench.report.render.html import column_label, natural_key, sort_rows
+from sawbench.report.render.push_grids import push_grid_figure
 
 
 @pytest.fixture

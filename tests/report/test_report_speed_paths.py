@@ -34,6 +34,7 @@ from sawbench.report import build
 from sawbench.report.verdict.compare import sim_vs_hardware
 from sawbench.report.metrics import checks
 from sawbench.report.render import figures
+from sawbench.report.render.push_grids import PushGrids
 from sawbench.report.metrics import frame
 from sawbench.report.render import html
 from sawbench.report.render import text_cache
@@ -239,7 +240,7 @@ def test_headers_give_the_first_and_last_record_times(golden):
 def test_push_grid_in_layers_is_the_full_drawing_but_for_the_frames(golden, tmp_path):
     push = compute_metrics(golden)["push"]
     colours = figures.controller_colours(golden["controller"].unique())
-    grids = figures.PushGrids(push, colours)
+    grids = PushGrids(push, colours)
     series = figures._series(push)
     for ctrl, src in series:  # the second grid comes from the saved shared layer
         fig = grids.figure(ctrl, src)

@@ -45,20 +45,17 @@ from itertools import combinations
 
 import numpy as np
 import pandas as pd
-from scipy import optimize
 from scipy import stats as _st
 
 from sawbench.report.metrics.frame import RUN, prepare
 from sawbench.report.metrics.tolerance import tolerance_from_arrays
-from sawbench.report.stats.core import CONFIDENCE
 from sawbench.report.stats.firth import fit_firth, lr_pvalue
 from sawbench.report.stats.twogroup import POWER, TwoGroup, untestable
+from sawbench.report.verdict.ratioprofile import RATIO_LIMIT, RatioProfile
 
 ALPHA_TERM = 0.05
 TEST = "penalised likelihood-ratio test of the side term (1 df, Firth)"
 METHOD = "J50 ratio, profile penalised-likelihood interval (Firth, common slope)"
-#: Ratios beyond this factor either way are taken as unbounded (the profile is flat out there).
-RATIO_LIMIT = 1000.0
 
 
 @dataclass(frozen=True)
@@ -283,7 +280,7 @@ def compare_pair(df: pd.DataFrame, side_col: str, a: str, b: str, *, kind: str =
     if out.slopes_differ:
         reasons.append(f"the survival curves' slopes differ (interaction p = {out.interaction_p:.2g}): the J50 "
                        "ratio summarises a difference that changes with impulse")
-    profile = _Profile(data, X, fit, math.exp(log_ratio))
+    profile = RatioProfile(data, X, fit, math.exp(log_ratio))
     p = lr_pvalue(profile.statistic(0.0))
     estimate = math.exp(log_ratio) if bound is None else math.nan
     se = profile.log_ratio_se()
@@ -332,71 +329,6 @@ def _same_counts(data: _Data) -> bool:
     a = {(j, t): (n, k) for j, t, s, n, k in zip(data.J, data.T, data.s, data.n, data.k) if s == 0}
     b = {(j, t): (n, k) for j, t, s, n, k in zip(data.J, data.T, data.s, data.n, data.k) if s == 1}
     return a == b
-
-
-class _Profile:
-    """The profile penalised likelihood of the J50 ratio (see the module docstring)."""
-
-    def __init__(self, data: _Data, X: np.ndarray, fit, ratio: float):
-        self.data, self.X, self.fit, self.ratio = data, X, fit, ratio
-        self._cache: dict[float, tuple[float, float]] = {}
-        self._start = fit.theta[[0, 1] + list(range(3, X.shape[1]))]
-        self._last = self._start
-
-    def _T(self, r: float) -> np.ndarray:
-        k = self.X.shape[1]
-        T = np.zeros((k, k - 1))
-        T[0, 0] = T[1, 1] = 1.0
-        T[2, 1] = math.log(r) / self.data.sd
-        for j in range(3, k):
-            T[j, j - 1] = 1.0
-        return T
-
-    def statistic(self, log_r: float) -> float:
-        """2 (l*_full - l*_constrained) with log J50_a / J50_b held at ``log_r``."""
-        r = math.exp(log_r)
-        try:
-            # started from the last constrained fit: the bound search moves in small steps
-            f = fit_firth(self.X, self.data.k, self.data.n, self._T(r), self._last)
-        except np.linalg.LinAlgError:
-            return math.inf
-        if f.converged:
-            self._last = f.theta
-        return max(0.0, 2.0 * (self.fit.loglik - f.loglik))
-
-    def interval(self, level: float) -> tuple[float, float]:
-        key = round(level, 12)
-        if key not in self._cache:
-            q = float(_st.chi2.ppf(level, 1))
-            centre = math.log(self.ratio)
-            self._cache[key] = (math.exp(self._bound(centre, q, -1)), math.exp(self._bound(centre, q, 1)))
-        return self._cache[key]
-
-    def _bound(self, centre: float, q: float, way: int) -> float:
-        """The end of the interval on one side: where the statistic reaches ``q`` (bracketed from the
-        Wald guess outwards, then Brent's method)."""
-        self._last = self._start
-        f = lambda x: self.statistic(x) - q  # noqa: E731
-        se = self.log_ratio_se()
-        step = 1.1 * math.sqrt(q) * se if math.isfinite(se) and se > 0 else 0.05
-        inner, limit = centre, math.log(RATIO_LIMIT)
-        while True:
-            outer = centre + way * step
-            if abs(outer) > limit:
-                return way * math.inf
-            if f(outer) > 0:
-                return optimize.brentq(f, min(inner, outer), max(inner, outer), xtol=1e-9)
-            inner, step = outer, step * 1.6
-
-    def log_ratio_se(self) -> float:
-        """Standard error of log(J50_a / J50_b) from the penalised fit's covariance (delta method)."""
-        _, b1, g = self.fit.beta[:3]
-        sd = self.data.sd
-        grad = np.zeros(len(self.fit.beta))
-        grad[1] = -sd * g / b1**2
-        grad[2] = sd / b1
-        var = float(grad @ self.fit.cov @ grad)
-        return math.sqrt(var) if var > 0 else math.nan
 
 
 def push_model_comparisons(records: pd.DataFrame) -> list[tuple[str, str, str, str, str, PushComparison]]:
