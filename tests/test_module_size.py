@@ -14,7 +14,7 @@ ROOT = Path(sawbench.__file__).parent
 MAX_LINES = 400
 #: Modules (relative to the package) over the limit when it came in, still to be split.
 OVER_LIMIT = {"logs/rosbag.py", "report/build.py", "report/figures.py", "report/pushmodel.py",
-              "report/verdict.py", "serve/app.py", "store.py"}
+              "report/verdict.py", "store.py"}
 
 
 def _lines(path: Path) -> int:

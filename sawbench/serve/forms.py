@@ -230,3 +230,9 @@ def _explain(row: Trial, values: Mapping[str, str], exc: ValidationError, *,
     if not errors:
         errors.add(None, str(exc).split(": ", 1)[-1])
     return errors
+
+
+def without_label(message: str, label: str) -> str:
+    """A field's message for the error summary, which names the field itself: without a leading quoted label."""
+    quoted = f"“{label}”"
+    return message[len(quoted):].lstrip(" :") if message.startswith(quoted) else message

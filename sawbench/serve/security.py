@@ -102,6 +102,15 @@ SECURITY_HEADERS = {
     "Referrer-Policy": "no-referrer",
     "Cache-Control": "no-store",
 }
+
+
+def apply_headers(response):
+    """Put the security headers on ``response`` (those it does not set itself); returns it."""
+    for k, v in SECURITY_HEADERS.items():
+        response.headers.setdefault(k, v)
+    return response
+
+
 #: The printable trial sheets carry their own inline stylesheet.
 SHEET_CSP = "default-src 'none'; style-src 'unsafe-inline'; frame-ancestors 'none'; base-uri 'none'"
 

@@ -258,7 +258,7 @@ def test_json_state_is_json(push_campaign, client_for):
 @pytest.mark.parametrize("reason", ["", "re-measured"])
 def test_conflict_in_the_instant_between_check_and_write(push_campaign, client_for, monkeypatch, reason):
     """Another writer gets in after the form's version check: the store's own check reports it."""
-    import sawbench.serve.app as serve_app
+    import sawbench.serve.entry as serve_app
     real = serve_app.record_trial
 
     def other_writer_first(campaign, trial_id, values, **kw):
