@@ -147,3 +147,71 @@ def test_server_url_and_token(push_campaign):
     local = ServeConfig(campaign_dir=push_campaign, host="127.0.0.1", port=8000, token="ignored-token-123456")
     _, app2 = build_server(local)
     assert app2.state.token is None and local.url(None) == "http://127.0.0.1:8000/"
+
+
+#: The upload of the probe: a 198 MiB multipart POST without the token.
+BIG_UPLOAD = 198 * 1024 * 1024
+
+
+def _post_without_reading(app, body_bytes: int, cookies: str = "") -> tuple[int, int]:
+    """POST a ``body_bytes`` multipart body to the ASGI app directly; (status, bytes the app read).
+
+    The body is made chunk by chunk only when the app asks for it, so the count is what
+    the app (its middleware included) consumed before answering.
+    """
+    import asyncio
+    sent = {"read": 0, "status": None}
+    chunk = b"x" * (1 << 20)
+
+    async def receive():
+        left = body_bytes - sent["read"]
+        if left <= 0:
+            return {"type": "http.disconnect"}
+        piece = chunk[:min(len(chunk), left)]
+        sent["read"] += len(piece)
+        return {"type": "http.request", "body": piece, "more_body": sent["read"] < body_bytes}
+
+    async def send(message):
+        if message["type"] == "http.response.start":
+            sent["status"] = message["status"]
+
+    headers = [(b"host", b"192.0.2.7:8080"), (b"content-type", b"multipart/form-data; boundary=b0undary"),
+               (b"content-length", str(body_bytes).encode())] + ([(b"cookie", cookies.encode())] if cookies else [])
+    scope = {"type": "http", "asgi": {"version": "3.0"}, "http_version": "1.1", "method": "POST", "scheme": "http",
+             "path": f"/trial/{T1}", "raw_path": f"/trial/{T1}".encode(), "query_string": b"", "headers": headers,
+             "server": ("192.0.2.7", 8080), "client": ("192.0.2.99", 50000), "root_path": ""}
+    asyncio.run(app(scope, receive, send))
+    return sent["status"], sent["read"]
+
+
+def test_the_token_is_checked_before_the_body_is_read(push_campaign, tmp_path, monkeypatch):
+    import tempfile
+
+    from sawbench.serve import create_app
+    spool = tmp_path / "tmp"
+    spool.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(spool))  # where a spooled body would go
+    app = create_app(push_campaign, require_token=True, token=TOKEN)
+    status, read = _post_without_reading(app, BIG_UPLOAD)
+    assert (status, read) == (401, 0)  # answered from the headers: not one byte read, nothing on disk
+    assert list(spool.iterdir()) == []
+    # the same body with the token is read (and refused for its content, not for the token): the count is real
+    status, read = _post_without_reading(app, 3 << 20, cookies=f"{TOKEN_COOKIE}={TOKEN}")
+    assert status != 401 and read == 3 << 20
+    assert n_records(push_campaign) == 0
+
+
+def test_a_live_server_answers_401_before_the_upload_is_sent(push_campaign):
+    """Over a real socket: the headers of a 198 MiB upload alone get the 401."""
+    import socket
+
+    from sawbench.serve import create_app
+
+    from .conftest import live_server
+    with live_server(create_app(push_campaign, require_token=True, token=TOKEN)) as url:
+        host, port = url.removeprefix("http://").split(":")
+        with socket.create_connection((host, int(port)), timeout=30) as s:
+            s.sendall((f"POST /trial/{T1} HTTP/1.1\r\nHost: {host}\r\nContent-Type: multipart/form-data; "
+                       f"boundary=b0undary\r\nContent-Length: {BIG_UPLOAD}\r\n\r\n").encode() + b"--b0undary\r\n")
+            answer = s.recv(4096)
+    assert answer.startswith(b"HTTP/1.1 401 "), answer[:80]
