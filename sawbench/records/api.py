@@ -15,10 +15,11 @@ as :class:`Entry` objects. :func:`write_entries` then, for all of them alike:
 """
 from __future__ import annotations
 
+import re
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Collection, Mapping
+from typing import Any, Callable, Collection, Mapping
 
 import pydantic
 
@@ -108,6 +109,8 @@ def prepare_entry(campaign: Campaign, entry: Entry, current: Record | None, *, s
         note = "; ".join(f"suspicious: {s}" for s in suspicions)
         outcome["notes"] = (outcome.get("notes", "") + " | " if outcome.get("notes") else "") + note
     reason = entry.reason
+    if current is not None and current.status == "pending" and not (reason and reason.strip()):
+        reason = f"run: {current.reason}"  # the trial was offered again; its outcome needs no other reason
     if current is not None and not (reason and reason.strip()):
         raise ValidationError(f"trial {trial.trial_id} already has a record (version {current.version}, "
                               f"status {current.status}); a correction needs --reason")
@@ -119,17 +122,51 @@ def prepare_entry(campaign: Campaign, entry: Entry, current: Record | None, *, s
 
 def stop_rule_records(campaign: Campaign, current: Mapping[str, Record], *, source: str = "hardware",
                       operator: str | None = None, robot: str | None = None,
-                      running: Collection[str] = ()) -> list[Record]:
-    """``not_run`` records for the trials the stop rule removes, given all current records.
+                      running: Collection[str] = (), notes_of: Callable[[str], str] | None = None) -> list[Record]:
+    """The stop rule's consequences, given all current records (their states suffice).
 
-    ``running``: trials being run right now (parallel simulation); they keep their own result.
+    ``not_run`` records for the trials the stop rule removes; and, when a correction took
+    back the fall that made the rule skip a trial (an undo), a ``pending`` version of that
+    trial's ``not_run`` record, with the reason, so it is offered again; a ``pending`` trial
+    that a new fall skips gets its ``not_run`` again. ``running``: trials being run right
+    now (parallel simulation); they keep their own result. ``notes_of(trial_id)``: a not-run
+    record's notes (only a not_run the stop rule wrote, whose notes say so, is withdrawn;
+    without it none is).
     """
     fell = {tid: bool(getattr(r, "fell", False)) for tid, r in current.items()
             if r.test == "push" and r.status == "done"}
-    skip = trials_to_skip(campaign.schedule, fell, set(current) | set(running))
-    return [build_record(campaign, campaign.trial(tid), {"status": "not_run", "notes": why}, source=source,
-                         operator=operator, robot=robot)
-            for tid, why in sorted(skip.items(), key=lambda kv: campaign.trial(kv[0]).order)]
+    held = {tid for tid, r in current.items() if r.status != "pending"} | set(running)
+    skip = trials_to_skip(campaign.schedule, fell, held)
+    out = []
+    for tid, why in sorted(skip.items(), key=lambda kv: campaign.trial(kv[0]).order):
+        was = current.get(tid)
+        out.append(build_record(campaign, campaign.trial(tid), {"status": "not_run", "notes": why}, source=source,
+                                operator=operator, robot=robot, version=was.version + 1 if was else 1,
+                                reason=f"skipped again: {why}" if was else None))
+    return out + _withdrawn_skips(campaign, current, fell, held, notes_of, source=source, operator=operator,
+                                  robot=robot)
+
+
+#: The notes the stop rule writes on a not_run record name the trial whose fall caused it.
+_RULE_NOTE = re.compile(r"stop rule [\w_]+: (?:weaker impulse )?(?P<trial>\S+) fell")
+
+
+def _withdrawn_skips(campaign: Campaign, current: Mapping[str, Record], fell: Mapping[str, bool], held: set[str],
+                     notes_of: Callable[[str], str] | None, **how) -> list[Record]:
+    """``pending`` versions of the stop rule's not_run records that no fall justifies any more."""
+    not_run = {tid for tid, r in current.items() if r.status == "not_run" and r.test == "push"}
+    if not not_run or notes_of is None:
+        return []
+    still = trials_to_skip(campaign.schedule, fell, held - not_run)  # the skips if none were recorded yet
+    out = []
+    for tid in sorted(not_run - set(still), key=lambda t: campaign.trial(t).order):
+        m = _RULE_NOTE.fullmatch((notes_of(tid) or "").strip())
+        if m is None:  # a not_run a person entered, or one the simulation's search wrote: it stays
+            continue
+        reason = f"offered again: the stop rule no longer skips it ({m['trial']} is no longer recorded as a fall)"
+        out.append(build_record(campaign, campaign.trial(tid), {"status": "pending"}, version=current[tid].version + 1,
+                                reason=reason, source=how["source"], operator=how["operator"], robot=how["robot"]))
+    return out
 
 
 @dataclass
@@ -189,7 +226,7 @@ def write_entries(campaign: Campaign, entries: list[Entry], *, source: str = "ha
     if apply_stop_rule:
         def derive(current):
             return stop_rule_records(campaign, current, source=source, operator=operator, robot=robot,
-                                     running=running)
+                                     running=running, notes_of=lambda tid: store.latest(tid).notes)
     try:
         stored = store.append_many(records, expected_version=expected or None, derive=derive,
                                    submission_id=submission_id)
@@ -243,6 +280,6 @@ def record_trial(campaign: Campaign, trial_id: str, values: Mapping[str, Any], *
 
 
 def pending_trials(campaign: Campaign, store: Store) -> list[Trial]:
-    """Trials without a record, in run order."""
-    done = store.recorded_ids()
+    """Trials without a record (or offered again: a ``pending`` record), in run order."""
+    done = {tid for tid, s in store.current_states().items() if s.status != "pending"}
     return [t for t in sorted(campaign.schedule, key=lambda t: t.order) if t.trial_id not in done]

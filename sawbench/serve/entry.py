@@ -52,7 +52,7 @@ def trial(request: Request, trial_id: str, done: str = "", undo: str = ""):
         reason = f"undo of version {current.version}: entered by mistake"
         mode = "undo"
     elif current is not None and current.status in ("aborted", "pending"):
-        values, reason, mode = {}, RERUN_REASON if current.status == "aborted" else current.reason or "", "rerun"
+        values, reason, mode = {}, RERUN_REASON if current.status == "aborted" else "", "rerun"
     return render_trial(request, row, current, values, flash=flash_of(campaign, done) if done else None,
                         reason=reason, mode=mode, operator=unquote(request.cookies.get(OPERATOR_COOKIE, "")))
 

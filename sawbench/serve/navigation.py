@@ -1,6 +1,7 @@
 """Which trial comes next, the trial list's filters and pages, and the controller switch.
 
-- The *run queue* is what is left to run, in run order: every trial without a record, and
+- The *run queue* is what is left to run, in run order: every trial without a record (or
+  offered again: a ``pending`` record, once the fall that skipped it was corrected), and
   every trial recorded as ``aborted`` whose protocol has ``rerun_aborted`` (the default),
   placed right after the last planned repeat of its condition. A push condition that
   already ended by a fall (its stop rule) offers no re-run.
@@ -72,17 +73,21 @@ def _reruns(campaign: Campaign, states: Mapping[str, RecordState]) -> list[Trial
     stopped = {(t.controller, t.condition_id) for t in campaign.schedule
                if t.test == "push" and t.stop_rule != "none" and fell.get(t.trial_id)}
     ids = {t.trial_id for t in aborted}
-    skip = trials_to_skip(campaign.schedule, fell, set(states) - ids)
+    skip = trials_to_skip(campaign.schedule, fell, {tid for tid, s in states.items() if s.status != "pending"} - ids)
     return [t for t in aborted if (t.controller, t.condition_id) not in stopped and t.trial_id not in skip]
 
 
 def run_queue(campaign: Campaign, states: Mapping[str, RecordState], scope: Scope = Scope()) -> list[Trial]:
-    """The trials still to run in ``scope``, in run order (re-runs of aborted trials after their condition)."""
+    """The trials still to run in ``scope``, in run order (re-runs of aborted trials after their condition).
+
+    ``states``: the current record of every recorded trial; a ``pending`` one is to run.
+    """
     last_of_condition: dict[tuple, int] = {}
     for t in campaign.schedule:
         key = (t.protocol, t.controller, t.condition_id)
         last_of_condition[key] = max(last_of_condition.get(key, 0), t.order)
-    keyed = [((t.order, 0, t.order), t) for t in campaign.schedule if t.trial_id not in states]
+    keyed = [((t.order, 0, t.order), t) for t in campaign.schedule
+             if t.trial_id not in states or states[t.trial_id].status == "pending"]
     keyed += [((last_of_condition[(t.protocol, t.controller, t.condition_id)], 1, t.order), t)
               for t in _reruns(campaign, states)]
     return [t for _, t in sorted(keyed, key=lambda kv: kv[0]) if scope.matches(t)]

@@ -17,12 +17,14 @@ from typing import get_args
 from .models import OUTCOME_KEY, RECORD_TYPES, Status
 from .trial import TESTS
 
-#: Record statuses, in the order people see them.
-STATUSES: tuple[str, ...] = get_args(Status)
+#: Every status a record can have.
+RECORD_STATUSES: tuple[str, ...] = get_args(Status)
 RUN = "done"                      # run; counts in every metric
 NOT_RUN = "not_run"               # skipped by the stop rule; shown, never counted as a failure
 EXCLUDED = ("aborted", "invalid")  # recorded but unusable; shown and excluded
-PENDING = "pending"               # no record yet (not a record status: what a planned trial without one shows)
+PENDING = "pending"               # to run: no record yet, or a record withdrawn (a stop-rule skip undone)
+#: The statuses people enter, in the order they see them (``pending`` is written by the stop rule only).
+STATUSES: tuple[str, ...] = tuple(s for s in RECORD_STATUSES if s != PENDING)
 #: Every status a planned trial can show, for progress tables.
 PROGRESS_STATUSES: tuple[str, ...] = (RUN, PENDING, NOT_RUN) + EXCLUDED
 #: Free-text fields every entry path accepts next to the outcome fields.

@@ -20,8 +20,11 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 RECORD_SCHEMA_VERSION = 1
 #: done: run and measured; not_run: skipped by the stop rule; aborted: started, not finished;
-#: invalid: run, but the measurement cannot be used.
-Status = Literal["done", "not_run", "aborted", "invalid"]
+#: invalid: run, but the measurement cannot be used; pending: to be run again, an earlier
+#: version withdrawn (the stop rule's not_run after the fall that caused it was corrected).
+#: People enter the first four (``sawbench.trials.fields.STATUSES``); only the write path writes
+#: ``pending``.
+Status = Literal["done", "not_run", "aborted", "invalid", "pending"]
 Source = Literal["hardware", "sim"]
 #: Key of the outcome metadata inside a field's ``json_schema_extra``.
 OUTCOME_KEY = "sawbench_outcome"
@@ -94,6 +97,11 @@ class RecordBase(BaseModel):
                        and getattr(self, name) is None]
             if missing:
                 raise ValueError(f"a done {self.test} trial needs {', '.join(missing)}")
+        elif self.status == "pending":
+            given = [name for name, info in type(self).model_fields.items()
+                     if OUTCOME_KEY in (info.json_schema_extra or {}) and getattr(self, name) is not None]
+            if given:
+                raise ValueError(f"a pending record carries no outcome (got {', '.join(given)})")
         return self
 
 

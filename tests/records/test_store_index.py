@@ -42,7 +42,8 @@ def test_the_table_equals_the_payloads_after_records_corrections_and_stop_rule(r
     assert rows == _from_payloads(recorded.path)
     by_id = {r[0]: dict(zip(FRAME_FIELDS, r)) for r in rows}
     assert by_id[TRIALS[1]]["fell"] is False and by_id[TRIALS[1]]["version"] == 2  # the correction is current
-    assert by_id["push-a-+x-79N-200ms-r3"]["status"] == "not_run"
+    # the fall that skipped r3 was corrected: its not_run is withdrawn (a pending version), r3 is to run
+    assert by_id["push-a-+x-79N-200ms-r3"]["status"] == "pending" and by_id["push-a-+x-79N-200ms-r3"]["version"] == 2
 
 
 def _as_schema_1(folder):
