@@ -20,6 +20,7 @@ from ..store import Store
 from ..trials.fields import asked_fields
 from ..trials.trial import Trial
 from .api import Entry, pending_trials, write_entries
+from .controller_change import controller_change, last_recorded
 from .outcome import parse_log_window, screen_outcome
 
 LOG_PROMPT = "Motor log of the walk, for the energy (a file path; blank for none)"
@@ -42,15 +43,21 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
     console = console or Console()
     recorded = 0
     skipped: set[str] = set()  # left pending in this session; offered again next time
+    last_here: Trial | None = None  # the last trial this walk recorded (the robot ran its controller)
     while limit is None or recorded < limit:
         with Store.open(campaign.path) as store:
             pending = [t for t in pending_trials(campaign, store) if t.trial_id not in skipped]
+            latest = last_recorded(campaign, store)
         if not pending:
             console.print("[green]no pending trial left[/]" + (f" ({len(skipped)} skipped in this session)"
                                                                if skipped else ""))
             break
         row = pending[0]
         total = len(campaign.schedule)
+        change = controller_change(row, last_here, latest)
+        if change is not None:  # compared with what was recorded last, not with the trial before in run order
+            console.print(Panel(escape("\n".join(change.lines())), title=f"[bold]Controller change: now "
+                                f"{escape(change.now)}[/]", border_style="magenta", expand=False))
         console.print(Panel("\n".join(setting_texts(row)), title=f"[bold]{escape(row.trial_id)}[/]  "
                             f"(trial {row.order} of {total}, {len(pending)} pending)", expand=False))
         measured = device_hook(row) if (device_hook and row.test == "push") else None
@@ -104,6 +111,7 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
             console.print(f"[red]{escape(str(exc))}[/]\nlet us take this trial again")
             continue
         recorded += 1
+        last_here = row
         stopped = [r.trial_id for r in result.not_run]
         console.print(f"[green]recorded {escape(row.trial_id)}[/]" + (
             f"; stop rule: {len(stopped)} trial(s) not run" if stopped else ""))

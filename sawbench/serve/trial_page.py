@@ -2,13 +2,15 @@
 from __future__ import annotations
 
 import secrets
+from urllib.parse import unquote
 
 from fastapi import Request
 from fastapi.responses import HTMLResponse
 
+from ..records.controller_change import controller_change, last_recorded, trial_or_none
 from ..trials.trial import Trial
 from . import forms, views
-from .context import context_of, current_scope, page
+from .context import LAST_COOKIE, context_of, current_scope, page
 
 #: The reason filled in on a re-run of an aborted trial.
 RERUN_REASON = "re-run after abort"
@@ -41,12 +43,14 @@ def render_trial(request: Request, row: Trial, current, values: dict, *, status:
     scope = current_scope(request)
     _, n_pending = views.next_pending(campaign, scope)
     inputs = form_inputs(row, values, errors or forms.FormErrors(), operator)
-    switch = views.controller_switch(campaign, row, request.cookies)
+    latest = last_recorded(campaign)
+    device = trial_or_none(campaign, unquote(request.cookies.get(LAST_COOKIE, "")))
+    switch = controller_change(row, device, latest)
     return page(request, "trial.html.j2", status=status, row=row, settings=views.trial_settings(campaign, row),
                 procedure=views.procedure_text(campaign, row), stop_rule=views.stop_rule_of(campaign, row),
                 stop_rule_here=views.stop_rule_here(campaign, row), current=current,
                 current_view=views.record_view(current) if current else [],
                 version=current.version if current else 0, status_words=forms.STATUS_WORDS, reason=reason,
                 conflict=conflict, submitted=submitted or {}, flash=flash, total=len(campaign.schedule),
-                n_pending=n_pending, switch=switch, mode=mode, submission_id=secrets.token_urlsafe(16),
+                n_pending=n_pending, switch=switch, campaign_last=latest, mode=mode, submission_id=secrets.token_urlsafe(16),
                 scope=scope, **inputs)

@@ -133,13 +133,3 @@ def stop_rule_here(campaign: Campaign, row: Trial) -> str:
     if not later:
         return "Last repeat of this impulse: a fall skips nothing more."
     return f"If it falls, {reps} {'are' if later != 1 else 'is'} not run."
-
-
-
-def controller_switch(campaign: Campaign, row: Trial, cookies) -> dict | None:
-    """The controller-change banner of a trial's page (None when the controller stays)."""
-    from .navigation import previous_in_run_order
-    previous = previous_in_run_order(campaign, row)
-    if previous is None or previous.controller == row.controller:
-        return None
-    return {"now": row.controller, "before": previous.controller}

@@ -147,22 +147,33 @@ def test_the_rerun_form_is_a_correction_with_its_reason_filled_in(push_campaign,
 
 
 # ---------------------------------------------------------------- the trial page
-def test_a_controller_switch_gets_a_banner(mixed_campaign, client_for):
+def _banner(client, tid):
+    b = soup(client.get(f"/trial/{tid}")).select_one("#controller-switch")
+    return None if b is None or b.has_attr("hidden") else b.get_text(" ", strip=True)
+
+
+def test_the_banner_compares_with_what_was_recorded_last(mixed_campaign, client_for):
+    """The field test's cases: a scope switch, a re-run, and a record made elsewhere all show the banner."""
+    c = load_campaign(mixed_campaign)
     client = client_for(mixed_campaign)
-    rows = sorted(load_campaign(mixed_campaign).schedule, key=lambda t: t.order)
-    switches = []
-    for before, row in zip(rows, rows[1:]):
-        banner = soup(client.get(f"/trial/{row.trial_id}")).select_one("#controller-switch")
-        if before.controller != row.controller:
-            switches.append(row.order)
-            text = banner.get_text(" ", strip=True)
-            assert text.startswith(f"Controller change: now {row.controller}")
-            assert f"ran controller {before.controller}" in text
-        else:
-            assert banner is None, row.trial_id
-    assert soup(client.get(f"/trial/{rows[0].trial_id}")).select_one("#controller-switch") is None
-    # read off schedule.csv: the pushes run a b | b a | a b | b a per condition, the rotations a b
-    assert switches == [4, 10, 16, 22, 27]
+    a1, a2, b1 = T1, T2, "push-b-+x-79N-200ms-r1"
+    assert _banner(client, a1) is None  # nothing recorded anywhere yet: nothing to compare with
+    assert submit(client, a1, {"fell": "no"}).status_code == 303  # scoped to a: one a trial recorded
+    assert _banner(client, a2) is None  # same controller
+    text = _banner(client, b1)  # the scope switched to b: the robot still runs a
+    assert text.startswith("Controller change: now b") and f"Last recorded from this device: a ({a1})" in text
+    # an aborted b trial re-run, then an a trial is next: the banner again
+    record_trial(c, b1, {"status": "aborted"})
+    assert submit(client, b1, {"fell": "no", "reason": "re-run after abort"}).status_code == 303
+    text = _banner(client, a2)
+    assert text.startswith("Controller change: now a") and f"from this device: b ({b1})" in text
+    # another device (here the terminal) records an a trial: a b trial warns, naming it
+    record_trial(c, a2, {"fell": "no"})
+    text = _banner(client, "push-b-+x-79N-200ms-r2")
+    assert "from this device" not in text and f"Last recorded in the campaign: a ({a2})" in text
+    # the stop rule's not-run records are not what was on the robot: they do not count
+    record_trial(c, "push-b-+x-79N-200ms-r2", {"fell": "yes"})
+    assert _banner(client, "push-b-+x-79N-200ms-r3") is None
 
 
 def test_the_stop_rule_is_stated_before_the_outcome(push_campaign, client_for):
