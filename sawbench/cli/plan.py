@@ -41,6 +41,8 @@ def register(app: typer.Typer) -> None:
             counts[r.test] = counts.get(r.test, 0) + 1
         typer.echo(f"planned campaign {c.campaign_id} in {out}: {len(c.schedule)} trials ("
                    + ", ".join(f"{k} {v}" for k, v in counts.items()) + ")")
+        for line in energy_lines(c.schedule):
+            typer.echo(line)
         typer.echo(f"  schedule: {out / 'schedule.csv'}\n  sheets:   {out / 'sheets'}\n  results:  {out / 'results.csv'}")
         for line in search_notes(c, sim):
             typer.echo(line)
@@ -48,6 +50,19 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"next: sawbench simulate {shlex.quote(str(out))}")
         else:
             typer.echo("\n".join(next_steps(out, len(c.controllers))))
+
+
+def energy_lines(schedule) -> list[str]:
+    """What ``plan`` says about the energy measurement: how many walks measure it, and that each needs its
+    motor log (none when no protocol measures energy)."""
+    walks = [t for t in schedule if t.takes_energy]
+    if not walks:
+        return []
+    shared = sum(t.test == "velocity" for t in walks)
+    kind = ("velocity walks" if shared == len(walks) else "energy walks" if not shared
+            else f"{shared} velocity and {len(walks) - shared} energy walks")
+    return [f"  energy:   measured on {len(walks)} {kind}, each from its motor log",
+            "            (the form's motor-log upload, or `sawbench record --log FILE`)"]
 
 
 def search_notes(campaign, simulation: bool) -> list[str]:

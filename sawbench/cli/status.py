@@ -12,7 +12,8 @@ from rich.console import Console, Group
 from rich.table import Table
 from rich.text import Text
 
-from ..records.progress import progress_table
+from ..records.frame import load_records
+from ..records.progress import energy_progress, progress_table, walks_without_log
 
 NBSP = "\u00a0"
 #: Column headers of the status tables (short enough for 80 columns with any count).
@@ -64,9 +65,37 @@ def register(app: typer.Typer) -> None:
 
         Example: `sawbench status out/c`
         """
+        frame = load_records(campaign_dir)
         progress = progress_table(campaign_dir)
         console = Console()
         console.print(Text(f"campaign {campaign_dir}", overflow="fold"))
         for block in status_blocks(progress, console.width):
             console.print()
             console.print(block)
+        lines = energy_lines(energy_progress(campaign_dir, frame), frame, campaign_dir)
+        if lines:
+            console.print()
+            console.print(Group(Text(lines[0], style="bold"), *[Text(x, overflow="fold") for x in lines[1:]]))
+
+
+#: Walk ids listed by ``status`` when their motor log is missing (the rest are counted).
+MAX_LISTED_WALKS = 5
+
+
+def energy_lines(energy: pd.DataFrame, frame: pd.DataFrame, campaign_dir: Path) -> list[str]:
+    """What ``status`` says about the planned energy measurements (none when the campaign measures no energy):
+    how many are taken, per controller the walks with and without a motor log, and which walks lack one."""
+    if not len(energy):
+        return []
+    planned, measured = int(energy["planned"].sum()), int(energy["measured"].sum())
+    lines = [f"energy: {measured} of {planned} planned measurements taken, {planned - measured} missing"]
+    for r in energy.itertuples(index=False):
+        parts = [f"{r.measured} with a motor log", f"{r.walked_without_log} walked without a log"]
+        parts += [f"{r.to_walk} to walk"] + ([f"{r.not_walked} aborted or invalid"] if r.not_walked else [])
+        lines.append(f"  {r.controller}: " + ", ".join(parts))
+    lacking = walks_without_log(frame)
+    if lacking:
+        ids = lacking[:MAX_LISTED_WALKS] + (["..."] if len(lacking) > MAX_LISTED_WALKS else [])
+        lines.append(f"  without a log: {', '.join(ids)}; add one with `sawbench record {campaign_dir} "
+                     "--trial ID --log FILE --reason \"motor log\"`")
+    return lines

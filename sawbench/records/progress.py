@@ -33,6 +33,56 @@ def progress_table(campaign_dir: str | Path) -> pd.DataFrame:
     return table.reset_index()
 
 
+#: Columns of :func:`energy_progress`, after ``controller``.
+ENERGY_COLUMNS = ("planned", "measured", "walked_without_log", "to_walk", "not_walked")
+
+
+def energy_progress(campaign_dir: str | Path, frame: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The planned energy measurements per controller, and how many are taken.
+
+    A planned energy measurement is a walk whose protocol measures energy (an energy trial,
+    or a velocity walk an energy protocol shares). Per controller: ``planned``; ``measured``
+    (done, its energy computed from a motor log); ``walked_without_log`` (done, no energy:
+    its log is still to be given, ``record --trial ID --log FILE --reason ...``); ``to_walk``
+    (no record yet); ``not_walked`` (aborted, invalid or not run). Empty (no rows) when the
+    campaign measures no energy. ``frame``: the campaign's :func:`load_records` frame, if
+    already read.
+    """
+    df = load_records(campaign_dir) if frame is None else frame
+    walks = df[energy_walks(df)]
+    done = walks["status"] == "done"
+    measured = done & pd.to_numeric(walks["positive_work_j"], errors="coerce").notna()
+    parts = {"planned": pd.Series(True, index=walks.index), "measured": measured,
+             "walked_without_log": done & ~measured, "to_walk": walks["status"] == "pending",
+             "not_walked": ~done & (walks["status"] != "pending")}
+    counts = pd.DataFrame({k: v.astype(int) for k, v in parts.items()}).assign(controller=walks["controller"])
+    order = list(dict.fromkeys(walks["controller"]))
+    table = counts.groupby("controller", sort=False)[list(ENERGY_COLUMNS)].sum().reindex(order)
+    return table.reset_index()
+
+
+def energy_walks(frame: pd.DataFrame) -> pd.Series:
+    """Which rows of a :func:`load_records` frame are walks that measure energy."""
+    shared = frame["measures_energy"].fillna(False).astype(bool)
+    return (frame["test"] == "energy") | ((frame["test"] == "velocity") & shared)
+
+
+def walks_without_log(frame: pd.DataFrame) -> list[str]:
+    """Ids of the energy walks recorded done without an energy value (their motor log is still to be given), in run order."""
+    done = frame[energy_walks(frame) & (frame["status"] == "done")]
+    lacking = done[pd.to_numeric(done["positive_work_j"], errors="coerce").isna()]
+    return list(lacking.sort_values("order")["trial_id"])
+
+
+def missing_energy_measurements(campaign_dir: str | Path, frame: pd.DataFrame | None = None) -> int:
+    """How many planned energy measurements are not taken yet (every planned one without an energy value).
+
+    What the report's first screen states; the detail per controller is :func:`energy_progress`.
+    """
+    table = energy_progress(campaign_dir, frame)
+    return int((table["planned"] - table["measured"]).sum()) if len(table) else 0
+
+
 def export_records(campaign_dir: str | Path, fmt: str, out: str | Path | None = None,
                    all_versions: bool = False, overwrite: bool = False) -> Path:
     """Write the records (current, or every version) as CSV, Parquet or JSON Lines.
