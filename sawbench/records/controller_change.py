@@ -55,21 +55,21 @@ class ControllerChange:
     campaign: Trial | None   # the last trial recorded in the campaign, when its controller differs
 
     def lines(self) -> list[str]:
-        """The warning in words: which controller, what was recorded last, what to do."""
+        """The warning's detail: what was recorded last, from this device and in the campaign."""
         out = []
         if self.device is not None:
             out.append(f"Last recorded from this device: {self.device.controller} ({self.device.trial_id}).")
         if self.campaign is not None:
             out.append(f"Last recorded in the campaign: {self.campaign.controller} ({self.campaign.trial_id}).")
-        return out + [f"Load controller {self.now} on the robot first."]
+        return out
 
 
 def controller_change(trial: Trial, device_last: Trial | None, campaign_last: Trial | None) -> ControllerChange | None:
     """The warning for ``trial`` (None when both the device's and the campaign's last trial ran its controller)."""
     device = device_last if device_last is not None and device_last.controller != trial.controller else None
     other = campaign_last if campaign_last is not None and campaign_last.controller != trial.controller else None
-    if other is not None and device is not None and other.trial_id == device.trial_id:
-        other = None  # the same trial: said once
+    if other is not None and device is not None and other.controller == device.controller:
+        other = None  # it says nothing more than the device's last trial
     if device is None and other is None:
         return None
     return ControllerChange(trial.controller, device, other)

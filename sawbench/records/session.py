@@ -56,7 +56,7 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
         total = len(campaign.schedule)
         change = controller_change(row, last_here, latest)
         if change is not None:  # compared with what was recorded last, not with the trial before in run order
-            console.print(Panel(escape("\n".join(change.lines())), title=f"[bold]Controller change: now "
+            console.print(Panel(escape("\n".join(change.lines() + [f"Load controller {change.now} on the robot first."])), title=f"[bold]Controller change: now "
                                 f"{escape(change.now)}[/]", border_style="magenta", expand=False))
         console.print(Panel("\n".join(setting_texts(row)), title=f"[bold]{escape(row.trial_id)}[/]  "
                             f"(trial {row.order} of {total}, {len(pending)} pending)", expand=False))

@@ -22,7 +22,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from ..campaign import load_campaign
 from ..errors import SawbenchError, StoreBusy
-from . import entry, pages
+from . import entry, offline, pages
 from .context import ServeContext, bare, message
 from .guard import AccessGuard
 from .secrets_file import load_secrets
@@ -63,7 +63,7 @@ def create_app(campaign_dir: str | Path, *, require_token: bool, token: str | No
     app.state.token = ctx.token
     app.state.public_url = public_url
     app.state.max_body_bytes = max_body_bytes
-    for router in (pages.router, entry.router):
+    for router in (pages.router, entry.router, offline.router):
         app.include_router(router)
     app.add_exception_handler(StarletteHTTPException, http_error)
     app.add_exception_handler(StoreBusy, store_busy)

@@ -16,7 +16,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from ..campaign import Campaign
 from ..records import Store
 from ..templating import environment
-from . import forms, navigation
+from . import forms, navigation, views
 from .navigation import SCOPE_COOKIE, Scope
 from .security import CSRF_FIELD, Csrf, apply_headers
 
@@ -55,6 +55,7 @@ def page(request: Request, template: str, status: int = 200, **context) -> HTMLR
     context.setdefault("flash", None)
     context.setdefault("scope", current_scope(request))
     context.setdefault("choices", navigation.scope_choices(ctx.campaign))
+    context.setdefault("id_html", views.id_html)
     html = environment().get_template(f"serve/{template}").render(
         campaign=ctx.campaign, csrf_field=CSRF_FIELD, csrf_token=csrf_token(request), **context)
     return HTMLResponse(html, status_code=status)

@@ -30,7 +30,7 @@ from .context import (
 )
 from .pages import trial_row
 from .security import CSRF_FIELD, MAX_FORM_FIELDS
-from .trial_page import RERUN_REASON, render_trial
+from .trial_page import form_state, render_trial
 
 router = APIRouter()
 
@@ -43,16 +43,7 @@ def trial(request: Request, trial_id: str, done: str = "", undo: str = ""):
     with Store.open(campaign.path) as store:
         versions = store.history(trial_id)
     current = versions[-1] if versions else None
-    values = forms.record_values(current) if current else {}
-    reason, mode = "", ""
-    if current is not None and undo == str(current.version):
-        # undo: a correction back to the version before (or of the values, for a first record)
-        earlier = versions[-2] if len(versions) > 1 else None
-        values = forms.record_values(earlier) if earlier is not None else values
-        reason = f"undo of version {current.version}: entered by mistake"
-        mode = "undo"
-    elif current is not None and current.status in ("aborted", "pending"):
-        values, reason, mode = {}, RERUN_REASON if current.status == "aborted" else "", "rerun"
+    values, reason, mode = form_state(current, versions[-2] if len(versions) > 1 else None, undo)
     return render_trial(request, row, current, values, flash=flash_of(campaign, done) if done else None,
                         reason=reason, mode=mode, operator=unquote(request.cookies.get(OPERATOR_COOKIE, "")))
 
@@ -110,21 +101,23 @@ def _split_form(form) -> tuple[dict[str, str], object | None]:
 def _check_form(request: Request, fields: dict[str, str], upload) -> Response | None:
     """The refusal of a form that cannot be stored at all (None: it can be tried)."""
     ctx = context_of(request)
+    wants_json = "application/json" in request.headers.get("accept", "")
     if "\0bad-upload" in fields:
-        return message(request, 400, "Form refused", "Only a motor log can be uploaded with a trial's form.")
+        return _refused(request, wants_json, 400, "Form refused", "Only a motor log can be uploaded with a trial's form.")
     if not ctx.csrf.valid(request.state.csrf_cookie, fields.get(CSRF_FIELD)):
-        return message(request, 403, "Form expired",
-                       "This form could not be verified (it is old, or came from another site). "
-                       "Open the trial again and re-enter the values.")
+        return _refused(request, wants_json, 403, "Form expired",
+                        "This form could not be verified (it is old, or came from another site). "
+                        "Open the trial again and re-enter the values.")
     sid = fields.get("submission_id", "")
     if sid and not SUBMISSION_ID.fullmatch(sid):
-        return message(request, 400, "Form refused", "The form's submission id is malformed; open the trial again.")
+        return _refused(request, wants_json, 400, "Form refused",
+                        "The form's submission id is malformed; open the trial again.")
     if not sid:  # a client that sends none (a script): one is made, so the confirmation can be shown
         fields["submission_id"] = secrets.token_urlsafe(16)
     with Store.open(ctx.campaign.path) as store:
         first = store.submission(fields["submission_id"])
     if first is not None:  # stored before: a retry, a double tap or a replayed queue
-        return _stored(request, fields["submission_id"], "application/json" in request.headers.get("accept", ""))
+        return _stored(request, fields["submission_id"], wants_json)
     return None
 
 
@@ -137,7 +130,7 @@ def _record(request: Request, row: Trial, sub: Submitted) -> Response:
         if expected < 0:
             raise ValueError
     except ValueError:
-        return _refused(request, sub, 400, "Form incomplete",
+        return _refused(request, sub.wants_json, 400, "Form incomplete",
                         "The form lacks the version it was opened with; open the trial again.")
     reason = fields.get("reason", "")
     values = {k: v for k, v in fields.items() if k not in forms.META_FIELDS and k != "log_window_s"}
@@ -184,9 +177,9 @@ def _stored(request: Request, submission_id: str, wants_json: bool, *, operator:
     return resp
 
 
-def _refused(request: Request, sub: Submitted, status: int, title: str, text: str) -> Response:
-    """A refusal of the whole form (no field to point at)."""
-    if sub.wants_json:
+def _refused(request: Request, wants_json: bool, status: int, title: str, text: str) -> Response:
+    """A refusal of the whole form (no field to point at), as a page or as JSON."""
+    if wants_json:
         return JSONResponse({"result": "refused", "status": status, "title": title, "problems": [text]},
                             status_code=status)
     return message(request, status, title, text)
@@ -200,9 +193,10 @@ def _conflict(request: Request, row: Trial, sub: Submitted, current, values: dic
                              "problems": [f"this trial was recorded meanwhile (now version "
                                           f"{current.version if current else 0}); nothing was stored"],
                              "current": views.record_view(current) if current else []}, status_code=409)
+    labels = forms.labels_of(row.test)
     return render_trial(request, row, current, values, status=409, conflict=current,
-                        submitted={k: v for k, v in values.items() if v.strip()}, reason=sub.fields.get("reason", ""),
-                        operator=values.get("operator", ""))
+                        submitted=[(labels.get(k, k), v) for k, v in values.items() if v.strip()],
+                        reason=sub.fields.get("reason", ""), operator=values.get("operator", ""))
 
 
 def _invalid(request: Request, row: Trial, sub: Submitted, current, values: dict, exc: ValidationError) -> Response:

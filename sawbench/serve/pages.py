@@ -17,7 +17,8 @@ from .security import SHEET_CSP
 router = APIRouter()
 
 #: Static files, by the name in the URL -> (template file, media type). Nothing else is served.
-STATIC = {"serve.css": ("serve/serve.css", "text/css"), "serve.js": ("serve/serve.js", "text/javascript")}
+STATIC = {"serve.css": ("serve/serve.css", "text/css"), "serve.js": ("serve/serve.js", "text/javascript"),
+          "db.js": ("serve/db.js", "text/javascript")}
 
 
 def static_source(name: str) -> str:
@@ -53,8 +54,10 @@ def overview(request: Request):
     scope = current_scope(request)
     nxt, n_pending = views.next_pending(campaign, scope)
     url = request.app.state.public_url
+    energy = views.energy_summary(campaign.path)
     return page(request, "overview.html.j2", data=views.overview(campaign.path), next_trial=nxt,
-                n_pending=n_pending, sheets=list(views.sheet_files(campaign)), public_url=url, qr=qr_markup(url))
+                n_pending=n_pending, sheets=list(views.sheet_files(campaign)), public_url=url, qr=qr_markup(url),
+                energy=energy is not None, missing_energy=(energy or (0, ""))[0], energy_words=(energy or (0, ""))[1])
 
 
 @router.get("/next")
@@ -88,7 +91,8 @@ def trials(request: Request, test: str = "", controller: str = "", status: str =
         number = 1
     filters = {"test": test, "controller": controller, "status": status, "q": q[:100]}
     listing = navigation.filter_trials(views.trial_rows(campaign.path), page=number, **filters)
-    return page(request, "trials.html.j2", listing=listing, filters=filters, statuses=navigation.LIST_STATUSES)
+    return page(request, "trials.html.j2", listing=listing, filters=filters, statuses=navigation.LIST_STATUSES,
+                query=request.url.query, per_page=navigation.PER_PAGE)
 
 
 @router.get("/trial/{trial_id}/history", response_class=HTMLResponse)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -84,20 +85,34 @@ def trial_rows(campaign_dir: Path) -> list[dict]:
     return out
 
 
+#: How a record's status reads on the pages.
+STATUS_TEXT = {"done": "done", "not_run": "not run", "aborted": "aborted", "invalid": "invalid",
+               "pending": "to run again (offered again)"}
+
+
+def status_text(record) -> str:
+    """A record's status in words: "not run (stop rule)" for the stop rule's own not-run records."""
+    if record.status == "not_run" and str(record.notes or "").startswith("stop rule "):
+        return "not run (stop rule)"
+    return STATUS_TEXT.get(record.status, record.status) + (" (simulated)" if record.source == "sim" else "")
+
+
 def record_view(record) -> list[tuple[str, str]]:
-    """The fields of a stored record worth showing to a person, as (name, text) pairs."""
-    shown = ["version", "status", "recorded_at", "operator"] + OUTCOME_FIELDS[record.test] + [
-        "notes", "reason", "source"]
-    out = []
-    for name in shown:
-        v = getattr(record, name, None)
-        if v is None or v == "":
-            continue
-        if isinstance(v, bool):
-            v = "yes" if v else "no"
-        elif hasattr(v, "isoformat"):
-            v = v.isoformat(timespec="seconds")
-        out.append((name, str(v)))
+    """A stored record as people read it: (label, text) pairs, the time local, the outcome under its form labels."""
+    from ..trials.fields import fields_of
+    when = record.recorded_at.astimezone().strftime("%Y-%m-%d %H:%M %Z").strip()  # this computer's time zone
+    out = [("Version", str(record.version)), ("Status", status_text(record)), ("Recorded", when)]
+    if record.operator:
+        out.append(("Operator", record.operator))
+    for f in fields_of(record.test):
+        v = getattr(record, f.name, None)
+        if f.name in OUTCOME_FIELDS[record.test] and v is not None and v != "":
+            out.append((f.title, "yes" if v is True else "no" if v is False else f"{v:g}" if isinstance(v, float) else str(v)))
+    if getattr(record, "positive_work_j", None) is not None and "positive_work_j" not in OUTCOME_FIELDS[record.test]:
+        out.append(("Positive motor work (J)", f"{record.positive_work_j:.1f}"))
+    for label, v in (("Notes", record.notes), ("Reason", record.reason)):
+        if v:
+            out.append((label, str(v)))
     return out
 
 
@@ -133,3 +148,46 @@ def stop_rule_here(campaign: Campaign, row: Trial) -> str:
     if not later:
         return "Last repeat of this impulse: a fall skips nothing more."
     return f"If it falls, {reps} {'are' if later != 1 else 'is'} not run."
+
+
+def energy_state(row: Trial, current) -> dict | None:
+    """What a walk's page says about its energy measurement (None when its protocol measures none).
+
+    ``measured``: whether the current record carries the energy; ``text``: "no motor log
+    yet" until a log gave it, then the energy and the log it came from.
+    """
+    if not row.takes_energy:
+        return None
+    work = getattr(current, "positive_work_j", None) if current is not None else None
+    if work is None:
+        done = current is not None and current.status == "done"
+        return {"measured": False, "text": "no motor log yet" + (": recorded without one; upload it to compute "
+                                                                 "the energy (a correction)" if done else "")}
+    log = getattr(current, "log_file", None) or "a motor log"
+    return {"measured": True, "text": f"{work:.1f} J of positive work, from {log}"}
+
+
+_ID_BREAK = re.compile(r"(?<=[^-]-)")
+
+
+def id_html(trial_id: str):
+    """A trial id as HTML that wraps only at its separators: after a '-' that ends a part (never inside
+    ``-y``, ``79N`` or ``sc_pp``), each part kept whole."""
+    from markupsafe import Markup, escape
+    parts = [p for p in _ID_BREAK.split(trial_id) if p]
+    return Markup("<wbr>".join(f'<span class="nw">{escape(p)}</span>' for p in parts))
+
+
+def energy_summary(campaign_dir: Path) -> tuple[int, str] | None:
+    """(missing, words) about the planned energy measurements, for the overview (None: none is planned)."""
+    from ..records.progress import energy_progress
+    table = energy_progress(campaign_dir)
+    if not len(table):
+        return None
+    planned, measured = int(table["planned"].sum()), int(table["measured"].sum())
+    without = int(table["walked_without_log"].sum())
+    words = f"{measured} of {planned} planned energy measurements taken"
+    if planned - measured:
+        words += f"; {planned - measured} missing" + (f", {without} of them walked without a motor log (add it from "
+                                                      "the walk's page)" if without else "")
+    return planned - measured, words + "."

@@ -22,10 +22,11 @@ def test_the_rule(small_campaign):
     a1, a2, a3, b1 = _order(small_campaign)[:4]
     assert controller_change(a2, None, None) is None and controller_change(a2, a1, a1) is None
     change = controller_change(b1, a3, None)
-    assert change.now == "b" and change.lines() == [f"Last recorded from this device: a ({a3.trial_id}).",
-                                                    "Load controller b on the robot first."]
+    assert change.now == "b" and change.lines() == [f"Last recorded from this device: a ({a3.trial_id})."]
     change = controller_change(a2, a1, b1)  # this device ran a, someone else ran b since
     assert change.device is None and change.campaign == b1
+    change = controller_change(b1, a1, a3)  # both last ran a: said once
+    assert change.device == a1 and change.campaign is None
 
 
 def test_last_recorded_skips_the_stop_rules_records(small_campaign):

@@ -47,6 +47,17 @@ duration_s: 10
 trials: 2
 """
 
+#: The energy of the velocity walks above (the paper's energy per metre is measured on the same walk).
+ENERGY = """\
+schema_version: 2
+test: energy
+name: energy
+velocity_x_m_s: 1.0
+duration_s: 10
+trials: 2
+share_velocity_walk: true
+"""
+
 ROTATION = """\
 schema_version: 1
 test: rotation
@@ -65,9 +76,10 @@ def _template_campaigns(tmp_path_factory) -> dict[str, Path]:
     (root / "push.yaml").write_text(SMALL_PUSH)
     (root / "rotation.yaml").write_text(ROTATION)
     (root / "velocity.yaml").write_text(VELOCITY)
+    (root / "energy.yaml").write_text(ENERGY)
     return {
-        "floor": plan_campaign([root / "push.yaml", root / "rotation.yaml", root / "velocity.yaml"], ["a", "b"],
-                               root / "floor").path,
+        "floor": plan_campaign([root / "push.yaml", root / "rotation.yaml", root / "velocity.yaml", root / "energy.yaml"],
+                               ["a", "b"], root / "floor").path,
         "push": plan_campaign([root / "push.yaml"], ["a"], root / "push-campaign").path,
         "mixed": plan_campaign([root / "push.yaml", root / "rotation.yaml"], ["a", "b"], root / "mixed").path,
     }
@@ -87,7 +99,7 @@ def mixed_campaign(_template_campaigns, tmp_path) -> Path:
 
 @pytest.fixture
 def floor_campaign(_template_campaigns, tmp_path) -> Path:
-    """Push (12 trials), rotation (2) and velocity (2) for controllers a and b, as on the lab floor."""
+    """Push (12 trials), rotation (2) and velocity (2, measuring energy) for controllers a and b, as on the lab floor."""
     return Path(shutil.copytree(_template_campaigns["floor"], tmp_path / "f"))
 
 

@@ -150,7 +150,7 @@ def test_a_concurrent_record_is_reported_not_overwritten(browser, push_campaign)
         assert "Recorded by someone else" in page.locator("#conflict h2").inner_text()
         record = dict(zip(page.locator("#conflict-record dt").all_inner_texts(),
                           page.locator("#conflict-record dd").all_inner_texts()))
-        assert (record["fell"], record["steps_taken"], record["operator"]) == ("yes", "4", "Bo")
+        assert (record["Did it fall?"], record["Steps taken"], record["Operator"]) == ("yes", "4", "Bo")
         page.close()
     with Store.open(push_campaign) as st:
         (only,) = st.history(T1)

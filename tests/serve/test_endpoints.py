@@ -83,7 +83,7 @@ def test_trial_page_shows_the_settings_large(push_campaign, client_for):
     assert [i["value"] for i in s.select("#field-status input")] == ["done", "aborted", "invalid"]
     assert s.select_one("#f-status-done").has_attr("checked")
     # the stop rule for this trial, stated before the outcome: r1 of three repeats leaves two
-    assert s.select_one("#stop-rule-here").get_text(" ", strip=True) == (
+    assert " ".join(s.select_one("#stop-rule-here").get_text().split()) == (
         "Stop rule: If it falls, the 2 remaining repeats of this impulse are not run.")
     assert s.select_one("input[name=version]")["value"] == "0"
     assert s.select_one("#f-reason") is None  # no record yet: not a correction
@@ -98,8 +98,8 @@ def test_record_through_the_form(push_campaign, client_for):
         False, 2, "Ana", "clean", "done", 1)
     page = client.get(r.headers["location"])  # -> next trial, with the confirmation
     assert page.url.path == f"/trial/{T2}"
-    assert "Recorded push-a-+x-79N-200ms-r1 (version 1, done)" in soup(page).select_one("#flash").get_text(" ",
-                                                                                                          strip=True)
+    flash = " ".join(soup(page).select_one("#flash").get_text().split())
+    assert "Recorded push-a-+x-79N-200ms-r1 (version 1, done)" in flash
     assert soup(page).select_one("#f-operator")["value"] == "Ana"  # remembered for the next trial
 
 
@@ -142,7 +142,7 @@ def test_stop_rule_applied_as_in_the_cli(push_campaign, client_for):
     r = post(client, T1, {"fell": "yes"})
     page = client.get(r.headers["location"])
     assert page.url.path == "/trial/push-a-%2Bx-100N-200ms-r1".replace("%2B", "+")
-    skipped = [li.get_text(" ", strip=True) for li in soup(page).select("#skipped li")]
+    skipped = [" ".join(li.get_text().split()) for li in soup(page).select("#skipped li")]
     assert skipped == [f"{t} (stop rule first_failure: {T1} fell)" for t in (T2, T3)]
     for t in (T2, T3):
         (rec,) = stored(push_campaign, t)
@@ -179,8 +179,9 @@ def test_conflict_shows_what_was_recorded(push_campaign, client_for):
     s = soup(r)
     rec = {dt.get_text(): dd.get_text() for dt, dd in zip(s.select("#conflict-record dt"),
                                                           s.select("#conflict-record dd"))}
-    assert (rec["fell"], rec["steps_taken"], rec["operator"], rec["version"]) == ("yes", "4", "Bo", "1")
-    assert "fell" in s.select_one("#conflict-submitted").get_text()
+    # under the form's labels, as people read them
+    assert (rec["Did it fall?"], rec["Steps taken"], rec["Operator"], rec["Version"]) == ("yes", "4", "Bo", "1")
+    assert "Did it fall?" in s.select_one("#conflict-submitted").get_text()
     assert s.select_one("input[name=version]")["value"] == "1"  # a correction of what is there now
     (only,) = stored(push_campaign, T1)
     assert only.fell is True  # nothing overwritten

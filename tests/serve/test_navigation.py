@@ -64,7 +64,7 @@ def test_a_repeated_submission_records_once_and_answers_as_the_first(push_campai
     # the confirmation is read back from the store: the same for both answers, after a restart too
     fresh = client_for(push_campaign)
     shown = fresh.get(f"/next?done={sid}")
-    assert soup(shown).select_one("#flash").get_text(" ", strip=True).startswith(f"Recorded {T1} (version 1, done)")
+    assert " ".join(soup(shown).select_one("#flash").get_text().split()).startswith(f"Recorded {T1} (version 1, done)")
     assert [li.b.get_text() for li in soup(shown).select("#skipped li")] == [T2, T3]
     # another form of the same trial (a new id) is a conflict, not a second version
     r = submit(client, T1, {"fell": "no", "submission_id": "another-form-1"}, page=page)
@@ -149,7 +149,7 @@ def test_the_rerun_form_is_a_correction_with_its_reason_filled_in(push_campaign,
 # ---------------------------------------------------------------- the trial page
 def _banner(client, tid):
     b = soup(client.get(f"/trial/{tid}")).select_one("#controller-switch")
-    return None if b is None or b.has_attr("hidden") else b.get_text(" ", strip=True)
+    return None if b is None or b.has_attr("hidden") else " ".join(b.get_text().split())
 
 
 def test_the_banner_compares_with_what_was_recorded_last(mixed_campaign, client_for):

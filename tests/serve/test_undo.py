@@ -82,7 +82,7 @@ def test_the_form_says_the_repeats_are_offered_again(push_campaign, client_for):
     r = client.post(f"/trial/{R1}", data={"csrf": csrf_of(page.text), "version": "1", "fell": "no", "reason": reason,
                                           "submission_id": "undo-submission-1"})
     assert r.status_code == 200 and r.url.path == f"/trial/{R2}"  # Next leads to the first repeat given back
-    notice = BeautifulSoup(r.text, "html.parser").select_one("#reoffered-notice").get_text(" ", strip=True)
+    notice = " ".join(BeautifulSoup(r.text, "html.parser").select_one("#reoffered-notice").get_text().split())
     assert "no longer skips 2 trial(s)" in notice and R2 in notice and R3 in notice
     s = BeautifulSoup(r.text, "html.parser")
     assert "offered again" in s.select_one("#rerun-note").get_text() and s.select_one("#f-reason") is None
