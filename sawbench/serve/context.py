@@ -106,3 +106,10 @@ def answer_stored(submission_id: str) -> Response:
 def bare(status: int, text: str) -> Response:
     """A plain-text answer with the security headers (for requests that get no page)."""
     return apply_headers(Response(text, status_code=status, media_type="text/plain"))
+
+
+def set_cookie(request: Request, response: Response, name: str, value: str, *, samesite: str = "strict",
+               max_age: int | None = None) -> None:
+    """Set one of the app's cookies: HttpOnly, for the whole app, Secure when served over HTTPS."""
+    response.set_cookie(name, value, httponly=True, samesite=samesite, path="/", max_age=max_age,
+                        secure=context_of(request).https)

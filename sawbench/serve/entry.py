@@ -26,7 +26,7 @@ from ..store import DuplicateSubmission
 from ..trials.trial import Trial
 from . import forms
 from .context import (
-    LAST_COOKIE, OPERATOR_COOKIE, SUBMISSION_ID, answer_stored, context_of, flash_of, message,
+    LAST_COOKIE, OPERATOR_COOKIE, SUBMISSION_ID, answer_stored, context_of, flash_of, message, set_cookie,
 )
 from .pages import trial_row
 from .security import CSRF_FIELD, MAX_FORM_FIELDS
@@ -170,10 +170,9 @@ def _stored(request: Request, submission_id: str, wants_json: bool, *, operator:
     else:
         resp = answer_stored(submission_id)
     if trial is not None:  # the controller-change banner compares with what this browser recorded last
-        resp.set_cookie(LAST_COOKIE, quote(trial.trial_id, safe=""), httponly=True, samesite="strict", path="/",
-                        max_age=180 * 24 * 3600)
+        set_cookie(request, resp, LAST_COOKIE, quote(trial.trial_id, safe=""), max_age=180 * 24 * 3600)
     if operator.strip():
-        resp.set_cookie(OPERATOR_COOKIE, quote(operator.strip()[:100]), httponly=True, samesite="strict", path="/")
+        set_cookie(request, resp, OPERATOR_COOKIE, quote(operator.strip()[:100]))
     return resp
 
 

@@ -10,7 +10,7 @@ from starlette.exceptions import HTTPException
 from ..records import Store
 from ..templating import environment
 from . import navigation, views
-from .context import context_of, current_scope, flash_of, page
+from .context import context_of, current_scope, flash_of, page, set_cookie
 from .navigation import SCOPE_COOKIE
 from .security import SHEET_CSP
 
@@ -75,8 +75,7 @@ def next_trial(request: Request, done: str = "", test: str | None = None, contro
         query = "?" + urlencode({"done": done}) if flash else ""
         resp = RedirectResponse(f"/trial/{quote(nxt.trial_id, safe='')}{query}", status_code=303)
     if test is not None or controller is not None:  # a choice made: remember it
-        resp.set_cookie(SCOPE_COOKIE, scope.cookie(), httponly=True, samesite="lax", path="/",
-                        max_age=180 * 24 * 3600)
+        set_cookie(request, resp, SCOPE_COOKIE, scope.cookie(), samesite="lax", max_age=180 * 24 * 3600)
     return resp
 
 
@@ -139,3 +138,14 @@ def static(name: str):
     if name not in STATIC:
         raise HTTPException(404, "no such file")
     return Response(static_source(name), media_type=STATIC[name][1])
+
+
+@router.get("/tls/ca.crt")
+def tls_authority(request: Request):
+    """The campaign's TLS authority, to install on a tablet (public: it is a certificate, no secret)."""
+    from .tls import TLS_FOLDER
+    path = context_of(request).campaign.path / TLS_FOLDER / "ca.crt"
+    if not path.is_file():
+        raise HTTPException(404, "this campaign has no TLS authority (serve --https makes one)")
+    return Response(path.read_bytes(), media_type="application/x-x509-ca-cert",
+                    headers={"Content-Disposition": 'attachment; filename="sawbench-campaign-ca.crt"'})

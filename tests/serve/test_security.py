@@ -215,3 +215,16 @@ def test_a_live_server_answers_401_before_the_upload_is_sent(push_campaign):
                        f"boundary=b0undary\r\nContent-Length: {BIG_UPLOAD}\r\n\r\n").encode() + b"--b0undary\r\n")
             answer = s.recv(4096)
     assert answer.startswith(b"HTTP/1.1 401 "), answer[:80]
+
+
+def test_cli_serve_help_reads_at_80_columns():
+    from sawbench.cli.main import app
+    out = CliRunner().invoke(app, ["serve", "--help"], terminal_width=80, env={"COLUMNS": "80"}).output
+    lines = out.splitlines()
+    assert max(len(line) for line in lines) <= 80
+    assert "…" not in out  # nothing cut off
+    options = [line for line in lines if line.startswith("│ --") and "--help" not in line]
+    assert {o.split()[1] for o in options} >= {"--host", "--port", "--token", "--new-token", "--https", "--tls-cert",
+                                              "--tls-key", "--qr"}
+    assert not any("<bool>" in o for o in options)  # a flag takes no value
+    assert "sawbench serve out/c --host 0.0.0.0 --https" in " ".join(out.split())
