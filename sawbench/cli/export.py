@@ -6,8 +6,6 @@ from typing import Optional
 
 import typer
 
-from ..records.progress import export_records
-
 
 def register(app: typer.Typer) -> None:
     """Add the ``export`` command."""
@@ -23,5 +21,6 @@ def register(app: typer.Typer) -> None:
 
         Example: `sawbench export out/c --format parquet`
         """
+        from ..records.progress import export_records  # pandas: only when exporting
         path = export_records(campaign_dir, format, out, all_versions, overwrite=overwrite)
         typer.echo(f"wrote {path}")

@@ -4,16 +4,17 @@ from __future__ import annotations
 import io
 import textwrap
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pandas as pd
 import typer
 from rich import box
 from rich.console import Console, Group
 from rich.table import Table
 from rich.text import Text
 
-from ..records.frame import load_records
-from ..records.progress import energy_progress, progress_table, walks_without_log
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
 
 NBSP = "\u00a0"
 #: Column headers of the status tables (short enough for 80 columns with any count).
@@ -65,6 +66,9 @@ def register(app: typer.Typer) -> None:
 
         Example: `sawbench status out/c`
         """
+        from ..records.frame import load_records
+        from ..records.progress import energy_progress, progress_table
+
         frame = load_records(campaign_dir)
         progress = progress_table(campaign_dir)
         console = Console()
@@ -93,6 +97,7 @@ def energy_lines(energy: pd.DataFrame, frame: pd.DataFrame, campaign_dir: Path) 
         parts = [f"{r.measured} with a motor log", f"{r.walked_without_log} walked without a log"]
         parts += [f"{r.to_walk} to walk"] + ([f"{r.not_walked} aborted or invalid"] if r.not_walked else [])
         lines.append(f"  {r.controller}: " + ", ".join(parts))
+    from ..records.progress import walks_without_log
     lacking = walks_without_log(frame)
     if lacking:
         ids = lacking[:MAX_LISTED_WALKS] + (["..."] if len(lacking) > MAX_LISTED_WALKS else [])

@@ -9,7 +9,6 @@ import typer
 from ..campaign.schedule import MAX_TRIALS, check_trial_count, plans_search
 from ..errors import SawbenchError, ValidationError
 from ..protocols import load_protocol
-from ..reward import document_kind, load_recipe, load_reward_spec
 
 
 def register(app: typer.Typer) -> None:
@@ -28,6 +27,7 @@ def register(app: typer.Typer) -> None:
         failures = []
         for f in files:
             try:
+                from ..reward import document_kind, load_recipe, load_reward_spec  # scipy: only when validating
                 kind = document_kind(f)
                 if kind is not None:  # a training recipe or a reward spec (docs/reward.md)
                     doc = load_recipe(f) if kind == "recipe" else load_reward_spec(f)

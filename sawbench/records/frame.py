@@ -2,14 +2,16 @@
 from __future__ import annotations
 
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from ..campaign import Campaign, load_campaign
 from ..store import FRAME_FIELDS, Store
 
 #: Frame column of a record field nested in the record (the others keep their names).
 NESTED_NAMES = {"sim.robot_mass_kg": "sim_robot_mass_kg"}
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
 
 
 def load_records(campaign_dir: str | Path, robot_mass_kg: float | None = None, *,
@@ -22,6 +24,8 @@ def load_records(campaign_dir: str | Path, robot_mass_kg: float | None = None, *
     carry none and take ``robot_mass_kg`` when given, else stay empty. ``campaign`` is
     the folder's already loaded :class:`~sawbench.campaign.Campaign` (saves reading it twice).
     """
+    import pandas as pd  # here, not at import: commands that never read records start faster
+
     campaign = campaign if campaign is not None else load_campaign(campaign_dir)
     sched = campaign.schedule_frame()
     with Store.open(campaign_dir) as store:
