@@ -11,14 +11,14 @@ from ..records import Store
 from ..templating import environment
 from . import navigation, views
 from .context import context_of, current_scope, flash_of, page, set_cookie
-from .navigation import SCOPE_COOKIE
+from .navigation import SCOPE_COOKIE, Scope
 from .security import SHEET_CSP
 
 router = APIRouter()
 
 #: Static files, by the name in the URL -> (template file, media type). Nothing else is served.
 STATIC = {"serve.css": ("serve/serve.css", "text/css"), "serve.js": ("serve/serve.js", "text/javascript"),
-          "db.js": ("serve/db.js", "text/javascript")}
+          "db.js": ("serve/db.js", "text/javascript"), "entry.js": ("serve/entry.js", "text/javascript")}
 
 
 def static_source(name: str) -> str:
@@ -61,15 +61,22 @@ def overview(request: Request):
 
 
 @router.get("/next")
-def next_trial(request: Request, done: str = "", test: str | None = None, controller: str | None = None):
-    """The next trial to run in the scope (a redirect), or the "All trials recorded" page."""
+def next_trial(request: Request, done: str = "", test: str | None = None, controller: str | None = None,
+               first: int | None = Query(None, alias="from"), last: int | None = Query(None, alias="to")):
+    """The next trial to run in the scope (a redirect), or the "All trials recorded" page.
+
+    ``from`` and ``to`` (run-order numbers, a printed sheet's page): the next trial among those.
+    """
     campaign = context_of(request).campaign
     scope = current_scope(request, test, controller)
-    nxt, _ = views.next_pending(campaign, scope)
+    orders = (first, last) if first is not None and last is not None else None
+    nxt, _ = views.next_pending(campaign, Scope() if orders else scope, orders)
     flash = flash_of(campaign, done) if done else None
     if nxt is None:
         words = f"Every planned trial of {scope.label()} has a record." if scope else \
             "Every planned trial of the campaign has a record."
+        if orders:
+            words = f"Every trial of this sheet page (#{orders[0]} to #{orders[1]}) has a record."
         resp = page(request, "message.html.j2", title="All trials recorded", text=words, flash=flash, scope=scope)
     else:
         query = "?" + urlencode({"done": done}) if flash else ""
@@ -123,11 +130,16 @@ def sheets(request: Request):
 
 @router.get("/sheets/{name}")
 def sheet(request: Request, name: str):
-    """One printable sheet, chosen by name among the files of ``sheets/``."""
-    files = views.sheet_files(context_of(request).campaign)  # the name only selects among these
-    if name not in files:
+    """One printable sheet, chosen by name among the campaign's, drawn with a QR code per page of this address."""
+    from ..campaign.sheets import render_sheet, sheet_groups
+    campaign = context_of(request).campaign
+    groups = sheet_groups(campaign)  # the name only selects among these
+    if name not in groups:
         raise HTTPException(404, f"no trial sheet {name!r}; see /sheets")
-    resp = HTMLResponse(files[name].read_text(encoding="utf-8"))
+    trials, run_order = groups[name]
+    origin = f"{request.url.scheme}://{request.url.netloc}"
+    resp = HTMLResponse(render_sheet(campaign, trials, folder_name=campaign.path.name, run_order=run_order,
+                                     base_url=views.public_origin(request.app.state.public_url) or origin))
     resp.headers["Content-Security-Policy"] = SHEET_CSP
     return resp
 

@@ -26,14 +26,18 @@ def procedure_text(campaign: Campaign, row: Trial) -> str:
     return sheet_layout(row.test, campaign.protocol_of(row), row.takes_energy)["procedure"]
 
 
-def next_pending(campaign: Campaign, scope: Scope = Scope()) -> tuple[Trial | None, int]:
+def next_pending(campaign: Campaign, scope: Scope = Scope(),
+                 orders: tuple[int, int] | None = None) -> tuple[Trial | None, int]:
     """The next trial to run in ``scope`` (None when none is left), and how many are left to run.
 
     Pending trials in run order, with re-runs of aborted trials after their condition
-    (see :func:`sawbench.serve.navigation.run_queue`).
+    (see :func:`sawbench.serve.navigation.run_queue`); ``orders``: only trials whose run-order
+    number is in this range (a printed sheet's page).
     """
     with Store.open(campaign.path) as store:
         queue = run_queue(campaign, store.current_states(), scope)
+    if orders is not None:
+        queue = [t for t in queue if orders[0] <= t.order <= orders[1]]
     return (queue[0] if queue else None), len(queue)
 
 
@@ -116,12 +120,19 @@ def record_view(record) -> list[tuple[str, str]]:
     return out
 
 
-def sheet_files(campaign: Campaign) -> dict[str, Path]:
-    """The printable sheets of the campaign, by file name (the only files the app serves)."""
-    folder = campaign.path / "sheets"
-    if not folder.is_dir():
-        return {}
-    return {p.name: p for p in sorted(folder.glob("*.html")) if p.is_file()}
+def sheet_files(campaign: Campaign) -> list[str]:
+    """The names of the campaign's printable sheets (the app draws them, with its own address in their QR codes)."""
+    from ..campaign.sheets import sheet_groups
+    return sorted(sheet_groups(campaign))
+
+
+def public_origin(url: str | None) -> str:
+    """The scheme, host and port of the address to open ('' for none): what a sheet's QR code points at."""
+    from urllib.parse import urlsplit
+    if not url:
+        return ""
+    parts = urlsplit(url)
+    return f"{parts.scheme}://{parts.netloc}"
 
 
 def stop_rule_of(campaign: Campaign, row: Trial) -> str:

@@ -51,6 +51,7 @@ class OutcomeField:
     maximum: float | None
     suspicious_above: float | None
     tolerance: float | None = None   # allowed typed-vs-logged difference (None: must be equal)
+    sheet: str | None = None         # header of its writing box on the printed sheets (None: no box)
 
     @property
     def title(self) -> str:
@@ -106,7 +107,7 @@ def fields_of(test: str) -> tuple[OutcomeField, ...]:
             name=name, test=test, kind="window" if base is tuple else KINDS.get(base, "text"),
             label=meta["label"], unit=meta["unit"], hint=meta["hint"], ask=meta["ask"],
             required=test in meta["required_for"], entered=meta["entered"], minimum=lo, maximum=hi,
-            suspicious_above=meta["suspicious_above"], tolerance=meta.get("tolerance")))
+            suspicious_above=meta["suspicious_above"], tolerance=meta.get("tolerance"), sheet=meta.get("sheet")))
     return tuple(out)
 
 
@@ -118,6 +119,11 @@ def entered_fields(test: str) -> tuple[OutcomeField, ...]:
 def entered_names(test: str) -> list[str]:
     """Names of :func:`entered_fields`."""
     return [f.name for f in entered_fields(test)]
+
+
+def sheet_fields(test: str) -> tuple[OutcomeField, ...]:
+    """The fields the printed trial sheets of ``test`` have a writing box for, in declaration order."""
+    return tuple(f for f in fields_of(test) if f.sheet)
 
 
 def asked_fields(test: str) -> tuple[OutcomeField, ...]:

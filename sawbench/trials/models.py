@@ -32,7 +32,7 @@ OUTCOME_KEY = "sawbench_outcome"
 
 def outcome(*, label: str, unit: str | None = None, hint: str = "", ask: str | None = None,
             required_for: tuple[str, ...] = (), entered: bool = True, suspicious_above: float | None = None,
-            tolerance: float | None = None, **constraints) -> Any:
+            tolerance: float | None = None, sheet: str | None = None, **constraints) -> Any:
     """Declare an outcome field of a record model (default None, i.e. not measured).
 
     ``label``/``unit``/``hint``: how forms, sheets and prompts name it. ``ask``: "required"
@@ -42,10 +42,13 @@ def outcome(*, label: str, unit: str | None = None, hint: str = "", ask: str | N
     which people do not type. ``suspicious_above``: values above it are likely unit slips.
     ``tolerance``: how far a typed value may differ from the value measured from a log for
     the same trial (beyond it the entry is refused, listing both; None: they must be equal).
+    ``sheet``: the header of the field's writing box on the printed trial sheets (None: the
+    sheet has no box for it; the box's width follows from the field's kind, and planning
+    refuses a sheet that would no longer fit the paper, see ``sawbench.campaign.sheet_pages``).
     ``constraints`` (``ge``, ``le``) are hard limits.
     """
     meta = {"label": label, "unit": unit, "hint": hint, "ask": ask, "required_for": list(required_for),
-            "entered": entered, "suspicious_above": suspicious_above, "tolerance": tolerance}
+            "entered": entered, "suspicious_above": suspicious_above, "tolerance": tolerance, "sheet": sheet}
     return Field(None, json_schema_extra={OUTCOME_KEY: meta}, **constraints)
 
 
@@ -115,9 +118,10 @@ class PushRecord(RecordBase):
     """Outcome of a push trial: did the robot fall?"""
 
     test: Literal["push"] = "push"
-    fell: Optional[bool] = outcome(label="Did it fall?", hint="yes or no", ask="required", required_for=("push",))
+    fell: Optional[bool] = outcome(label="Did it fall?", hint="yes or no", ask="required", required_for=("push",),
+                                   sheet="Fell?")
     steps_taken: Optional[int] = outcome(label="Steps taken", hint="blank if not counted", ask="optional",
-                                         ge=0, le=100)
+                                         sheet="Steps taken", ge=0, le=100)
     measured_force_n: Optional[float] = outcome(label="Measured peak force", unit="N",
                                                 hint="from a load cell; blank if not measured", ge=0, le=5000)
     measured_duration_ms: Optional[float] = outcome(label="Measured pull duration", unit="ms",
@@ -163,13 +167,13 @@ class RotationRecord(LoggedRecord):
     test: Literal["rotation"] = "rotation"
     actual_rotation_deg: Optional[float] = outcome(
         label="Actual rotation", unit="deg", hint="counter-clockwise +; blank to give the angle error instead",
-        ask="optional", tolerance=2.0, ge=-36000, le=36000)
+        ask="optional", tolerance=2.0, sheet="Actual rotation (deg)", ge=-36000, le=36000)
     angle_error_deg: Optional[float] = outcome(
         label="Angle error (actual - commanded)", unit="deg", hint="blank when the actual rotation is given",
-        ask="optional", required_for=("rotation",), tolerance=2.0, ge=-3600, le=3600)
+        ask="optional", required_for=("rotation",), tolerance=2.0, sheet="Angle error (deg)", ge=-3600, le=3600)
     drift_m: Optional[float] = outcome(label="Drift of the furthest foot outside the circle", unit="m",
                                        hint="0 if inside", ask="required", required_for=("rotation",),
-                                       suspicious_above=5.0, tolerance=0.02, ge=0)
+                                       suspicious_above=5.0, tolerance=0.02, sheet="Drift (m)", ge=0)
 
     @field_validator("angle_error_deg", "actual_rotation_deg", "drift_m")
     @classmethod
@@ -186,9 +190,11 @@ class WalkRecord(LoggedRecord):
     test: Literal["velocity", "energy"] = "velocity"
     distance_m: Optional[float] = outcome(label="Distance along the command", unit="m",
                                           hint="negative if it went backwards", ask="required",
-                                          required_for=("velocity", "energy"), tolerance=0.05, ge=-1000, le=1000)
+                                          required_for=("velocity", "energy"), tolerance=0.05, sheet="Distance (m)",
+                                          ge=-1000, le=1000)
     lateral_offset_m: Optional[float] = outcome(label="Sideways offset", unit="m", hint="left +; blank if not measured",
-                                                ask="optional", tolerance=0.05, ge=-1000, le=1000)
+                                                ask="optional", tolerance=0.05, sheet="Lateral offset (m)",
+                                                ge=-1000, le=1000)
     positive_work_j: Optional[float] = outcome(label="Positive motor work", unit="J",
                                                hint="computed from the motor log when one is given",
                                                required_for=("energy",), ge=0, le=1e7)

@@ -8,8 +8,8 @@ from __future__ import annotations
 import json
 import os
 import stat
+from urllib.parse import quote
 
-import numpy as np
 import pytest
 from bs4 import BeautifulSoup
 
@@ -20,6 +20,7 @@ from sawbench.serve.navigation import PER_PAGE, filter_trials, run_queue
 from sawbench.serve.secrets_file import SECRETS_FILE, load_secrets
 
 from .conftest import csrf_of
+from .qrread import decode, svg_modules
 
 T1, T2, T3 = (f"push-a-+x-79N-200ms-r{i}" for i in (1, 2, 3))
 
@@ -289,13 +290,6 @@ def test_a_damaged_secrets_file_is_refused_with_its_path(push_campaign):
     assert stat.S_IMODE(os.stat(push_campaign / SECRETS_FILE).st_mode) == 0o600  # tightened again
 
 
-# ---------------------------------------------------------------- the QR code
-def _decode(modules: list[list[bool]]) -> list[str]:
-    """Decode a QR module matrix (True: dark) with zxing-cpp, an independent decoder."""
-    zxingcpp = pytest.importorskip("zxingcpp")
-    img = np.kron(np.where(np.array(modules), 0, 255).astype(np.uint8), np.ones((4, 4), dtype=np.uint8))
-    return [r.text for r in zxingcpp.read_barcodes(img)]
-
 
 def _terminal_modules(text: str) -> list[list[bool]]:
     """The modules of a QR code printed with half-block characters (light drawn as ink: two rows a line)."""
@@ -314,7 +308,7 @@ def test_the_printed_qr_code_decodes_to_the_tokened_address(push_campaign):
     _, app = build_server(ServeConfig(campaign_dir=push_campaign, host="192.0.2.7", port=8123))
     url = app.state.public_url
     assert url == f"http://192.0.2.7:8123/?token={app.state.token}"
-    assert _decode(_terminal_modules(qr_terminal(url))) == [url]
+    assert decode(_terminal_modules(qr_terminal(url))) == [url]
 
 
 def test_the_overview_shows_the_address_and_its_qr_code(push_campaign, client_for):
@@ -323,22 +317,8 @@ def test_the_overview_shows_the_address_and_its_qr_code(push_campaign, client_fo
     assert s.select_one("#public-url").get_text() == url
     svg = s.select_one("#qr svg")
     assert svg is not None and svg.select_one("script") is None and not svg.has_attr("style")
-    # the path of the SVG, read back as modules: "M x y" moves then "h n" dark runs on row y - 0.5
-    import re
-    path = svg.select_one("path.qrline")["d"]
-    size = int(svg["width"]) // 4
-    grid = [[False] * size for _ in range(size)]
-    x = y = 0.0
-    for op, a, b in re.findall(r"([Mmh])(-?[\d.]+)(?: (-?[\d.]+))?", path):
-        if op == "M":
-            x, y = float(a), float(b)
-        elif op == "m":
-            x, y = x + float(a), y + float(b)
-        else:
-            for i in range(int(float(a))):
-                grid[int(y - 0.5)][int(x) + i] = True
-            x += float(a)
-    assert _decode(grid) == [url]
+    grid = svg_modules(svg, scale=4)
+    assert decode(grid) == [url]
     assert s.select_one("#address") is not None
     assert soup(client_for(push_campaign).get("/")).select_one("#address") is None  # no address given: none shown
 
@@ -351,7 +331,7 @@ def test_cli_serve_prints_the_saved_address_and_its_qr_code(push_campaign, monke
 
     def fake_serve(config, on_ready=None):  # everything but binding the port and waiting
         _, web = server.build_server(config)
-        on_ready(config.url(web.state.token))
+        on_ready(config.url(web.state.token), web.state.tls)
 
     monkeypatch.setattr(server, "serve", fake_serve)
     runner = CliRunner()
@@ -361,9 +341,38 @@ def test_cli_serve_prints_the_saved_address_and_its_qr_code(push_campaign, monke
     url = f"http://192.0.2.7:8123/?token={token}"
     assert f"at {url}\n" in first.output
     qr = "\n".join(ln for ln in first.output.splitlines() if ln and set(ln) <= set(" ▀▄█"))
-    assert _decode(_terminal_modules(qr)) == [url]
+    assert decode(_terminal_modules(qr)) == [url]
     again = runner.invoke(cli, ["serve", str(push_campaign), "--host", "192.0.2.7", "--port", "8123", "--no-qr"])
     assert f"?token={token}\n" in again.output and "█" not in again.output  # a restart: the same address
     rotated = runner.invoke(cli, ["serve", str(push_campaign), "--host", "192.0.2.7", "--port", "8123", "--new-token"])
     new = load_secrets(push_campaign).token
     assert new != token and f"?token={new}\n" in rotated.output
+    https = runner.invoke(cli, ["serve", str(push_campaign), "--host", "192.0.2.7", "--port", "8123", "--https",
+                                "--no-qr"])
+    from sawbench.serve.tls import TLS_FOLDER, fingerprint
+    ca = push_campaign / TLS_FOLDER / "ca.crt"
+    text = " ".join(https.output.split())
+    assert f"at https://192.0.2.7:8123/?token={new}" in text
+    assert f"install https://192.0.2.7:8123/tls/ca.crt" in text and fingerprint(ca.read_bytes()) in text
+
+
+def test_a_served_sheet_has_a_qr_code_per_page_that_opens_its_next_trial(mixed_campaign, client_for):
+    url = "http://192.0.2.7:8123/?token=abcdefghijklmnop"
+    client = client_for(mixed_campaign, public_url=url)
+    c = load_campaign(mixed_campaign)
+    rows = sorted(c.schedule, key=lambda t: t.order)
+    record_trial(c, rows[0].trial_id, {"fell": "no"})
+    s = soup(client.get("/sheets/run_order.html"))
+    pages = s.select("section.page")
+    assert pages and not (mixed_campaign / "sheets" / "run_order.html").read_text().count("<svg")  # plan's: none
+    for page in pages:
+        first, last = page["data-first-order"], page["data-last-order"]
+        assert decode(svg_modules(page.select_one(".qr svg"), scale=2)) == [
+            f"http://192.0.2.7:8123/next?from={first}&to={last}"]  # no token on paper
+        r = client.get(f"/next?from={first}&to={last}", follow_redirects=False)
+        expected = next(t.trial_id for t in rows[1:] if int(first) <= t.order <= int(last))
+        assert r.status_code == 303 and r.headers["location"] == f"/trial/{quote(expected, safe='')}"
+    # a page whose trials all have a record says so, and leaves the remembered scope alone
+    r = client.get("/next?from=1&to=1")
+    assert r.status_code == 200 and "Every trial of this sheet page (#1 to #1) has a record." in r.text
+    assert "sawbench_scope" not in r.headers.get("set-cookie", "")

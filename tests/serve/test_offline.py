@@ -137,6 +137,12 @@ def test_twenty_trials_offline_with_next_back_reload_then_each_recorded_once(bro
                 assert _trial_id(page) == tid
                 page.go_forward()
                 page.wait_for_selector("body[data-ready='1']")
+        # a printed sheet's page, scanned offline: its first trial still to run on the device
+        with Store.open(twin.path) as st:
+            left = run_queue(twin, st.current_states(), Scope())
+        page.goto(f"{proxy.url}/next?from={rows[8].order}&to={rows[20].order}")
+        page.wait_for_selector("#trial-id")
+        assert _trial_id(page) == next(t.trial_id for t in left if rows[8].order <= t.order <= rows[20].order)
         assert _waiting(page) == 20 and page.locator("#net-state").inner_text() == "offline · 20"  # a phone: the count
         assert page.locator("#net-state").get_attribute("title").startswith("20 entries waiting to send")
         # the trial list, filtered on the device: what is still to run of the pushes

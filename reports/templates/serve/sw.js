@@ -14,7 +14,7 @@ importScripts("/static/db.js");
 
 var SHELL_VERSION = "__SHELL_VERSION__";
 var SHELL_CACHE = "sawbench-shell-" + SHELL_VERSION;
-var SHELL_URLS = ["/static/serve.css", "/static/serve.js", "/static/db.js"];
+var SHELL_URLS = ["/static/serve.css", "/static/serve.js", "/static/entry.js", "/static/db.js"];
 var NETWORK_WAIT_MS = 6000;  // a navigation waits this long for the server before the kept page is shown
 var owner = "sw-" + SawbenchDB.newId();
 // the campaign this worker keeps (one per origin: `sawbench serve` serves one campaign folder)
@@ -231,7 +231,11 @@ function nextOnDevice(campaign, url) {
         db.setMeta("scope", scope);
       }
       var st = SawbenchDB.provisional(states ? states.states : {}, queue);
-      var left = SawbenchDB.runQueue(plan, st, scope);
+      var first = Number(url.searchParams.get("from")), last = Number(url.searchParams.get("to"));
+      var ranged = url.searchParams.has("from") && url.searchParams.has("to");  // a printed sheet's page
+      var left = SawbenchDB.runQueue(plan, st, ranged ? null : scope).filter(function (t) {
+        return !ranged || (t.order >= first && t.order <= last);
+      });
       var keep = ["done", "queued"].filter(function (k) { return url.searchParams.get(k); })
         .map(function (k) { return k + "=" + encodeURIComponent(url.searchParams.get(k)); }).join("&");
       if (!left.length) { return kept(campaign, "/").then(function (r) { return r || offlinePage(campaign); }); }
