@@ -20,7 +20,7 @@ from pathlib import Path
 from ..protocols import PushProtocol
 from ..protocols.models import G_M_S2 as G
 from ..templating import render
-from ..trials.trial import Trial
+from ..trials.trial import Trial, id_parts
 
 STOP_RULE_TEXT = {
     "first_failure": "Stop testing an impulse at its first failure: once the robot falls in a trial of a "
@@ -101,7 +101,7 @@ def sheet_setting_texts(trial: Trial) -> list[str]:
 def _row(t: Trial, prev: Trial | None) -> dict:
     head = f"{t.test}-{t.controller}-"  # the id's first line; the condition and repeat on the second
     return {"order": t.order, "trial_id": t.trial_id, "controller": t.controller, "id_head": head,
-            "id_tail": t.trial_id[len(head):], "settings": sheet_setting_texts(t),
+            "id_tail": id_parts(t.trial_id[len(head):]), "settings": sheet_setting_texts(t),
             "new_condition": prev is not None and t.condition_id != prev.condition_id,
             "switch": prev is not None and t.controller != prev.controller}
 
@@ -156,7 +156,19 @@ def render_sheet(campaign, trials: list[Trial], *, folder_name: str, run_order: 
     return render("trial_sheet.html.j2", campaign=campaign, pages=pages, n_pages=len(pages),
                   folder_name=folder_name, run_order=run_order, served=bool(base_url),
                   controllers=list(dict.fromkeys(t.controller for t in trials)),
-                  title=sheet_title(campaign, trials, run_order), ctrl_pt=ctrl_font_pt(trials))
+                  title=sheet_title(campaign, trials, run_order), ctrl_pt=ctrl_font_pt(trials),
+                  id_pt=id_font_pt(trials))
+
+
+#: The longest condition-and-repeat part of a trial id that prints at the full 7.5 pt in its column.
+ID_TAIL_CHARS = 16
+
+
+def id_font_pt(trials: list[Trial]) -> float:
+    """The font size of the ids' second line: 7.5 pt for up to :data:`ID_TAIL_CHARS` characters (e.g.
+    ``+x-100N-200ms-r1``), smaller for longer ones (decimals of a force, at least 5.5 pt, then on two lines)."""
+    n = max((len(t.trial_id) - len(f"{t.test}-{t.controller}-") for t in trials), default=0)
+    return round(max(5.5, min(7.5, 7.5 * ID_TAIL_CHARS / max(n, 1))), 2)
 
 
 def ctrl_font_pt(trials: list[Trial]) -> float:

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 from typing import Any
 
@@ -178,15 +177,13 @@ def energy_state(row: Trial, current) -> dict | None:
     return {"measured": True, "text": f"{work:.1f} J of positive work, from {log}"}
 
 
-_ID_BREAK = re.compile(r"(?<=[^-]-)")
-
-
 def id_html(trial_id: str):
-    """A trial id as HTML that wraps only at its separators: after a '-' that ends a part (never inside
-    ``-y``, ``79N`` or ``sc_pp``), each part kept whole."""
+    """A trial id as HTML that wraps only at its separators (:func:`sawbench.trials.trial.id_parts`), each part
+    kept whole."""
     from markupsafe import Markup, escape
-    parts = [p for p in _ID_BREAK.split(trial_id) if p]
-    return Markup("<wbr>".join(f'<span class="nw">{escape(p)}</span>' for p in parts))
+
+    from ..trials.trial import id_parts
+    return Markup("<wbr>".join(f'<span class="nw">{escape(p)}</span>' for p in id_parts(trial_id)))
 
 
 def energy_summary(campaign_dir: Path) -> tuple[int, str] | None:

@@ -29,6 +29,17 @@ OPTIONAL_COLUMNS = ("search_step",)
 DERIVED_COLUMNS = ("impulse_ns", "commanded_rotation_deg", "commanded_distance_m")
 
 
+def id_parts(trial_id: str) -> list[str]:
+    """A trial id cut where it may wrap: after each '-' that ends a part (never inside ``-y``, ``79N``,
+    ``117.68N`` or ``sc_pp``). ``push-a--y-79N-200ms-r1`` -> ``push-``, ``a-``, ``-y-``, ``79N-``, ``200ms-``, ``r1``."""
+    parts, start = [], 0
+    for i, ch in enumerate(trial_id):
+        if ch == "-" and i > 0 and trial_id[i - 1] != "-":
+            parts.append(trial_id[start:i + 1])
+            start = i + 1
+    return parts + ([trial_id[start:]] if start < len(trial_id) else [])
+
+
 def _same_kind(value):
     """A Python float for scalar input, the array (or Series) otherwise."""
     return float(value) if np.ndim(value) == 0 else value

@@ -104,7 +104,8 @@ def test_the_boxes_are_the_field_registrys(mixed):
     for test, sheet in (("push", "push-a.html"), ("rotation", "rotation-a.html"), ("velocity", "velocity-a.html")):
         heads = [th.text for th in _soup(mixed.path / "sheets" / sheet).select("table.trials thead")[0].select("th")]
         boxes = [f.sheet for f in sheet_fields(test)]
-        assert boxes and heads[-len(boxes) - 3:-3] == boxes or heads[-len(boxes) - 2:-2] == boxes, (test, heads)
+        start = heads.index(boxes[0])
+        assert heads[start:start + len(boxes)] == boxes, (test, heads)  # the registry's, in its order
         assert heads[-1] == "Notes"
         # a motor log file where energy is measured; a Not run tick where a stop rule skips trials
         assert ("Motor log file" in heads) == (test == "velocity")

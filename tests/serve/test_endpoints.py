@@ -202,12 +202,18 @@ def test_trials_list(push_campaign, client_for):
     assert rows[0][1:4] == [T1, "done", "1"] and rows[1][2] == "not run" and rows[3][2] == "pending"
 
 
+def _ids_of(s):
+    return [tr["data-trial-id"] for tr in s.select("table.trials tbody tr")]
+
+
 def test_sheets_only_the_listed_files(push_campaign, client_for):
     client = client_for(push_campaign)
     r = client.get("/sheets")
     assert [a.get_text() for a in soup(r).select("#sheets a")] == ["push-a.html"]
-    r = client.get("/sheets/push-a.html")
-    assert r.status_code == 200 and r.text == (push_campaign / "sheets" / "push-a.html").read_text()
+    r = client.get("/sheets/push-a.html")  # drawn afresh, with a QR code per page for this address
+    written = BeautifulSoup((push_campaign / "sheets" / "push-a.html").read_text(), "html.parser")
+    assert r.status_code == 200 and _ids_of(soup(r)) == _ids_of(written)
+    assert len(soup(r).select("section.page .qr svg")) == len(written.select("section.page")) > 0
     for bad in ("campaign.yaml", "..%2Fcampaign.yaml", "..%2F..%2Fetc%2Fpasswd", "%2Fetc%2Fpasswd", "push-b.html"):
         assert client.get(f"/sheets/{bad}").status_code == 404, bad
 
@@ -215,8 +221,13 @@ def test_sheets_only_the_listed_files(push_campaign, client_for):
 def test_static_files(push_campaign, client_for):
     client = client_for(push_campaign)
     assert client.get("/static/serve.css").headers["content-type"].startswith("text/css")
-    assert "fetch(" in client.get("/static/serve.js").text
-    assert client.get("/static/app.py").status_code == 404
+    for name in ("serve.js", "entry.js", "db.js"):
+        r = client.get(f"/static/{name}")
+        assert r.headers["content-type"].startswith("text/javascript") and "use strict" in r.text
+    assert "fetch(" in client.get("/static/db.js").text
+    sw = client.get("/sw.js")  # at the root, so that it controls every page
+    assert sw.headers["content-type"].startswith("text/javascript") and "__SHELL_VERSION__" not in sw.text
+    assert client.get("/static/app.py").status_code == 404 and client.get("/static/sw.js").status_code == 404
 
 
 @pytest.mark.parametrize("path", ["/trial/nope", "/trial/nope/history", "/trial/nope/state", "/nowhere"])
