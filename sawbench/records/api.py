@@ -154,7 +154,9 @@ _RULE_NOTE = re.compile(r"stop rule [\w_]+: (?:weaker impulse )?(?P<trial>\S+) f
 def _withdrawn_skips(campaign: Campaign, current: Mapping[str, Record], fell: Mapping[str, bool], held: set[str],
                      notes_of: Callable[[str], str] | None, **how) -> list[Record]:
     """``pending`` versions of the stop rule's not_run records that no fall justifies any more."""
-    not_run = {tid for tid, r in current.items() if r.status == "not_run" and r.test == "push"}
+    ruled = {t.trial_id for t in campaign.schedule if t.test == "push" and not t.is_search_slot
+             and t.stop_rule in ("first_failure", "escalation")}
+    not_run = {tid for tid, r in current.items() if r.status == "not_run" and tid in ruled}
     if not not_run or notes_of is None:
         return []
     still = trials_to_skip(campaign.schedule, fell, held - not_run)  # the skips if none were recorded yet
@@ -226,7 +228,7 @@ def write_entries(campaign: Campaign, entries: list[Entry], *, source: str = "ha
     if apply_stop_rule:
         def derive(current):
             return stop_rule_records(campaign, current, source=source, operator=operator, robot=robot,
-                                     running=running, notes_of=lambda tid: store.latest(tid).notes)
+                                     running=running, notes_of=lambda tid: getattr(store.latest(tid), "notes", ""))
     try:
         stored = store.append_many(records, expected_version=expected or None, derive=derive,
                                    submission_id=submission_id)

@@ -136,6 +136,9 @@ def _record(request: Request, row: Trial, sub: Submitted) -> Response:
     values = {k: v for k, v in fields.items() if k not in forms.META_FIELDS and k != "log_window_s"}
     with Store.open(campaign.path) as store:
         current = store.latest(row.trial_id)
+        first = store.submission(sub.submission_id)
+    if first is not None:  # a parallel request with the same id stored it meanwhile: answered as that one
+        return _stored(request, sub.submission_id, sub.wants_json)
     if (current.version if current else 0) != expected:
         return _conflict(request, row, sub, current, values)
     try:

@@ -25,6 +25,7 @@ class CuttableProxy:
         self._drop_posts = False
         #: POST requests whose answer was dropped (the server stored, the browser saw the network fail)
         self.dropped: list[bytes] = []
+        self._dropped_one = threading.Event()
         self.restore()
 
     @property
@@ -45,6 +46,10 @@ class CuttableProxy:
         """Refuse every new connection and break the open ones."""
         listener, self._listener = self._listener, None
         if listener is not None:
+            try:  # wakes the thread blocked in accept(): close() alone leaves the port listening until it returns
+                listener.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
             listener.close()
         with self._lock:
             conns, self._conns = self._conns, set()
@@ -60,6 +65,10 @@ class CuttableProxy:
         back (the browser's network stack may retry a POST once on a reused connection: that answer is lost too)."""
         with self._lock:
             self._drop_posts = on
+
+    def wait_dropped(self, timeout: float) -> bool:
+        """Wait until an answer has been dropped (True), or ``timeout`` seconds have passed (False)."""
+        return self._dropped_one.wait(timeout)
 
     def _accept(self, listener: socket.socket) -> None:
         while True:
@@ -99,6 +108,7 @@ class CuttableProxy:
                                 dropping = True
                                 self.dropped.append(data.split(b"\r\n", 1)[0])
                     if s is b and dropping:  # the server answered: the browser never hears it
+                        self._dropped_one.set()
                         return
                     pair[s].sendall(data)
         except (OSError, ValueError):

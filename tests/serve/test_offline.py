@@ -114,7 +114,7 @@ def test_twenty_trials_offline_with_next_back_reload_then_each_recorded_once(bro
             elif len(entered) == 18:
                 scope = Scope("velocity")
                 page.goto(proxy.url + "/next?test=velocity")
-            page.wait_for_selector("#trial-id")
+            page.wait_for_selector("body[data-ready='1']", timeout=WAIT_MS)  # the device's state shown, the form its own
             tid = _trial_id(page)
             with Store.open(twin.path) as st:
                 expected = run_queue(twin, st.current_states(), scope)[0].trial_id
@@ -124,7 +124,7 @@ def test_twenty_trials_offline_with_next_back_reload_then_each_recorded_once(bro
                 assert "Last recorded from this device: a" in page.locator("#switch-detail").inner_text()
             if len(entered) == 5:
                 page.reload()  # a slip of the thumb: the same trial, from the device's copy
-                page.wait_for_selector("body[data-ready='1']")
+                page.wait_for_selector("body[data-ready='1']", timeout=WAIT_MS)
                 assert _trial_id(page) == tid and page.locator("body[data-from-cache='1']").count() == 1
             values = _values(tid, falls)
             _enter(page, values)
@@ -136,14 +136,15 @@ def test_twenty_trials_offline_with_next_back_reload_then_each_recorded_once(bro
                 page.wait_for_selector("#waiting-entry:not([hidden])", timeout=WAIT_MS)
                 assert _trial_id(page) == tid
                 page.go_forward()
-                page.wait_for_selector("body[data-ready='1']")
+                page.wait_for_selector("body[data-ready='1']", timeout=WAIT_MS)
         # a printed sheet's page, scanned offline: its first trial still to run on the device
         with Store.open(twin.path) as st:
             left = run_queue(twin, st.current_states(), Scope())
         page.goto(f"{proxy.url}/next?from={rows[8].order}&to={rows[20].order}")
-        page.wait_for_selector("#trial-id")
+        page.wait_for_selector("body[data-ready='1']", timeout=WAIT_MS)
         assert _trial_id(page) == next(t.trial_id for t in left if rows[8].order <= t.order <= rows[20].order)
-        assert _waiting(page) == 20 and page.locator("#net-state").inner_text() == "offline · 20"  # a phone: the count
+        assert _waiting(page) == 20
+        page.wait_for_selector("#net-state:text-is('offline · 20')", timeout=WAIT_MS)  # a phone: the count
         assert page.locator("#net-state").get_attribute("title").startswith("20 entries waiting to send")
         # the trial list, filtered on the device: what is still to run of the pushes
         page.goto(proxy.url + "/trials?test=push&status=pending")
@@ -258,7 +259,8 @@ def test_an_answer_lost_on_the_way_back_is_sent_again_and_records_once(browser, 
         proxy.drop_post_answers()  # the server stores the entry, the phone sees the network fail
         _enter(page, {"fell": "yes"})
         page.wait_for_selector("#queued-flash:not([hidden])", timeout=WAIT_MS)
-        assert proxy.dropped and _waiting(page) == 1
+        assert proxy.wait_dropped(WAIT_MS / 1000)  # sent, and its answer lost on the way back
+        page.wait_for_selector("#net-state[data-waiting='1']", timeout=WAIT_MS)
         proxy.drop_post_answers(False)
         _sent_all(page)  # sent again by the worker: answered as the first time
         context.close()

@@ -14,6 +14,9 @@
   var STORES = ["queue", "refused", "sent", "meta"];
   var LEASE_MS = 30000;
   var SENT_KEPT = 500;
+  // a POST with no answer by then is given up and sent again later (the server answers a repeated
+  // submission id as the first time): a connection that died without a word must not hold the sender
+  var SEND_WAIT_MS = 20000;  // under LEASE_MS: the sender keeps its lease while it waits
 
   function promise(req) {
     return new Promise(function (resolve, reject) {
@@ -104,20 +107,26 @@
     var body = new FormData();
     entry.fields.forEach(function (kv) { body.append(kv[0], kv[1]); });
     if (entry.file) { body.append("log", entry.file, entry.fileName || "log"); }
+    var abort = root.AbortController ? new root.AbortController() : null;
+    var timer = abort ? setTimeout(function () { abort.abort(); }, SEND_WAIT_MS) : null;
     return fetch(entry.url, { method: "POST", body: body, credentials: "same-origin", cache: "no-store",
-                              headers: { Accept: "application/json" }, redirect: "manual" })
+                              headers: { Accept: "application/json" }, redirect: "manual", signal: abort ? abort.signal : undefined })
       .then(function (r) {
+        clearTimeout(timer);  // answered: the (small) answer is read in full
         if (r.status === 401 || r.status >= 500 || r.type === "opaqueredirect") { return { kind: "retry", status: r.status }; }
         return r.json().then(function (doc) {
           return { kind: doc.result === "stored" ? "stored" : "refused", status: r.status, answer: doc };
         }, function () { return { kind: "refused", status: r.status, answer: { title: "Refused", problems: ["answer " + r.status] } }; });
-      }, function () { return { kind: "retry", status: 0 }; });
+      }, function () { clearTimeout(timer); return { kind: "retry", status: 0 }; });
   }
 
   // Send the queue, oldest first, as the one sender: stop at the first entry that cannot be sent yet.
   // notify(event, entry, result) is told of each stored or refused entry; resolves with the number left.
   function flush(db, owner, notify) {
-    return db.lease(owner).then(function (ours) {
+    return db.queue().then(function (q) {  // nothing to send: no lease (a page closed while holding one stalls the queue)
+      return q.length ? db.lease(owner) : null;
+    }).then(function (ours) {
+      if (ours === null) { return 0; }
       if (!ours) { return db.queue().then(function (q) { return q.length; }); }
       function next() {
         return db.queue().then(function (q) {

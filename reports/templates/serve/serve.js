@@ -25,7 +25,7 @@
   var net = document.getElementById("net-state");
   var queueNote = document.getElementById("queue-note");
   var saving = document.getElementById("offline-state");
-  var reachable = navigator.onLine;
+  var reachable = navigator.onLine && !body.dataset.fromCache;  // a page from the device's copy: the server did not answer
   var dbp = window.indexedDB && campaign ? SawbenchDB.open(campaign).catch(function () { return null; }) : Promise.resolve(null);
   var worker = "serviceWorker" in navigator && window.isSecureContext ? navigator.serviceWorker : null;
 
@@ -40,14 +40,23 @@
   function trialUrl(id) { return "/trial/" + encodeURIComponent(id); }
 
   // ------------------------------------------------------------------ the worker, or this page as the sender
+  function post(to, type) {
+    return new Promise(function (resolve) {
+      var ch = new MessageChannel();
+      ch.port1.onmessage = function (ev) { resolve(ev.data || {}); };
+      to.postMessage({ type: type, campaign: campaign }, [ch.port2]);
+    });
+  }
   function ask(type) {
-    if (worker && worker.controller) {
-      return new Promise(function (resolve) {
-        var ch = new MessageChannel();
-        ch.port1.onmessage = function (ev) { resolve(ev.data || {}); };
-        worker.controller.postMessage({ type: type, campaign: campaign }, [ch.port2]);
-      });
-    }
+    if (worker && worker.controller) { return post(worker.controller, type); }
+    if (!worker) { return asSender(type); }
+    // not controlled yet (the first visit): the active worker is still the one sender, so that a page
+    // that goes away while sending never leaves the queue waiting on a sender that is gone
+    return worker.getRegistration().then(function (reg) {
+      return reg && reg.active ? post(reg.active, type) : asSender(type);
+    }, function () { return asSender(type); });
+  }
+  function asSender(type) {
     if (type !== "flush") { return Promise.resolve({}); }
     return dbp.then(function (db) {  // no worker (a plain-HTTP address on the LAN): this page sends
       return db ? SawbenchDB.flush(db, "tab-" + tab, function (kind, entry, res) {
@@ -255,6 +264,8 @@
       }, POLL_MS);
     });
   }); };
-  // after the deferred scripts (entry.js registers its hooks when it runs)
-  if (document.readyState === "loading") { document.addEventListener("DOMContentLoaded", started); } else { started(); }
+  // after every deferred script (entry.js registers its hooks when it runs): the document is already
+  // "interactive" while they run, and one still loading (entry.js from the worker's cache on a busy
+  // device) would miss the start, leaving the form to the browser's own submit
+  if (document.readyState === "complete") { started(); } else { document.addEventListener("DOMContentLoaded", started); }
 })();
