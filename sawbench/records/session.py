@@ -19,6 +19,7 @@ from ..errors import SawbenchError
 from ..store import Store
 from ..trials.trial import Trial
 from .api import Entry, pending_trials, write_entries
+from .controller_change import controller_change, last_recorded
 from .device_walk import run_device_trial
 from .outcome import parse_log_window
 from .questions import ask_notes, ask_values, report_recorded
@@ -53,15 +54,22 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
     console.print(HOW_TO_STOP)
     recorded = 0
     skipped: set[str] = set()  # left pending in this session; offered again next time
+    last_here: Trial | None = None  # the last trial this walk recorded (the robot ran its controller)
     while limit is None or recorded < limit:
         with Store.open(campaign.path) as store:
             pending = [t for t in pending_trials(campaign, store) if t.trial_id not in skipped]
+            latest = last_recorded(campaign, store)
         if not pending:
             console.print("[green]no pending trial left[/]" + (f" ({len(skipped)} skipped in this session)"
                                                                if skipped else ""))
             break
         row = pending[0]
         total = len(campaign.schedule)
+        change = controller_change(row, last_here, latest)
+        if change is not None:  # compared with what was recorded last, not with the trial before in run order
+            text = "\n".join(change.lines() + [f"Load controller {change.now} on the robot first."])
+            console.print(Panel(escape(text), title=f"[bold]Controller change: now {escape(change.now)}[/]",
+                                border_style="magenta", expand=False))
         console.print(Panel("\n".join(setting_texts(row)), title=f"[bold]{escape(row.trial_id)}[/]  "
                             f"(trial {row.order} of {total}, {len(pending)} pending)", expand=False))
         if device_hook and row.test == "push":
@@ -72,7 +80,8 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
             if done == "skip":
                 console.print("left pending; on to the next trial")
                 skipped.add(row.trial_id)
-            recorded += done == "recorded"
+            if done == "recorded":
+                recorded, last_here = recorded + 1, row
             continue
         values, action = ask_values(row, ask, console, None)
         if action == "quit":
@@ -97,5 +106,6 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
             console.print(f"[red]{escape(str(exc))}[/]\nlet us take this trial again")
             continue
         recorded += 1
+        last_here = row
         report_recorded(console, row, result)
     return recorded

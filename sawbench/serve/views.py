@@ -25,14 +25,18 @@ def procedure_text(campaign: Campaign, row: Trial) -> str:
     return sheet_layout(row.test, campaign.protocol_of(row), row.takes_energy)["procedure"]
 
 
-def next_pending(campaign: Campaign, scope: Scope = Scope()) -> tuple[Trial | None, int]:
+def next_pending(campaign: Campaign, scope: Scope = Scope(),
+                 orders: tuple[int, int] | None = None) -> tuple[Trial | None, int]:
     """The next trial to run in ``scope`` (None when none is left), and how many are left to run.
 
     Pending trials in run order, with re-runs of aborted trials after their condition
-    (see :func:`sawbench.serve.navigation.run_queue`).
+    (see :func:`sawbench.serve.navigation.run_queue`); ``orders``: only trials whose run-order
+    number is in this range (a printed sheet's page).
     """
     with Store.open(campaign.path) as store:
         queue = run_queue(campaign, store.current_states(), scope)
+    if orders is not None:
+        queue = [t for t in queue if orders[0] <= t.order <= orders[1]]
     return (queue[0] if queue else None), len(queue)
 
 
@@ -84,29 +88,50 @@ def trial_rows(campaign_dir: Path) -> list[dict]:
     return out
 
 
+#: How a record's status reads on the pages.
+STATUS_TEXT = {"done": "done", "not_run": "not run", "aborted": "aborted", "invalid": "invalid",
+               "pending": "to run again (offered again)"}
+
+
+def status_text(record) -> str:
+    """A record's status in words: "not run (stop rule)" for the stop rule's own not-run records."""
+    if record.status == "not_run" and str(record.notes or "").startswith("stop rule "):
+        return "not run (stop rule)"
+    return STATUS_TEXT.get(record.status, record.status) + (" (simulated)" if record.source == "sim" else "")
+
+
 def record_view(record) -> list[tuple[str, str]]:
-    """The fields of a stored record worth showing to a person, as (name, text) pairs."""
-    shown = ["version", "status", "recorded_at", "operator"] + OUTCOME_FIELDS[record.test] + [
-        "notes", "reason", "source"]
-    out = []
-    for name in shown:
-        v = getattr(record, name, None)
-        if v is None or v == "":
-            continue
-        if isinstance(v, bool):
-            v = "yes" if v else "no"
-        elif hasattr(v, "isoformat"):
-            v = v.isoformat(timespec="seconds")
-        out.append((name, str(v)))
+    """A stored record as people read it: (label, text) pairs, the time local, the outcome under its form labels."""
+    from ..trials.fields import fields_of
+    when = record.recorded_at.astimezone().strftime("%Y-%m-%d %H:%M %Z").strip()  # this computer's time zone
+    out = [("Version", str(record.version)), ("Status", status_text(record)), ("Recorded", when)]
+    if record.operator:
+        out.append(("Operator", record.operator))
+    for f in fields_of(record.test):
+        v = getattr(record, f.name, None)
+        if f.name in OUTCOME_FIELDS[record.test] and v is not None and v != "":
+            out.append((f.title, "yes" if v is True else "no" if v is False else f"{v:g}" if isinstance(v, float) else str(v)))
+    if getattr(record, "positive_work_j", None) is not None and "positive_work_j" not in OUTCOME_FIELDS[record.test]:
+        out.append(("Positive motor work (J)", f"{record.positive_work_j:.1f}"))
+    for label, v in (("Notes", record.notes), ("Reason", record.reason)):
+        if v:
+            out.append((label, str(v)))
     return out
 
 
-def sheet_files(campaign: Campaign) -> dict[str, Path]:
-    """The printable sheets of the campaign, by file name (the only files the app serves)."""
-    folder = campaign.path / "sheets"
-    if not folder.is_dir():
-        return {}
-    return {p.name: p for p in sorted(folder.glob("*.html")) if p.is_file()}
+def sheet_files(campaign: Campaign) -> list[str]:
+    """The names of the campaign's printable sheets (the app draws them, with its own address in their QR codes)."""
+    from ..campaign.sheets import sheet_groups
+    return sorted(sheet_groups(campaign))
+
+
+def public_origin(url: str | None) -> str:
+    """The scheme, host and port of the address to open ('' for none): what a sheet's QR code points at."""
+    from urllib.parse import urlsplit
+    if not url:
+        return ""
+    parts = urlsplit(url)
+    return f"{parts.scheme}://{parts.netloc}"
 
 
 def stop_rule_of(campaign: Campaign, row: Trial) -> str:
@@ -134,3 +159,43 @@ def stop_rule_here(campaign: Campaign, row: Trial) -> str:
         return "Last repeat of this impulse: a fall skips nothing more."
     return f"If it falls, {reps} {'are' if later != 1 else 'is'} not run."
 
+
+def energy_state(row: Trial, current) -> dict | None:
+    """What a walk's page says about its energy measurement (None when its protocol measures none).
+
+    ``measured``: whether the current record carries the energy; ``text``: "no motor log
+    yet" until a log gave it, then the energy and the log it came from.
+    """
+    if not row.takes_energy:
+        return None
+    work = getattr(current, "positive_work_j", None) if current is not None else None
+    if work is None:
+        done = current is not None and current.status == "done"
+        return {"measured": False, "text": "no motor log yet" + (": recorded without one; upload it to compute "
+                                                                 "the energy (a correction)" if done else "")}
+    log = getattr(current, "log_file", None) or "a motor log"
+    return {"measured": True, "text": f"{work:.1f} J of positive work, from {log}"}
+
+
+def id_html(trial_id: str):
+    """A trial id as HTML that wraps only at its separators (:func:`sawbench.trials.trial.id_parts`), each part
+    kept whole."""
+    from markupsafe import Markup, escape
+
+    from ..trials.trial import id_parts
+    return Markup("<wbr>".join(f'<span class="nw">{escape(p)}</span>' for p in id_parts(trial_id)))
+
+
+def energy_summary(campaign_dir: Path) -> tuple[int, str] | None:
+    """(missing, words) about the planned energy measurements, for the overview (None: none is planned)."""
+    from ..records.progress import energy_progress
+    table = energy_progress(campaign_dir)
+    if not len(table):
+        return None
+    planned, measured = int(table["planned"].sum()), int(table["measured"].sum())
+    without = int(table["walked_without_log"].sum())
+    words = f"{measured} of {planned} planned energy measurements taken"
+    if planned - measured:
+        words += f"; {planned - measured} missing" + (f", {without} of them walked without a motor log (add it from "
+                                                      "the walk's page)" if without else "")
+    return planned - measured, words + "."

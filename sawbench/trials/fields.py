@@ -17,12 +17,14 @@ from typing import get_args
 from .models import OUTCOME_KEY, RECORD_TYPES, Status
 from .trial import TESTS
 
-#: Record statuses, in the order people see them.
-STATUSES: tuple[str, ...] = get_args(Status)
+#: Every status a record can have.
+RECORD_STATUSES: tuple[str, ...] = get_args(Status)
 RUN = "done"                      # run; counts in every metric
 NOT_RUN = "not_run"               # skipped by the stop rule; shown, never counted as a failure
 EXCLUDED = ("aborted", "invalid")  # recorded but unusable; shown and excluded
-PENDING = "pending"               # no record yet (not a record status: what a planned trial without one shows)
+PENDING = "pending"               # to run: no record yet, or a record withdrawn (a stop-rule skip undone)
+#: The statuses people enter, in the order they see them (``pending`` is written by the stop rule only).
+STATUSES: tuple[str, ...] = tuple(s for s in RECORD_STATUSES if s != PENDING)
 #: Every status a planned trial can show, for progress tables.
 PROGRESS_STATUSES: tuple[str, ...] = (RUN, PENDING, NOT_RUN) + EXCLUDED
 #: Free-text fields every entry path accepts next to the outcome fields.
@@ -49,6 +51,7 @@ class OutcomeField:
     maximum: float | None
     suspicious_above: float | None
     tolerance: float | None = None   # allowed typed-vs-logged difference (None: must be equal)
+    sheet: str | None = None         # header of its writing box on the printed sheets (None: no box)
 
     @property
     def title(self) -> str:
@@ -104,7 +107,7 @@ def fields_of(test: str) -> tuple[OutcomeField, ...]:
             name=name, test=test, kind="window" if base is tuple else KINDS.get(base, "text"),
             label=meta["label"], unit=meta["unit"], hint=meta["hint"], ask=meta["ask"],
             required=test in meta["required_for"], entered=meta["entered"], minimum=lo, maximum=hi,
-            suspicious_above=meta["suspicious_above"], tolerance=meta.get("tolerance")))
+            suspicious_above=meta["suspicious_above"], tolerance=meta.get("tolerance"), sheet=meta.get("sheet")))
     return tuple(out)
 
 
@@ -116,6 +119,11 @@ def entered_fields(test: str) -> tuple[OutcomeField, ...]:
 def entered_names(test: str) -> list[str]:
     """Names of :func:`entered_fields`."""
     return [f.name for f in entered_fields(test)]
+
+
+def sheet_fields(test: str) -> tuple[OutcomeField, ...]:
+    """The fields the printed trial sheets of ``test`` have a writing box for, in declaration order."""
+    return tuple(f for f in fields_of(test) if f.sheet)
 
 
 def asked_fields(test: str) -> tuple[OutcomeField, ...]:
