@@ -13,7 +13,7 @@ import sawbench
 ROOT = Path(sawbench.__file__).parent
 MAX_LINES = 400
 #: Modules (relative to the package) over the limit when it came in, still to be split.
-OVER_LIMIT = {"serve/app.py"}
+OVER_LIMIT: set[str] = set()
 
 
 def _lines(path: Path) -> int:

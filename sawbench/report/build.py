@@ -143,6 +143,22 @@ def _warning_groups(warn: pd.DataFrame) -> list[dict]:
     return groups
 
 
+def energy_counts(records: pd.DataFrame) -> dict | None:
+    """The planned energy measurements of the records and how many are missing, for the first screen
+    (:func:`sawbench.records.progress.energy_progress` summed over controllers); None when no
+    campaign measures energy."""
+    from sawbench.records.progress import ENERGY_COLUMNS, energy_progress
+
+    if not len(records) or not {"measures_energy", "positive_work_j"} <= set(records.columns):
+        return None
+    table = energy_progress(None, records)
+    if not len(table):
+        return None
+    out = {k: int(table[k].sum()) for k in ENERGY_COLUMNS}
+    out["missing"] = out["planned"] - out["measured"]
+    return out
+
+
 def compute_verdict(records: pd.DataFrame, continuous_test: str = "welch") -> list[dict]:
     """The verdict rows of :func:`sawbench.report.verdict.rows.verdict_rows`, as a list of dicts."""
     from sawbench.report.verdict.rows import verdict_rows
@@ -306,6 +322,7 @@ def _build(records, out_dir, campaigns, continuous_test, template_dir, formats, 
         "folder_problems": [f"{cid}: {problem}" for cid, meta in (campaigns or {}).items()
                             for problem in getattr(meta, "problems", None) or []],
         "totals": status_counts(records) if len(records) else status_counts(pd.DataFrame({"status": []})),
+        "energy_measurements": energy_counts(records),
         "controllers": [{"name": c, "colour": col} for c, col in colours.items()],
         "sources": sorted(records["source"].dropna().astype(str).unique()) if len(records) else [],
         "warnings": _warning_groups(warn),

@@ -351,6 +351,7 @@ def test_cli_serve_prints_the_saved_address_and_its_qr_code(push_campaign, monke
                                 "--no-qr"])
     from sawbench.serve.tls import TLS_FOLDER, fingerprint
     ca = push_campaign / TLS_FOLDER / "ca.crt"
+    assert https.exit_code == 0, https.output + repr(https.exception)
     text = " ".join(https.output.split())
     assert f"at https://192.0.2.7:8123/?token={new}" in text
     assert f"install https://192.0.2.7:8123/tls/ca.crt" in text and fingerprint(ca.read_bytes()) in text
