@@ -39,9 +39,9 @@ def test_the_check_finds_a_changed_number(tmp_path):
     import shutil
 
     copy = tmp_path / "report"
-    shutil.copytree(REPO / "docs" / "default-biped-report", copy, ignore=shutil.ignore_patterns("figures"))
+    shutil.copytree(REPO / "docs" / "digit-report", copy, ignore=shutil.ignore_patterns("figures"))  # it has verdict rows
     doc = json.loads((copy / "summary.json").read_text())
-    row = next(r for r in doc["verdict"] if isinstance(r.get("p_value"), float))
+    row = next(r for r in doc["verdict"] if isinstance(r.get("p_value"), float) and r["p_value"] > 1e-3)
     row["p_value"] *= 1.5
     (copy / "summary.json").write_text(json.dumps(doc))
     problems = example_reports.check_example_report(copy)
