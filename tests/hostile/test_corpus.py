@@ -61,13 +61,13 @@ def test_the_runner_sees_a_changed_campaign(tmp_path):
 
 def test_a_traceback_in_this_process_is_seen(tmp_path, monkeypatch):
     """An exception escaping the command (a bug) is a traceback, as it would be in its own process."""
-    import sawbench.cli.status as status
+    import sawbench.records.progress as progress
     from hostile.corpus import base_campaign, run_case
 
     def boom(*_):
         raise RuntimeError("a bug")
 
-    monkeypatch.setattr(status, "progress_table", boom)
+    monkeypatch.setattr(progress, "progress_table", boom)  # what status calls
     base = base_campaign(tmp_path / "base")
     o = run_case({"id": "bug", "cmd": "status {campaign}", "exit": 0, "message": ""}, base, tmp_path)
     assert o.verdict == "traceback" and "RuntimeError: a bug" in o.output
