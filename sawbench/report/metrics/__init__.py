@@ -3,8 +3,8 @@
 Per test: the prepared rows (``frame``), success per push condition (``push``), impulse
 tolerance per side (``tolerance``, ``search_tolerance``), rotation, velocity and energy
 tables (``continuous``), the per-trial values every comparison reads (``values``), the
-metric registry that declares each verdict metric once (``registry``), and the warnings
-a report shows first (``checks``).
+metric registry that declares each verdict metric once (``registry``), the campaigns'
+headers and labels (``campaigns``), and the warnings a report shows first (``checks``).
 
 May import: ``sawbench.report.stats`` and the layers below the report (trials, campaign,
 records); never ``verdict``, ``render`` or the report's top modules.
