@@ -1,5 +1,5 @@
 robot: default-biped
-recipe: sc with pushes.probability_per_step 0 (benchmarks/learn_curve.py)
+recipe: sc_learn.yaml  (recipes/sc.yaml with pushes.probability_per_step 0, written by benchmarks/learn_curve.py)
 reward: the recipe's
 algorithm: RecurrentPPO
 policy: MlpLstmPolicy
@@ -26,39 +26,81 @@ config:
   normalize_observations: true
   normalize_rewards: true
   checkpoint_every: null
-steps: 1005568
-episodes: 8096
-wall_time_s: 1681.2
-cpu_time_s: 3015.7
+steps: 1275904
+episodes: 7929
+wall_time_s: 1681.3
+cpu_time_s: 3304.0
 load_average_1min:
-  start: 2.57
-  end: 2.07
+  start: 1.89
+  end: 1.93
 stopped_by_time_limit: true
 resumed_from: null
-steps_per_s: 598.1
+steps_per_s: 758.9
 last_rollout:
-  step: 1005568
-  episodes: 8096
-  episode_reward_mean: 174.59202769832316
-  episode_length_mean: 195.21428571428572
-  reward_mean: 0.8859998878078841
-  elapsed_s: 1679.3354243059994
-  env_s: 496.64899846994376
-  policy_s: 197.0611258070585
-  update_s: 985.6230226279959
-  term_action_difference: 0.019125984503461684
-  term_arm: 0.029999999999999947
-  term_base_acceleration: 0.07953924076140162
-  term_base_height: 0.023048541291145547
-  term_feet_airtime: 0.2660546874999999
-  term_feet_contact: 0.0973144531249999
-  term_feet_orientation: 0.02293408430878131
-  term_feet_position: 0.04003456730866939
-  term_roll_pitch_orientation: 0.152422796920374
-  term_torque: 0.019927230385274514
-  term_x_velocity: 0.040237289383809306
-  term_y_velocity: 0.07926692360428281
-  term_yaw_orientation: 0.016094088118513282
+  step: 1275904
+  episodes: 7929
+  episode_reward_mean: 426.0215489222633
+  episode_length_mean: 558.8571428571429
+  reward_mean: 0.8216267844254617
+  elapsed_s: 1679.7957303219991
+  env_s: 567.3347719422309
+  policy_s: 180.21802772076262
+  update_s: 932.2403780099849
+  term_action_difference: 0.01910058836864737
+  term_arm: 0.029999999999999926
+  term_base_acceleration: 0.07887832515526144
+  term_base_height: 0.012182865341494941
+  term_feet_airtime: 0.19774414062500004
+  term_feet_contact: 0.09887695312499982
+  term_feet_orientation: 0.019966790980331755
+  term_feet_position: 0.04148941378094229
+  term_roll_pitch_orientation: 0.1575027590881785
+  term_torque: 0.019916616155711855
+  term_x_velocity: 0.06246320738439425
+  term_y_velocity: 0.07625952382682988
+  term_yaw_orientation: 0.0072456012071495995
+  share_standing: 0.26171875
+  standing_term_action_difference: 0.019108698054823323
+  standing_term_arm: 0.029999999999999957
+  standing_term_base_acceleration: 0.07826628420225798
+  standing_term_base_height: 0.010962788519711684
+  standing_term_feet_airtime: 1.0
+  standing_term_feet_contact: 0.09999999999999998
+  standing_term_feet_orientation: 0.015782453303321783
+  standing_term_feet_position: 0.017481939222704832
+  standing_term_roll_pitch_orientation: 0.14256037375311176
+  standing_term_torque: 0.019915651859135696
+  standing_term_x_velocity: 0.0394537498344251
+  standing_term_y_velocity: 0.04093561446031094
+  standing_term_yaw_orientation: 0.005809929618620207
+  share_turning: 0.2216796875
+  turning_term_action_difference: 0.019096253797572647
+  turning_term_arm: 0.030000000000000013
+  turning_term_base_acceleration: 0.07864147030115155
+  turning_term_base_height: 0.014762563190004097
+  turning_term_feet_airtime: -0.08480176211453748
+  turning_term_feet_contact: 0.09911894273127758
+  turning_term_feet_orientation: 0.02621858879597047
+  turning_term_feet_position: 0.05000000000000003
+  turning_term_roll_pitch_orientation: 0.16424628665165483
+  turning_term_torque: 0.019919990066827344
+  turning_term_x_velocity: 0.08806961707118356
+  turning_term_y_velocity: 0.0829096908146308
+  turning_term_yaw_orientation: 0.010919937839543413
+  share_walking: 0.5166015625
+  walking_term_action_difference: 0.019098339884221695
+  walking_term_arm: 0.03
+  walking_term_base_acceleration: 0.07929003220117421
+  walking_term_base_height: 0.011693998000523944
+  walking_term_feet_airtime: -0.08744801512287331
+  walking_term_feet_contact: 0.09820415879017017
+  walking_term_feet_orientation: 0.01940392593928956
+  walking_term_feet_position: 0.05
+  walking_term_roll_pitch_orientation: 0.16217908898021768
+  walking_term_torque: 0.01991565689986912
+  walking_term_x_velocity: 0.06313216697700406
+  walking_term_y_velocity: 0.09130152723703074
+  walking_term_yaw_orientation: 0.006396235555301734
 torch_threads: 2
 versions:
   sawbench: 0.1.0
