@@ -14,9 +14,10 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from .campaign import plan_campaign
+from .trials.trial import TESTS
 
 _HERE = Path(__file__).resolve().parent
-DEMO_TESTS = ("push", "rotation", "velocity", "energy")
+DEMO_TESTS = TESTS
 
 #: The demo's controllers: campaign controller name (part of the trial ids) -> controller
 #: spec of the default biped (``sawbench/robots/default_biped/profile.yaml``). ``base`` walks

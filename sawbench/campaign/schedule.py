@@ -30,8 +30,8 @@ import numpy as np
 from ..errors import ValidationError
 from ..protocols import EnergyProtocol, Protocol, PushProtocol, RotationProtocol, VelocityProtocol
 from ..trials.trial import (
-    OPTIONAL_COLUMNS, SCHEDULE_COLUMNS, TESTS, Trial, column_kinds, commanded_distance_m, commanded_rotation_deg,
-    impulse_ns, trials_from_columns,
+    OPTIONAL_COLUMNS, SCHEDULE_COLUMNS, TESTS, WALK_TESTS, TestName, Trial, column_kinds, commanded_distance_m,
+    commanded_rotation_deg, impulse_ns, trials_from_columns,
 )
 from . import ids
 
@@ -66,7 +66,7 @@ def _push_search_conditions(p: PushProtocol, seed: int) -> list[Condition]:
     for d_i, direction in enumerate(p.directions):
         for dur in sorted(p.durations_ms):
             out.append(Condition(
-                "push", p.name, ids.push_search_condition(direction, dur),
+                TestName.PUSH, p.name, ids.push_search_condition(direction, dur),
                 {"direction": direction, "duration_ms": float(dur)}, search_budget(p), "search",
                 (d_i, float(dur)), search=True))
     if p.order == "random":
@@ -82,7 +82,7 @@ def _push_conditions(p: PushProtocol, seed: int) -> list[Condition]:
             for dur in p.durations_ms:
                 force = f.newtons
                 conds.append(Condition(
-                    "push", p.name, ids.push_condition(direction, force, dur),
+                    TestName.PUSH, p.name, ids.push_condition(direction, force, dur),
                     {"direction": direction, "force_n": round(force, 4), "mass_kg": f.mass_kg,
                      "duration_ms": float(dur)},
                     p.trials_per_condition, p.stop_rule, (d_i, impulse_ns(force, dur), force, dur)))
@@ -94,7 +94,7 @@ def _push_conditions(p: PushProtocol, seed: int) -> list[Condition]:
 
 
 def _rotation_conditions(p: RotationProtocol) -> list[Condition]:
-    return [Condition("rotation", p.name, ids.rotation_condition(p.omega_rad_s, d),
+    return [Condition(TestName.ROTATION, p.name, ids.rotation_condition(p.omega_rad_s, d),
                       {"omega_rad_s": float(p.omega_rad_s), "duration_s": float(d)},
                       p.trials) for d in p.durations_s]
 
@@ -124,9 +124,9 @@ def conditions_for(protocols: list[Protocol], seed: int, simulation: bool = Fals
         elif isinstance(p, RotationProtocol):
             out.extend(_rotation_conditions(p))
         elif isinstance(p, VelocityProtocol):
-            out.append(_walk_condition(p, "velocity", any(e.same_walk(p) for e in shared_walks)))
+            out.append(_walk_condition(p, TestName.VELOCITY, any(e.same_walk(p) for e in shared_walks)))
         elif isinstance(p, EnergyProtocol) and p.name not in shared:
-            out.append(_walk_condition(p, "energy", True))
+            out.append(_walk_condition(p, TestName.ENERGY, True))
     return out
 
 
@@ -294,7 +294,7 @@ def schedule_frame(columns: dict[str, np.ndarray]):
     df = pd.DataFrame({c: columns[c] for c in column_kinds()})
     df["impulse_ns"] = impulse_ns(df["force_n"], df["duration_ms"])
     df["commanded_rotation_deg"] = commanded_rotation_deg(df["omega_rad_s"], df["duration_s"])
-    walk = df["test"].isin(["velocity", "energy"]).to_numpy()
+    walk = df["test"].isin(WALK_TESTS).to_numpy()
     df["commanded_distance_m"] = np.where(walk, commanded_distance_m(df["velocity_x_m_s"], df["velocity_y_m_s"],
                                                                      df["duration_s"]), np.nan)
     return df[SCHEDULE_COLUMNS]

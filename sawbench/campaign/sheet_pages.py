@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 from ..errors import ValidationError
 from ..trials.fields import sheet_fields
-from ..trials.trial import Trial
+from ..trials.trial import WALK_TESTS, TestName, Trial
 
 #: The width and height of a page block (A4's 210 mm and US Letter's 279.4 mm less 10 mm and half-inch margins).
 PAGE_WIDTH_MM, PAGE_HEIGHT_MM = 190.0, 254.0
@@ -49,8 +49,8 @@ class Column:
     css: str = ""      # the class of its cells
 
 
-_SETTINGS = {"push": [("Pull", 19), ("Hang", 14), ("Set", 13), ("Impulse", 15)],
-             "rotation": [("Yaw rate", 14), ("Duration", 14), ("Planned rotation", 15)],
+_SETTINGS = {TestName.PUSH: [("Pull", 19), ("Hang", 14), ("Set", 13), ("Impulse", 15)],
+             TestName.ROTATION: [("Yaw rate", 14), ("Duration", 14), ("Planned rotation", 15)],
              "walk": [("Command", 20), ("Duration", 14), ("Planned distance", 15)]}
 _FIXED = {"order": 9.0, "ctrl": 10.0, "id": 30.0, "yesno": 22.0, "log": 32.0, "tick": 11.0}
 #: The notes take what is left, and at least a writing box's width.
@@ -66,7 +66,7 @@ def columns(test: str, *, energy: bool, stop_rule: bool, run_order: bool) -> lis
     if run_order:
         cols.append(Column("Ctrl", "ctrl", _FIXED["ctrl"], "ctrl"))
     cols.append(Column("Trial id", "id", _FIXED["id"], "tid"))
-    cols += [Column(h, "setting", w, "setting") for h, w in _SETTINGS["walk" if test in ("velocity", "energy") else test]]
+    cols += [Column(h, "setting", w, "setting") for h, w in _SETTINGS["walk" if test in WALK_TESTS else test]]
     for f in sheet_fields(test):
         kind = "yesno" if f.kind == "yesno" else "box"
         cols.append(Column(f.sheet, kind, _FIXED["yesno"] if kind == "yesno" else BOX_MM, "box yn" if kind == "yesno"

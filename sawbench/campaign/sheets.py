@@ -20,7 +20,7 @@ from pathlib import Path
 from ..protocols import PushProtocol
 from ..protocols.models import G_M_S2 as G
 from ..templating import render
-from ..trials.trial import Trial, id_parts
+from ..trials.trial import TestName, Trial, id_parts
 
 STOP_RULE_TEXT = {
     "first_failure": "Stop testing an impulse at its first failure: once the robot falls in a trial of a "
@@ -40,11 +40,11 @@ def setting_texts(trial: Trial) -> list[str]:
     if t.is_search_slot:  # the search chooses the force
         return [_DIR_TEXT[t.direction], f"force chosen by the search (step {t.search_step})",
                 f"set {t.duration_ms:g} ms", "-"]
-    if t.test == "push":
+    if t.test == TestName.PUSH:
         weight = f"{t.mass_kg:g} kg" if t.mass_kg is not None else f"{t.force_n / G:.2f} kg"
         return [_DIR_TEXT[t.direction], f"hang {weight} ({t.force_n:.1f} N)", f"set {t.duration_ms:g} ms",
                 f"{t.impulse_ns:.1f} N·s"]
-    if t.test == "rotation":
+    if t.test == TestName.ROTATION:
         return [f"{t.omega_rad_s:g} rad/s", f"{t.duration_s:g} s", f"{t.commanded_rotation_deg:.1f}°"]
     return [f"vx {t.velocity_x_m_s:g} m/s, vy {t.velocity_y_m_s:g} m/s", f"{t.duration_s:g} s",
             f"{t.commanded_distance_m:.2f} m"]
@@ -52,13 +52,13 @@ def setting_texts(trial: Trial) -> list[str]:
 
 def sheet_layout(test: str, protocol, energy: bool) -> dict:
     """Title, the settings' headers (as the forms show them) and the procedure text of a test's sheet."""
-    if test == "push":
+    if test == TestName.PUSH:
         return dict(title="Push trials (standing fall percentage)",
                     setting_headers=["Direction to rig", "Weight to hang", "Duration on device", "Impulse"],
                     procedure=(f"Command stand; wait {protocol.settle_s:g} s; fire the applicator with the rope at "
                                f"{protocol.rope_height_m * 100:.0f} cm. The trial fails if the robot falls within "
                                f"{protocol.recovery_window_s:g} s after the push."))
-    if test == "rotation":
+    if test == TestName.ROTATION:
         return dict(title="Rotation trials (in-place rotation accuracy)",
                     setting_headers=["Yaw rate", "Duration", "Commanded rotation"],
                     procedure=(f"Stand in the middle of the {protocol.circle_diameter_m:.4g} m circle, facing the "
@@ -89,10 +89,10 @@ def sheet_setting_texts(trial: Trial) -> list[str]:
     t = trial
     if t.is_search_slot:  # the search chooses the force
         return [_SHEET_DIR_TEXT[t.direction], f"search step {t.search_step}", f"{t.duration_ms:g} ms", "-"]
-    if t.test == "push":
+    if t.test == TestName.PUSH:
         weight = f"{t.mass_kg:g} kg" if t.mass_kg is not None else f"{t.force_n / G:.2f} kg"
         return [_SHEET_DIR_TEXT[t.direction], weight, f"{t.duration_ms:g} ms", f"{t.impulse_ns:.1f} N·s"]
-    if t.test == "rotation":
+    if t.test == TestName.ROTATION:
         return [f"{t.omega_rad_s:g} rad/s", f"{t.duration_s:g} s", f"{t.commanded_rotation_deg:.1f}°"]
     return [f"vx {t.velocity_x_m_s:g}, vy {t.velocity_y_m_s:g} m/s", f"{t.duration_s:g} s",
             f"{t.commanded_distance_m:.2f} m"]

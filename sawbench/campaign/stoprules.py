@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from typing import Iterable, Mapping
 
-from ..trials.trial import Trial
+from ..trials.trial import TestName, Trial
 
 
 def trials_to_skip(schedule: Iterable[Trial], fell_by_trial: Mapping[str, bool],
@@ -25,7 +25,7 @@ def trials_to_skip(schedule: Iterable[Trial], fell_by_trial: Mapping[str, bool],
     trials done so far (True = fell). ``recorded``: trials that already have a record
     (never skipped: what was recorded stays).
     """
-    rows = [r for r in schedule if r.test == "push"]
+    rows = [r for r in schedule if r.test == TestName.PUSH]
     # Only trials after the failure in run order are skipped: an earlier repeat still
     # pending (entered out of order) was meant to be run before the failure happened.
     failed = {}  # (controller, condition) -> first failed trial id (schedule order)

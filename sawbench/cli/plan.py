@@ -10,6 +10,7 @@ import typer
 from ..campaign import plan_campaign
 from ..campaign.sheets import RUN_ORDER_SHEET
 from ..campaign.schedule import MAX_TRIALS, plans_search
+from ..trials.trial import TestName
 
 
 def register(app: typer.Typer) -> None:
@@ -58,7 +59,7 @@ def energy_lines(schedule) -> list[str]:
     walks = [t for t in schedule if t.takes_energy]
     if not walks:
         return []
-    shared = sum(t.test == "velocity" for t in walks)
+    shared = sum(t.test == TestName.VELOCITY for t in walks)
     kind = ("velocity walks" if shared == len(walks) else "energy walks" if not shared
             else f"{shared} velocity and {len(walks) - shared} energy walks")
     return [f"  energy:   measured on {len(walks)} {kind}, each from its motor log",

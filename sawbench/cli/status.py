@@ -12,6 +12,8 @@ from rich.console import Console, Group
 from rich.table import Table
 from rich.text import Text
 
+from ..trials.trial import TestName
+
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -29,7 +31,7 @@ def status_blocks(progress: pd.DataFrame, width: int) -> list[Group]:
     ("a: done 1, pending 475, ..."), which wraps: nothing is cut off or dropped."""
     blocks = []
     for test, rows in progress.groupby("test", sort=False):
-        columns = [c for c in progress.columns if c != "test" and (c != "falls" or test == "push")]
+        columns = [c for c in progress.columns if c != "test" and (c != "falls" or test == TestName.PUSH)]
         title = Text(f"{test}: {int(rows['done'].sum())} of {int(rows['total'].sum())} done", style="bold")
         t = Table(box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False, padding=(0, 1))
         for c in columns:

@@ -25,6 +25,7 @@ from ..errors import SawbenchError, ValidationError
 from ..reward import RewardSpec, RewardState, paper_reward_spec
 from ..reward.audit import CONTROL_DT_S, audit_states
 from ..sim.drives import TorqueDrive
+from ..trials.trial import TestName
 from .readings import feet_forces, foot_of_geom, reads_of
 from .state import Readings, StepStateBuilder
 from .targets import robot_targets
@@ -134,11 +135,11 @@ def replay_audit(campaign_dir: str | Path, trial_id: str, spec: Optional[RewardS
     variation = Variation.draw(protocol.sim, task.seed)
     robot.set_variation(variation)
     applied = variation.as_dict()
-    if trial.test == "push":
+    if trial.test == TestName.PUSH:
         from ..sim.seeding import push_onset_jitter_s
         applied["push_onset_jitter_s"] = push_onset_jitter_s(task.seed, protocol.sim.push_onset_jitter_s)
     sampler = _Sampler(robot, controller, spec, dt_s)
-    kwargs = {"work_definition": task.work_definition} if trial.test == "velocity" else {}
+    kwargs = {"work_definition": task.work_definition} if trial.test == TestName.VELOCITY else {}
     trace = TraceRecorder(robot)
     try:
         PROCEDURES[trial.test](robot, controller, protocol, trial, task.seed, variation=applied, observer=sampler,

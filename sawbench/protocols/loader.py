@@ -9,6 +9,7 @@ from typing import Any
 import pydantic
 
 from ..errors import ValidationError
+from ..trials.trial import TestName
 from ..yamlio import LineMap, format_pydantic_errors, load_yaml, parse_yaml
 from .models import PROTOCOL_SCHEMA_VERSION, PROTOCOL_TYPES, Protocol
 
@@ -34,7 +35,7 @@ def _upgrade_1_to_2(data: dict) -> dict:
         sim = dict(sim)
         old = sim.pop("settle_s")
         data["sim"] = sim
-    if data.get("test") != "push" and "settle_s" not in data:
+    if data.get("test") != TestName.PUSH and "settle_s" not in data:
         data["settle_s"] = _SCHEMA1_SIM_SETTLE_S if old is None else old
     data["schema_version"] = 2
     return data

@@ -11,6 +11,8 @@ from typing import Annotated, Literal, Optional, Union
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_serializer, model_validator
 
+from ..trials.trial import TestName
+
 #: Standard gravity, used to turn a hung weight into a force (F = m·g).
 G_M_S2 = 9.80665
 #: Schema version written by this sawbench; older versions are upgraded on load
@@ -160,8 +162,8 @@ class PushProtocol(Strict):
     """Impulse pushes while standing (paper Metric 1, standing fall percentage)."""
 
     schema_version: int = PROTOCOL_SCHEMA_VERSION
-    test: Literal["push"] = "push"
-    name: ProtocolName = "push"
+    test: Literal["push"] = TestName.PUSH.value
+    name: ProtocolName = TestName.PUSH.value
     description: str = ""
     directions: Annotated[list[Direction], AfterValidator(_no_repeats)] = Field(
         default_factory=lambda: list(DIRECTIONS), min_length=1)
@@ -222,8 +224,8 @@ class RotationProtocol(Strict):
     """In-place rotation accuracy (paper Metrics 2 and 3: angular error and lateral drift)."""
 
     schema_version: int = PROTOCOL_SCHEMA_VERSION
-    test: Literal["rotation"] = "rotation"
-    name: ProtocolName = "rotation"
+    test: Literal["rotation"] = TestName.ROTATION.value
+    name: ProtocolName = TestName.ROTATION.value
     description: str = ""
     omega_rad_s: float = Field(0.5, description="Commanded yaw rate, counter-clockwise positive.")
     durations_s: Annotated[list[DurationS], AfterValidator(_no_repeats)] = Field(
@@ -276,8 +278,8 @@ class VelocityProtocol(Walk):
     """Velocity accuracy (paper Metric 4): distance travelled vs d_c = v·Δt."""
 
     schema_version: int = PROTOCOL_SCHEMA_VERSION
-    test: Literal["velocity"] = "velocity"
-    name: ProtocolName = "velocity"
+    test: Literal["velocity"] = TestName.VELOCITY.value
+    name: ProtocolName = TestName.VELOCITY.value
     description: str = ""
     sim: SimSettings = Field(default_factory=SimSettings)
 
@@ -286,8 +288,8 @@ class EnergyProtocol(Walk):
     """Energy efficiency (paper Metric 5): positive motor work per metre travelled."""
 
     schema_version: int = PROTOCOL_SCHEMA_VERSION
-    test: Literal["energy"] = "energy"
-    name: ProtocolName = "energy"
+    test: Literal["energy"] = TestName.ENERGY.value
+    name: ProtocolName = TestName.ENERGY.value
     description: str = ""
     work_definition: Literal["positive_per_joint", "net", "absolute"] = "positive_per_joint"
     required_channels: list[str] = Field(default_factory=lambda: ["time_s", "*.torque_nm", "*.velocity_rad_s"])
@@ -296,4 +298,5 @@ class EnergyProtocol(Walk):
 
 
 Protocol = Annotated[Union[PushProtocol, RotationProtocol, VelocityProtocol, EnergyProtocol], Field(discriminator="test")]
-PROTOCOL_TYPES = {"push": PushProtocol, "rotation": RotationProtocol, "velocity": VelocityProtocol, "energy": EnergyProtocol}
+PROTOCOL_TYPES = {TestName.PUSH: PushProtocol, TestName.ROTATION: RotationProtocol, TestName.VELOCITY: VelocityProtocol,
+                  TestName.ENERGY: EnergyProtocol}

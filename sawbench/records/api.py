@@ -28,7 +28,7 @@ from ..campaign import Campaign, trials_to_skip
 from ..errors import SawbenchError, ValidationError
 from ..store import Store
 from ..trials.models import RECORD_TYPES, Record
-from ..trials.trial import Trial
+from ..trials.trial import TestName, Trial
 from .outcome import screen_outcome
 
 
@@ -139,7 +139,7 @@ def stop_rule_records(campaign: Campaign, current: Mapping[str, Record], *, sour
     without it none is).
     """
     fell = {tid: bool(getattr(r, "fell", False)) for tid, r in current.items()
-            if r.test == "push" and r.status == "done"}
+            if r.test == TestName.PUSH and r.status == "done"}
     held = {tid for tid, r in current.items() if r.status != "pending"} | set(running)
     skip = trials_to_skip(campaign.schedule, fell, held)
     out = []
@@ -159,7 +159,7 @@ _RULE_NOTE = re.compile(r"stop rule [\w_]+: (?:weaker impulse )?(?P<trial>\S+) f
 def _withdrawn_skips(campaign: Campaign, current: Mapping[str, Record], fell: Mapping[str, bool], held: set[str],
                      notes_of: Callable[[str], str] | None, **how) -> list[Record]:
     """``pending`` versions of the stop rule's not_run records that no fall justifies any more."""
-    ruled = {t.trial_id for t in campaign.schedule if t.test == "push" and not t.is_search_slot
+    ruled = {t.trial_id for t in campaign.schedule if t.test == TestName.PUSH and not t.is_search_slot
              and t.stop_rule in ("first_failure", "escalation")}
     not_run = {tid for tid, r in current.items() if r.status == "not_run" and tid in ruled}
     if not not_run or notes_of is None:

@@ -25,15 +25,15 @@ from ..campaign import Campaign
 from ..errors import ValidationError
 from ..protocols import EnergyProtocol
 from ..store import log_store_path
-from ..trials.trial import Trial
+from ..trials.trial import TestName, Trial
 
 
 def _energy_protocol(campaign: Campaign, trial: Trial) -> EnergyProtocol | None:
     for p in campaign.protocols.values():
         if isinstance(p, EnergyProtocol):
-            if trial.test == "energy" and p.name == trial.protocol:
+            if trial.test == TestName.ENERGY and p.name == trial.protocol:
                 return p
-            if trial.test == "velocity" and trial.measures_energy:
+            if trial.test == TestName.VELOCITY and trial.measures_energy:
                 return p
     return None
 
@@ -58,7 +58,7 @@ DRIFT_HINT = ("give the drift measured by hand with --set drift_m=METRES (how fa
 
 def missing_from_log(trial: Trial, log: str | Path, outcome: dict) -> str | None:
     """Why a done record measured from ``log`` would lack a required outcome, and what to do (None: it does not)."""
-    if trial.test == "rotation" and outcome.get("status", "done") == "done" and outcome.get("drift_m") is None:
+    if trial.test == TestName.ROTATION and outcome.get("status", "done") == "done" and outcome.get("drift_m") is None:
         return f"{log} gives the rotation but no drift_m (its pose source has no feet): {DRIFT_HINT}"
     return None
 
@@ -73,7 +73,7 @@ def log_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tupl
     """
     from ..logs import load_log_format, measure_rotation, measure_walk, read_log_data
 
-    if not (trial.is_walk or trial.test == "rotation"):
+    if not (trial.is_walk or trial.test == TestName.ROTATION):
         raise ValidationError(f"log: trial {trial.trial_id} is a {trial.test} trial; energy is measured on walks, "
                               "rotation and drift on rotations, distance on walks")
     fmt = load_log_format(log_format) if log_format else None
@@ -81,7 +81,7 @@ def log_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tupl
     energy = _energy_protocol(campaign, trial) if trial.is_walk else None
     waived = _energy_waived(fmt) if energy is not None else None
     if not has_pose:
-        if trial.test == "rotation":
+        if trial.test == TestName.ROTATION:
             raise ValidationError(f"log: trial {trial.trial_id} is a rotation; its log needs a pose source "
                                   "(pose: in the --log-format YAML, see docs/logs.md)")
         if energy is None or waived:
@@ -116,7 +116,7 @@ def log_fields(campaign: Campaign, trial: Trial, log: str | Path, window_s: tupl
     protocol = campaign.protocols[trial.protocol]
     if has_pose:
         settle = float(getattr(protocol, "settle_after_s", 0.0))
-        if trial.test == "rotation":
+        if trial.test == TestName.ROTATION:
             pose = measure_rotation(data.pose, window, float(protocol.circle_diameter_m), settle)
         else:
             pose = measure_walk(data.pose, window, float(trial.velocity_x_m_s or 0.0),

@@ -14,7 +14,7 @@ from typing import Any, Mapping
 
 from ..errors import SawbenchError, brief
 from ..trials.fields import STATUSES, TEXT_FIELDS, entered_names, fields_of
-from ..trials.trial import Trial
+from ..trials.trial import TestName, Trial
 
 _TRUE = {"true", "yes", "y", "1", "fell", "t"}
 _FALSE = {"false", "no", "n", "0", "stood", "f"}
@@ -197,7 +197,7 @@ def check_plausible(trial: Trial, outcome: dict) -> tuple[dict, list[str]]:
         if f.suspicious_above is not None and v is not None and v > f.suspicious_above:
             sus.append(f"{f.name} {v:g} {f.unit or ''} is implausible for a {trial.test} trial "
                        f"(more than {f.suspicious_above:g}; measured in the wrong unit?)".replace("  ", " "))
-    if trial.test == "rotation":
+    if trial.test == TestName.ROTATION:
         commanded = trial.commanded_rotation_deg
         actual = out.get("actual_rotation_deg")
         if actual is not None:
@@ -225,7 +225,7 @@ def check_plausible(trial: Trial, outcome: dict) -> tuple[dict, list[str]]:
         work = out.get("positive_work_j")
         if work is not None and d is not None and d > 0 and work / d > 20000:
             sus.append(f"positive_work_j {work:g} J over {d:g} m is implausibly high")
-    elif trial.test == "push":
+    elif trial.test == TestName.PUSH:
         md = out.get("measured_duration_ms")
         if md is not None and (trial.duration_ms or 0) > 0 and md < 10:
             sus.append(f"measured_duration_ms {md:g} looks like seconds")
@@ -247,7 +247,7 @@ def screen_outcome(trial: Trial, values: Mapping[str, Any], measured: Mapping[st
     agree: list[str] = []
     if measured:
         got = parse_outcome(trial.test, measured, derived=True)
-        if (trial.test == "rotation" and "angle_error_deg" in typed and "actual_rotation_deg" in got
+        if (trial.test == TestName.ROTATION and "angle_error_deg" in typed and "actual_rotation_deg" in got
                 and "actual_rotation_deg" not in typed and "angle_error_deg" not in got):
             # a typed angle error meets a measured rotation: compare them as angle errors
             got["angle_error_deg"] = round(got.pop("actual_rotation_deg") - trial.commanded_rotation_deg, 6)

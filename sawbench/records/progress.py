@@ -11,7 +11,7 @@ from ..errors import ValidationError
 from ..outputs import check_output
 from ..store import Store
 from ..trials.fields import PROGRESS_STATUSES, fields_of
-from ..trials.trial import TESTS
+from ..trials.trial import TESTS, TestName
 from .frame import load_records
 
 EXPORT_FORMATS = ("csv", "parquet", "jsonl")
@@ -28,10 +28,10 @@ def progress_table(campaign_dir: str | Path) -> pd.DataFrame:
         [(t, c) for t in df["test"].unique() for c in df["controller"].unique() if (t, c) in planned],
         names=["test", "controller"]))
     table["total"] = table.sum(axis=1)
-    if "push" in set(df["test"]):
-        push = df[(df.test == "push") & (df.status == "done")]
+    if TestName.PUSH in set(df["test"]):
+        push = df[(df.test == TestName.PUSH) & (df.status == "done")]
         fell = push.groupby("controller")["fell"].apply(lambda s: int(s.astype(bool).sum()))
-        table["falls"] = [int(fell.get(c, 0)) if t == "push" else 0 for t, c in table.index]
+        table["falls"] = [int(fell.get(c, 0)) if t == TestName.PUSH else 0 for t, c in table.index]
     return table.reset_index()
 
 
@@ -66,7 +66,7 @@ def energy_progress(campaign_dir: str | Path, frame: pd.DataFrame | None = None)
 def energy_walks(frame: pd.DataFrame) -> pd.Series:
     """Which rows of a :func:`load_records` frame are walks that measure energy."""
     shared = frame["measures_energy"].fillna(False).astype(bool)
-    return (frame["test"] == "energy") | ((frame["test"] == "velocity") & shared)
+    return (frame["test"] == TestName.ENERGY) | ((frame["test"] == TestName.VELOCITY) & shared)
 
 
 def walks_without_log(frame: pd.DataFrame) -> list[str]:

@@ -17,7 +17,7 @@ from ..campaign import Campaign
 from ..campaign.sheets import setting_texts
 from ..errors import SawbenchError
 from ..store import Store
-from ..trials.trial import Trial
+from ..trials.trial import TestName, Trial
 from .api import Entry, pending_trials, write_entries
 from .controller_change import controller_change, last_recorded
 from .device_walk import run_device_trial
@@ -72,7 +72,7 @@ def run_session(campaign: Campaign, ask: Callable[[str], str], console: Console 
                                 border_style="magenta", expand=False))
         console.print(Panel("\n".join(setting_texts(row)), title=f"[bold]{escape(row.trial_id)}[/]  "
                             f"(trial {row.order} of {total}, {len(pending)} pending)", expand=False))
-        if device_hook and row.test == "push":
+        if device_hook and row.test == TestName.PUSH:
             done = run_device_trial(campaign, row, ask, console, device_hook, operator=operator)
             if done == "quit":
                 console.print("stopped; resume with the same command")

@@ -18,7 +18,7 @@ from urllib.parse import parse_qsl, urlencode
 
 from ..campaign import Campaign, trials_to_skip
 from ..store import RecordState
-from ..trials.trial import Trial
+from ..trials.trial import TestName, Trial
 
 SCOPE_COOKIE = "sawbench_scope"
 #: Rows per page of /trials.
@@ -69,9 +69,9 @@ def _reruns(campaign: Campaign, states: Mapping[str, RecordState]) -> list[Trial
                and getattr(campaign.protocol_of(t), "rerun_aborted", True)]
     if not aborted:
         return []
-    fell = {tid: bool(s.fell) for tid, s in states.items() if s.test == "push" and s.status == "done"}
+    fell = {tid: bool(s.fell) for tid, s in states.items() if s.test == TestName.PUSH and s.status == "done"}
     stopped = {(t.controller, t.condition_id) for t in campaign.schedule
-               if t.test == "push" and t.stop_rule != "none" and fell.get(t.trial_id)}
+               if t.test == TestName.PUSH and t.stop_rule != "none" and fell.get(t.trial_id)}
     ids = {t.trial_id for t in aborted}
     skip = trials_to_skip(campaign.schedule, fell, {tid for tid, s in states.items() if s.status != "pending"} - ids)
     return [t for t in aborted if (t.controller, t.condition_id) not in stopped and t.trial_id not in skip]

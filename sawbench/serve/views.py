@@ -10,7 +10,7 @@ from ..campaign.sheets import setting_texts, sheet_layout
 from ..records import Store, load_records
 from ..records.progress import progress_table
 from ..trials.fields import OUTCOME_FIELDS
-from ..trials.trial import Trial
+from ..trials.trial import TestName, Trial
 from .navigation import Scope, run_queue
 
 
@@ -56,20 +56,20 @@ def overview(campaign_dir: Path) -> dict[str, Any]:
     df = load_records(campaign_dir)
     done = df[df["status"] == "done"]
     push_rates = []
-    push = done[done["test"] == "push"]
+    push = done[done["test"] == TestName.PUSH]
     for (controller, direction), g in push.groupby(["controller", "direction"], sort=True):
         n = len(g)
         stood = int((~g["fell"].astype(bool)).sum())
         push_rates.append({"controller": controller, "direction": direction, "n": n, "stood": stood,
                            "rate_pct": 100.0 * stood / n})
     means = []
-    for test, measure in (("rotation", "angle_error_deg"), ("rotation", "drift_m"),
-                          ("velocity", "distance_m"), ("energy", "positive_work_j")):
+    for test, measure in ((TestName.ROTATION, "angle_error_deg"), (TestName.ROTATION, "drift_m"),
+                          (TestName.VELOCITY, "distance_m"), (TestName.ENERGY, "positive_work_j")):
         sub = done[done["test"] == test]
         for controller, g in sub.groupby("controller", sort=True):
             vals = [x for x in (_num(v) for v in g[measure]) if x is not None]
             if vals:
-                means.append({"test": test, "controller": controller, "measure": measure, "n": len(vals),
+                means.append({"test": test.value, "controller": controller, "measure": measure, "n": len(vals),
                               "mean": sum(vals) / len(vals)})
     return {"progress_columns": [str(c).replace("_", " ") for c in columns], "progress_rows": progress_rows,
             "push_rates": push_rates, "means": means, "total": len(df),
@@ -137,7 +137,7 @@ def public_origin(url: str | None) -> str:
 def stop_rule_of(campaign: Campaign, row: Trial) -> str:
     """The stop rule text of a push trial's protocol ('' for other tests)."""
     from ..campaign.sheets import STOP_RULE_TEXT
-    return STOP_RULE_TEXT.get(row.stop_rule, "") if row.test == "push" else ""
+    return STOP_RULE_TEXT.get(row.stop_rule, "") if row.test == TestName.PUSH else ""
 
 
 def stop_rule_here(campaign: Campaign, row: Trial) -> str:
@@ -146,7 +146,7 @@ def stop_rule_here(campaign: Campaign, row: Trial) -> str:
     Counts the repeats of the trial's condition planned after it: those are what a fall
     now would leave not run.
     """
-    if row.test != "push" or row.stop_rule == "none":
+    if row.test != TestName.PUSH or row.stop_rule == "none":
         return ""
     later = sum(1 for t in campaign.schedule if t.controller == row.controller and t.condition_id == row.condition_id
                 and t.order > row.order)

@@ -10,16 +10,16 @@ chains run in parallel (:func:`sawbench.sim.runner.simulate_campaign`).
 """
 from __future__ import annotations
 
-from ..trials.trial import Trial
+from ..trials.trial import TestName, Trial
 
 
 def chain_key(trial: Trial) -> tuple:
     """Trials with the same key must run one after another (the stop rule links them)."""
-    if trial.test == "push":
+    if trial.test == TestName.PUSH:
         if trial.stop_rule == "first_failure":
-            return ("push", trial.controller, trial.condition_id)
+            return (TestName.PUSH.value, trial.controller, trial.condition_id)
         if trial.stop_rule == "escalation":
-            return ("push", trial.controller, trial.direction, trial.duration_ms)
+            return (TestName.PUSH.value, trial.controller, trial.direction, trial.duration_ms)
         if trial.is_search_slot:
             return ("search", trial.protocol, trial.controller, trial.direction, trial.duration_ms)
     return ("trial", trial.trial_id)

@@ -41,7 +41,7 @@ import numpy as np
 
 from ..errors import SimulationError
 from ..logs import measure
-from ..trials.trial import Trial
+from ..trials.trial import TestName, Trial
 from .controller import STAND, Command, Controller
 from .energy import step_energy
 from .episode import Episode, Observer, Steps, TrialError, drive
@@ -329,15 +329,15 @@ def run_energy_trial(robot, controller, protocol, trial, seed, variation=None, o
 #: Procedure per test name, run to the end: ``procedure(robot, controller, protocol, trial, seed,
 #: variation=..., observer=..., trace=..., [work_definition=...])`` returns the outcome.
 PROCEDURES: dict[str, Callable[..., dict]] = {
-    "push": run_push_trial,
-    "rotation": run_rotation_trial,
-    "velocity": run_velocity_trial,
-    "energy": run_energy_trial,
+    TestName.PUSH: run_push_trial,
+    TestName.ROTATION: run_rotation_trial,
+    TestName.VELOCITY: run_velocity_trial,
+    TestName.ENERGY: run_energy_trial,
 }
 #: The same procedures as generators of an episode's steps (the same arguments).
 STEPS: dict[str, Callable[..., "Steps[dict]"]] = {
-    "push": push_steps,
-    "rotation": rotation_steps,
-    "velocity": velocity_steps,
-    "energy": energy_steps,
+    TestName.PUSH: push_steps,
+    TestName.ROTATION: rotation_steps,
+    TestName.VELOCITY: velocity_steps,
+    TestName.ENERGY: energy_steps,
 }

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Mapping
 
 from ..errors import CampaignError, LookupFailed, SawbenchError
-from ..trials.trial import Trial
+from ..trials.trial import TestName, Trial
 from .profile import resolve_profile
 from .seeding import trial_seed
 from .worker import TrialTask
@@ -58,7 +58,7 @@ def task_for(campaign, trial: Trial, robot_spec: str, controller_spec: str, camp
     return TrialTask(trial_id=trial.trial_id, trial=trial, protocol=protocol.model_dump(mode="json"),
                      robot=str(robot_spec), controller=str(controller_spec),
                      seed=trial_seed(campaign_seed, trial.trial_id), campaign_seed=int(campaign_seed),
-                     work_definition=_work_definition(campaign) if trial.test == "velocity" else None,
+                     work_definition=_work_definition(campaign) if trial.test == TestName.VELOCITY else None,
                      traces=traces)
 
 

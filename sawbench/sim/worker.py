@@ -23,7 +23,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import __version__
-from ..trials.trial import Trial
+from ..trials.trial import TestName, Trial
 from .episode import TrialError
 from .seeding import push_onset_jitter_s
 
@@ -174,13 +174,13 @@ def start_trial(task: TrialTask, loaded: _Loaded, robot=None, controller=None, o
     variation = Variation.draw(protocol.sim, task.seed)
     (robot.set_variation if apply_variation is None else apply_variation)(variation)
     applied = variation.as_dict()
-    if task.trial.test == "push":
+    if task.trial.test == TestName.PUSH:
         applied["push_onset_jitter_s"] = push_onset_jitter_s(task.seed, protocol.sim.push_onset_jitter_s)
     sim = {"seed": task.seed, "campaign_seed": task.campaign_seed, "variation": applied, **loaded.info,
            "robot_mass_kg": robot.mass_kg}
     if policy_rows is not None:
         sim["policy_rows"] = int(policy_rows)
-    kwargs = {"work_definition": task.work_definition} if task.trial.test == "velocity" else {}
+    kwargs = {"work_definition": task.work_definition} if task.trial.test == TestName.VELOCITY else {}
     trace = TraceRecorder(robot)
     trace.meta.update(trial_id=task.trial_id, test=task.trial.test, controller=task.trial.controller,
                       robot=loaded.info["robot"]["name"], seed=task.seed)

@@ -18,6 +18,8 @@ from typing import Annotated, Any, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from .trial import TestName
+
 RECORD_SCHEMA_VERSION = 1
 #: done: run and measured; not_run: skipped by the stop rule; aborted: started, not finished;
 #: invalid: run, but the measurement cannot be used; pending: to be run again, an earlier
@@ -31,7 +33,7 @@ OUTCOME_KEY = "sawbench_outcome"
 
 
 def outcome(*, label: str, unit: str | None = None, hint: str = "", ask: str | None = None,
-            required_for: tuple[str, ...] = (), entered: bool = True, suspicious_above: float | None = None,
+            required_for: tuple[TestName, ...] = (), entered: bool = True, suspicious_above: float | None = None,
             tolerance: float | None = None, sheet: str | None = None, **constraints) -> Any:
     """Declare an outcome field of a record model (default None, i.e. not measured).
 
@@ -47,7 +49,8 @@ def outcome(*, label: str, unit: str | None = None, hint: str = "", ask: str | N
     refuses a sheet that would no longer fit the paper, see ``sawbench.campaign.sheet_pages``).
     ``constraints`` (``ge``, ``le``) are hard limits.
     """
-    meta = {"label": label, "unit": unit, "hint": hint, "ask": ask, "required_for": list(required_for),
+    meta = {"label": label, "unit": unit, "hint": hint, "ask": ask,
+            "required_for": [TestName(t).value for t in required_for],
             "entered": entered, "suspicious_above": suspicious_above, "tolerance": tolerance, "sheet": sheet}
     return Field(None, json_schema_extra={OUTCOME_KEY: meta}, **constraints)
 
@@ -117,8 +120,8 @@ def _finite(v, name):
 class PushRecord(RecordBase):
     """Outcome of a push trial: did the robot fall?"""
 
-    test: Literal["push"] = "push"
-    fell: Optional[bool] = outcome(label="Did it fall?", hint="yes or no", ask="required", required_for=("push",),
+    test: Literal["push"] = TestName.PUSH.value
+    fell: Optional[bool] = outcome(label="Did it fall?", hint="yes or no", ask="required", required_for=(TestName.PUSH,),
                                    sheet="Fell?")
     steps_taken: Optional[int] = outcome(label="Steps taken", hint="blank if not counted", ask="optional",
                                          sheet="Steps taken", ge=0, le=100)
@@ -164,15 +167,15 @@ class LoggedRecord(RecordBase):
 class RotationRecord(LoggedRecord):
     """Outcome of a rotation trial: angular error (actual - commanded) and drift."""
 
-    test: Literal["rotation"] = "rotation"
+    test: Literal["rotation"] = TestName.ROTATION.value
     actual_rotation_deg: Optional[float] = outcome(
         label="Actual rotation", unit="deg", hint="counter-clockwise +; blank to give the angle error instead",
         ask="optional", tolerance=2.0, sheet="Actual rotation (deg)", ge=-36000, le=36000)
     angle_error_deg: Optional[float] = outcome(
         label="Angle error (actual - commanded)", unit="deg", hint="blank when the actual rotation is given",
-        ask="optional", required_for=("rotation",), tolerance=2.0, sheet="Angle error (deg)", ge=-3600, le=3600)
+        ask="optional", required_for=(TestName.ROTATION,), tolerance=2.0, sheet="Angle error (deg)", ge=-3600, le=3600)
     drift_m: Optional[float] = outcome(label="Drift of the furthest foot outside the circle", unit="m",
-                                       hint="0 if inside", ask="required", required_for=("rotation",),
+                                       hint="0 if inside", ask="required", required_for=(TestName.ROTATION,),
                                        suspicious_above=5.0, tolerance=0.02, sheet="Drift (m)", ge=0)
 
     @field_validator("angle_error_deg", "actual_rotation_deg", "drift_m")
@@ -187,17 +190,17 @@ class RotationRecord(LoggedRecord):
 class WalkRecord(LoggedRecord):
     """Outcome of a walk (velocity and/or energy trial)."""
 
-    test: Literal["velocity", "energy"] = "velocity"
+    test: Literal["velocity", "energy"] = TestName.VELOCITY.value
     distance_m: Optional[float] = outcome(label="Distance along the command", unit="m",
                                           hint="negative if it went backwards", ask="required",
-                                          required_for=("velocity", "energy"), tolerance=0.05, sheet="Distance (m)",
-                                          ge=-1000, le=1000)
+                                          required_for=(TestName.VELOCITY, TestName.ENERGY), tolerance=0.05,
+                                          sheet="Distance (m)", ge=-1000, le=1000)
     lateral_offset_m: Optional[float] = outcome(label="Sideways offset", unit="m", hint="left +; blank if not measured",
                                                 ask="optional", tolerance=0.05, sheet="Lateral offset (m)",
                                                 ge=-1000, le=1000)
     positive_work_j: Optional[float] = outcome(label="Positive motor work", unit="J",
                                                hint="computed from the motor log when one is given",
-                                               required_for=("energy",), ge=0, le=1e7)
+                                               required_for=(TestName.ENERGY,), ge=0, le=1e7)
     work_definition: Optional[str] = outcome(label="Work definition", hint="how the work was computed from the log",
                                              entered=False)
 
@@ -209,4 +212,5 @@ class WalkRecord(LoggedRecord):
 
 
 Record = Annotated[Union[PushRecord, RotationRecord, WalkRecord], Field(discriminator="test")]
-RECORD_TYPES = {"push": PushRecord, "rotation": RotationRecord, "velocity": WalkRecord, "energy": WalkRecord}
+RECORD_TYPES = {TestName.PUSH: PushRecord, TestName.ROTATION: RotationRecord, TestName.VELOCITY: WalkRecord,
+                TestName.ENERGY: WalkRecord}

@@ -29,6 +29,8 @@ class TestName(str, Enum):
 
 
 TESTS = tuple(t.value for t in TestName)
+#: The tests whose trials are walks (a velocity walk may also measure energy).
+WALK_TESTS = (TestName.VELOCITY, TestName.ENERGY)
 
 #: Columns of schedule.csv, in order. Parameters not used by a test are left empty.
 SCHEDULE_COLUMNS = [
@@ -142,12 +144,12 @@ class Trial:
     @property
     def is_walk(self) -> bool:
         """A velocity or energy trial (both are walks)."""
-        return self.test in ("velocity", "energy")
+        return self.test in WALK_TESTS
 
     @property
     def takes_energy(self) -> bool:
         """True when the trial's walk measures energy (an energy trial, or a shared velocity walk)."""
-        return self.test == "energy" or (self.test == "velocity" and self.measures_energy)
+        return self.test == TestName.ENERGY or (self.test == TestName.VELOCITY and self.measures_energy)
 
     @classmethod
     def standalone(cls, test: str, settings: Mapping[str, Any] | None = None, **more: Any) -> "Trial":

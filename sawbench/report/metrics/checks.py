@@ -9,6 +9,7 @@ import pandas as pd
 
 from sawbench.report.metrics.frame import (BASE_COLUMNS, EXCLUDED, NOT_RUN, OPTIONAL_COLUMNS, PENDING, RUN, TEST_COLUMNS,
                                    prepare)
+from sawbench.trials.trial import WALK_TESTS, TestName
 
 #: Thresholds for "suspicious" values (documented in docs/report.md).
 MAX_ABS_ANGLE_ERROR_DEG = 90.0  # a quarter turn off: likely a sign or unit slip
@@ -20,20 +21,20 @@ WARNING_COLUMNS = ["category", "test", "controller", "source", "condition", "mes
 
 def _condition(row) -> str:
     t = row["test"]
-    if t == "push" and pd.isna(row["force_n"]):  # slots of an adaptive search not run yet
+    if t == TestName.PUSH and pd.isna(row["force_n"]):  # slots of an adaptive search not run yet
         return f"{row['direction']}, search, {row['duration_ms']:g} ms"
-    if t == "push":
+    if t == TestName.PUSH:
         return f"{row['direction']}, {row['force_n']:g} N, {row['duration_ms']:g} ms"
-    if t == "rotation":
+    if t == TestName.ROTATION:
         return f"{row['omega_rad_s']:g} rad/s x {row['duration_s']:g} s"
     return f"vx {np.nan_to_num(row['velocity_x_m_s']):g}, vy {np.nan_to_num(row['velocity_y_m_s']):g} m/s x {row['duration_s']:g} s"
 
 
 _KEYS = {
-    "push": ["direction", "force_n", "duration_ms"],
-    "rotation": ["omega_rad_s", "duration_s"],
-    "velocity": ["velocity_x_m_s", "velocity_y_m_s", "duration_s"],
-    "energy": ["velocity_x_m_s", "velocity_y_m_s", "duration_s"],
+    TestName.PUSH: ["direction", "force_n", "duration_ms"],
+    TestName.ROTATION: ["omega_rad_s", "duration_s"],
+    TestName.VELOCITY: ["velocity_x_m_s", "velocity_y_m_s", "duration_s"],
+    TestName.ENERGY: ["velocity_x_m_s", "velocity_y_m_s", "duration_s"],
 }
 
 
@@ -44,7 +45,7 @@ def _status_warnings(df: pd.DataFrame) -> list[dict]:
     df = df[list(dict.fromkeys(cols + [k for keys in _KEYS.values() for k in keys]))]
     for test, keys in _KEYS.items():
         sub = df[df["test"] == test]
-        if test == "push":
+        if test == TestName.PUSH:
             # a search that stopped leaves its unneeded slots not_run: nothing is missing
             sub = sub[~(sub["search_step"].notna() & sub["status"].eq(NOT_RUN))]
         if sub.empty:
@@ -58,7 +59,7 @@ def _status_warnings(df: pd.DataFrame) -> list[dict]:
         counts = flags.groupby(grp_keys, dropna=False).sum().reset_index()
         for r in counts[(counts["pending"] > 0) | (counts["not_run"] > 0) | (counts["excluded"] > 0)].itertuples(index=False):
             r = r._asdict()
-            base = dict(test=test, controller=r["controller"], source=r["source"],
+            base = dict(test=test.value, controller=r["controller"], source=r["source"],
                         condition=_condition({"test": test, **r}))
             if r["pending"]:
                 rows.append({**base, "category": "incomplete condition",
@@ -90,28 +91,28 @@ def _value_warnings(df: pd.DataFrame) -> list[dict]:
             rows.append(dict(category=category, test=test, controller=r["controller"], source=r["source"],
                              condition=_condition(r), message=f"trial {r['trial_id']}: " + text(r)))
 
-    push = run["test"] == "push"
-    add(push & run["fell"].isna(), "push", "suspicious value", lambda r: "done but no fell value; excluded")
+    push = run["test"] == TestName.PUSH
+    add(push & run["fell"].isna(), TestName.PUSH.value, "suspicious value", lambda r: "done but no fell value; excluded")
     for col, nominal, unit in (("measured_force_n", "force_n", "N"), ("measured_duration_ms", "duration_ms", "ms")):
         dev = (run[col] - run[nominal]).abs() / run[nominal]
-        add(push & (dev > MEASURED_TOLERANCE), "push", "suspicious value",
+        add(push & (dev > MEASURED_TOLERANCE), TestName.PUSH.value, "suspicious value",
             lambda r, c=col, n=nominal, u=unit: f"{c} {r[c]:g} {u} differs from nominal {r[n]:g} {u} by more than "
                                                  f"{MEASURED_TOLERANCE:.0%}")
-    rot = run["test"] == "rotation"
-    add(rot & (run["angle_error_deg"].abs() > MAX_ABS_ANGLE_ERROR_DEG), "rotation", "suspicious value",
+    rot = run["test"] == TestName.ROTATION
+    add(rot & (run["angle_error_deg"].abs() > MAX_ABS_ANGLE_ERROR_DEG), TestName.ROTATION.value, "suspicious value",
         lambda r: f"|angular error| {abs(r['angle_error_deg']):g} deg exceeds {MAX_ABS_ANGLE_ERROR_DEG:g} deg")
-    add(rot & (run["drift_m"] < 0), "rotation", "suspicious value",
+    add(rot & (run["drift_m"] < 0), TestName.ROTATION.value, "suspicious value",
         lambda r: f"negative drift {r['drift_m']:g} m")
-    walk = run["test"].isin(["velocity", "energy"])
+    walk = run["test"].isin(WALK_TESTS)
     commanded = np.hypot(run["velocity_x_m_s"].fillna(0), run["velocity_y_m_s"].fillna(0)) * run["duration_s"]
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = run["distance_m"] / commanded
     lo, hi = VELOCITY_RATIO_RANGE
-    add(walk & (commanded > 0) & ((ratio < lo) | (ratio > hi)), "velocity", "suspicious value",
+    add(walk & (commanded > 0) & ((ratio < lo) | (ratio > hi)), TestName.VELOCITY.value, "suspicious value",
         lambda r: f"distance {r['distance_m']:g} m is outside {lo:g}-{hi:g} x the commanded distance")
-    add(walk & (run["positive_work_j"] <= 0), "energy", "suspicious value",
+    add(walk & (run["positive_work_j"] <= 0), TestName.ENERGY.value, "suspicious value",
         lambda r: f"positive work {r['positive_work_j']:g} J is not positive")
-    add(walk & run["positive_work_j"].notna() & (run["distance_m"] <= 0), "energy", "suspicious value",
+    add(walk & run["positive_work_j"].notna() & (run["distance_m"] <= 0), TestName.ENERGY.value, "suspicious value",
         lambda r: f"distance {r['distance_m']:g} m is not positive; no energy per metre")
     return rows
 
@@ -130,11 +131,11 @@ def _consistency_warnings(df: pd.DataFrame) -> list[dict]:
         defs = walk["work_definition"].fillna("positive_per_joint").groupby(walk["controller"]).unique()
         for ctrl, ds in defs.items():
             if len(ds) > 1:
-                rows.append(dict(category="mixed work definitions", test="energy", controller=ctrl, source="",
-                                 condition="", message=f"work definitions {', '.join(sorted(ds))} are reported separately"))
+                rows.append(dict(category="mixed work definitions", test=TestName.ENERGY.value, controller=ctrl,
+                                 source="", condition="", message=f"work definitions {', '.join(sorted(ds))} are reported separately"))
         if walk["robot_mass_kg"].isna().any():
-            rows.append(dict(category="missing robot mass", test="energy", controller="", source="", condition="",
-                             message="robot mass unknown for some walks: no cost of transport for them"))
+            rows.append(dict(category="missing robot mass", test=TestName.ENERGY.value, controller="", source="",
+                             condition="", message="robot mass unknown for some walks: no cost of transport for them"))
     return rows
 
 

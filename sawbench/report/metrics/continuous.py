@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from sawbench.report.metrics.frame import RUN, prepare, status_counts
+from sawbench.trials.trial import TestName
 
 G = 9.80665  # standard gravity, m/s^2, for the cost of transport
 
@@ -57,7 +58,7 @@ def rotation_accuracy(records: pd.DataFrame) -> pd.DataFrame:
     (error x sign(omega), so positive = turned too far for either turning direction);
     ``drift_m_mean`` / ``_std``: furthest-foot distance outside the start circle.
     """
-    df = prepare(records, "rotation")
+    df = prepare(records, TestName.ROTATION)
     if df.empty:
         return pd.DataFrame(columns=ROTATION_COLUMNS)
     counts = status_counts(df, ROTATION_KEYS).drop(columns=["run", "not_run"])
@@ -88,7 +89,7 @@ def velocity_accuracy(records: pd.DataFrame) -> pd.DataFrame:
     since dt is fixed per condition); ``ratio_to_commanded`` = velocity / |v_commanded|.
     Distances are signed along the commanded direction.
     """
-    df = _walk_frame(prepare(records, "velocity"))
+    df = _walk_frame(prepare(records, TestName.VELOCITY))
     if df.empty:
         return pd.DataFrame(columns=VELOCITY_COLUMNS)
     counts = status_counts(df, WALK_KEYS).drop(columns=["run", "not_run"])
@@ -116,7 +117,7 @@ def energy_trials(records: pd.DataFrame) -> pd.DataFrame:
     Walks come from energy trials and from velocity trials that measured energy. A trial
     that walked no distance forward (d <= 0) has no energy per metre and is left out.
     """
-    df = _walk_frame(prepare(records, "energy"))
+    df = _walk_frame(prepare(records, TestName.ENERGY))
     run = df[(df["status"] == RUN) & df["positive_work_j"].notna() & (df["distance_m"] > 0)].copy()
     run["energy_j_per_m"] = run["positive_work_j"] / run["distance_m"]
     run["cost_of_transport"] = run["positive_work_j"] / (run["robot_mass_kg"] * G * run["distance_m"])

@@ -14,16 +14,16 @@ import numpy as np
 import pandas as pd
 
 from sawbench.errors import ValidationError
-from sawbench.trials.trial import impulse_ns
+from sawbench.trials.trial import WALK_TESTS, TestName, impulse_ns
 from sawbench.trials.fields import EXCLUDED, NOT_RUN, PENDING, REQUIRED_OUTCOMES, RUN  # noqa: F401 (re-exported)
 
 BASE_COLUMNS = ("campaign_id", "trial_id", "test", "controller", "source", "status")
 #: The settings of each test's trials the report needs (from the schedule).
 SETTING_COLUMNS = {
-    "push": ("direction", "force_n", "duration_ms"),
-    "rotation": ("omega_rad_s", "duration_s"),
-    "velocity": ("velocity_x_m_s", "velocity_y_m_s", "duration_s"),
-    "energy": ("velocity_x_m_s", "velocity_y_m_s", "duration_s"),
+    TestName.PUSH: ("direction", "force_n", "duration_ms"),
+    TestName.ROTATION: ("omega_rad_s", "duration_s"),
+    TestName.VELOCITY: ("velocity_x_m_s", "velocity_y_m_s", "duration_s"),
+    TestName.ENERGY: ("velocity_x_m_s", "velocity_y_m_s", "duration_s"),
 }
 #: Columns the report needs per test: the settings, then the outcomes a done record carries.
 TEST_COLUMNS = {t: SETTING_COLUMNS[t] + REQUIRED_OUTCOMES[t] for t in SETTING_COLUMNS}
@@ -92,7 +92,7 @@ def shared(records: pd.DataFrame, eager: bool = False):
         if eager:
             tests = set(records["test"].dropna().astype(str).unique()) if "test" in records else set()
             for test in TEST_COLUMNS:
-                if test in tests or (test == "energy" and "velocity" in tests):
+                if test in tests or (test == TestName.ENERGY and TestName.VELOCITY in tests):
                     try:
                         prepare(records, test)
                     except ValidationError:
@@ -114,10 +114,10 @@ def _prepare(records: pd.DataFrame, test: str | None) -> pd.DataFrame:
         )
     # the rows of the test first, then the copy: copying all tests' rows to keep one is the slow part
     if test is not None:
-        if test == "energy":
-            walk = records["test"].isin(["energy", "velocity"])
+        if test == TestName.ENERGY:
+            walk = records["test"].isin(WALK_TESTS)
             work = records["positive_work_j"].notna() if "positive_work_j" in records.columns else False
-            df = records[walk & (records["test"].eq("energy") | work)]
+            df = records[walk & (records["test"].eq(TestName.ENERGY) | work)]
         else:
             df = records[records["test"] == test]
         # selecting rows already made new columns; copying them again (without copy-on-write only

@@ -13,7 +13,7 @@ import pandas as pd
 
 from sawbench.report.metrics.frame import RUN, prepare, status_counts
 from sawbench.report.stats.core import CONFIDENCE, wilson_interval
-from sawbench.trials.trial import impulse_ns
+from sawbench.trials.trial import TestName, impulse_ns
 
 PUSH_KEYS = ["controller", "source", "direction", "force_n", "duration_ms"]
 PUSH_COLUMNS = PUSH_KEYS + [
@@ -30,7 +30,7 @@ def push_success(records: pd.DataFrame, confidence: float = CONFIDENCE) -> pd.Da
     ``planned``, ``not_run`` (stop rule), ``pending`` and ``excluded`` counts.
     A done trial without a ``fell`` value cannot be scored and counts as excluded.
     """
-    df = prepare(records, "push")[PUSH_KEYS + ["status", "fell", "search_step"]]  # (filters copy fewer columns)
+    df = prepare(records, TestName.PUSH)[PUSH_KEYS + ["status", "fell", "search_step"]]  # (filters copy fewer columns)
     # slots of an adaptive search that never ran have no force: no condition to count them in
     unplaced = df["search_step"].notna() & df["force_n"].isna()
     if unplaced.any():  # (a copy of every push row only when there is something to drop)

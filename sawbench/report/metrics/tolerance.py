@@ -40,6 +40,7 @@ import pandas as pd
 from sawbench.report.metrics.frame import RUN, prepare
 from sawbench.report.stats.core import CONFIDENCE
 from sawbench.report.stats.logistic import fieller_interval, fit_logistic, impulse_at
+from sawbench.trials.trial import TestName
 
 METHOD = "logistic regression (maximum likelihood, Newton-Raphson); Fieller 95% interval"
 MIN_LEVELS = 3
@@ -156,7 +157,7 @@ def impulse_tolerance(records: pd.DataFrame, confidence: float = CONFIDENCE,
     (:func:`sawbench.report.metrics.search_tolerance.search_protocols`); the per-duration rows of
     their searched conditions give the search's posterior.
     """
-    df = prepare(records, "push")
+    df = prepare(records, TestName.PUSH)
     table = _logistic_tolerance(df, confidence)
     if searches:
         from sawbench.report.metrics.search_tolerance import apply_search_estimates

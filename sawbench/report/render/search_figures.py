@@ -16,6 +16,7 @@ from sawbench.report.render import figure_jobs
 from sawbench.report.render import figures
 from sawbench.report.metrics.frame import prepare
 from sawbench.report.metrics.search_tolerance import SEARCH_METHOD, learned_from
+from sawbench.trials.trial import TestName
 
 #: Colours of the durations (distinct from one another; the controller is named in the title).
 DURATION_COLOURS = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#000000"]
@@ -27,7 +28,7 @@ def search_paths(records: pd.DataFrame) -> pd.DataFrame:
     cols = ["controller", "source", "direction", "duration_ms", "search_step", "force_n", "fell"]
     if records.empty or "search_step" not in records or not records["search_step"].notna().any():
         return pd.DataFrame(columns=cols)
-    df = prepare(records, "push")
+    df = prepare(records, TestName.PUSH)
     run = df[learned_from(df)]
     run = run.sort_values(["controller", "source", "direction", "duration_ms", "campaign_id", "search_step"],
                           kind="stable")

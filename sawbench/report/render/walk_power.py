@@ -32,6 +32,7 @@ from matplotlib.figure import Figure
 
 from sawbench.errors import SawbenchError
 from sawbench.report.metrics.frame import RUN
+from sawbench.trials.trial import WALK_TESTS, TestName
 
 #: Longest grid of a figure (points); the step is the median sample step of the traces.
 MAX_GRID_POINTS = 2000
@@ -126,8 +127,8 @@ class PowerTraces:
 def _energy_walks(records: pd.DataFrame) -> pd.DataFrame:
     if records.empty or "test" not in records:
         return records.iloc[0:0]
-    walk = records["test"].isin(["energy", "velocity"])
-    measured = records["test"].eq("energy")
+    walk = records["test"].isin(WALK_TESTS)
+    measured = records["test"].eq(TestName.ENERGY)
     if "positive_work_j" in records:
         measured = measured | pd.to_numeric(records["positive_work_j"], errors="coerce").notna()
     return records[walk & measured & records["status"].astype(str).eq(RUN)]

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats as _st
 
+from sawbench.report.metrics.registry import MetricId
 from sawbench.report.metrics.values import push_trials
 from sawbench.report.stats.core import FISHER, fisher_exact_tests
 
@@ -95,7 +96,7 @@ def push_condition_comparisons(records: pd.DataFrame) -> pd.DataFrame:
             scopes.append((f"{d}, pooled over the conditions both ran", (ga["direction"] == d).to_numpy()))
         for label, sel in scopes:
             ka, na, kb, nb = (int(g[c].to_numpy()[sel].sum()) for g in (ga, gb) for c in ("k", "n"))
-            rows.append({"kind": kind, "metric": "push_success", "condition": label, "controller_a": a[0],
+            rows.append({"kind": kind, "metric": MetricId.PUSH_SUCCESS.value, "condition": label, "controller_a": a[0],
                          "source_a": a[1], "controller_b": b[0], "source_b": b[1], "n_a": na, "n_b": nb,
                          "value_a": ka / na, "value_b": kb / nb, "difference": ka / na - kb / nb,
                          "statistic_name": "odds ratio"})

@@ -52,6 +52,7 @@ from sawbench.report.metrics.tolerance import tolerance_from_arrays
 from sawbench.report.stats.firth import fit_firth, lr_pvalue
 from sawbench.report.stats.twogroup import POWER, TwoGroup, untestable
 from sawbench.report.verdict.ratioprofile import RATIO_LIMIT, RatioProfile
+from sawbench.trials.trial import TestName
 
 ALPHA_TERM = 0.05
 TEST = "penalised likelihood-ratio test of the side term (1 df, Firth)"
@@ -339,7 +340,7 @@ def push_model_comparisons(records: pd.DataFrame) -> list[tuple[str, str, str, s
     each controller's hardware trials (a) with its simulated ones (b; ``fixed`` = controller).
     Only run trials (status done) enter; trials the stop rule skipped are not failures.
     """
-    df = prepare(records, "push")
+    df = prepare(records, TestName.PUSH)
     cols = ["controller", "source", "direction", "impulse_ns", "duration_ms", "fell"]
     run = df.loc[(df["status"] == RUN) & df["fell"].notna() & df["impulse_ns"].notna(), cols]
     run = run.astype({"controller": object, "source": object, "direction": object, "fell": object})

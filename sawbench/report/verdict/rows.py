@@ -40,6 +40,7 @@ from sawbench.report.verdict import statements
 from sawbench.report.verdict.claims import ALPHA, claim_of, holm_levels
 from sawbench.report.verdict.pushmodel import push_model_comparisons
 from sawbench.report.verdict.reasons import split_notes
+from sawbench.trials.trial import TestName
 
 VERDICT_FIELDS = ["metric", "group", "a", "b", "n_a", "n_b", "value_a", "value_b", "unit", "effect", "estimate",
                   "ci_low", "ci_high", "ci_level", "test", "p_value", "p_value_holm", "in_family", "claim", "better",
@@ -168,7 +169,7 @@ def candidates(records: pd.DataFrame, continuous_test: str = "welch") -> list[Ca
     tests = {str(t) for t in records["test"].dropna().unique()} if "test" in records else set()
     out = []
     for metric in registry.METRICS:
-        wanted = {str(metric.test)} | ({"velocity"} if str(metric.test) == "energy" else set())
+        wanted = {str(metric.test)} | ({TestName.VELOCITY.value} if metric.test == TestName.ENERGY else set())
         if tests & wanted:
             out += ANALYSES[metric.analysis](metric, records, continuous_test)
     return out

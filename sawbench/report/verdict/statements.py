@@ -19,6 +19,7 @@ import math
 
 from sawbench.report.metrics.registry import MetricId
 from sawbench.report.metrics.registry import metric as registered
+from sawbench.trials.trial import TestName
 
 DIRECTION_WORDS = {"+x": "forward (+x)", "-x": "backward (-x)", "+y": "sideways (+y)", "-y": "sideways (-y)"}
 SPEED_NOTE_FRACTION = 0.02
@@ -148,7 +149,7 @@ def _ratio_claim(row: dict, a_first: bool) -> str:
 
 def _speed_note(row: dict) -> str:
     sa, sb = row.get("speed_a_m_s"), row.get("speed_b_m_s")
-    if str(registered(row["metric"]).test) != "energy" or sa is None or sb is None or math.isnan(sa) \
+    if registered(row["metric"]).test != TestName.ENERGY or sa is None or sb is None or math.isnan(sa) \
             or math.isnan(sb) or max(abs(sa), abs(sb)) == 0:
         return ""
     gap = abs(sa - sb) / max(abs(sa), abs(sb))
