@@ -76,13 +76,23 @@ def walks_without_log(frame: pd.DataFrame) -> list[str]:
     return list(lacking.sort_values("order")["trial_id"])
 
 
+def energy_totals(campaign_dir: str | Path | None, frame: pd.DataFrame | None = None) -> dict[str, int] | None:
+    """:func:`energy_progress` summed over controllers, with ``missing`` (planned minus
+    measured); None when the campaign measures no energy."""
+    table = energy_progress(campaign_dir, frame)
+    if not len(table):
+        return None
+    totals = {k: int(table[k].sum()) for k in ENERGY_COLUMNS}
+    return {**totals, "missing": totals["planned"] - totals["measured"]}
+
+
 def missing_energy_measurements(campaign_dir: str | Path, frame: pd.DataFrame | None = None) -> int:
     """How many planned energy measurements are not taken yet (every planned one without an energy value).
 
     What the report's first screen states; the detail per controller is :func:`energy_progress`.
     """
-    table = energy_progress(campaign_dir, frame)
-    return int((table["planned"] - table["measured"]).sum()) if len(table) else 0
+    totals = energy_totals(campaign_dir, frame)
+    return totals["missing"] if totals else 0
 
 
 def export_records(campaign_dir: str | Path, fmt: str, out: str | Path | None = None,

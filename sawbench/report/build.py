@@ -145,18 +145,12 @@ def _warning_groups(warn: pd.DataFrame) -> list[dict]:
 
 def energy_counts(records: pd.DataFrame) -> dict | None:
     """The planned energy measurements of the records and how many are missing, for the first screen
-    (:func:`sawbench.records.progress.energy_progress` summed over controllers); None when no
-    campaign measures energy."""
-    from sawbench.records.progress import ENERGY_COLUMNS, energy_progress
+    (:func:`sawbench.records.progress.energy_totals`); None when no campaign measures energy."""
+    from sawbench.records.progress import energy_totals
 
     if not len(records) or not {"measures_energy", "positive_work_j"} <= set(records.columns):
         return None
-    table = energy_progress(None, records)
-    if not len(table):
-        return None
-    out = {k: int(table[k].sum()) for k in ENERGY_COLUMNS}
-    out["missing"] = out["planned"] - out["measured"]
-    return out
+    return energy_totals(None, records)
 
 
 def compute_verdict(records: pd.DataFrame, continuous_test: str = "welch") -> list[dict]:
