@@ -38,12 +38,21 @@ def _portable(records: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def write_example_report(folders: list[Path], report_dir: Path, **options) -> None:
-    """``build_report(folders, report_dir, **options)``, then its records and options beside it."""
+def write_example_report(folders: list[Path], report_dir: Path, keep: tuple[str, ...] = (), **options) -> None:
+    """``build_report(folders, report_dir, **options)``, then its records and options beside it.
+
+    ``keep``: files of the calling script in ``report_dir`` (a report replaces only a folder
+    of its own), set aside while the report is built and put back after it."""
     from sawbench.report import build_report
     from sawbench.report.build import load_campaign_records
 
+    report_dir = Path(report_dir)
+    kept = {name: (report_dir / name).read_bytes() for name in keep if (report_dir / name).exists()}
+    for name in (*keep, RECORDS, OPTIONS):  # RECORDS and OPTIONS: written again below
+        (report_dir / name).unlink(missing_ok=True)
     build_report(folders, report_dir, **options)
+    for name, data in kept.items():
+        (report_dir / name).write_bytes(data)
     records, _ = load_campaign_records(folders, options.get("robot_mass_kg"))
     _portable(records).to_parquet(Path(report_dir) / RECORDS, index=False)
     kept = {k: v for k, v in options.items() if k in ("pool_campaigns", "robot_mass_kg", "continuous_test")}

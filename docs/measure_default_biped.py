@@ -131,8 +131,8 @@ def run(campaigns_dir: Path, workers: int, force: bool, report_dir: Path = REPOR
     robot, _, _ = _robot_and_controller(0)
     mass = float(np.sum(robot.model.body_mass))
     report_dir.mkdir(parents=True, exist_ok=True)
-    (report_dir / "standing-and-transitions.json").unlink(missing_ok=True)  # written again below
-    write_example_report(dirs, report_dir, pool_campaigns=True, robot_mass_kg=mass, formats=("png",))
+    write_example_report(dirs, report_dir, keep=("standing-and-transitions.json",), pool_campaigns=True,
+                         robot_mass_kg=mass, formats=("png",))
     extra = {"long_stand": [measure_long_stand(s) for s in SEEDS],
              "transitions": [measure_transitions(s) for s in SEEDS],
              "transition_sequence": [{"command": list(c), "seconds": s} for c, s in TRANSITIONS],

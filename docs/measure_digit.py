@@ -146,15 +146,10 @@ def write_report(folders: list[Path], report_dir: Path) -> None:
     for sub in ("figures", "tables"):
         shutil.rmtree(report_dir / sub, ignore_errors=True)
     report_dir.mkdir(parents=True, exist_ok=True)
-    # this script's own files beside the report: set aside while the report replaces its folder
-    kept = {name: (report_dir / name).read_bytes() for name in ("runs.json", "stand.json")
-            if (report_dir / name).exists()}
-    for name in (*kept, "results.md"):
-        (report_dir / name).unlink(missing_ok=True)
     # The campaigns run different tests, so a controller name is one policy throughout: pool.
-    write_example_report(folders, report_dir, pool_campaigns=True, formats=("png",))
-    for name, data in kept.items():
-        (report_dir / name).write_bytes(data)
+    # results.md is written again from the new summary.json (main).
+    write_example_report(folders, report_dir, keep=("runs.json", "stand.json", "results.md"), pool_campaigns=True,
+                         formats=("png",))
 
 
 # ---------------------------------------------------------------------------------------

@@ -46,3 +46,15 @@ def test_the_check_finds_a_changed_number(tmp_path):
     (copy / "summary.json").write_text(json.dumps(doc))
     problems = example_reports.check_example_report(copy)
     assert any("p_value" in p for p in problems)
+
+
+def test_a_report_is_rebuilt_over_itself_keeping_the_scripts_own_files(tmp_path):
+    from sawbench.campaign import plan_campaign
+
+    camp = plan_campaign([REPO / "protocols" / "velocity.yaml"], ["a"], tmp_path / "c", seed=1)
+    report = tmp_path / "r"
+    example_reports.write_example_report([camp.path], report)
+    (report / "runs.json").write_text('{"kept": 1}\n')
+    example_reports.write_example_report([camp.path], report, keep=("runs.json",))  # again, over its own files
+    assert (report / "runs.json").read_text() == '{"kept": 1}\n'
+    assert example_reports.check_example_report(report) == []
