@@ -203,6 +203,14 @@ class EmulatedApplicator:
         EEPROM kept). The bootloader hands over as after every reset."""
         self._control(f"RESET {cause.upper()}")
 
+    def reset_during_load_cell_read(self, pulse: int) -> None:
+        """Reset the MCU (its reset pin, as a DTR edge does) at the ``pulse``-th clock pulse
+        (1..25) of the next HX711 read, so the read is abandoned midway: the moment a port
+        opened at a random instant can land on a real board."""
+        if not 1 <= pulse <= 25:
+            raise ValueError(f"pulse {pulse}: an HX711 read has pulses 1..25")
+        self._control(f"HX RESET AT {pulse}")
+
     # ---- fault injection ----
     def pause(self) -> None:
         self._control("PAUSE")

@@ -273,3 +273,22 @@ def test_a_live_load_cell_fires_through_dtr_and_watchdog_resets(firmware_built):
                 peaks.append(result.peak_force_n)
         assert emu.reset_causes == ["DTR", "DTR", "DTR"]  # the watchdog resets happened inside the MCU
     assert peaks == pytest.approx([98.1] * 5, abs=0.05)
+
+
+def test_a_reset_in_the_middle_of_a_load_cell_read_does_not_silence_the_cell(firmware_built):
+    """A port opened at a random instant resets the board wherever the firmware is, also
+    halfway through clocking a word out of the HX711. The chip rewrites its output at every
+    conversion, so the cell is live again after the reboot (the emulator once kept the
+    abandoned word, DOUT high, for ever: a load cell lost to one unlucky DTR edge)."""
+    with board(firmware_built, hx711=True) as emu:
+        with connect(emu.port) as dev:
+            emu.wait_sim(100)
+            assert dev.status().load_cell
+            # at rest the word is 12345 = 0x003039: its 11th bit from the top is a 1, so the
+            # abandoned read leaves DOUT high, the chip's "not ready"
+            emu.reset_during_load_cell_read(11)
+            dev.wait_event("BOOT", LIVENESS_S)
+            assert emu.reset_causes == ["EXTERNAL"]
+            emu.wait_sim(100)
+            st = dev.status()
+            assert st.load_cell and st.load_cell_samples >= 4, st  # 80 conversions a second

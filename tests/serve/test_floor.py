@@ -53,12 +53,16 @@ def test_a_serve_restart_between_opening_and_submitting_records_the_entry(browse
         context = browser.new_context()
         page = context.new_page()
         page.goto(f"{url}/trial/{T1}?token={token}")  # the address opened once per device
+        # the device keeps the campaign (its worker and its pages) before the server goes away:
+        # without that copy a submit made while the server is down has no page to go on to
+        page.wait_for_selector("body[data-ready='1'][data-worker='1'][data-offline-ready='1']", timeout=30_000)
         _fill_push(page, "no", "1")
     second = app()
     assert second.state.token == token  # the token is the campaign's: the tablet's cookie still works
     with live_server(second, port=port):
         page.click("#submit")
         page.wait_for_selector(f"#flash[data-trial-id='{T1}']", timeout=30_000)
+        page.wait_for_selector("body[data-ready='1']", timeout=30_000)  # the page's script took the form
         assert page.locator("#trial-id").inner_text() == T2
         _fill_push(page, "no")
     # submitted while the server is down: kept on the device (the page goes on), sent when it is back

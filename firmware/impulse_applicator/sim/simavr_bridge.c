@@ -43,6 +43,8 @@
  *   SET SUPPLY 0|1           coil supply (0 = cut, e.g. by the e-stop's hardware channel)
  *   SET HOLD_MOSFET|COUPLE_MOSFET 0|1   0 = the MOSFET stays open when driven
  *   HX DROP 0|1              1 = the HX711 stops converting (DOUT stays high)
+ *   HX RESET AT <n>          reset the MCU (its reset pin, as a DTR edge does) at the n-th
+ *                            clock pulse of the next HX711 read: the read is abandoned midway
  *   LOAD <newtons>           force the load cell sees while the weight pulls
  *   HANG <newtons>           force the load cell sees at rest (a calibration mass)
  *   RESET WATCHDOG|EXTERNAL|BROWNOUT|POWER   reset the MCU with that cause (MCUSR flag); POWER
@@ -131,6 +133,11 @@ static avr_cycle_count_t fuse_restore_at = 0;
 
 /* HX711 emulation */
 static int hx_enabled = 0, hx_ready = 0, hx_pulses = 0, hx_sck = 0, hx_dropped = 0;
+static int hx_reset_at_pulse = 0, hx_reset_pending = 0;
+static avr_cycle_count_t hx_last_edge = 0;
+/* SCK quiet this long after a pulse: a read was abandoned (an MCU reset midway), and the next
+ * conversion replaces its word, as the chip's output register is rewritten every conversion */
+#define HX_ABANDONED_US 1000
 static uint32_t hx_word = 0;
 static double load_n = 0.0, hang_n = 0.0;
 static const int32_t HX_OFFSET = 12345;     /* counts with no load (tests TARE) */
@@ -346,7 +353,8 @@ static void pins_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
 /* ---- HX711: 80 samples/s, DOUT low when ready, MSB first on SCK rising edges ---- */
 static avr_cycle_count_t hx_convert(avr_t *a, avr_cycle_count_t when, void *param) {
   (void)a; (void)param;
-  if (hx_enabled && !hx_ready && !hx_dropped) {
+  int reading = hx_ready && hx_pulses > 0 && a->cycle - hx_last_edge < avr_usec_to_cycles(a, HX_ABANDONED_US);
+  if (hx_enabled && !reading && !hx_dropped) {
     /* the weight pulls the rope only while it is released and coupled, which needs the coils powered */
     int pulling = hold_state && couple_state && supply_on && hold_mosfet_ok && couple_mosfet_ok;
     double f = hang_n + (pulling ? load_n : 0.0);
@@ -365,8 +373,10 @@ static void hx_sck_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
   if (v == hx_sck) return;
   hx_sck = v;
   if (!hx_ready) return;
+  hx_last_edge = avr->cycle;
   if (v) {
     ++hx_pulses;
+    if (hx_reset_at_pulse && hx_pulses == hx_reset_at_pulse) { hx_reset_at_pulse = 0; hx_reset_pending = 1; }
     if (hx_pulses <= 24) set_pin('D', PIN_HX_DOUT, (hx_word >> (24 - hx_pulses)) & 1u);
     else set_pin('D', PIN_HX_DOUT, 1);
   } else if (hx_pulses >= 25) {
@@ -394,6 +404,9 @@ static void control(char *line) {
     else if (!strcmp(name, "HOLD_MOSFET")) { hold_mosfet_ok = v; update_drains(); }
     else if (!strcmp(name, "COUPLE_MOSFET")) { couple_mosfet_ok = v; update_drains(); }
     else { fprintf(ctl, "ERR unknown input %s\n", name); fflush(ctl); return; }
+  } else if (sscanf(line, "HX RESET AT %d", &v) == 1) {
+    if (v < 1 || v > 25) { fprintf(ctl, "ERR pulse %d outside 1..25\n", v); fflush(ctl); return; }
+    hx_reset_at_pulse = v;
   } else if (sscanf(line, "HX DROP %d", &v) == 1) {
     hx_dropped = v;
     if (v) { hx_ready = 0; set_pin('D', PIN_HX_DOUT, 1); }
@@ -676,6 +689,7 @@ int main(int argc, char **argv) {
           at_reset_vector = 0;
         }
         int st = avr_run(avr);
+        if (hx_reset_pending) { hx_reset_pending = 0; mcu_reset("EXTERNAL", 1u << 1, 0); }  /* not inside the pin callback */
         if (fuse_patch >= 0 && avr->cycle >= fuse_restore_at) { avr->flash[fuse_patch] = fuse_saved; fuse_patch = -1; }
         if (st == cpu_Done || st == cpu_Crashed) {
           fprintf(ctl, "HALT state=%d sim_us=%llu\n", st, (unsigned long long)sim_us());
