@@ -150,15 +150,18 @@ def _record(request: Request, row: Trial, sub: Submitted) -> Response:
                      log=sub.log, window_s=window, submission_id=sub.submission_id)
     except DuplicateSubmission:  # the same submission, stored meanwhile by a parallel request
         return _stored(request, sub.submission_id, sub.wants_json)
-    except RecordConflict as exc:
+    except (RecordConflict, ValidationError) as exc:
+        # recorded between our check and the write: by a parallel request with this very
+        # submission (answered as that one), or by someone else (the conflict page). A record
+        # stored meanwhile can also surface as a validation error (a new version needs a reason).
         with Store.open(campaign.path) as store:
             first = store.submission(sub.submission_id)
-        return _stored(request, sub.submission_id, sub.wants_json) if first else \
-            _conflict(request, row, sub, exc.current, values)
-    except ValidationError as exc:
-        with Store.open(campaign.path) as store:
             now = store.latest(row.trial_id)
-        if (now.version if now else 0) != expected:  # recorded between our check and the write
+        if first is not None:
+            return _stored(request, sub.submission_id, sub.wants_json)
+        if isinstance(exc, RecordConflict):
+            return _conflict(request, row, sub, exc.current, values)
+        if (now.version if now else 0) != expected:
             return _conflict(request, row, sub, now, values)
         return _invalid(request, row, sub, current, values, exc)
     return _stored(request, sub.submission_id, sub.wants_json, operator=values.get("operator", ""), trial=row)

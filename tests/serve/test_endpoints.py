@@ -284,3 +284,27 @@ def test_conflict_in_the_instant_between_check_and_write(push_campaign, client_f
     assert r.status_code == 409 and soup(r).select_one("#conflict") is not None
     (only,) = stored(push_campaign, T1)
     assert only.fell is True and only.operator == "Bo"
+
+
+@pytest.mark.parametrize("reason", ["", "re-measured"])
+def test_the_same_submission_stored_in_the_instant_between_check_and_write(push_campaign, client_for,
+                                                                            monkeypatch, reason):
+    """Two identical POSTs at once (a retry racing the first): the first stores after the
+    second's check. Without a reason the second's own write fails as a correction with no
+    reason, with one it meets the newer version; either way it answers as the first did,
+    never "recorded meanwhile" about its own entry."""
+    import sawbench.serve.entry as serve_app
+    real = serve_app.record_trial
+
+    def twin_first(campaign, trial_id, values, **kw):
+        real(campaign, trial_id, values, **kw)  # the twin request lands just before this one's write
+        return real(campaign, trial_id, values, **kw)
+
+    client = client_for(push_campaign)
+    page = client.get(f"/trial/{T1}")
+    sid = soup(page).select_one("input[name=submission_id]")["value"]
+    monkeypatch.setattr(serve_app, "record_trial", twin_first)
+    r = post(client, T1, {"fell": "no", "steps_taken": "2", "reason": reason, "submission_id": sid}, page=page)
+    assert r.status_code == 303 and r.headers["location"] == f"/next?done={sid}"
+    (only,) = stored(push_campaign, T1)
+    assert (only.version, only.steps_taken) == (1, 2)
