@@ -19,6 +19,16 @@ settings.register_profile("ci", deadline=None, derandomize=True, print_blob=True
 settings.register_profile("explore", deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("SAWBENCH_HYPOTHESIS_PROFILE", "ci"))
 
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The modules that hold a ``slow`` test run first, each kept whole (its module fixtures
+    are made once), so that the workers of ``pytest -n`` start on the long tests and finish
+    together instead of one of them ending on a long test alone."""
+    slow = {getattr(item, "module", None) for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: getattr(item, "module", None) not in slow)  # a stable sort: the order within each part is kept
+
+
 SMALL_PUSH = """\
 test: push
 name: push

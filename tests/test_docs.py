@@ -60,6 +60,7 @@ def test_the_docs_mark_the_commands_ci_can_run():
 
 
 @pytest.mark.parametrize("page", MARKED)
+@pytest.mark.slow
 def test_marked_commands_run(page, tmp_path):
     (tmp_path / "protocols").symlink_to(REPO / "protocols")
     script = "set -euo pipefail\n" + "\n".join(PAGES[page])

@@ -39,11 +39,12 @@ def _run(cmd: list[str], cwd: Path, stdin: str | None = None) -> subprocess.Comp
 def test_the_two_commands_are_near_the_top():
     head = README[:1500]
     assert "bash scripts/setup.sh && .venv/bin/sawbench demo --out demo" in head
-    assert "bash scripts/setup.sh --test && .venv/bin/python -m pytest -q" in head
+    assert "bash scripts/setup.sh --test && .venv/bin/python -m pytest -q -n auto" in head
     ci = (REPO / ".ci" / "run").read_text()
-    assert "bash scripts/setup.sh --test && .venv/bin/python -m pytest -q" in ci
+    assert "bash scripts/setup.sh --test && .venv/bin/python -m pytest -q -n auto" in ci
 
 
+@pytest.mark.slow
 def test_quick_start_commands_run(tmp_path):
     """The Quick start as pasted into a shell: its block run by bash, in a folder like a clone's
     (``protocols/`` and the set-up ``.venv``), with no ``sawbench`` on the path before it."""

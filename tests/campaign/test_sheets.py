@@ -189,6 +189,7 @@ def _printed_pages(pdf: bytes, tmp_path) -> int:
 
 
 @pytest.mark.browser
+@pytest.mark.slow
 def test_chromium_prints_the_stated_pages_with_nothing_cut_off(browser, mixed, tmp_path):
     for sheet in sorted((mixed.path / "sheets").iterdir()):
         stated = len(_soup(sheet).select("section.page"))

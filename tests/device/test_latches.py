@@ -55,6 +55,7 @@ def make_latch(emu, dev, what):
 
 
 @pytest.mark.parametrize("what", ["ESTOP held", "ESTOP released", "FAULT"])
+@pytest.mark.slow
 def test_a_latch_survives_every_reset_until_the_key_is_cycled(firmware_built, what):
     with board(firmware_built, **UNO) as emu:
         dev = connect(emu.port)

@@ -248,6 +248,7 @@ def test_corrupt_fire_record_is_read_again_and_the_pull_is_kept(firmware_built):
             assert dev.status().fires == 1  # fired once, not again
 
 
+@pytest.mark.slow
 def test_a_live_load_cell_fires_through_dtr_and_watchdog_resets(firmware_built):
     """The HX711 is a chip of its own: it keeps converting through every MCU reset, and the
     calibration comes back from EEPROM, so the pull after each reset is measured."""

@@ -24,6 +24,7 @@ def avr_toolchain():
         pytest.skip(f"AVR toolchain not installed: {why}")
 
 
+@pytest.mark.slow
 def test_host_tests_pass():
     if shutil.which("g++") is None or shutil.which("make") is None:
         pytest.skip("g++/make not installed")

@@ -19,6 +19,7 @@ def outcomes(tmp_path_factory):
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c["id"] for c in CASES])
+@pytest.mark.slow
 def test_case(case, outcomes):
     o = outcomes[case["id"]]
     tail = "\n".join(o.output.strip().splitlines()[-8:])

@@ -139,6 +139,7 @@ def test_a_full_disk_during_import_stores_nothing_and_says_so(tmpfs, small_push,
     assert r.returncode == 0, r.stderr
 
 
+@pytest.mark.slow
 def test_a_read_only_campaign_can_be_read_but_not_written(tmpfs, small_push, tmp_path):
     camp = plan_campaign([small_push], ["a", "b"], tmpfs / "c")
     ids = _trials(camp)

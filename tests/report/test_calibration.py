@@ -19,6 +19,7 @@ def result():
     return calibrate_verdict.calibrate(replicates=24, seed=900, workers=1, truths=["no_difference", "effects"])
 
 
+@pytest.mark.slow
 def test_no_difference_campaigns_rarely_claim_anything(result):
     claims, n = result["familywise"]["no_difference"]
     assert n == 24 and claims <= 4  # 5 % expected; 4 of 24 has probability < 3 % at a true rate of 6 %

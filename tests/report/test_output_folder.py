@@ -66,6 +66,7 @@ def test_a_folder_with_other_files_is_refused_and_kept(tmp_path):
     assert (other / "a.jpg").read_bytes() == b"jpeg"
 
 
+@pytest.mark.slow
 def test_ctrl_c_during_a_real_report_leaves_the_old_report(tmp_path):
     """SIGINT at several moments of ``sawbench report`` on a campaign: the old report or the new one, whole."""
     from sawbench.campaign import plan_campaign

@@ -69,6 +69,7 @@ side = st.fixed_dictionaries({
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(a=side, b=side, seed=st.integers(0, 2**16))
+@pytest.mark.slow
 def test_a_report_is_built_for_any_design(tmp_path_factory, a, b, seed):
     rng = np.random.default_rng(seed)
     rows = []

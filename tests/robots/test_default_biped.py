@@ -159,6 +159,7 @@ def test_controller_centre_of_mass_is_right_on_a_mass_scaled_model():
 
 
 # ---------------------------------------------------------------- the demo, end to end
+@pytest.mark.slow
 def test_reduced_demo_campaign_plans_simulates_and_reports(tmp_path, monkeypatch):
     import json
 

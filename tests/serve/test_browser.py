@@ -43,6 +43,7 @@ def _normalized_summary(path):
     return strip(json.loads(path.read_text()))
 
 
+@pytest.mark.slow
 def test_record_a_campaign_through_the_forms(browser, _template_campaigns, tmp_path):
     via_form = copy_campaign(_template_campaigns["push"], tmp_path / "form")
     entered: list[tuple[str, dict]] = []

@@ -57,6 +57,7 @@ TRIAL_SCREEN = ["#trial-id", "#settings", "#field-status", "#submit"]
 
 
 @pytest.mark.parametrize("size", list(SIZES))
+@pytest.mark.slow
 def test_every_page_fits_and_every_target_is_large_enough(browser, floor_campaign, size, tmp_path):
     width, height = SIZES[size]
     c = load_campaign(floor_campaign)

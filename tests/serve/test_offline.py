@@ -98,6 +98,7 @@ def _current(campaign):
         return {r.trial_id: r for r in st.iter_current()}, st.count()
 
 
+@pytest.mark.slow
 def test_twenty_trials_offline_with_next_back_reload_then_each_recorded_once(browser, floor_campaign, tmp_path):
     twin = load_campaign(shutil.copytree(floor_campaign, tmp_path / "twin"))  # the same entries, via Python
     rows = sorted(twin.schedule, key=lambda t: t.order)

@@ -107,6 +107,7 @@ def _records(campaign_dir):
     return {r["trial_id"]: r for r in df.to_dict("records")}
 
 
+@pytest.mark.slow
 def test_push_conditions_are_reported_one_trial_each(report):
     summary, dirs = report
     recs = _records(dirs["push"])

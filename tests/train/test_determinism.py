@@ -30,6 +30,7 @@ def _learning(log) -> list[dict]:
 TIMES = ("elapsed_s", "env_s", "policy_s", "update_s")
 
 
+@pytest.mark.slow
 def test_a_seed_repeats_the_run_and_another_seed_does_not(tmp_path):
     a = train_policy("default-biped", "sc", 512, tmp_path / "a", seed=4, **TINY)
     b = train_policy("default-biped", "sc", 512, tmp_path / "b", seed=4, **TINY)

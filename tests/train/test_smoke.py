@@ -52,6 +52,7 @@ def run(tmp_path_factory):
     return {"out": out, "sim": sim, "report": root / "report"}
 
 
+@pytest.mark.slow
 def test_the_run_writes_checkpoints_log_curve_policy_and_spec(run):
     out = run["out"]
     # 4 rollouts of 512 steps and a checkpoint every rollout (a tenth of 4 rollouts rounds up to 1)
