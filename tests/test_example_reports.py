@@ -26,6 +26,17 @@ def test_a_shipped_report_is_what_the_code_computes_from_its_records(name):
                                                      else "")
 
 
+@pytest.mark.parametrize("name", REPORTS)
+def test_every_table_of_a_shipped_report_scrolls_in_its_own_box(name):
+    """Read on a phone, a table wider than the screen scrolls inside its box, never the page
+    (the layout itself is measured in Chromium by tests/report/test_first_screen.py)."""
+    from bs4 import BeautifulSoup
+    page = BeautifulSoup((REPO / "docs" / name / "report.html").read_text(encoding="utf-8"), "html.parser")
+    loose = [t.get("class") or t.get("id") or t.find("th").get_text() for t in page.select("section:not(#verdict) table")
+             if not {"table-scroll", "table-fit"} & set(t.parent.get("class", []))]
+    assert not loose, loose
+
+
 def test_the_digit_doc_quotes_the_generated_results():
     text = (REPO / "docs" / "digit.md").read_text(encoding="utf-8")
     section = re.search(re.escape(regenerate_reports.BEGIN) + r"(.*?)" + re.escape(regenerate_reports.END), text, re.S)

@@ -228,6 +228,10 @@ def test_report_section_and_cli(biped, tmp_path):
     res = build_report([biped], tmp_path / "report")
     html = res.html.read_text(encoding="utf-8")
     assert 'id="reward-audit"' in html and "feet airtime" in html
+    # its tables are as wide as the terms and phases make them: they scroll in their own box on a phone
+    from bs4 import BeautifulSoup
+    audit = BeautifulSoup(html, "html.parser").select("#reward-audit table")
+    assert audit and all("table-scroll" in t.parent.get("class", []) for t in audit)
     out = CliRunner().invoke(app, ["trace", str(biped), "push-default-+x-79N-200ms-r1", "--reward", "--json"])
     assert out.exit_code == 0, out.output
     doc = json.loads(out.output)
