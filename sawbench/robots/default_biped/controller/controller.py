@@ -8,6 +8,7 @@ with whole-body inverse dynamics (:mod:`.wbc`). See ``docs/default-biped.md``.
 from __future__ import annotations
 
 import copy
+import math
 
 import mujoco
 import numpy as np
@@ -64,16 +65,20 @@ KNEE_FLOOR = (200.0, 25.0, 3.0)
 
 def _ramp(current: float, target: float, rate: float, dt: float) -> float:
     step = rate * dt
-    return current + float(np.clip(target - current, -step, step))
+    return current + min(max(target - current, -step), step)  # np.clip's value, without its cost
 
 
 def _wrap(a: float) -> float:
     return float(np.arctan2(np.sin(a), np.cos(a)))
 
 
-def _convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull of 2-D points (monotone chain)."""
-    pts = sorted(map(tuple, points))
+def _convex_hull(points) -> list[tuple[float, float]]:
+    """Counter-clockwise convex hull of 2-D points (monotone chain), as (x, y) tuples.
+
+    In Python floats: the controller asks at every tick while standing, and for eight
+    points NumPy's per-call cost is most of the time (the arithmetic is the same IEEE
+    doubles, so the hull is the same to the bit)."""
+    pts = sorted(map(tuple, np.asarray(points, dtype=float).tolist()))
     def cross(o, a, b):
         return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
     lower: list = []
@@ -86,16 +91,19 @@ def _convex_hull(points: np.ndarray) -> np.ndarray:
         while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
             upper.pop()
         upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+    return lower[:-1] + upper[:-1]
 
 
-def inside_margin(point: np.ndarray, hull: np.ndarray) -> float:
+def inside_margin(point, hull) -> float:
     """Smallest signed distance from ``point`` to the edges of a CCW hull (positive inside)."""
-    a = hull
-    b = np.roll(hull, -1, axis=0)
-    e = b - a
-    n = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.linalg.norm(e, axis=1, keepdims=True)
-    return float(np.min(np.sum((point - a) * n, axis=1)))
+    px, py = (float(v) for v in point)
+    hull = [(float(x), float(y)) for x, y in hull]
+    best = math.inf
+    for (ax, ay), (bx, by) in zip(hull, hull[1:] + hull[:1]):
+        ex, ey = bx - ax, by - ay
+        norm = math.sqrt(ex * ex + ey * ey)
+        best = min(best, (px - ax) * (-ey / norm) + (py - ay) * (ex / norm))
+    return best
 
 
 class DefaultBipedController:
@@ -120,6 +128,7 @@ class DefaultBipedController:
         self._walk_pelvis_m = None if walk_pelvis_m is None else float(walk_pelvis_m)
         self.geometry = BipedGeometry()
         self.wbc: WholeBodyController | None = None
+        self._sole_corners = None  # ((half x, half y), the four corner vectors) of the soles
 
     @property
     def walk_pelvis_m(self) -> float:
@@ -180,17 +189,18 @@ class DefaultBipedController:
             return 0.0
         return float(obs.sensordata[adr])
 
-    def _support_hull(self) -> np.ndarray:
+    def _support_hull(self) -> list[tuple[float, float]]:
         st = self.wbc.state
+        hx, hy = self.geometry.sole_half_m
+        if self._sole_corners is None or self._sole_corners[0] != (hx, hy):
+            self._sole_corners = ((hx, hy), [np.array([sx, sy]) for sx in (hx, -hx) for sy in (hy, -hy)])
         pts = []
         for side in FOOT_SIDES:
             r = st.sole_rot[side][:2, :2]
             c = st.sole_pos[side][:2]
-            hx, hy = self.geometry.sole_half_m
-            for sx in (hx, -hx):
-                for sy in (hy, -hy):
-                    pts.append(c + r @ np.array([sx, sy]))
-        return _convex_hull(np.array(pts))
+            for corner in self._sole_corners[1]:
+                pts.append(c + r @ corner)  # a matrix-vector product as before: the same rounding
+        return _convex_hull(pts)
 
     def _start_swing(self, side: str, now: float, step_s: float) -> None:
         st = self.wbc.state

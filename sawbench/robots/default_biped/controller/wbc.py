@@ -98,7 +98,11 @@ def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    out = np.empty(np.broadcast_shapes(a0.shape, b0.shape) + (3,))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
 
 
 def orientation_error(rot: np.ndarray, rot_des: np.ndarray) -> np.ndarray:
@@ -202,17 +206,24 @@ class WholeBodyController:
         st, nv = self.state, self.nv
         maps = [self._contact_map(s) for s in stance]
         nf = 16 * len(stance)
-        rows_q: list[np.ndarray] = []
-        rows_f: list[np.ndarray] = []
-        rhs: list[np.ndarray] = []
-
-        def add(jq: np.ndarray, jf: np.ndarray | None, b: np.ndarray, w: float) -> None:
-            sw = np.sqrt(w)
-            rows_q.append(sw * jq)
-            rows_f.append(np.zeros((jq.shape[0], nf)) if jf is None else sw * jf)
-            rhs.append(sw * b)
-
         gen = np.hstack(maps) if maps else np.zeros((nv, 0))
+        # the weighted least-squares rows, written into one array: [qdd | contact coefficients] = rhs
+        n_rows = 6 + 6 * len(stance) + sum(t.jacobian.shape[0] for t in tasks) + nv + nf
+        aq = np.zeros((n_rows, nv))
+        af = np.zeros((n_rows, nf))
+        b = np.zeros(n_rows)
+        at = 0
+
+        def add(jq: np.ndarray, jf: np.ndarray | None, rhs: np.ndarray, w: float) -> None:
+            nonlocal at
+            k = jq.shape[0]
+            sw = np.sqrt(w)
+            np.multiply(sw, jq, out=aq[at:at + k])
+            if jf is not None:
+                np.multiply(sw, jf, out=af[at:at + k])
+            np.multiply(sw, rhs, out=b[at:at + k])
+            at += k
+
         # floating base: M_b qdd + h_b - (Jc^T F)_b lambda = 0
         add(self.mass_matrix[:6], -gen[:6], -self.bias[:6], W_DYNAMICS)
         for s in stance:
@@ -220,14 +231,12 @@ class WholeBodyController:
             add(st.jac_sole[s], None, -st.sole_bias_acc[s] - foot_damping * st.sole_vel6[s], W_CONTACT)
         for t in tasks:
             add(t.jacobian, None, t.acc, t.weight)
-        add(np.eye(nv), None, np.zeros(nv), W_REG_QDD)
+        diag = np.arange(nv)
+        aq[at + diag, diag] = np.sqrt(W_REG_QDD)  # the identity's rows, weighted (their right side is zero)
+        at += nv
         if nf:
-            rows_q.append(np.zeros((nf, nv)))
-            rows_f.append(np.sqrt(W_REG_FORCE) * np.eye(nf))
-            rhs.append(np.zeros(nf))
-        aq = np.vstack(rows_q)
-        af = np.vstack(rows_f)
-        b = np.concatenate(rhs)
+            diag = np.arange(nf)
+            af[at + diag, diag] = np.sqrt(W_REG_FORCE)
         q, r = np.linalg.qr(aq)
         if nf:
             af_red = af - q @ (q.T @ af)
