@@ -8,7 +8,6 @@ with whole-body inverse dynamics (:mod:`.wbc`). See ``docs/default-biped.md``.
 from __future__ import annotations
 
 import copy
-import math
 
 import mujoco
 import numpy as np
@@ -18,6 +17,7 @@ from . import dcm
 from .geometry import STAND_PELVIS_M, BipedGeometry
 from .gait import (RECOVERY_SHIFT_S, RECOVERY_STEP_S, REPLAN_UNTIL, SHIFT, STAND, STEP_S, SWING,
                    WALK_SHIFT_S, GaitState, SwingTrajectory, other, touchdown)
+from .support import convex_hull, inside_margin
 from .wbc import FOOT_SIDES, Task, WholeBodyController, orientation_error, yaw_rotation
 
 #: Command ramps (per second).
@@ -70,40 +70,6 @@ def _ramp(current: float, target: float, rate: float, dt: float) -> float:
 
 def _wrap(a: float) -> float:
     return float(np.arctan2(np.sin(a), np.cos(a)))
-
-
-def _convex_hull(points) -> list[tuple[float, float]]:
-    """Counter-clockwise convex hull of 2-D points (monotone chain), as (x, y) tuples.
-
-    In Python floats: the controller asks at every tick while standing, and for eight
-    points NumPy's per-call cost is most of the time (the arithmetic is the same IEEE
-    doubles, so the hull is the same to the bit)."""
-    pts = sorted(map(tuple, np.asarray(points, dtype=float).tolist()))
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    lower: list = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return lower[:-1] + upper[:-1]
-
-
-def inside_margin(point, hull) -> float:
-    """Smallest signed distance from ``point`` to the edges of a CCW hull (positive inside)."""
-    px, py = (float(v) for v in point)
-    hull = [(float(x), float(y)) for x, y in hull]
-    best = math.inf
-    for (ax, ay), (bx, by) in zip(hull, hull[1:] + hull[:1]):
-        ex, ey = bx - ax, by - ay
-        norm = math.sqrt(ex * ex + ey * ey)
-        best = min(best, (px - ax) * (-ey / norm) + (py - ay) * (ex / norm))
-    return best
 
 
 class DefaultBipedController:
@@ -200,7 +166,7 @@ class DefaultBipedController:
             c = st.sole_pos[side][:2]
             for corner in self._sole_corners[1]:
                 pts.append(c + r @ corner)  # a matrix-vector product as before: the same rounding
-        return _convex_hull(pts)
+        return convex_hull(pts)
 
     def _start_swing(self, side: str, now: float, step_s: float) -> None:
         st = self.wbc.state
