@@ -23,11 +23,11 @@ from sawbench.sim.registry import resolve_controller
 from sawbench.sim.robot import SimRobot
 
 
-def closed_loop(robot: SimRobot, controller, command: Command, ticks: int) -> tuple[float, float]:
-    """Seconds spent in ``act`` and in ``step`` over ``ticks`` control ticks from a standing reset."""
+def closed_loop(robot: SimRobot, controller, command: Command, ticks: int, per_tick: int) -> tuple[float, float]:
+    """Seconds spent in ``act`` and in ``step`` over ``ticks`` control ticks of ``per_tick``
+    physics steps each, from a standing reset."""
     robot.reset(seed=0)
     controller.reset(robot.model, seed=0)
-    per_tick = max(1, round(1.0 / (controller.rate_hz * robot.model.opt.timestep)))
     t_act = t_step = 0.0
     for _ in range(ticks):
         obs = robot.observation()
@@ -58,14 +58,14 @@ def main() -> None:
     robot = SimRobot.from_profile("default-biped")
     controller = resolve_controller(args.controller, robot)
     ticks = int(args.seconds * controller.rate_hz)
+    per_tick = max(1, round(1.0 / (controller.rate_hz * robot.model.opt.timestep)))  # physics steps a tick
     print(f"load average {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print(f"{'phase':<10}{'act µs/tick':>14}{'step µs/tick':>15}{'bare mj_step µs':>18}{'act / physics':>15}"
           f"{'moved m':>9}{'pelvis z m':>11}")
     for name, command in (("standing", Command()), ("walking", Command(vx_m_s=1.0))):
-        t_act, t_step = closed_loop(robot, controller, command, ticks)
+        t_act, t_step = closed_loop(robot, controller, command, ticks, per_tick)
         moved, height = float(robot.data.qpos[0]), float(robot.data.qpos[2])  # walked, and still up
-        steps = ticks * max(1, round(1.0 / (controller.rate_hz * robot.model.opt.timestep)))
-        bare = bare_steps(robot, steps)  # (resets the robot: the state above is read first)
+        bare = bare_steps(robot, ticks * per_tick)  # (resets the robot: the state above is read first)
         print(f"{name:<10}{t_act / ticks * 1e6:>14.1f}{t_step / ticks * 1e6:>15.1f}{bare / ticks * 1e6:>18.1f}"
               f"{t_act / bare:>15.1f}{moved:>9.2f}{height:>11.2f}")
     print(f"load average {' '.join(f'{v:.2f}' for v in os.getloadavg())}")

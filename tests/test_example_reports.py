@@ -32,7 +32,7 @@ def test_every_table_of_a_shipped_report_scrolls_in_its_own_box(name):
     (the layout itself is measured in Chromium by tests/report/test_first_screen.py)."""
     from bs4 import BeautifulSoup
     page = BeautifulSoup((REPO / "docs" / name / "report.html").read_text(encoding="utf-8"), "html.parser")
-    loose = [t.get("class") or t.get("id") or t.find("th").get_text() for t in page.select("section:not(#verdict) table")
+    loose = [str(t)[:120] for t in page.select("section:not(#verdict) table")
              if not {"table-scroll", "table-fit"} & set(t.parent.get("class", []))]
     assert not loose, loose
 

@@ -178,7 +178,9 @@
       }).then(function () {
         P.dropDraft(entry.trial);
         P.wantSync();
-        return flushOwn(ahead, FLUSH_TRIES);
+        // nothing queued before it: a send under way (the page's own on load) ends soon, and
+        // the entry is answered as recorded, not as kept on the device
+        return P.ask("flush", { wait: ahead === 0 });
       }).then(function (answer) {
         if (answer && answer.busy) { return [entry, null]; }  // behind entries being sent: it waits its turn
         return Promise.all([db.get("queue", entry.id), db.get("refused", entry.id)]);
@@ -190,20 +192,6 @@
           return db.del("refused", entry.id).then(nativeSubmit);
         }
         window.location.reload();  // an expired form or another refusal: the values wait as the unsent entry
-      });
-    });
-  }
-
-  // A send under way when nothing was waiting (the page's own start, another tab's empty queue)
-  // ends soon and the sender goes on to this entry: wait for it, so an entry made online is
-  // answered as recorded, not as kept on the device. Behind entries that wait (a connection
-  // that is down or slow) it is left to wait its turn.
-  var FLUSH_TRIES = 100, FLUSH_PAUSE_MS = 100;
-  function flushOwn(ahead, tries) {
-    return P.ask("flush").then(function (answer) {
-      if (!(answer && answer.busy) || ahead || tries <= 1) { return answer; }
-      return new Promise(function (r) { window.setTimeout(r, FLUSH_PAUSE_MS); }).then(function () {
-        return flushOwn(0, tries - 1);
       });
     });
   }

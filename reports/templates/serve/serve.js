@@ -40,20 +40,22 @@
   function trialUrl(id) { return "/trial/" + encodeURIComponent(id); }
 
   // ------------------------------------------------------------------ the worker, or this page as the sender
-  function post(to, type) {
+  function post(to, type, opts) {
     return new Promise(function (resolve) {
       var ch = new MessageChannel();
       ch.port1.onmessage = function (ev) { resolve(ev.data || {}); };
-      to.postMessage({ type: type, campaign: campaign }, [ch.port2]);
+      var m = { type: type, campaign: campaign };
+      Object.keys(opts || {}).forEach(function (k) { m[k] = opts[k]; });
+      to.postMessage(m, [ch.port2]);
     });
   }
-  function ask(type) {
-    if (worker && worker.controller) { return post(worker.controller, type); }
+  function ask(type, opts) {  // opts.wait: a flush request waits for a flush under way (see sw.js)
+    if (worker && worker.controller) { return post(worker.controller, type, opts); }
     if (!worker) { return asSender(type); }
     // not controlled yet (the first visit): the active worker is still the one sender, so that a page
     // that goes away while sending never leaves the queue waiting on a sender that is gone
     return worker.getRegistration().then(function (reg) {
-      return reg && reg.active ? post(reg.active, type) : asSender(type);
+      return reg && reg.active ? post(reg.active, type, opts) : asSender(type);
     }, function () { return asSender(type); });
   }
   function asSender(type) {

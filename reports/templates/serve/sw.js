@@ -209,7 +209,9 @@ self.addEventListener("message", function (ev) {
   if (d.type === "claim") {
     ev.waitUntil(self.clients.claim());
   } else if (d.type === "flush") {
-    if (flushing) { again = true; reply({ busy: true }); return; }  // earlier entries are being sent: do not wait
+    // earlier entries are being sent: do not wait. With ``wait`` (an entry with nothing queued
+    // before it) the flush under way ends soon and the one it runs after it sends the entry
+    if (flushing && !d.wait) { again = true; reply({ busy: true }); return; }
     ev.waitUntil(flush(d.campaign).then(function (left) { reply({ waiting: left }); }, function (e) { reply({ error: String(e) }); }));
   } else if (d.type === "sync-campaign") {
     ev.waitUntil(refreshStates(d.campaign).then(function () { return syncCampaign(d.campaign, tell); })

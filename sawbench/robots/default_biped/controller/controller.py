@@ -94,7 +94,6 @@ class DefaultBipedController:
         self._walk_pelvis_m = None if walk_pelvis_m is None else float(walk_pelvis_m)
         self.geometry = BipedGeometry()
         self.wbc: WholeBodyController | None = None
-        self._sole_corners = None  # ((half x, half y), the four corner vectors) of the soles
 
     @property
     def walk_pelvis_m(self) -> float:
@@ -116,6 +115,8 @@ class DefaultBipedController:
         mujoco.mj_setConst(model, mujoco.MjData(model))
         self.geometry = BipedGeometry.from_model(model)
         self.wbc = WholeBodyController(model, self.geometry.sole_half_m)
+        hx, hy = self.geometry.sole_half_m
+        self._sole_corners = [np.array([sx, sy]) for sx in (hx, -hx) for sy in (hy, -hy)]  # sole frame
         self.nv = model.nv
         joint_ids = model.actuator_trnid[:, 0]
         self._act_qpos = model.jnt_qposadr[joint_ids].astype(int)
@@ -157,14 +158,11 @@ class DefaultBipedController:
 
     def _support_hull(self) -> list[tuple[float, float]]:
         st = self.wbc.state
-        hx, hy = self.geometry.sole_half_m
-        if self._sole_corners is None or self._sole_corners[0] != (hx, hy):
-            self._sole_corners = ((hx, hy), [np.array([sx, sy]) for sx in (hx, -hx) for sy in (hy, -hy)])
         pts = []
         for side in FOOT_SIDES:
             r = st.sole_rot[side][:2, :2]
             c = st.sole_pos[side][:2]
-            for corner in self._sole_corners[1]:
+            for corner in self._sole_corners:
                 pts.append(c + r @ corner)  # a matrix-vector product as before: the same rounding
         return convex_hull(pts)
 
