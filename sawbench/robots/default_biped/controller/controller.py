@@ -17,8 +17,8 @@ from . import dcm
 from .geometry import STAND_PELVIS_M, BipedGeometry
 from .gait import (RECOVERY_SHIFT_S, RECOVERY_STEP_S, REPLAN_UNTIL, SHIFT, STAND, STEP_S, SWING,
                    WALK_SHIFT_S, GaitState, SwingTrajectory, other, touchdown)
-from .support import convex_hull, inside_margin
-from .wbc import FOOT_SIDES, Task, WholeBodyController, orientation_error, yaw_rotation
+from .support import convex_hull, inside_margin, surely_inside
+from .wbc import FOOT_SIDES, Task, WholeBodyController, heading_error
 
 #: Command ramps (per second).
 LINEAR_RAMP_M_S2 = 0.5
@@ -166,6 +166,19 @@ class DefaultBipedController:
                 pts.append(c + r @ corner)  # a matrix-vector product as before: the same rounding
         return convex_hull(pts)
 
+    def _outer_corners(self) -> list[tuple[float, float]]:
+        """The outer corners of the soles (right back, right front, left front, left back): with
+        the feet side by side a counter-clockwise quadrilateral inside the support polygon.
+        In Python floats; :func:`.support.surely_inside` allows for their rounding."""
+        st = self.wbc.state
+        hx, hy = self.geometry.sole_half_m
+        out = []
+        for side, corners in (("right", ((-hx, -hy), (hx, -hy))), ("left", ((hx, hy), (-hx, hy)))):
+            (r00, r01, _), (r10, r11, _), _ = st.sole_rot[side].tolist()
+            px, py, _ = st.sole_pos[side].tolist()
+            out += [(px + r00 * lx + r01 * ly, py + r10 * lx + r11 * ly) for lx, ly in corners]
+        return out
+
     def _start_swing(self, side: str, now: float, step_s: float) -> None:
         st = self.wbc.state
         g = self.gait
@@ -197,7 +210,7 @@ class DefaultBipedController:
         # the DCM wanted at touchdown for that (possibly clamped) landing point
         g.dcm_end_target = g.swing.target_xy + beta
         stance_yaw = st.sole_yaw(stance)
-        dyaw = float(np.clip(_wrap(yaw_t - stance_yaw), -MAX_STEP_YAW_RAD, MAX_STEP_YAW_RAD))
+        dyaw = min(max(_wrap(yaw_t - stance_yaw), -MAX_STEP_YAW_RAD), MAX_STEP_YAW_RAD)
         g.swing.target_yaw = stance_yaw + dyaw
 
     def _on_touchdown(self, now: float, command_is_stand: bool) -> None:
@@ -248,13 +261,14 @@ class DefaultBipedController:
         self.cmd[2] = _ramp(self.cmd[2], command.yaw_rate_rad_s, YAW_RAMP_RAD_S2, dt)
         self.heading += self.cmd[2] * dt
         self._command_target = np.array([command.vx_m_s, command.vy_m_s, command.yaw_rate_rad_s])
-        ramped_stand = bool(np.all(np.abs(self.cmd) < 1e-9)) and command.is_stand
+        ramped_stand = all(abs(v) < 1e-9 for v in self.cmd.tolist()) and command.is_stand
         g = self.gait
 
         mid = 0.5 * (st.sole_pos["left"][:2] + st.sole_pos["right"][:2])
         if g.phase == STAND:
             xi = dcm.dcm(st.com[:2], st.com_vel[:2], self.omega)
-            if self.recovery_stepping and inside_margin(xi, self._support_hull()) < CAPTURE_MARGIN_M:
+            if (self.recovery_stepping and not surely_inside(tuple(xi.tolist()), self._outer_corners(), CAPTURE_MARGIN_M)
+                    and inside_margin(xi, self._support_hull()) < CAPTURE_MARGIN_M):
                 rot = dcm.rot2(self.heading)
                 err = rot.T @ (xi - mid)
                 g.swing_side = "left" if err[1] > 0 else "right"
@@ -306,7 +320,7 @@ class DefaultBipedController:
             yaw_gains = TORSO_YAW_DOUBLE
         kp, kd, w = PELVIS_HEIGHT
         tasks.append(Task(self._pelvis_z_jac, np.array([kp * (self.pelvis_ref - st.pelvis_pos[2]) - kd * st.pelvis_vel[2]]), w))
-        err = orientation_error(st.pelvis_rot, yaw_rotation(self.heading))
+        err = heading_error(st.pelvis_rot, self.heading)
         kp_t, kd_t, w = TORSO_TILT
         acc = np.empty(3)
         acc[:2] = kp_t * err[:2] - kd_t * st.pelvis_angvel[:2]
@@ -330,7 +344,7 @@ class DefaultBipedController:
         cop = (g.dcm_end_target - xi * e) / (1.0 - e)
         r = st.sole_rot[g.stance_side][:2, :2]
         local = r.T @ (cop - p)
-        local = np.clip(local, -COP_LIMIT_M, COP_LIMIT_M)
+        local = np.array([min(max(v, -lim), lim) for v, lim in zip(local.tolist(), COP_LIMIT_M.tolist())])
         return p + r @ local
 
     def _shift_com_acc(self) -> np.ndarray:
@@ -365,7 +379,7 @@ class DefaultBipedController:
         bias = st.sole_bias_acc[side]
         acc = acc_ff + kp * (pos - st.sole_pos[side]) + kd * (vel - v6[:3]) - bias[:3]
         kpa, kda = SWING_ANGULAR
-        err = orientation_error(st.sole_rot[side], yaw_rotation(yaw))
+        err = heading_error(st.sole_rot[side], yaw)
         w_des = np.array([0.0, 0.0, yaw_rate])
         acc_r = kpa * err + kda * (w_des - v6[3:]) - bias[3:]
         return [Task(st.jac_sole[side], np.concatenate([acc, acc_r]), w)]

@@ -66,6 +66,7 @@ def clamp_step(step_heading: np.ndarray, swing_side: str, x_range_m: tuple[float
     ``y_range_m`` is (min, max) of the lateral distance on the swing foot's own side.
     """
     sign = 1.0 if swing_side == "left" else -1.0
-    x = float(np.clip(step_heading[0], *x_range_m))
-    y = sign * float(np.clip(sign * step_heading[1], *y_range_m))
+    hx, hy = step_heading.tolist()
+    x = min(max(hx, x_range_m[0]), x_range_m[1])  # np.clip's value, without its cost
+    y = sign * min(max(sign * hy, y_range_m[0]), y_range_m[1])
     return np.array([x, y])

@@ -85,24 +85,21 @@ class SwingTrajectory:
         sig = (s - t0) / (t1 - t0)
         h, dh, ddh = min_jerk(sig)
         span = (t1 - t0) * T
-        delta = self.target_xy - self.start_xy
-        pos = np.empty(3)
-        vel = np.empty(3)
-        acc = np.empty(3)
-        pos[:2] = self.start_xy + delta * h
-        vel[:2] = delta * dh / span
-        acc[:2] = delta * ddh / (span * span)
+        # in Python floats (the same IEEE operations as on the 2-vectors, without NumPy's cost per call)
+        (x0, y0), (x1, y1) = self.start_xy.tolist(), self.target_xy.tolist()
+        dx, dy = x1 - x0, y1 - y0
         zb, dzb, ddzb = bump(s)
         zm, dzm, ddzm = min_jerk(s)
         z_end = -LANDING_DEPTH_M
-        pos[2] = self.start_z + (z_end - self.start_z) * zm + SWING_HEIGHT_M * zb
-        vel[2] = ((z_end - self.start_z) * dzm + SWING_HEIGHT_M * dzb) / T
-        acc[2] = ((z_end - self.start_z) * ddzm + SWING_HEIGHT_M * ddzb) / (T * T)
+        z = self.start_z + (z_end - self.start_z) * zm + SWING_HEIGHT_M * zb
+        vz = ((z_end - self.start_z) * dzm + SWING_HEIGHT_M * dzb) / T
+        az = ((z_end - self.start_z) * ddzm + SWING_HEIGHT_M * ddzb) / (T * T)
         if s > 1.0:
             # late: keep pressing down slowly until contact is found
-            pos[2] = z_end - 0.1 * (t - T)
-            vel[2] = -0.1
-            acc[2] = 0.0
+            z, vz, az = z_end - 0.1 * (t - T), -0.1, 0.0
+        pos = np.array([x0 + dx * h, y0 + dy * h, z])
+        vel = np.array([dx * dh / span, dy * dh / span, vz])
+        acc = np.array([dx * ddh / (span * span), dy * ddh / (span * span), az])
         dyaw = np.arctan2(np.sin(self.target_yaw - self.start_yaw), np.cos(self.target_yaw - self.start_yaw))
         yaw = self.start_yaw + dyaw * h
         yaw_rate = dyaw * dh / span

@@ -38,3 +38,34 @@ def inside_margin(point, hull) -> float:
         norm = math.sqrt(ex * ex + ey * ey)
         best = min(best, (px - ax) * (-ey / norm) + (py - ay) * (ex / norm))
     return best
+
+
+#: How much deeper than asked :func:`surely_inside` wants a point: far more than the rounding
+#: of these few operations on coordinates of a metre or so (about 1e-16 m).
+SLACK_M = 1e-9
+
+
+def surely_inside(point: tuple[float, float], polygon: list[tuple[float, float]], margin: float) -> bool:
+    """Whether ``point`` lies at least ``margin`` (plus :data:`SLACK_M`) inside ``polygon``.
+
+    ``polygon`` is a few of the support points, in counter-clockwise order; when it is not
+    strictly convex and counter-clockwise the answer is False (nothing is known). A point
+    that deep inside a polygon of support points is at least ``margin`` inside their
+    convex hull too (the hull contains the polygon), so a True answer decides
+    ``inside_margin(point, convex_hull(points)) >= margin`` without the hull; False says
+    only that the hull has to be asked.
+    """
+    px, py = point
+    n = len(polygon)
+    need = margin + SLACK_M
+    for i in range(n):
+        ax, ay = polygon[i]
+        bx, by = polygon[(i + 1) % n]
+        cx, cy = polygon[(i + 2) % n]
+        ex, ey = bx - ax, by - ay
+        if ex * (cy - by) - ey * (cx - bx) <= 0.0:  # a right turn or a straight one: not strictly convex CCW
+            return False
+        norm = math.sqrt(ex * ex + ey * ey)
+        if (px - ax) * (-ey / norm) + (py - ay) * (ex / norm) < need:
+            return False
+    return True

@@ -13,13 +13,23 @@ feet tip); the tasks (centre of mass, pelvis, swing foot, posture) follow.
 The accelerations are eliminated with a QR factorisation; the remaining problem in the
 contact coefficients is a non-negative least squares solved by ``scipy.optimize.nnls``.
 Joint torques follow from the joint rows of ``M qdd + h - Jc^T f``.
+
+This runs at every control tick of every simulated trial of the default biped, so it is
+written for speed without changing a bit of its result: LAPACK's QR (``dgeqrf``/``dorgqr``,
+what ``numpy.linalg.qr`` calls) and a triangular back substitution are called directly, the
+row arrays of each problem shape are kept between ticks, and 3-vector algebra is done in
+Python floats. ``tests/robots/test_wbc_numerics.py`` checks it against the plain NumPy
+formulation to the bit.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import mujoco
 import numpy as np
+from scipy.linalg.lapack import dgeqrf, dorgqr, dtrtrs
 from scipy.optimize import nnls
 
 FOOT_SIDES = ("left", "right")
@@ -36,6 +46,17 @@ W_DYNAMICS = 1e4
 W_CONTACT = 1e4
 W_REG_QDD = 1e-4
 W_REG_FORCE = 1e-7
+
+
+#: Row orders of the cross product: (1, 2, 0) and (2, 0, 1).
+_NEXT = np.array([1, 2, 0])
+_AFTER = np.array([2, 0, 1])
+
+
+@lru_cache(maxsize=None)
+def _root(weight: float) -> float:
+    """``sqrt(weight)``, computed once per weight (each row enters as ``sqrt(w) * row``)."""
+    return math.sqrt(weight)
 
 
 @dataclass
@@ -90,25 +111,35 @@ def _full_mass_matrix(m: mujoco.MjModel, d: mujoco.MjData, out: np.ndarray) -> N
         mujoco.mj_fullM(m, d, out)
 
 
-def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (n, 3) arrays (or of two 3-vectors).
-
-    Written out because ``np.cross`` costs more than the arithmetic for such small
-    arrays, and it is called several times per control tick.
-    """
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out = np.empty(np.broadcast_shapes(a0.shape, b0.shape) + (3,))
-    out[..., 0] = a1 * b2 - a2 * b1
-    out[..., 1] = a2 * b0 - a0 * b2
-    out[..., 2] = a0 * b1 - a1 * b0
-    return out
+def _half_column_cross_sum(a: list, b: list) -> np.ndarray:
+    """0.5 * (a[:, 0] x b[:, 0] + a[:, 1] x b[:, 1] + a[:, 2] x b[:, 2]) of nested 3 x 3 lists."""
+    s0 = s1 = s2 = None
+    for j in range(3):
+        a0, a1, a2 = a[0][j], a[1][j], a[2][j]
+        b0, b1, b2 = b[0][j], b[1][j], b[2][j]
+        c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+        if s0 is None:
+            s0, s1, s2 = c0, c1, c2
+        else:
+            s0, s1, s2 = s0 + c0, s1 + c1, s2 + c2
+    return np.array([0.5 * s0, 0.5 * s1, 0.5 * s2])
 
 
 def orientation_error(rot: np.ndarray, rot_des: np.ndarray) -> np.ndarray:
-    """World-frame rotation vector (small-angle form) that turns ``rot`` towards ``rot_des``."""
-    # the sum of the cross products of matching columns
-    return 0.5 * cross_rows(rot.T, rot_des.T).sum(axis=0)
+    """World-frame rotation vector (small-angle form) that turns ``rot`` towards ``rot_des``:
+    half the sum of the cross products of their matching columns.
+
+    In Python floats: it is called twice a tick on 3 x 3 matrices, where NumPy's cost per
+    call is most of the time; the products and sums are the same IEEE doubles in the same
+    order as ``0.5 * np.cross(rot.T, rot_des.T).sum(axis=0)``.
+    """
+    return _half_column_cross_sum(rot.tolist(), rot_des.tolist())
+
+
+def heading_error(rot: np.ndarray, yaw: float) -> np.ndarray:
+    """:func:`orientation_error` towards :func:`yaw_rotation` of ``yaw`` (rad), without the matrix."""
+    c, s = float(np.cos(yaw)), float(np.sin(yaw))
+    return _half_column_cross_sum(rot.tolist(), [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def yaw_rotation(yaw: float) -> np.ndarray:
@@ -154,6 +185,10 @@ class WholeBodyController:
         corners = np.array([[sx * hx, sy * hy, 0.0] for sx in (1, -1) for sy in (1, -1)])
         self._corners_local = np.repeat(corners, 4, axis=0)  # (16, 3), one row per edge
         self.last_contact_force = {s: np.zeros(3) for s in FOOT_SIDES}
+        self._layouts: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._gen = {n: np.zeros((nv, 16 * n)) for n in (0, 1, 2)}  # contact maps, by stance feet
+        self._edges_after = self._edges16[_AFTER]  # rows (e2, e0, e1)
+        self._edges_next = self._edges16[_NEXT]  # rows (e1, e2, e0)
 
     # ------------------------------------------------------------------ state
     def update(self, qpos: np.ndarray, qvel: np.ndarray) -> RobotState:
@@ -193,59 +228,78 @@ class WholeBodyController:
         return st
 
     # ------------------------------------------------------------------ solve
-    def _contact_map(self, side: str) -> np.ndarray:
-        """Generalized forces (nv x 16) of unit contact coefficients of one foot."""
+    def _layout(self, n_stance: int, task_rows: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The row arrays ``[qdd | contact coefficients] = rhs`` of one problem shape, made once.
+
+        The rows of the regularisation (a weighted identity, right side zero) and the zeros
+        stay; :meth:`solve` overwrites the dynamics, contact and task rows at every tick.
+        """
+        key = (n_stance, task_rows)
+        arrays = self._layouts.get(key)
+        if arrays is None:
+            nv, nf = self.nv, 16 * n_stance
+            at = 6 + 6 * n_stance + sum(task_rows)
+            aq = np.zeros((at + nv + nf, nv))
+            af = np.zeros((at + nv + nf, nf))
+            b = np.zeros(at + nv + nf)
+            diag = np.arange(nv)
+            aq[at + diag, diag] = np.sqrt(W_REG_QDD)
+            diag = np.arange(nf)
+            af[at + nv + diag, diag] = np.sqrt(W_REG_FORCE)
+            arrays = self._layouts[key] = (aq, af, b)
+        return arrays
+
+    def _contact_map(self, side: str, out: np.ndarray) -> None:
+        """Generalized forces (nv x 16) of unit contact coefficients of one foot, into ``out``."""
         st = self.state
         r = self._corners_local @ st.sole_rot[side].T  # corner offsets from the sole centre, world
-        torque = cross_rows(r, self._edges16.T).T  # (3, 16)
+        rt = r.T
+        # torque = r x edge, row by row: (r1 e2 - r2 e1, r2 e0 - r0 e2, r0 e1 - r1 e0)
+        torque = rt[_NEXT] * self._edges_after - rt[_AFTER] * self._edges_next
         js = st.jac_sole[side]
-        return js[:3].T @ self._edges16 + js[3:].T @ torque
+        np.add(js[:3].T @ self._edges16, js[3:].T @ torque, out=out)
 
     def solve(self, stance: tuple[str, ...], tasks: list[Task], foot_damping: float = 20.0) -> np.ndarray:
         """Torques (one per actuator, clipped to the limits) for the tasks with ``stance`` feet on the ground."""
         st, nv = self.state, self.nv
-        maps = [self._contact_map(s) for s in stance]
         nf = 16 * len(stance)
-        gen = np.hstack(maps) if maps else np.zeros((nv, 0))
-        # the weighted least-squares rows, written into one array: [qdd | contact coefficients] = rhs
-        n_rows = 6 + 6 * len(stance) + sum(t.jacobian.shape[0] for t in tasks) + nv + nf
-        aq = np.zeros((n_rows, nv))
-        af = np.zeros((n_rows, nf))
-        b = np.zeros(n_rows)
-        at = 0
-
-        def add(jq: np.ndarray, jf: np.ndarray | None, rhs: np.ndarray, w: float) -> None:
-            nonlocal at
-            k = jq.shape[0]
-            sw = np.sqrt(w)
-            np.multiply(sw, jq, out=aq[at:at + k])
-            if jf is not None:
-                np.multiply(sw, jf, out=af[at:at + k])
-            np.multiply(sw, rhs, out=b[at:at + k])
-            at += k
-
+        gen = self._gen[len(stance)]
+        for i, s in enumerate(stance):
+            self._contact_map(s, gen[:, 16 * i:16 * (i + 1)])
+        aq, af, b = self._layout(len(stance), tuple(t.jacobian.shape[0] for t in tasks))
         # floating base: M_b qdd + h_b - (Jc^T F)_b lambda = 0
-        add(self.mass_matrix[:6], -gen[:6], -self.bias[:6], W_DYNAMICS)
+        sw = _root(W_DYNAMICS)
+        np.multiply(sw, self.mass_matrix[:6], out=aq[:6])
+        np.multiply(-sw, gen[:6], out=af[:6])
+        np.multiply(-sw, self.bias[:6], out=b[:6])
+        at = 6
+        sw = _root(W_CONTACT)
         for s in stance:
             # stance foot does not accelerate (with a little velocity damping against creep)
-            add(st.jac_sole[s], None, -st.sole_bias_acc[s] - foot_damping * st.sole_vel6[s], W_CONTACT)
+            np.multiply(sw, st.jac_sole[s], out=aq[at:at + 6])
+            np.multiply(sw, -st.sole_bias_acc[s] - foot_damping * st.sole_vel6[s], out=b[at:at + 6])
+            at += 6
         for t in tasks:
-            add(t.jacobian, None, t.acc, t.weight)
-        diag = np.arange(nv)
-        aq[at + diag, diag] = np.sqrt(W_REG_QDD)  # the identity's rows, weighted (their right side is zero)
-        at += nv
-        if nf:
-            diag = np.arange(nf)
-            af[at + diag, diag] = np.sqrt(W_REG_FORCE)
-        q, r = np.linalg.qr(aq)
+            k = t.jacobian.shape[0]
+            sw = _root(t.weight)
+            np.multiply(sw, t.jacobian, out=aq[at:at + k])
+            np.multiply(sw, t.acc, out=b[at:at + k])
+            at += k
+        # aq = q r (LAPACK's Householder QR, as numpy.linalg.qr computes it)
+        h, tau_h, _, _ = dgeqrf(aq)
+        q, _, _ = dorgqr(h, tau_h)
+        q = np.ascontiguousarray(q)  # in numpy's order, so the products below round as they did
         if nf:
             af_red = af - q @ (q.T @ af)
             b_red = b - q @ (q.T @ b)
             lam, _ = nnls(af_red, b_red, maxiter=20 * nf)
-            qdd = np.linalg.solve(r, q.T @ (b - af @ lam))
+            rhs = q.T @ (b - af @ lam)
         else:
             lam = np.zeros(0)
-            qdd = np.linalg.solve(r, q.T @ b)
+            rhs = q.T @ b
+        qdd, info = dtrtrs(h[:nv], rhs)  # back substitution in r (the upper triangle of h)
+        if info:
+            raise np.linalg.LinAlgError("singular whole-body problem")
         gen_force = self.mass_matrix @ qdd + self.bias - gen @ lam
         for i, s in enumerate(stance):
             self.last_contact_force[s] = self._edges16 @ lam[16 * i:16 * (i + 1)]
