@@ -25,6 +25,13 @@ from sawbench.device import emulator as emu_mod
 #: Only a hung board or bridge takes this long; never a synchronisation.
 LIVENESS_S = 60.0
 
+#: How late a channel edge may be against its 1 ms tick (µs). The edges are switched in the
+#: tick interrupt, which waits for the longest interrupts-off section of ``loop()`` (a
+#: command's state change, the load cell's bookkeeping: about 15 µs at 16 MHz) and one
+#: serial interrupt; ``now_us()`` reads the time at 4 µs resolution. So an edge interval
+#: (``applied_us``) may differ from its ticks x 1000 by this much, never by a tick.
+EDGE_LATENCY_US = 32
+
 
 def connect(port: str, **kw) -> ImpulseApplicator:
     """The client with liveness timeouts: every wait ends on the board's answer."""

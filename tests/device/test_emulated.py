@@ -15,7 +15,7 @@ from sawbench.device import (
     ProtocolError,
 )
 
-from .conftest import LIVENESS_S, after_release, connect
+from .conftest import EDGE_LATENCY_US, LIVENESS_S, after_release, connect
 
 
 def key_cycle(emulator):
@@ -127,7 +127,7 @@ def test_fire_aborted_by_key_raises_with_result(emulator):
         ev = dev.wait_event("FIRED", LIVENESS_S)
     assert ev.fields["abort"] == "KEY"
     assert 300 < int(ev.fields["ticks"]) < 800
-    assert int(ev.fields["applied_us"]) == pytest.approx(1000 * int(ev.fields["ticks"]), abs=20)
+    assert int(ev.fields["applied_us"]) == pytest.approx(1000 * int(ev.fields["ticks"]), abs=EDGE_LATENCY_US)
 
 
 def test_fire_aborted_raises_fire_aborted(emulator):

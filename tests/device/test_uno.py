@@ -11,7 +11,7 @@ from sawbench.device import CommandRefused
 from sawbench.device.protocol import Event, frame, parse_line
 from sawbench.errors import SawbenchError
 
-from .conftest import LIVENESS_S, after_release, board, connect
+from .conftest import EDGE_LATENCY_US, LIVENESS_S, after_release, board, connect
 
 
 def test_client_connects_through_the_dtr_reset_and_fires(firmware_built):
@@ -131,7 +131,7 @@ def test_resonator_error_is_invisible_to_the_mcu(firmware_built):
         edges = emu.wait_edges(4)
     hold_on = next(e for e in edges if e.channel == "HOLD" and e.value == 1)
     couple_off = next(e for e in edges if e.channel == "COUPLE" and e.value == 0)
-    assert result.applied_us == pytest.approx(300_000, abs=8)  # what the MCU reports
+    assert result.applied_us == pytest.approx(300_000, abs=EDGE_LATENCY_US)  # what the MCU reports
     # now_us() (g_ticks + TCNT1, with a compare pending) agrees with the pins' own timing on the MCU clock
     assert result.applied_us == pytest.approx(couple_off.sim_us - hold_on.sim_us, abs=8)
     assert (couple_off.true_us - hold_on.true_us) == pytest.approx(300_000 / 0.995, abs=10)  # 1.5 ms longer
@@ -234,7 +234,7 @@ def test_pin_layer_drives_the_channels_only_when_told(firmware_built, active_low
             emu.wait_sim(100)
         edges = emu.wait_edges(4)
     assert [(e.channel, e.value) for e in edges] == [("COUPLE", 1), ("HOLD", 1), ("HOLD", 0), ("COUPLE", 0)], edges
-    assert edges[2].sim_us - edges[1].sim_us == pytest.approx(200_000, abs=8)
+    assert edges[2].sim_us - edges[1].sim_us == pytest.approx(200_000, abs=EDGE_LATENCY_US)
     assert result.applied_us == pytest.approx(edges[2].sim_us - edges[1].sim_us, abs=8)
 
 

@@ -386,25 +386,36 @@ void Protocol::handle(char* line, uint8_t n) {
     return;
   }
   if (nt != 1 && !same(cmd, IA_PSTR("SELFTEST"))) { reply_code(E_BAD_ARGUMENT); return; }
+  // The words are matched before the lock: interrupts stay off only for the state change
+  // itself, so a tick due meanwhile (the release edge of a FIRE) is barely delayed.
+  enum { K_ARM, K_DISARM, K_FIRE, K_TARE, K_SELFTEST, K_SELFTEST_BAD, K_UNKNOWN } kind = K_UNKNOWN;
+  if (same(cmd, IA_PSTR("ARM"))) kind = K_ARM;
+  else if (same(cmd, IA_PSTR("DISARM"))) kind = K_DISARM;
+  else if (same(cmd, IA_PSTR("FIRE"))) kind = K_FIRE;
+  else if (same(cmd, IA_PSTR("TARE"))) kind = K_TARE;
+  else if (same(cmd, IA_PSTR("SELFTEST"))) kind = (nt == 2 && same(tok[1], IA_PSTR("WDT"))) ? K_SELFTEST : K_SELFTEST_BAD;
   p_.lock();
-  if (same(cmd, IA_PSTR("ARM"))) code = core_.cmd_arm();
-  else if (same(cmd, IA_PSTR("DISARM"))) code = core_.cmd_disarm();
-  else if (same(cmd, IA_PSTR("FIRE"))) code = core_.cmd_fire();
-  else if (same(cmd, IA_PSTR("TARE"))) code = core_.cmd_tare();
-  else if (same(cmd, IA_PSTR("SELFTEST"))) code = (nt == 2 && same(tok[1], IA_PSTR("WDT"))) ? (core_.selftest_allowed() ? (uint16_t)OK : (uint16_t)E_WRONG_STATE) : (uint16_t)E_BAD_ARGUMENT;
-  else code = E_UNKNOWN_COMMAND;
+  switch (kind) {
+    case K_ARM: code = core_.cmd_arm(); break;
+    case K_DISARM: code = core_.cmd_disarm(); break;
+    case K_FIRE: code = core_.cmd_fire(); break;
+    case K_TARE: code = core_.cmd_tare(); break;
+    case K_SELFTEST: code = core_.selftest_allowed() ? (uint16_t)OK : (uint16_t)E_WRONG_STATE; break;
+    case K_SELFTEST_BAD: code = E_BAD_ARGUMENT; break;
+    default: code = E_UNKNOWN_COMMAND;
+  }
   uint16_t dur = core_.duration_ms();
   uint16_t seq = core_.fires();
   p_.unlock();
   if (code != OK) { reply_code(code); return; }
-  if (same(cmd, IA_PSTR("FIRE"))) {
+  if (kind == K_FIRE) {
     LineWriter& w = begin_reply(OK);
     w.kv(IA_PSTR("state"), IA_PSTR("FIRING")).kv(IA_PSTR("dur_ms"), (uint32_t)dur).kv(IA_PSTR("seq"), (uint32_t)seq);
     w.str(IA_PSTR(" boot=")).hex16(core_.boot_id());
     end_line();
     return;
   }
-  if (same(cmd, IA_PSTR("SELFTEST"))) {
+  if (kind == K_SELFTEST) {
     begin_reply(OK).kv(IA_PSTR("selftest"), IA_PSTR("WDT"));
     end_line();
     p_.selftest_watchdog();
