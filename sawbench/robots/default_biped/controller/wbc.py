@@ -172,8 +172,6 @@ class WholeBodyController:
         self.ctrl_hi = model.actuator_ctrlrange[:, 1].copy()
         self.mass_matrix = np.zeros((nv, nv))
         self.bias = np.zeros(nv)
-        self._jp = np.zeros((3, nv))
-        self._jr = np.zeros((3, nv))
         self._jdp = np.zeros((3, nv))
         self._jdr = np.zeros((3, nv))
         # Friction-pyramid edges (world frame, floor normal +z), 4 per corner.
@@ -205,24 +203,22 @@ class WholeBodyController:
         st.qvel[:] = qvel
         mujoco.mj_jacSubtreeCom(m, d, st.jac_com, self._pelvis_id)
         st.com[:] = d.subtree_com[self._pelvis_id]
-        st.com_vel[:] = st.jac_com @ qvel
+        np.matmul(st.jac_com, qvel, out=st.com_vel)
         st.pelvis_pos[:] = qpos[:3]
         st.pelvis_vel[:] = qvel[:3]
         st.pelvis_rot[:] = d.xmat[self._pelvis_id].reshape(3, 3)
-        # Free joint: angular velocity dofs 3:6 are in the body frame.
-        st.jac_pelvis_rot[:] = 0.0
+        # Free joint: angular velocity dofs 3:6 are in the body frame (the other columns stay 0).
         st.jac_pelvis_rot[:, 3:6] = st.pelvis_rot
-        st.pelvis_angvel[:] = st.pelvis_rot @ qvel[3:6]
+        np.matmul(st.pelvis_rot, qvel[3:6], out=st.pelvis_angvel)
         for side in FOOT_SIDES:
             sid = self._sole_ids[side]
-            mujoco.mj_jacSite(m, d, self._jp, self._jr, sid)
-            mujoco.mj_jacDot(m, d, self._jdp, self._jdr, d.site_xpos[sid], m.site_bodyid[sid])
             js = st.jac_sole[side]
-            js[:3] = self._jp
-            js[3:] = self._jr
-            st.sole_vel6[side][:] = js @ qvel
-            st.sole_bias_acc[side][:3] = self._jdp @ qvel
-            st.sole_bias_acc[side][3:] = self._jdr @ qvel
+            mujoco.mj_jacSite(m, d, js[:3], js[3:], sid)  # written into the rows of the 6 x nv Jacobian
+            mujoco.mj_jacDot(m, d, self._jdp, self._jdr, d.site_xpos[sid], m.site_bodyid[sid])
+            np.matmul(js, qvel, out=st.sole_vel6[side])
+            bias = st.sole_bias_acc[side]
+            np.matmul(self._jdp, qvel, out=bias[:3])
+            np.matmul(self._jdr, qvel, out=bias[3:])
             st.sole_pos[side][:] = d.site_xpos[sid]
             st.sole_rot[side][:] = d.site_xmat[sid].reshape(3, 3)
         return st
@@ -308,4 +304,4 @@ class WholeBodyController:
                 self.last_contact_force[s] = np.zeros(3)
         self.last_qdd = qdd
         tau = gen_force[self.act_dof] / self.act_gear
-        return np.clip(tau, self.ctrl_lo, self.ctrl_hi)
+        return np.minimum(np.maximum(tau, self.ctrl_lo), self.ctrl_hi)  # np.clip's values, without its cost
