@@ -357,4 +357,6 @@ class ImpulseApplicator:
             self.info = info
             self.boot = info.boot
             self.events.clear()
+            # the board may still answer the earlier HELLOs it saw after its boot: not noise
+            self.link.expected_late = tags - {item.tag}
             return

@@ -36,6 +36,9 @@ class Link:
         self.corrupt_lines = 0    # lines skipped: bad checksum, garbled
         self.garbage_bytes = 0    # bytes skipped that were no line of the device
         self.stale_replies = 0    # replies to other lines than the command waited for
+        #: Tags of this connection's own lines that may still be answered late (the handshake's
+        #: repeated HELLOs): such an answer is dropped without counting it as noise.
+        self.expected_late: set[int] = set()
 
     # ---- writing ----
     def next_tag(self) -> int:
@@ -76,7 +79,7 @@ class Link:
                 if isinstance(item, Event):
                     self._on_event(item)
                 elif item is not None:
-                    self.stale_replies += 1
+                    self._stale(item)
             self._trim()
             if not waiting:
                 return
@@ -96,7 +99,14 @@ class Link:
             elif item.tag == tag:
                 return item
             else:
-                self.stale_replies += 1
+                self._stale(item)
+
+    def _stale(self, item: Reply) -> None:
+        """A reply nobody waits for: a late answer to one of our own lines, or noise."""
+        if item.tag in self.expected_late:
+            self.expected_late.discard(item.tag)
+        else:
+            self.stale_replies += 1
 
     def noise(self) -> dict[str, int]:
         """How much was skipped so far."""

@@ -46,7 +46,7 @@ def test_help_is_true_to_the_protocol():
 def test_ports_lists_without_error():
     result = runner.invoke(device.app, ["ports", "--json"])
     assert result.exit_code == 0
-    assert isinstance(json.loads(result.output), list)
+    assert isinstance(json.loads(result.stdout), list)
 
 
 def test_a_device_command_imports_only_what_it_uses():
@@ -76,7 +76,7 @@ def test_timeout_governs_the_handshake():
 def test_fire_with_arm(emulated_device):
     result = invoke("fire", "--port", emulated_device, "--duration-ms", "300", "--arm", "--json")
     assert result.exit_code == 0, result.output
-    data = json.loads(result.output)
+    data = json.loads(result.stdout)
     # exactly 300 timer ticks; the edge-to-edge time has the timer's 4 us resolution
     assert data["ticks"] == 300 and abs(data["edge_interval_ms"] - 300.0) <= 0.02 and data["abort"] is None
     assert data["measured_duration_ms"] is None and "load cell" in data["not_measured_reason"]
@@ -89,7 +89,7 @@ def test_fire_text_and_status(emulated_device):
     assert found and abs(float(found.group(1)) - 200.0) <= 0.02, result.output
     assert "not measured: no live load cell" in result.output
     status = invoke("status", "-p", emulated_device, "--json")
-    assert json.loads(status.output)["fires"] == 1
+    assert json.loads(status.stdout)["fires"] == 1
 
 
 def test_errors_reach_main_as_exit_code_2(emulated_device, capsys):
@@ -109,7 +109,7 @@ def test_tare_calibrate_and_info(emulator_hx711):
     Enter. The program is driven through its prompts, the mass hung in between."""
     emu = emulator_hx711
     uncal = invoke("info", "--port", emu.port, "--json")
-    assert json.loads(uncal.output)["counts_per_newton"] is None
+    assert json.loads(uncal.stdout)["counts_per_newton"] is None
     tared = invoke("tare", "--port", emu.port)
     assert tared.exit_code == 0 and "reads 0.00 N" in tared.output and "NOT calibrated" in tared.output
     proc = subprocess.Popen([sys.executable, "-m", "sawbench.cli.main", "device", "calibrate", "--port", emu.port,
@@ -138,7 +138,7 @@ def test_tare_calibrate_and_info(emulator_hx711):
     assert result["counts_per_newton"] == 1000  # 98 066 counts / 98.0665 N
     assert result["counts"] == pytest.approx(98066, abs=1)
     assert result["force_n"] == pytest.approx(98.0665, abs=0.01) and abs(result["error_n"]) < 0.01
-    info = json.loads(invoke("info", "--port", emu.port, "--json").output)
+    info = json.loads(invoke("info", "--port", emu.port, "--json").stdout)
     assert info["calibrated"] and info["counts_per_newton"] == 1000
 
 
@@ -147,7 +147,7 @@ def test_calibrate_refuses_a_mass_that_is_not_hung(emulator_hx711):
                                         "--timeout", str(LIVENESS_S)], input="\n\n")
     assert result.exit_code != 0
     assert "is the mass on the load cell" in str(result.exception)
-    assert json.loads(invoke("info", "--port", emulator_hx711.port, "--json").output)["counts_per_newton"] is None
+    assert json.loads(invoke("info", "--port", emulator_hx711.port, "--json").stdout)["counts_per_newton"] is None
 
 
 def test_pulls_lists_the_orphan_pulls(tmp_path):
@@ -165,5 +165,5 @@ def test_pulls_lists_the_orphan_pulls(tmp_path):
                            "the trial was left pending")
     text = runner.invoke(device.app, ["pulls", str(campaign.path)]).output
     assert "2026-01-02T03:04:05" in text and "fire #4" in text and "78.40 N" in text and "left pending" in text
-    data = json.loads(runner.invoke(device.app, ["pulls", str(campaign.path), "--json"]).output)
+    data = json.loads(runner.invoke(device.app, ["pulls", str(campaign.path), "--json"]).stdout)
     assert data[0]["pull"]["seq"] == 4 and data[0]["trial_id"] == "push-a-+x-78.45N-300ms-r1"

@@ -14,7 +14,9 @@ from sawbench.device import (
     PullNotRecorded,
 )
 
-from .scripted import STATUS, Board, corrupt, fields, fired, line
+from .scripted import HELLO, STATUS, Board, corrupt, fields, fired, line
+
+HELLO_FIELDS = HELLO[len("200 OK tag={tag}"):]
 
 
 def open_board(board, **kw):
@@ -247,3 +249,26 @@ def test_load_cell_values_when_everything_holds():
     rec = r.record_fields()
     assert rec["measured_force_n"] == 98.10 and rec["load_onset_ms"] == 10 and rec["load_end_ms"] == 298
     assert "not_measured_reason" not in rec
+
+
+def test_a_late_answer_to_an_earlier_hello_is_not_reported_as_noise():
+    """A board that boots slowly answers two of the handshake's HELLOs; the second answer
+    arrives after the handshake took the first, and is ours: no warning, nothing counted.
+    A reply to a line of nobody's (another program on the port) still is."""
+    held: list[int] = []
+
+    def slow_hello(board, tag, text):
+        if not held:
+            held.append(tag)  # the first HELLO is answered only after the second
+            return b""
+        return line(f"200 OK tag={tag}" + HELLO_FIELDS) + line(f"200 OK tag={held[0]}" + HELLO_FIELDS)
+
+    messages: list[str] = []
+    board = Board(on={"HELLO": slow_hello})
+    dev = open_board(board, on_noise=messages.append)
+    assert board.sent.count("HELLO") == 2
+    assert dev.status().fires == 0
+    assert messages == [] and dev.link.stale_replies == 0
+    board.rx += line("200 OK tag=77 state=SAFE")  # nobody's
+    dev.status()
+    assert dev.link.stale_replies == 1 and len(messages) == 1 and "1 stale replies" in messages[0]
