@@ -229,11 +229,11 @@ def write_entries(campaign: Campaign, entries: list[Entry], *, source: str = "ha
                               problems)
     expected = {e.trial_id: e.expected_version for e in entries if e.expected_version is not None}
     copies = _copy_logs(store, entries, records)
-    derive = None
-    if apply_stop_rule:
-        def derive(current):
-            return stop_rule_records(campaign, current, source=source, operator=operator, robot=robot,
-                                     running=running, notes_of=lambda tid: getattr(store.latest(tid), "notes", ""))
+    def stop_rule(current):
+        return stop_rule_records(campaign, current, source=source, operator=operator, robot=robot,
+                                 running=running, notes_of=lambda tid: getattr(store.latest(tid), "notes", ""))
+
+    derive = stop_rule if apply_stop_rule else None
     try:
         stored = store.append_many(records, expected_version=expected or None, derive=derive,
                                    submission_id=submission_id)
