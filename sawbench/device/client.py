@@ -305,7 +305,7 @@ class ImpulseApplicator:
             if isinstance(item, Event):
                 self._note_event(item)
             elif item is not None:
-                self.link.stale_replies += 1  # an answer to a line that was not ours
+                self.link.skip_reply(item)
 
     def _note_event(self, ev: Event) -> None:
         if ev.name == "BOOT" and ev.fields.get("boot", "") != self.boot:
@@ -357,6 +357,5 @@ class ImpulseApplicator:
             self.info = info
             self.boot = info.boot
             self.events.clear()
-            # the board may still answer the earlier HELLOs it saw after its boot: not noise
-            self.link.expected_late = tags - {item.tag}
+            self.link.answered(item.tag)  # the other HELLOs may still be answered: late, and ours
             return

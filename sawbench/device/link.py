@@ -5,8 +5,10 @@ commands, a second terminal, a loose cable), and the device answers what they se
 So each command goes out as ``\\n`` (ending whatever partial line is in the device's
 buffer) + ``COMMAND #TAG*CRC``; what already arrived is read first (events kept, stale
 replies and garbage counted); and the reply is the one that carries the command's tag.
-Every other reply is stale and skipped, garbage in front of a line is cut off, and a
-line that cannot be read at all is skipped and counted. :meth:`Link.noise` says how
+Every other reply is stale and skipped: a late answer to one of this connection's own
+lines (a reply that was given up on, a handshake HELLO answered twice) silently, any other
+one counted as noise. Garbage in front of a line is cut off, and a line that cannot be
+read at all is skipped and counted. :meth:`Link.noise` says how
 much was skipped, and ``on_noise`` is told after each command that met some.
 """
 from __future__ import annotations
@@ -36,9 +38,7 @@ class Link:
         self.corrupt_lines = 0    # lines skipped: bad checksum, garbled
         self.garbage_bytes = 0    # bytes skipped that were no line of the device
         self.stale_replies = 0    # replies to other lines than the command waited for
-        #: Tags of this connection's own lines that may still be answered late (the handshake's
-        #: repeated HELLOs): such an answer is dropped without counting it as noise.
-        self.expected_late: set[int] = set()
+        self._unanswered: set[int] = set()  # tags sent whose reply has not been taken: a late one is ours
 
     # ---- writing ----
     def next_tag(self) -> int:
@@ -55,6 +55,11 @@ class Link:
     def send(self, text: str, tag: int) -> None:
         """A newline (ends any partial line in the device), then the tagged command."""
         self.write(b"\n" + frame(text, tag))
+        self._unanswered.add(tag)
+
+    def answered(self, tag: int) -> None:
+        """The reply to ``tag`` was taken (by a caller reading items itself, as the handshake does)."""
+        self._unanswered.discard(tag)
 
     def reset_input(self) -> None:
         """Forget everything received so far (start-up noise before the handshake)."""
@@ -79,7 +84,7 @@ class Link:
                 if isinstance(item, Event):
                     self._on_event(item)
                 elif item is not None:
-                    self._stale(item)
+                    self.skip_reply(item)
             self._trim()
             if not waiting:
                 return
@@ -97,14 +102,15 @@ class Link:
             if isinstance(item, Event):
                 self._on_event(item)
             elif item.tag == tag:
+                self.answered(tag)
                 return item
             else:
-                self._stale(item)
+                self.skip_reply(item)
 
-    def _stale(self, item: Reply) -> None:
-        """A reply nobody waits for: a late answer to one of our own lines, or noise."""
-        if item.tag in self.expected_late:
-            self.expected_late.discard(item.tag)
+    def skip_reply(self, item: Reply) -> None:
+        """A reply nobody waits for: a late answer to one of our own lines (dropped), or noise (counted)."""
+        if item.tag in self._unanswered:
+            self._unanswered.discard(item.tag)
         else:
             self.stale_replies += 1
 

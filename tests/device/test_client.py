@@ -272,3 +272,22 @@ def test_a_late_answer_to_an_earlier_hello_is_not_reported_as_noise():
     board.rx += line("200 OK tag=77 state=SAFE")  # nobody's
     dev.status()
     assert dev.link.stale_replies == 1 and len(messages) == 1 and "1 stale replies" in messages[0]
+
+
+def test_a_reply_given_up_on_and_arriving_late_is_not_reported_as_noise():
+    """A STATUS whose reply did not come in time is sent again; the first reply then arrives
+    after all, ahead of the second. It answers our own line: skipped, not counted."""
+    held: list[int] = []
+
+    def slow_status(board, tag, text):
+        if not held:
+            held.append(tag)
+            return b""
+        return b"".join(line(STATUS.format(tag=t, fires=0, state="SAFE")) for t in (held[0], tag))
+
+    messages: list[str] = []
+    board = Board(on={"STATUS": slow_status})
+    dev = open_board(board, on_noise=messages.append, timeout=0.3)
+    assert dev.status().state == "SAFE"
+    assert board.sent.count("STATUS") == 2
+    assert messages == [] and dev.link.stale_replies == 0

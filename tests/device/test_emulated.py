@@ -159,7 +159,7 @@ def test_timeout_when_device_hangs(emulator):
         emulator.resume()
         emulator.wait_sim(100)
         dev.timeout = LIVENESS_S / 4
-        assert dev.status().state == "SAFE"  # the late answers to the lost STATUS are skipped as stale
+        assert dev.status().state == "SAFE"  # the late answers to the lost STATUS are skipped (ours, not noise)
 
 
 def test_unplugged_device(emulator):
