@@ -20,7 +20,6 @@ settings.register_profile("explore", deadline=None, suppress_health_check=[Healt
 settings.load_profile(os.environ.get("SAWBENCH_HYPOTHESIS_PROFILE", "ci"))
 
 
-
 def pytest_collection_modifyitems(session, config, items):
     """The modules that hold a ``slow`` test run first, each kept whole (its module fixtures
     are made once), so that the workers of ``pytest -n`` start on the long tests and finish

@@ -65,7 +65,7 @@ KNEE_FLOOR = (200.0, 25.0, 3.0)
 
 def _ramp(current: float, target: float, rate: float, dt: float) -> float:
     step = rate * dt
-    return current + min(max(target - current, -step), step)  # np.clip's value, without its cost
+    return current + dcm.clamp(target - current, -step, step)
 
 
 def _wrap(a: float) -> float:
@@ -210,7 +210,7 @@ class DefaultBipedController:
         # the DCM wanted at touchdown for that (possibly clamped) landing point
         g.dcm_end_target = g.swing.target_xy + beta
         stance_yaw = st.sole_yaw(stance)
-        dyaw = min(max(_wrap(yaw_t - stance_yaw), -MAX_STEP_YAW_RAD), MAX_STEP_YAW_RAD)
+        dyaw = dcm.clamp(_wrap(yaw_t - stance_yaw), -MAX_STEP_YAW_RAD, MAX_STEP_YAW_RAD)
         g.swing.target_yaw = stance_yaw + dyaw
 
     def _on_touchdown(self, now: float, command_is_stand: bool) -> None:
@@ -344,7 +344,7 @@ class DefaultBipedController:
         cop = (g.dcm_end_target - xi * e) / (1.0 - e)
         r = st.sole_rot[g.stance_side][:2, :2]
         local = r.T @ (cop - p)
-        local = np.array([min(max(v, -lim), lim) for v, lim in zip(local.tolist(), COP_LIMIT_M.tolist())])
+        local = np.minimum(np.maximum(local, -COP_LIMIT_M), COP_LIMIT_M)  # np.clip's values, without its cost
         return p + r @ local
 
     def _shift_com_acc(self) -> np.ndarray:

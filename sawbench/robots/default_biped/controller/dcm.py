@@ -59,6 +59,11 @@ def step_vectors(swing_side: str, vel_xy: np.ndarray, step_s: float, width_m: fl
     return np.array([lx, this_y]), np.array([lx, next_y])
 
 
+def clamp(value: float, lo: float, hi: float) -> float:
+    """``value`` limited to [lo, hi]: np.clip's value for a float, without its cost per call."""
+    return min(max(value, lo), hi)
+
+
 def clamp_step(step_heading: np.ndarray, swing_side: str, x_range_m: tuple[float, float],
                y_range_m: tuple[float, float]) -> np.ndarray:
     """Clamp a heading-frame step (swing target minus stance foot) to reachable limits.
@@ -67,6 +72,6 @@ def clamp_step(step_heading: np.ndarray, swing_side: str, x_range_m: tuple[float
     """
     sign = 1.0 if swing_side == "left" else -1.0
     hx, hy = step_heading.tolist()
-    x = min(max(hx, x_range_m[0]), x_range_m[1])  # np.clip's value, without its cost
-    y = sign * min(max(sign * hy, y_range_m[0]), y_range_m[1])
+    x = clamp(hx, *x_range_m)
+    y = sign * clamp(sign * hy, *y_range_m)
     return np.array([x, y])

@@ -55,17 +55,9 @@ def surely_inside(point: tuple[float, float], polygon: list[tuple[float, float]]
     ``inside_margin(point, convex_hull(points)) >= margin`` without the hull; False says
     only that the hull has to be asked.
     """
-    px, py = point
     n = len(polygon)
-    need = margin + SLACK_M
     for i in range(n):
-        ax, ay = polygon[i]
-        bx, by = polygon[(i + 1) % n]
-        cx, cy = polygon[(i + 2) % n]
-        ex, ey = bx - ax, by - ay
-        if ex * (cy - by) - ey * (cx - bx) <= 0.0:  # a right turn or a straight one: not strictly convex CCW
+        (ax, ay), (bx, by), (cx, cy) = polygon[i], polygon[(i + 1) % n], polygon[(i + 2) % n]
+        if (bx - ax) * (cy - by) - (by - ay) * (cx - bx) <= 0.0:  # a right or no turn: not strictly convex CCW
             return False
-        norm = math.sqrt(ex * ex + ey * ey)
-        if (px - ax) * (-ey / norm) + (py - ay) * (ex / norm) < need:
-            return False
-    return True
+    return inside_margin(point, polygon) >= margin + SLACK_M

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import mujoco
 import numpy as np
@@ -51,12 +50,6 @@ W_REG_FORCE = 1e-7
 #: Row orders of the cross product: (1, 2, 0) and (2, 0, 1).
 _NEXT = np.array([1, 2, 0])
 _AFTER = np.array([2, 0, 1])
-
-
-@lru_cache(maxsize=None)
-def _root(weight: float) -> float:
-    """``sqrt(weight)``, computed once per weight (each row enters as ``sqrt(w) * row``)."""
-    return math.sqrt(weight)
 
 
 @dataclass
@@ -239,9 +232,9 @@ class WholeBodyController:
             af = np.zeros((at + nv + nf, nf))
             b = np.zeros(at + nv + nf)
             diag = np.arange(nv)
-            aq[at + diag, diag] = np.sqrt(W_REG_QDD)
+            aq[at + diag, diag] = math.sqrt(W_REG_QDD)
             diag = np.arange(nf)
-            af[at + nv + diag, diag] = np.sqrt(W_REG_FORCE)
+            af[at + nv + diag, diag] = math.sqrt(W_REG_FORCE)
             arrays = self._layouts[key] = (aq, af, b)
         return arrays
 
@@ -264,12 +257,12 @@ class WholeBodyController:
             self._contact_map(s, gen[:, 16 * i:16 * (i + 1)])
         aq, af, b = self._layout(len(stance), tuple(t.jacobian.shape[0] for t in tasks))
         # floating base: M_b qdd + h_b - (Jc^T F)_b lambda = 0
-        sw = _root(W_DYNAMICS)
+        sw = math.sqrt(W_DYNAMICS)
         np.multiply(sw, self.mass_matrix[:6], out=aq[:6])
         np.multiply(-sw, gen[:6], out=af[:6])
         np.multiply(-sw, self.bias[:6], out=b[:6])
         at = 6
-        sw = _root(W_CONTACT)
+        sw = math.sqrt(W_CONTACT)
         for s in stance:
             # stance foot does not accelerate (with a little velocity damping against creep)
             np.multiply(sw, st.jac_sole[s], out=aq[at:at + 6])
@@ -277,7 +270,7 @@ class WholeBodyController:
             at += 6
         for t in tasks:
             k = t.jacobian.shape[0]
-            sw = _root(t.weight)
+            sw = math.sqrt(t.weight)
             np.multiply(sw, t.jacobian, out=aq[at:at + k])
             np.multiply(sw, t.acc, out=b[at:at + k])
             at += k
